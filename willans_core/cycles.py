@@ -1,0 +1,476 @@
+"""Drive cycles at 1 Hz: built-in EPA traces, user CSV files, statistics.
+
+A cycle is speeds ``v[0..N]`` at times ``t[0..N]``; work is done per step
+``n = 1..N`` (MODEL.md §1). A cycle may count only some of its steps: the EPA
+reports US06 in two parts (US06 City = bags 1 + 3, US06 Highway = bag 2), and
+each part's energy per mile comes from the steps of one run of the whole
+cycle. ``Cycle.step_mask`` says which steps count.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import re
+from dataclasses import dataclass, field
+from functools import cached_property, lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from .assets import ASSETS_DIR
+from .errors import AssetError, CycleDataError, UnknownIdError
+from .units import M_PER_MI, MPS_PER_KMH, MPS_PER_MPH
+
+#: Highest plausible speed in a cycle [m/s] (250 km/h).
+MAX_PLAUSIBLE_SPEED_MPS = 250.0 * MPS_PER_KMH
+#: Highest plausible acceleration or deceleration magnitude [m/s²].
+MAX_PLAUSIBLE_ACCEL_MPS2 = 10.0
+#: Most samples a user cycle may have (about 28 h at 1 Hz).
+MAX_SAMPLES = 100_000
+#: US06 bag boundaries [s]: bag 2 ("Highway") is the steps ending in (130, 495].
+US06_HIGHWAY_START_S = 130.0
+US06_HIGHWAY_END_S = 495.0
+
+CYCLES_DIR = ASSETS_DIR / "cycles"
+
+_SPEED_UNITS = {
+    "mph": MPS_PER_MPH,
+    "km/h": MPS_PER_KMH,
+    "m/s": 1.0,
+}
+# Spellings accepted in a header for each unit.
+_UNIT_PATTERNS = (
+    ("mph", re.compile(r"\bmph\b|mi/h|miles? per hour")),
+    ("km/h", re.compile(r"km/h|\bkmh\b|\bkph\b|km per hour|kilometers? per hour|kilometres? per hour")),
+    ("m/s", re.compile(r"m/s|\bmps\b|metres? per second|meters? per second")),
+)
+_TIME_PATTERN = re.compile(r"^(t|sec|secs|seconds|s)\b|\btime\b")
+_SPEED_PATTERN = re.compile(r"speed|velocity|\bv\b|mph|km/h|kmh|kph|m/s|mps")
+
+
+@dataclass(frozen=True, kw_only=True)
+class CycleStats:
+    """Summary of a cycle (the Table 3.1 columns and more).
+
+    All values refer to the counted steps (the part, for US06 City/Highway).
+    """
+
+    duration_s: float
+    distance_mi: float
+    average_speed_mph: float
+    max_speed_mph: float
+    peak_accel_mps2: float
+    peak_decel_mps2: float
+    idle_s: float
+    moving_s: float
+    stops: int
+
+    def as_dict(self) -> dict:
+        """Return the statistics as a plain dict."""
+        return {name: getattr(self, name) for name in self.__dataclass_fields__}
+
+
+@dataclass(frozen=True, kw_only=True)
+class Cycle:
+    """A 1 Hz speed trace.
+
+    Parameters
+    ----------
+    cycle_id : str
+        Short id (``udds``) or, for a user file, its name.
+    name : str
+        Human-readable name.
+    time_s : ndarray, shape (N+1,)
+        Sample times [s], strictly increasing, starting at 0.
+    speed_mps : ndarray, shape (N+1,)
+        Sample speeds [m/s], non-negative.
+    step_mask : ndarray of bool, shape (N,)
+        Steps that count toward this cycle's energies and statistics.
+    description : str
+        One line for listings.
+    notes : tuple of str
+        What was done to the input (resampling, time shift, decimal commas).
+    """
+
+    cycle_id: str
+    name: str
+    time_s: np.ndarray
+    speed_mps: np.ndarray
+    step_mask: np.ndarray
+    description: str = ""
+    notes: tuple[str, ...] = field(default=())
+
+    def __post_init__(self):
+        for name in ("time_s", "speed_mps", "step_mask"):
+            arr = np.array(getattr(self, name))
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    @property
+    def resampled(self) -> bool:
+        """True when the input was resampled to 1 Hz."""
+        return any(note.startswith("resampled") for note in self.notes)
+
+    @cached_property
+    def dt_s(self) -> np.ndarray:
+        """Step durations [s], shape (N,)."""
+        return _readonly(np.diff(self.time_s))
+
+    @cached_property
+    def step_speed_mps(self) -> np.ndarray:
+        """Step speed ``v_avg[n] = (v[n] + v[n-1]) / 2`` [m/s], Eq. (3.4)."""
+        return _readonly(0.5 * (self.speed_mps[1:] + self.speed_mps[:-1]))
+
+    @cached_property
+    def step_accel_mps2(self) -> np.ndarray:
+        """Step acceleration ``(v[n] - v[n-1]) / Δt`` [m/s²], Eq. (3.5)."""
+        return _readonly(np.diff(self.speed_mps) / self.dt_s)
+
+    @cached_property
+    def moving(self) -> np.ndarray:
+        """Steps in which the vehicle moves (``v_avg > 0``), shape (N,)."""
+        return _readonly(self.step_speed_mps > 0.0)
+
+    @cached_property
+    def duration_s(self) -> float:
+        """Time of the counted steps [s]."""
+        return float(self.dt_s[self.step_mask].sum())
+
+    @cached_property
+    def distance_m(self) -> float:
+        """Distance of the counted steps ``Σ v_avg·Δt`` [m]."""
+        return float((self.step_speed_mps * self.dt_s)[self.step_mask].sum())
+
+    @property
+    def distance_mi(self) -> float:
+        """Distance of the counted steps [mi]."""
+        return self.distance_m / M_PER_MI
+
+    @cached_property
+    def idle_s(self) -> float:
+        """Time of counted steps standing still [s]."""
+        return float(self.dt_s[self.step_mask & ~self.moving].sum())
+
+    @cached_property
+    def stats(self) -> CycleStats:
+        """Statistics of the counted steps."""
+        mask = self.step_mask
+        accel = self.step_accel_mps2[mask]
+        # Samples at either end of a counted step.
+        sample_mask = np.zeros(self.speed_mps.shape, dtype=bool)
+        sample_mask[1:] |= mask
+        sample_mask[:-1] |= mask
+        moving = self.moving & mask
+        # A stop is a counted idle step that follows a moving step.
+        starts_idle = ~self.moving[1:] & self.moving[:-1] & mask[1:]
+        return CycleStats(
+            duration_s=self.duration_s,
+            distance_mi=self.distance_mi,
+            average_speed_mph=(self.distance_m / self.duration_s) / MPS_PER_MPH,
+            max_speed_mph=float(self.speed_mps[sample_mask].max()) / MPS_PER_MPH,
+            peak_accel_mps2=float(max(accel.max(), 0.0)),
+            peak_decel_mps2=float(min(accel.min(), 0.0)),
+            idle_s=self.idle_s,
+            moving_s=float(self.dt_s[moving].sum()),
+            stops=int(starts_idle.sum()),
+        )
+
+
+def _readonly(arr: np.ndarray) -> np.ndarray:
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, kw_only=True)
+class _BuiltIn:
+    file: str
+    unit: str
+    name: str
+    description: str
+    part: str | None = None
+
+
+BUILT_IN_CYCLES: dict[str, _BuiltIn] = {
+    "udds": _BuiltIn(
+        file="udds.csv",
+        unit="mph",
+        name="UDDS (EPA City)",
+        description="Urban Dynamometer Driving Schedule, EPA 'City' test, 1369 s, 7.45 mi",
+    ),
+    "hwfet": _BuiltIn(
+        file="hwfet.csv",
+        unit="mph",
+        name="HWFET (EPA Highway)",
+        description="Highway Fuel Economy Test, EPA 'Highway' test, 765 s, 10.26 mi",
+    ),
+    "us06": _BuiltIn(
+        file="us06.csv",
+        unit="mph",
+        name="US06",
+        description="US06 Supplemental FTP, aggressive driving, 600 s, 8.01 mi",
+    ),
+    "us06-city": _BuiltIn(
+        file="us06.csv",
+        unit="mph",
+        name="US06 City (bags 1+3)",
+        description="City part of US06: steps ending at t <= 130 s and t > 495 s, 1.77 mi",
+        part="city",
+    ),
+    "us06-highway": _BuiltIn(
+        file="us06.csv",
+        unit="mph",
+        name="US06 Highway (bag 2)",
+        description="Highway part of US06: steps ending in 130 < t <= 495 s, 6.24 mi",
+        part="highway",
+    ),
+    "ftp75": _BuiltIn(
+        file="ftp75.csv",
+        unit="mph",
+        name="FTP-75",
+        description="Federal Test Procedure, UDDS plus a repeat of its first 505 s, 1874 s, 11.04 mi",
+    ),
+    "sc03": _BuiltIn(
+        file="sc03.csv",
+        unit="mph",
+        name="SC03",
+        description="SFTP air-conditioning cycle, 600 s, 3.58 mi",
+    ),
+    "nycc": _BuiltIn(
+        file="nycc.csv",
+        unit="mph",
+        name="NYCC",
+        description="New York City Cycle, low-speed stop-and-go, 598 s, 1.18 mi",
+    ),
+    "wltc3b": _BuiltIn(
+        file="wltc3b.csv",
+        unit="km/h",
+        name="WLTC class 3b",
+        description="Worldwide harmonised light vehicle test cycle, class 3b, 1800 s, 14.46 mi",
+    ),
+}
+
+
+def cycle_ids() -> list[str]:
+    """Return the ids of the built-in cycles."""
+    return list(BUILT_IN_CYCLES)
+
+
+@lru_cache(maxsize=None)
+def load_cycle(cycle_id: str) -> Cycle:
+    """Load a built-in cycle by id.
+
+    Raises
+    ------
+    UnknownIdError
+        If ``cycle_id`` is not a built-in cycle.
+    AssetError
+        If the shipped file is missing or corrupt.
+    """
+    spec = BUILT_IN_CYCLES.get(cycle_id)
+    if spec is None:
+        raise UnknownIdError(f"unknown cycle {cycle_id!r}; allowed: {', '.join(BUILT_IN_CYCLES)}")
+    path = CYCLES_DIR / spec.file
+    try:
+        text = path.read_text(encoding="utf-8")
+        time_s, speed_mps, _notes = _parse_text(text, spec.file)
+    except OSError as exc:
+        raise AssetError(f"cycle asset {path} cannot be read: {exc}") from exc
+    except CycleDataError as exc:
+        raise AssetError(f"cycle asset {path} is corrupt: {exc}") from exc
+    mask = np.ones(time_s.size - 1, dtype=bool)
+    if spec.part is not None:
+        end_t = time_s[1:]
+        highway = (end_t > US06_HIGHWAY_START_S) & (end_t <= US06_HIGHWAY_END_S)
+        mask = highway if spec.part == "highway" else ~highway
+    return Cycle(
+        cycle_id=cycle_id,
+        name=spec.name,
+        time_s=time_s,
+        speed_mps=speed_mps,
+        step_mask=mask,
+        description=spec.description,
+    )
+
+
+def load_cycle_or_file(id_or_path: str) -> Cycle:
+    """Load a built-in cycle by id, or else a user CSV file by path."""
+    if id_or_path in BUILT_IN_CYCLES:
+        return load_cycle(id_or_path)
+    path = Path(id_or_path)
+    if not path.is_file():
+        raise UnknownIdError(
+            f"cycle {id_or_path!r} is neither a built-in id ({', '.join(BUILT_IN_CYCLES)}) "
+            "nor a readable CSV file"
+        )
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise CycleDataError(f"cannot read cycle file {id_or_path!r}: {exc}") from exc
+    return cycle_from_csv(data, name=path.name)
+
+
+def cycle_from_csv(data: bytes | str, *, name: str = "uploaded cycle") -> Cycle:
+    """Build a cycle from a user's CSV file.
+
+    The file needs a time column (seconds) and a speed column whose header
+    names its unit: mph, km/h or m/s (``time_s,speed_mph`` for example).
+    Comma, semicolon or tab separated; semicolon or tab files may use decimal
+    commas. Time steps that are not 1 s are resampled to 1 Hz by linear
+    interpolation, and ``Cycle.notes`` says so.
+
+    Raises
+    ------
+    CycleDataError
+        With a message naming what is wrong and what is allowed.
+    """
+    if isinstance(data, bytes):
+        if b"\x00" in data[:4096]:
+            raise CycleDataError(f"{name}: this is a binary file, not a CSV text file")
+        try:
+            text = data.decode("utf-8-sig")
+        except UnicodeDecodeError:
+            try:
+                text = data.decode("latin-1")
+            except UnicodeDecodeError as exc:  # pragma: no cover - latin-1 decodes all bytes
+                raise CycleDataError(f"{name}: cannot decode the file as text") from exc
+    else:
+        text = data.lstrip("\ufeff")
+    time_s, speed_mps, notes = _parse_text(text, name)
+    mask = np.ones(time_s.size - 1, dtype=bool)
+    return Cycle(
+        cycle_id=name,
+        name=name,
+        time_s=time_s,
+        speed_mps=speed_mps,
+        step_mask=mask,
+        description=f"user cycle from {name}",
+        notes=tuple(notes),
+    )
+
+
+def _parse_text(text: str, name: str) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """Parse and validate CSV text into (time_s, speed_mps, notes)."""
+    notes: list[str] = []
+    lines = [line for line in text.splitlines() if line.strip()]
+    if not lines:
+        raise CycleDataError(f"{name}: the file is empty; expected a header such as 'time_s,speed_mph' and rows")
+    if len(lines) - 1 > MAX_SAMPLES:
+        raise CycleDataError(
+            f"{name}: {len(lines) - 1} rows is more than the {MAX_SAMPLES} samples allowed "
+            f"(about {MAX_SAMPLES // 3600} h at 1 Hz)"
+        )
+    header_line = lines[0]
+    delimiter = _delimiter(header_line)
+    reader = csv.reader(io.StringIO("\n".join(lines)), delimiter=delimiter)
+    rows = list(reader)
+    # Underscores separate words in headers such as 'speed_mph'.
+    header = [cell.strip().lower().replace("_", " ") for cell in rows[0]]
+    time_col, speed_col, unit = _columns(header, name)
+    body = rows[1:]
+    if len(body) < 2:
+        raise CycleDataError(f"{name}: {len(body)} data row(s); a cycle needs at least 2 samples")
+    decimal_comma = delimiter != "," and any("," in cell for row in body[:50] for cell in row)
+    if decimal_comma:
+        notes.append("read decimal commas as decimal points")
+    time_s = np.empty(len(body))
+    speed = np.empty(len(body))
+    for i, row in enumerate(body):
+        line_no = i + 2
+        if len(row) <= max(time_col, speed_col):
+            raise CycleDataError(
+                f"{name}: line {line_no} has {len(row)} column(s); expected a value in "
+                f"column {time_col + 1} (time) and column {speed_col + 1} (speed)"
+            )
+        time_s[i] = _number(row[time_col], name, line_no, "time", decimal_comma)
+        speed[i] = _number(row[speed_col], name, line_no, "speed", decimal_comma)
+    speed_mps = speed * _SPEED_UNITS[unit]
+    _validate(time_s, speed_mps, name, unit)
+    if time_s[0] != 0.0:
+        notes.append(f"shifted time to start at 0 (file starts at {time_s[0]:g} s)")
+        time_s = time_s - time_s[0]
+    dt = np.diff(time_s)
+    if not np.allclose(dt, 1.0, rtol=0.0, atol=1e-9):
+        n_steps = int(math.floor(time_s[-1] + 1e-9))
+        if n_steps < 1:
+            raise CycleDataError(f"{name}: the cycle lasts {time_s[-1]:g} s; at least 1 s is needed to resample to 1 Hz")
+        new_t = np.arange(n_steps + 1, dtype=float)
+        speed_mps = np.interp(new_t, time_s, speed_mps)
+        notes.append(
+            f"resampled to 1 Hz by linear interpolation (time steps were {dt.min():g} to {dt.max():g} s; "
+            f"{time_s.size} samples became {new_t.size})"
+        )
+        time_s = new_t
+    return time_s, speed_mps, notes
+
+
+def _delimiter(header_line: str) -> str:
+    for candidate in (",", ";", "\t"):
+        if candidate in header_line:
+            return candidate
+    return ","
+
+
+def _columns(header: list[str], name: str) -> tuple[int, int, str]:
+    allowed = "a time column in seconds and a speed column with its unit in the header, e.g. 'time_s,speed_mph' (units: mph, km/h, m/s)"
+    time_col = next((i for i, h in enumerate(header) if _TIME_PATTERN.search(h)), None)
+    if time_col is None:
+        raise CycleDataError(f"{name}: no time column in header {header!r}; expected {allowed}")
+    speed_col = next((i for i, h in enumerate(header) if i != time_col and _SPEED_PATTERN.search(h)), None)
+    if speed_col is None:
+        raise CycleDataError(f"{name}: no speed column in header {header!r}; expected {allowed}")
+    head = header[speed_col]
+    unit = next((u for u, pattern in _UNIT_PATTERNS if pattern.search(head)), None)
+    if unit is None:
+        raise CycleDataError(
+            f"{name}: the speed column {head!r} does not name its unit; put mph, km/h or m/s in the header "
+            "(e.g. 'speed_mph', 'speed (km/h)', 'speed_mps')"
+        )
+    return time_col, speed_col, unit
+
+
+def _number(cell: str, name: str, line_no: int, what: str, decimal_comma: bool) -> float:
+    text = cell.strip()
+    if decimal_comma:
+        text = text.replace(",", ".")
+    try:
+        value = float(text)
+    except ValueError:
+        raise CycleDataError(f"{name}: line {line_no}: {what} {cell.strip()!r} is not a number") from None
+    if not math.isfinite(value):
+        raise CycleDataError(f"{name}: line {line_no}: {what} is {cell.strip()!r}; every value must be a finite number")
+    return value
+
+
+def _validate(time_s: np.ndarray, speed_mps: np.ndarray, name: str, unit: str) -> None:
+    dt = np.diff(time_s)
+    bad = np.flatnonzero(dt <= 0)
+    if bad.size:
+        i = int(bad[0])
+        raise CycleDataError(
+            f"{name}: time must strictly increase, but line {i + 3} has t = {time_s[i + 1]:g} s "
+            f"after t = {time_s[i]:g} s (duplicated or out-of-order time stamps)"
+        )
+    neg = np.flatnonzero(speed_mps < 0)
+    if neg.size:
+        i = int(neg[0])
+        raise CycleDataError(
+            f"{name}: line {i + 2}: speed {speed_mps[i] / _SPEED_UNITS[unit]:g} {unit} is negative; speeds must be >= 0"
+        )
+    fast = np.flatnonzero(speed_mps > MAX_PLAUSIBLE_SPEED_MPS)
+    if fast.size:
+        i = int(fast[0])
+        raise CycleDataError(
+            f"{name}: line {i + 2}: speed {speed_mps[i] / _SPEED_UNITS[unit]:g} {unit} is implausible; "
+            f"the limit is 250 km/h ({MAX_PLAUSIBLE_SPEED_MPS / _SPEED_UNITS[unit]:.4g} {unit}). "
+            "Check the unit named in the header."
+        )
+    accel = np.diff(speed_mps) / dt
+    steep = np.flatnonzero(np.abs(accel) > MAX_PLAUSIBLE_ACCEL_MPS2)
+    if steep.size:
+        i = int(steep[0])
+        raise CycleDataError(
+            f"{name}: lines {i + 2}-{i + 3}: acceleration {accel[i]:.3g} m/s² is implausible; "
+            f"the limit is ±{MAX_PLAUSIBLE_ACCEL_MPS2:g} m/s². Check the time and speed units."
+        )

@@ -1,0 +1,150 @@
+"""The bi-directional Willans line powertrain, Eq. (3.10)-(3.20).
+
+One marginal efficiency ME serves both directions (propel slope 1/ME, brake
+slope ME), a constant offset applies in every moving step, an accessory load
+is always on, and regen braking captures a fraction RF of the braking tractive
+power above a low-speed cutoff, never beyond a maximum regen power. Battery
+power is positive when discharging.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .errors import ParameterError
+from .units import MPS_PER_MPH
+
+#: Regen low-speed cutoff used by the thesis for every vehicle [mph] (Table 4.6).
+DEFAULT_CUTOFF_MPH = 5.0
+
+#: Plausible ranges from MODEL.md §5 (the thesis's tuning ranges).
+PLAUSIBLE_RANGES = {
+    "marginal_efficiency": (0.86, 0.98),
+    "offset_w": (0.0, 1000.0),
+    "accessory_w": (300.0, 850.0),
+    "regen_fraction": (0.75, 0.95),
+}
+#: Hard limits: inputs outside these are refused. ME 60-100 % is MODEL.md §5;
+#: the others bound what a light-duty EV can plausibly draw.
+HARD_LIMITS = {
+    "marginal_efficiency": (0.60, 1.00),
+    "offset_w": (0.0, 5000.0),
+    "accessory_w": (0.0, 5000.0),
+    "regen_fraction": (0.0, 1.0),
+    "cutoff_mps": (0.0, 30.0 * MPS_PER_MPH),
+    "max_regen_w": (0.0, math.inf),
+}
+#: Sweep ranges of the sensitivity study, MODEL.md §7.
+SWEEP_RANGES = {
+    "marginal_efficiency": (0.60, 1.00),
+    "offset_w": (0.0, 1000.0),
+    "accessory_w": (0.0, 1500.0),
+    "regen_fraction": (0.75, 1.00),
+}
+#: The four tuned parameters, in the order used by fits and sweeps.
+TUNED_PARAMETERS = ("marginal_efficiency", "offset_w", "accessory_w", "regen_fraction")
+
+_UNITS = {
+    "marginal_efficiency": "(fraction)",
+    "offset_w": "W",
+    "accessory_w": "W",
+    "regen_fraction": "(fraction)",
+    "cutoff_mps": "m/s",
+    "max_regen_w": "W",
+}
+
+
+@dataclass(frozen=True, kw_only=True)
+class PowertrainParams:
+    """Powertrain inputs of the bi-directional Willans line.
+
+    Parameters
+    ----------
+    marginal_efficiency : float
+        ME, a fraction in [0.60, 1.00]; propel slope 1/ME, brake slope ME.
+    offset_w : float
+        Constant powertrain loss in every moving step [W].
+    accessory_w : float
+        Always-on accessory load [W].
+    regen_fraction : float
+        RF, share of braking tractive power routed to the motor, in [0, 1].
+    cutoff_mps : float
+        No regen at or below this step speed [m/s] (5 mph by default).
+    max_regen_w : float
+        Largest regen power at the wheel [W] (positive; ``inf`` for no limit).
+    """
+
+    marginal_efficiency: float
+    offset_w: float
+    accessory_w: float
+    regen_fraction: float
+    cutoff_mps: float = DEFAULT_CUTOFF_MPH * MPS_PER_MPH
+    max_regen_w: float = math.inf
+
+    def __post_init__(self):
+        for name, (low, high) in HARD_LIMITS.items():
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+                raise ParameterError(f"{name} must be a number, got {value!r}")
+            value = float(value)
+            if math.isnan(value) or not (low <= value <= high):
+                raise ParameterError(f"{name} = {value:g} {_UNITS[name]} is out of range; allowed {low:g} to {high:g}")
+            if name != "max_regen_w" and math.isinf(value):
+                raise ParameterError(f"{name} must be finite, got {value!r}")
+            object.__setattr__(self, name, value)
+
+    @property
+    def cutoff_mph(self) -> float:
+        """Regen cutoff [mph]."""
+        return self.cutoff_mps / MPS_PER_MPH
+
+    def as_dict(self) -> dict:
+        """Return the parameters as a plain dict (SI names)."""
+        return asdict(self)
+
+
+def battery_power_w(
+    p_tractive_w: np.ndarray,
+    step_speed_mps: np.ndarray,
+    moving: np.ndarray,
+    *,
+    marginal_efficiency,
+    offset_w,
+    accessory_w,
+    regen_fraction,
+    cutoff_mps,
+    max_regen_w,
+):
+    """Battery and regen power per step, Eq. (3.12)-(3.17).
+
+    Parameters
+    ----------
+    p_tractive_w : ndarray, shape S + (N,)
+        Tractive power [W] per step (negative when braking).
+    step_speed_mps, moving : ndarray, shape (N,)
+        Step speed [m/s] and whether the vehicle moves in the step.
+    marginal_efficiency, offset_w, accessory_w, regen_fraction, cutoff_mps, max_regen_w : float or ndarray
+        Powertrain inputs; arrays of shape ``S`` broadcast against the leading
+        axes of ``p_tractive_w`` (a batch of parameter sets is axis 0).
+
+    Returns
+    -------
+    p_battery_w, p_regen_w : ndarray, shape S + (N,)
+        Battery power [W], positive when discharging; regen power at the
+        wheel routed to the motor [W], zero or negative.
+    """
+    me = np.asarray(marginal_efficiency, dtype=float)[..., None]
+    off = np.asarray(offset_w, dtype=float)[..., None]
+    acc = np.asarray(accessory_w, dtype=float)[..., None]
+    rf = np.asarray(regen_fraction, dtype=float)[..., None]
+    cutoff = np.asarray(cutoff_mps, dtype=float)[..., None]
+    pmax = np.asarray(max_regen_w, dtype=float)[..., None]
+    brake = moving & (p_tractive_w < 0.0)
+    regen_on = brake & (step_speed_mps > cutoff)
+    p_regen = np.where(regen_on, np.maximum(rf * p_tractive_w, -pmax), 0.0)
+    p_motor = np.where(brake, p_regen * me, p_tractive_w / me) + off
+    p_battery = np.where(moving, p_motor, 0.0) + acc
+    return p_battery, p_regen

@@ -1,0 +1,76 @@
+"""Tractive effort: the backward model, Eq. (3.1)-(3.9).
+
+Road load ``F_RL = A + B·v + C·v²`` at the step speed (3.3), an optional
+constant grade force ``m·g·sin θ`` (3.1), inertia ``F_i = m·f_i·a`` (3.6) and
+tractive power ``P_TR = F_TR·v_avg`` (3.7). Braking tractive power is negative.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .cycles import Cycle
+from .units import G_MPS2
+
+#: Rotating-inertia factor f_i applied to the test mass, Eq. (3.6).
+ROTATING_INERTIA_FACTOR = 1.04
+
+#: Phase codes of a step.
+IDLE, PROPEL, BRAKE = 0, 1, 2
+
+
+def grade_force_n(mass_kg, grade_pct):
+    """Grade force ``m·g·sin θ`` [N] for a grade in percent (rise/run × 100), Eq. (3.1)."""
+    theta = np.arctan(np.asarray(grade_pct, dtype=float) / 100.0)
+    return np.asarray(mass_kg, dtype=float) * G_MPS2 * np.sin(theta)
+
+
+def tractive_power_w(
+    cycle: Cycle,
+    *,
+    mass_kg,
+    a_n,
+    b_n_per_mps,
+    c_n_per_mps2,
+    grade_pct=0.0,
+    inertia_factor: float = ROTATING_INERTIA_FACTOR,
+) -> np.ndarray:
+    """Tractive power per step [W], Eq. (3.2)-(3.7).
+
+    Parameters
+    ----------
+    cycle : Cycle
+        The drive cycle; its N steps form the last axis of the result.
+    mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct : float or ndarray
+        Test mass [kg], road-load coefficients in SI [N, N/(m/s), N/(m/s)²]
+        and road grade [%]. Arrays broadcast together: shape ``S`` gives a
+        result of shape ``S + (N,)`` (a batch of vehicles is axis 0).
+
+    Returns
+    -------
+    ndarray
+        ``P_TR`` [W], positive when propelling, negative when braking, zero
+        when standing still.
+    """
+    v = cycle.step_speed_mps
+    mass = np.asarray(mass_kg, dtype=float)[..., None]
+    a = np.asarray(a_n, dtype=float)[..., None]
+    if np.any(np.asarray(grade_pct) != 0.0):
+        a = a + grade_force_n(mass, np.asarray(grade_pct, dtype=float)[..., None])
+    b = np.asarray(b_n_per_mps, dtype=float)[..., None]
+    c = np.asarray(c_n_per_mps2, dtype=float)[..., None]
+    force = a + v * (b + c * v) + mass * (inertia_factor * cycle.step_accel_mps2)
+    return force * v
+
+
+def phases(cycle: Cycle, p_tractive_w: np.ndarray) -> np.ndarray:
+    """Phase of each step: ``IDLE`` (v_avg = 0), ``PROPEL`` (P_TR >= 0) or ``BRAKE``."""
+    code = np.where(p_tractive_w < 0.0, BRAKE, PROPEL)
+    return np.where(cycle.moving, code, IDLE)
+
+
+def grade_is_valid(grade_pct: float) -> bool:
+    """True for a finite grade between -30 % and +30 %."""
+    return math.isfinite(grade_pct) and -30.0 <= grade_pct <= 30.0
