@@ -1,0 +1,53 @@
+"""Willans EV Lab core: the bi-directional Willans line model on public EPA data.
+
+Pure numpy (scipy where it earns its place); no streamlit, no plotly, no I/O
+at import time. See MODEL.md (the method) and the README (the glossary).
+"""
+
+from .cycles import Cycle, CycleStats, cycle_from_csv, cycle_ids, load_cycle, load_cycle_or_file
+from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
+from .fitting import FitFamily, FitResult, autofit, exact_fit_family
+from .netline import NetLine, NetPoint, epa_net_line, fit_line, model_net_line
+from .powertrain import HARD_LIMITS, PLAUSIBLE_RANGES, SWEEP_RANGES, TUNED_PARAMETERS, PowertrainParams
+from .simulation import CycleSums, Energies, SimulationResult, simulate, simulate_batch
+from .vehicles import Vehicle, all_vehicles, custom_vehicle, load_vehicle, vehicle_ids
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "HARD_LIMITS",
+    "PLAUSIBLE_RANGES",
+    "SWEEP_RANGES",
+    "TUNED_PARAMETERS",
+    "AssetError",
+    "Cycle",
+    "CycleDataError",
+    "CycleStats",
+    "CycleSums",
+    "Energies",
+    "FitError",
+    "FitFamily",
+    "FitResult",
+    "NetLine",
+    "NetPoint",
+    "ParameterError",
+    "PowertrainParams",
+    "SimulationResult",
+    "UnknownIdError",
+    "Vehicle",
+    "all_vehicles",
+    "autofit",
+    "custom_vehicle",
+    "cycle_from_csv",
+    "cycle_ids",
+    "epa_net_line",
+    "exact_fit_family",
+    "fit_line",
+    "load_cycle",
+    "load_cycle_or_file",
+    "load_vehicle",
+    "model_net_line",
+    "simulate",
+    "simulate_batch",
+    "vehicle_ids",
+]

@@ -92,6 +92,8 @@ class Cycle:
         One line for listings.
     notes : tuple of str
         What was done to the input (resampling, time shift, decimal commas).
+    built_in : bool
+        True for the shipped cycles (user files never carry EPA measurements).
     """
 
     cycle_id: str
@@ -101,6 +103,7 @@ class Cycle:
     step_mask: np.ndarray
     description: str = ""
     notes: tuple[str, ...] = field(default=())
+    built_in: bool = False
 
     def __post_init__(self):
         for name in ("time_s", "speed_mps", "step_mask"):
@@ -291,6 +294,7 @@ def load_cycle(cycle_id: str) -> Cycle:
         speed_mps=speed_mps,
         step_mask=mask,
         description=spec.description,
+        built_in=True,
     )
 
 

@@ -1,0 +1,379 @@
+"""Command line: ``python -m willans_core COMMAND ...``.
+
+A readable table by default, JSON with ``--json``. Efficiencies and fractions
+are fractions (0.92), never percent. Bad arguments exit with status 2 and one
+line naming the bad value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from dataclasses import replace
+
+
+from .cycles import BUILT_IN_CYCLES, load_cycle, load_cycle_or_file
+from .epa import epa_dc_wh_per_mi
+from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
+from .fitting import autofit
+from .netline import epa_points, fit_line, model_points
+from .powertrain import HARD_LIMITS, TUNED_PARAMETERS, PowertrainParams
+from .sensitivity import sweep
+from .simulation import params_to_public, simulate
+from .units import MPS_PER_MPH
+from .validation import predict
+from .vehicles import all_vehicles, load_vehicle
+
+
+class UsageError(Exception):
+    """A command-line argument is wrong; the message says what is allowed."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2, no traceback
+        raise UsageError(message)
+
+
+def _float_arg(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+_PARAM_FLAGS = {
+    "marginal_efficiency": ("--marginal-efficiency", "marginal efficiency ME, a fraction (e.g. 0.92)"),
+    "offset_w": ("--offset-w", "powertrain offset [W]"),
+    "accessory_w": ("--accessory-w", "accessory load [W]"),
+    "regen_fraction": ("--regen-fraction", "regen fraction RF, a fraction (e.g. 0.94)"),
+    "cutoff_mph": ("--cutoff-mph", "regen low-speed cutoff [mph] (default 5)"),
+    "max_regen_kw": ("--max-regen-kw", "maximum regen power [kW] (default: motor power)"),
+}
+
+
+def _add_param_flags(parser: argparse.ArgumentParser, grade: bool = True) -> None:
+    group = parser.add_argument_group("parameters (left out: the vehicle's preset)")
+    for dest, (flag, help_text) in _PARAM_FLAGS.items():
+        group.add_argument(flag, dest=dest, type=_float_arg, help=help_text)
+    if grade:
+        group.add_argument("--grade-pct", dest="grade_pct", type=_float_arg, default=0.0, help="road grade [%%]")
+
+
+# flag dest -> (PowertrainParams field, factor from the flag's unit to SI)
+_FLAG_TO_FIELD = {
+    "marginal_efficiency": ("marginal_efficiency", 1.0),
+    "offset_w": ("offset_w", 1.0),
+    "accessory_w": ("accessory_w", 1.0),
+    "regen_fraction": ("regen_fraction", 1.0),
+    "cutoff_mph": ("cutoff_mps", MPS_PER_MPH),
+    "max_regen_kw": ("max_regen_w", 1000.0),
+}
+
+
+def _params_from(args, vehicle) -> PowertrainParams:
+    """The vehicle's preset with the flags given on the command line."""
+    changes = {}
+    for dest, (name, factor) in _FLAG_TO_FIELD.items():
+        value = getattr(args, dest, None)
+        if value is None:
+            continue
+        low, high = (limit / factor for limit in HARD_LIMITS[name])
+        if not (low <= value <= high) or (name == "max_regen_w" and value <= 0):
+            hint = " (a fraction, not percent)" if dest in ("marginal_efficiency", "regen_fraction") else ""
+            allowed = "a positive number" if name == "max_regen_w" else f"{low:g} to {high:g}"
+            raise UsageError(f"{_PARAM_FLAGS[dest][0]} {value:g} is out of range; allowed {allowed}{hint}")
+        changes[name] = value * factor
+    return replace(vehicle.preset, **changes)
+
+
+def _grade(args) -> float:
+    grade = getattr(args, "grade_pct", 0.0) or 0.0
+    if not -30.0 <= grade <= 30.0:
+        raise UsageError(f"--grade-pct {grade:g} is out of range; allowed -30 to 30")
+    return grade
+
+
+def _cycle_list(text: str, *, minimum: int = 2) -> list[str]:
+    ids = [part.strip() for part in text.split(",") if part.strip()]
+    unknown = [cid for cid in ids if cid not in BUILT_IN_CYCLES]
+    if unknown:
+        raise UsageError(f"--points: unknown cycle {unknown[0]!r}; allowed: {', '.join(BUILT_IN_CYCLES)}")
+    if len(ids) < minimum or len(set(ids)) != len(ids):
+        raise UsageError(f"--points needs at least {minimum} different cycles separated by commas, e.g. udds,hwfet,us06")
+    return ids
+
+
+def _values_list(text: str) -> list[float]:
+    try:
+        values = [float(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        raise UsageError(f"--values {text!r}: give numbers separated by commas, e.g. 0.86,0.9,0.94") from None
+    if not values or not all(math.isfinite(v) for v in values):
+        raise UsageError(f"--values {text!r}: give finite numbers separated by commas, e.g. 0.86,0.9,0.94")
+    return values
+
+
+def _locks(items: list[str]) -> dict[str, float]:
+    locks = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise UsageError(f"--lock {item!r}: write NAME=VALUE, e.g. regen_fraction=0.94")
+        name = name.strip().replace("-", "_")
+        if name not in TUNED_PARAMETERS:
+            raise UsageError(f"--lock {item!r}: unknown parameter {name!r}; allowed: {', '.join(TUNED_PARAMETERS)}")
+        try:
+            locks[name] = float(value)
+        except ValueError:
+            raise UsageError(f"--lock {item!r}: {value!r} is not a number") from None
+    return locks
+
+
+# ---- commands -----------------------------------------------------------------------------------------------------
+
+
+def cmd_vehicles(args):
+    rows = [
+        {
+            "id": v.vehicle_id,
+            "name": v.name,
+            "test_mass_kg": round(v.test_mass_kg, 1),
+            "city_mpge": v.mpge("udds"),
+            "highway_mpge": v.mpge("hwfet"),
+        }
+        for v in all_vehicles()
+    ]
+    if args.search:
+        needle = args.search.lower()
+        rows = [r for r in rows if needle in f"{r['id']} {r['name']}".lower()]
+    return rows, _table(rows, ["id", "name", "test_mass_kg", "city_mpge", "highway_mpge"])
+
+
+def cmd_cycles(args):
+    rows = []
+    for cid, spec in BUILT_IN_CYCLES.items():
+        stats = load_cycle(cid).stats
+        rows.append(
+            {
+                "id": cid,
+                "name": spec.name,
+                "description": spec.description,
+                "duration_s": stats.duration_s,
+                "distance_mi": round(stats.distance_mi, 4),
+                "average_speed_mph": round(stats.average_speed_mph, 2),
+            }
+        )
+    return rows, _table(rows, ["id", "name", "duration_s", "distance_mi", "average_speed_mph", "description"])
+
+
+def cmd_simulate(args):
+    vehicle = load_vehicle(args.vehicle)
+    cycle = load_cycle_or_file(args.cycle)
+    result = simulate(vehicle, cycle, _params_from(args, vehicle), grade_pct=_grade(args))
+    out = result.summary()
+    if cycle.notes:
+        out["cycle_notes"] = list(cycle.notes)
+    lines = [
+        f"{vehicle.name} on {cycle.name}: {out['distance_mi']:.3f} mi in {out['duration_s']:.0f} s "
+        f"(idle {out['idle_s']:.0f} s, propel {out['propel_s']:.0f} s, brake {out['brake_s']:.0f} s)",
+        "parameters: " + ", ".join(f"{k}={v:g}" for k, v in out["params"].items() if v is not None),
+        "",
+        f"{'Wh/mi':<10}{'propel':>10}{'brake':>10}{'regen':>10}{'idle':>10}{'net':>10}",
+        f"{'tractive':<10}"
+        + "".join(f"{out['tractive_wh_per_mi'][k]:>10.2f}" for k in ("propel", "brake", "regen"))
+        + f"{'':>10}{out['tractive_wh_per_mi']['net']:>10.2f}",
+        f"{'battery':<10}{out['battery_wh_per_mi']['propel']:>10.2f}{out['battery_wh_per_mi']['brake']:>10.2f}{'':>10}"
+        f"{out['battery_wh_per_mi']['idle']:>10.2f}{out['battery_wh_per_mi']['net']:>10.2f}",
+        "",
+        f"cycle-average power: tractive {out['tractive_kw_cycle_avg']:.3f} kW, battery {out['battery_kw_cycle_avg']:.3f} kW;"
+        f" alpha {out['alpha']:.4f}, beta {out['beta']:.4f}",
+    ]
+    measured = epa_dc_wh_per_mi(vehicle, cycle.cycle_id) if cycle.built_in else None
+    if measured is not None:
+        lines.append(f"EPA measured: {measured:.1f} Wh/mi")
+    lines += [f"note: {n}" for n in cycle.notes]
+    return out, "\n".join(lines)
+
+
+def cmd_netline(args):
+    vehicle = load_vehicle(args.vehicle)
+    params = _params_from(args, vehicle)
+    grade = _grade(args)
+    cycles = _cycle_list(args.points)
+    have = [c for c in cycles if epa_dc_wh_per_mi(vehicle, c) is not None]
+    missing = [c for c in cycles if c not in have]
+    out = {"vehicle": vehicle.vehicle_id, "params": params_to_public(params, grade)}
+    if len(have) >= 2:
+        out["epa"] = fit_line(epa_points(vehicle, have, grade_pct=grade)).as_dict()
+    else:
+        out["epa"] = None
+    if missing:
+        out["epa_missing"] = missing
+        out["epa_note"] = (
+            f"{vehicle.name} has no measured EPA energy on {', '.join(missing)}; "
+            f"the EPA line uses {', '.join(have) if have else 'no cycles'}"
+        )
+    out["model"] = fit_line(model_points(vehicle, params, cycles, grade_pct=grade)).as_dict()
+    lines = [f"{vehicle.name}: net Willans lines over {', '.join(cycles)}"]
+    for key in ("epa", "model"):
+        line = out[key]
+        if line is None:
+            lines.append(f"{key.upper():<6} (not enough measured cycles)")
+            continue
+        pts = "; ".join(f"{p['cycle']} ({p['tractive_kw']:.3f}, {p['battery_kw']:.3f}) kW" for p in line["points"])
+        lines.append(
+            f"{key.upper():<6} ME_net {line['marginal_efficiency_net']:.4f}, offset_net {line['offset_net_kw']:.4f} kW,"
+            f" R² {line['r2']:.4f}; points {pts}"
+        )
+    if missing:
+        lines.append("note: " + out["epa_note"])
+    return out, "\n".join(lines)
+
+
+def cmd_fit(args):
+    vehicle = load_vehicle(args.vehicle)
+    base = _params_from(args, vehicle)
+    cycles = _cycle_list(args.points)
+    result = autofit(vehicle, cycles=cycles, locks=_locks(args.lock), base=base, grade_pct=_grade(args))
+    out = {"vehicle": vehicle.vehicle_id, **result.as_dict()}
+    p = out["params"]
+    lines = [
+        f"{vehicle.name}: {result.message}",
+        f"ME {p['marginal_efficiency']:.4f}, offset {p['offset_w']:.1f} W, accessory {p['accessory_w']:.1f} W, "
+        f"RF {p['regen_fraction']:.4f} (cutoff {p['cutoff_mph']:g} mph)",
+        "residual: " + ", ".join(f"{c} {r:+.4f} %" for c, r in result.residual_pct.items()),
+    ]
+    if result.locked:
+        lines.append("locked: " + ", ".join(result.locked))
+    if result.binding_bounds:
+        lines.append("bounds: " + "; ".join(result.binding_bounds))
+    if result.family is not None:
+        fam = result.family
+        lines.append(f"plausible exact fits on a 100×100 (ME, RF) grid: {fam.count}")
+        for name, rng in fam.ranges.items():
+            if rng is not None:
+                lines.append(f"  {name}: {rng[0]:.4g} to {rng[1]:.4g}")
+    return out, "\n".join(lines)
+
+
+def cmd_sensitivity(args):
+    vehicle = load_vehicle(args.vehicle)
+    params = _params_from(args, vehicle)
+    if args.param not in TUNED_PARAMETERS:
+        raise UsageError(f"--param {args.param!r} is not allowed; choose one of {', '.join(TUNED_PARAMETERS)}")
+    values = _values_list(args.values)
+    result = sweep(vehicle, args.param, values, params, grade_pct=_grade(args))
+    rows = result.as_rows()
+    out = {
+        "vehicle": vehicle.vehicle_id,
+        "param": args.param,
+        "params": params_to_public(params),
+        "base": {
+            "battery_kw_cycle_avg": result.base_battery_kw,
+            "marginal_efficiency_net": result.base_marginal_efficiency_net,
+            "offset_net_kw": result.base_offset_net_kw,
+        },
+        "rows": rows,
+    }
+    text = _table(rows, ["value", "cycle", "battery_kw_cycle_avg", "change_kw", "marginal_efficiency_net", "offset_net_kw"])
+    return out, f"{vehicle.name}: sweep of {args.param}\n{text}"
+
+
+def cmd_predict(args):
+    vehicle = load_vehicle(args.vehicle)
+    cycle = load_cycle_or_file(args.cycle)
+    result = predict(vehicle, cycle, _params_from(args, vehicle), grade_pct=_grade(args))
+    out = {**result.as_dict(), "params": params_to_public(_params_from(args, vehicle), _grade(args))}
+    text = f"{vehicle.name} on {cycle.name}: predicted {result.battery_wh_per_mi:.1f} Wh/mi"
+    if result.measured_wh_per_mi is None:
+        text += "; no measured data for this cycle"
+    else:
+        text += f", measured {result.measured_wh_per_mi:.1f} Wh/mi ({result.pct_diff:+.2f} %)"
+    return out, text
+
+
+def _table(rows: list[dict], columns: list[str]) -> str:
+    def fmt(value):
+        if isinstance(value, float):
+            return f"{value:.6g}"
+        return "" if value is None else str(value)
+
+    cells = [[fmt(r.get(c)) for c in columns] for r in rows]
+    widths = [max([len(c)] + [len(row[i]) for row in cells]) for i, c in enumerate(columns)]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(columns, widths))]
+    lines += ["  ".join(v.ljust(w) for v, w in zip(row, widths)) for row in cells]
+    return "\n".join(lines)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="python -m willans_core", description="Bi-directional Willans line EV model on EPA data.")
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"willans_core {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def add(name, func, help_text):
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+        p.set_defaults(func=func)
+        return p
+
+    p = add("vehicles", cmd_vehicles, "list the built-in vehicles")
+    p.add_argument("--search", help="keep vehicles whose id or name contains TEXT")
+    add("cycles", cmd_cycles, "list the built-in drive cycles")
+    p = add("simulate", cmd_simulate, "simulate one vehicle on one cycle")
+    p.add_argument("--vehicle", required=True, help="vehicle id (see 'vehicles')")
+    p.add_argument("--cycle", required=True, help="cycle id (see 'cycles') or path of a CSV file")
+    _add_param_flags(p)
+    p = add("netline", cmd_netline, "EPA and model net Willans lines")
+    p.add_argument("--vehicle", required=True)
+    p.add_argument("--points", default="udds,hwfet", help="cycles, comma separated (default udds,hwfet)")
+    _add_param_flags(p)
+    p = add("fit", cmd_fit, "auto-fit the four parameters to EPA data")
+    p.add_argument("--vehicle", required=True)
+    p.add_argument("--lock", action="append", metavar="NAME=VALUE", help="hold a parameter (repeatable)")
+    p.add_argument("--points", default="udds,hwfet", help="cycles to fit, comma separated (default udds,hwfet)")
+    _add_param_flags(p)
+    p = add("sensitivity", cmd_sensitivity, "sweep one parameter, the others held")
+    p.add_argument("--vehicle", required=True)
+    p.add_argument("--param", required=True, help=f"one of {', '.join(TUNED_PARAMETERS)}")
+    p.add_argument("--values", required=True, help="values, comma separated")
+    _add_param_flags(p)
+    p = add("predict", cmd_predict, "predict energy on a cycle and compare with measured data")
+    p.add_argument("--vehicle", required=True)
+    p.add_argument("--cycle", required=True, help="cycle id or path of a CSV file")
+    _add_param_flags(p)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI; returns the exit status (0 ok, 2 bad arguments or input, 1 internal failure)."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        out, text = args.func(args)
+    except UsageError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except (UnknownIdError, ParameterError, CycleDataError, FitError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except AssetError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    if args.json:
+        print(json.dumps(out, indent=2, allow_nan=False, default=_json_default))
+    else:
+        print(text)
+    return 0
+
+
+def _json_default(value):
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    raise TypeError(f"cannot serialise {type(value).__name__}")

@@ -1,0 +1,55 @@
+"""Prediction beyond City and Highway (MODEL.md §8).
+
+Parameters tuned on City and Highway predict any other cycle; where EPA or
+thesis measurements exist (the Tesla Model X on US06 City and Highway) the
+prediction is compared with them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .cycles import Cycle
+from .epa import epa_dc_wh_per_mi
+from .powertrain import PowertrainParams
+from .simulation import simulate
+from .vehicles import Vehicle
+
+
+@dataclass(frozen=True, kw_only=True)
+class Prediction:
+    """Predicted and measured DC energy per mile on one cycle [Wh/mi]."""
+
+    vehicle: str
+    cycle: str
+    battery_wh_per_mi: float
+    measured_wh_per_mi: float | None
+    pct_diff: float | None
+
+    def as_dict(self) -> dict:
+        return {
+            "vehicle": self.vehicle,
+            "cycle": self.cycle,
+            "battery_wh_per_mi": self.battery_wh_per_mi,
+            "measured_wh_per_mi": self.measured_wh_per_mi,
+            "pct_diff": self.pct_diff,
+        }
+
+
+def predict(vehicle: Vehicle, cycle: Cycle, params: PowertrainParams | None = None, *, grade_pct: float = 0.0) -> Prediction:
+    """Predict the net battery energy per mile on a cycle; compare with measured data.
+
+    ``pct_diff`` is (predicted - measured) / measured × 100, or None where the
+    vehicle has no measurement on that cycle (user cycles never have one).
+    """
+    energies = simulate(vehicle, cycle, params, grade_pct=grade_pct).energies
+    predicted = float(energies.battery_net_wh_per_mi)
+    measured = epa_dc_wh_per_mi(vehicle, cycle.cycle_id) if cycle.built_in and grade_pct == 0.0 else None
+    pct = None if measured is None else (predicted - measured) / measured * 100.0
+    return Prediction(
+        vehicle=vehicle.vehicle_id,
+        cycle=cycle.cycle_id,
+        battery_wh_per_mi=predicted,
+        measured_wh_per_mi=measured,
+        pct_diff=pct,
+    )
