@@ -13,7 +13,6 @@ import math
 import sys
 from dataclasses import replace
 
-
 from .cycles import BUILT_IN_CYCLES, load_cycle, load_cycle_or_file
 from .epa import epa_dc_wh_per_mi
 from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
@@ -104,7 +103,9 @@ def _cycle_list(text: str, *, minimum: int = 2) -> list[str]:
     if unknown:
         raise UsageError(f"--points: unknown cycle {unknown[0]!r}; allowed: {', '.join(BUILT_IN_CYCLES)}")
     if len(ids) < minimum or len(set(ids)) != len(ids):
-        raise UsageError(f"--points needs at least {minimum} different cycles separated by commas, e.g. udds,hwfet,us06")
+        raise UsageError(
+            f"--points needs at least {minimum} different cycles separated by commas, e.g. udds,hwfet,us06"
+        )
     return ids
 
 
@@ -280,7 +281,9 @@ def cmd_sensitivity(args):
         },
         "rows": rows,
     }
-    text = _table(rows, ["value", "cycle", "battery_kw_cycle_avg", "change_kw", "marginal_efficiency_net", "offset_net_kw"])
+    text = _table(
+        rows, ["value", "cycle", "battery_kw_cycle_avg", "change_kw", "marginal_efficiency_net", "offset_net_kw"]
+    )
     return out, f"{vehicle.name}: sweep of {args.param}\n{text}"
 
 
@@ -305,8 +308,8 @@ def _table(rows: list[dict], columns: list[str]) -> str:
 
     cells = [[fmt(r.get(c)) for c in columns] for r in rows]
     widths = [max([len(c)] + [len(row[i]) for row in cells]) for i, c in enumerate(columns)]
-    lines = ["  ".join(c.ljust(w) for c, w in zip(columns, widths))]
-    lines += ["  ".join(v.ljust(w) for v, w in zip(row, widths)) for row in cells]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(columns, widths, strict=False))]
+    lines += ["  ".join(v.ljust(w) for v, w in zip(row, widths, strict=False)) for row in cells]
     return "\n".join(lines)
 
 

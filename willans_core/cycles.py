@@ -14,7 +14,7 @@ import io
 import math
 import re
 from dataclasses import dataclass, field
-from functools import cached_property, lru_cache
+from functools import cache, cached_property
 from pathlib import Path
 
 import numpy as np
@@ -260,7 +260,7 @@ def cycle_ids() -> list[str]:
     return list(BUILT_IN_CYCLES)
 
 
-@lru_cache(maxsize=None)
+@cache
 def load_cycle(cycle_id: str) -> Cycle:
     """Load a built-in cycle by id.
 
@@ -305,8 +305,7 @@ def load_cycle_or_file(id_or_path: str) -> Cycle:
     path = Path(id_or_path)
     if not path.is_file():
         raise UnknownIdError(
-            f"cycle {id_or_path!r} is neither a built-in id ({', '.join(BUILT_IN_CYCLES)}) "
-            "nor a readable CSV file"
+            f"cycle {id_or_path!r} is neither a built-in id ({', '.join(BUILT_IN_CYCLES)}) nor a readable CSV file"
         )
     try:
         data = path.read_bytes()
@@ -398,7 +397,9 @@ def _parse_text(text: str, name: str) -> tuple[np.ndarray, np.ndarray, list[str]
     if not np.allclose(dt, 1.0, rtol=0.0, atol=1e-9):
         n_steps = int(math.floor(time_s[-1] + 1e-9))
         if n_steps < 1:
-            raise CycleDataError(f"{name}: the cycle lasts {time_s[-1]:g} s; at least 1 s is needed to resample to 1 Hz")
+            raise CycleDataError(
+                f"{name}: the cycle lasts {time_s[-1]:g} s; at least 1 s is needed to resample to 1 Hz"
+            )
         new_t = np.arange(n_steps + 1, dtype=float)
         speed_mps = np.interp(new_t, time_s, speed_mps)
         notes.append(

@@ -36,7 +36,7 @@ def epa_dc_wh_per_mi(vehicle: Vehicle, cycle_id: str) -> float | None:
     if any(v is None for v in values):
         return None
     distances = [load_cycle(part).distance_mi for part in parts]
-    return sum(v * d for v, d in zip(values, distances)) / sum(distances)
+    return sum(v * d for v, d in zip(values, distances, strict=False)) / sum(distances)
 
 
 def cycles_with_epa_data(vehicle: Vehicle) -> list[str]:

@@ -107,7 +107,12 @@ class FitFamily:
         """Range of each parameter across the plausible exact fits."""
         me, rf = np.meshgrid(self.marginal_efficiency, self.regen_fraction, indexing="ij")
         mask = self.plausible
-        values = {"marginal_efficiency": me, "offset_w": self.offset_w, "accessory_w": self.accessory_w, "regen_fraction": rf}
+        values = {
+            "marginal_efficiency": me,
+            "offset_w": self.offset_w,
+            "accessory_w": self.accessory_w,
+            "regen_fraction": rf,
+        }
         ranges = {
             name: (None if not mask.any() else [float(arr[mask].min()), float(arr[mask].max())])
             for name, arr in values.items()
@@ -143,7 +148,11 @@ class _Problem:
         return self.propel_j / me + me * regen
 
     def residual_pct(self, me, off, acc, rf):
-        model = self.nonlinear_part_j(me, rf) + np.asarray(off)[..., None] * self.moving_s + np.asarray(acc)[..., None] * self.duration_s
+        model = (
+            self.nonlinear_part_j(me, rf)
+            + np.asarray(off)[..., None] * self.moving_s
+            + np.asarray(acc)[..., None] * self.duration_s
+        )
         return (model - self.target_j) / self.target_j * 100.0
 
 
@@ -226,7 +235,9 @@ def _search(problem: _Problem, locks: Mapping[str, float], boxes, preferred_rf: 
         for name in steps:
             if name not in locks:
                 lo, hi = boxes[name]
-                grids[name] = np.linspace(max(lo, found[name] - 2 * steps[name]), min(hi, found[name] + 2 * steps[name]), 21)
+                grids[name] = np.linspace(
+                    max(lo, found[name] - 2 * steps[name]), min(hi, found[name] + 2 * steps[name]), 21
+                )
                 steps[name] /= 5.0
         # A tighter tolerance each round drives the residual of the pick to zero.
         found = _pick(problem, locks, boxes, preferred_rf, grids, EXACT_TOLERANCE_PCT * 10.0 ** (-2 * k))
@@ -244,7 +255,12 @@ def _pick(problem: _Problem, locks: Mapping[str, float], boxes, preferred_rf: fl
     exact = worst < tolerance_pct
     normalised = {
         name: (value - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
-        for name, value in (("marginal_efficiency", me), ("offset_w", off), ("accessory_w", acc), ("regen_fraction", rf))
+        for name, value in (
+            ("marginal_efficiency", me),
+            ("offset_w", off),
+            ("accessory_w", acc),
+            ("regen_fraction", rf),
+        )
         for lo, hi in [PLAUSIBLE_RANGES[name]]
     }
     centre = sum(normalised[n] ** 2 for n in ("marginal_efficiency", "offset_w", "accessory_w"))
@@ -338,12 +354,14 @@ def autofit(
     )
     family = None
     if with_family and two_points:
-        family = exact_fit_family(vehicle, cycles=problem.cycles, base=base, grade_pct=grade_pct, _problem=problem).ranges()
+        family = exact_fit_family(
+            vehicle, cycles=problem.cycles, base=base, grade_pct=grade_pct, _problem=problem
+        ).ranges()
     message = _message(exact, plausible, binding, two_points, residuals)
     return FitResult(
         params=params,
         cycles=problem.cycles,
-        residual_pct={c: float(r) for c, r in zip(problem.cycles, residuals)},
+        residual_pct={c: float(r) for c, r in zip(problem.cycles, residuals, strict=False)},
         plausible=plausible,
         exact=exact,
         binding_bounds=binding,

@@ -105,7 +105,9 @@ def epa_points(vehicle: Vehicle, cycles: Sequence[str] = CITY_HIGHWAY, *, grade_
         cycle = load_cycle(cycle_id)
         wh_per_mi = require_epa_dc_wh_per_mi(vehicle, cycle_id)
         tractive = simulate(vehicle, cycle, grade_pct=grade_pct).energies.tractive_kw_cycle_avg
-        points.append(NetPoint(cycle=cycle_id, tractive_kw=float(tractive), battery_kw=battery_kw_cycle_avg(wh_per_mi, cycle)))
+        points.append(
+            NetPoint(cycle=cycle_id, tractive_kw=float(tractive), battery_kw=battery_kw_cycle_avg(wh_per_mi, cycle))
+        )
     return points
 
 

@@ -248,7 +248,9 @@ def simulate_batch(
     elif isinstance(params, PowertrainParams):
         params = [params] * len(vehicles)
     if len(params) != len(vehicles):
-        raise ValueError(f"{len(params)} parameter sets for {len(vehicles)} vehicles; give one per vehicle or one for all")
+        raise ValueError(
+            f"{len(params)} parameter sets for {len(vehicles)} vehicles; give one per vehicle or one for all"
+        )
     return simulate_arrays(cycle, **vehicle_arrays(vehicles), **params_arrays(params), grade_pct=grade_pct)
 
 

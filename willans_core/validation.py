@@ -36,7 +36,9 @@ class Prediction:
         }
 
 
-def predict(vehicle: Vehicle, cycle: Cycle, params: PowertrainParams | None = None, *, grade_pct: float = 0.0) -> Prediction:
+def predict(
+    vehicle: Vehicle, cycle: Cycle, params: PowertrainParams | None = None, *, grade_pct: float = 0.0
+) -> Prediction:
     """Predict the net battery energy per mile on a cycle; compare with measured data.
 
     ``pct_diff`` is (predicted - measured) / measured × 100, or None where the
