@@ -570,26 +570,16 @@ def test_more_than_max_samples_rows_are_rejected():
 
 
 # --------------------------------------------------------------------------------------
-# Known bugs in cycles.py (strict xfail: each turns into a failure once fixed, so remove the mark)
+# Regression tests for loader bugs found in review (fixed)
 # --------------------------------------------------------------------------------------
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="bug: MAX_SAMPLES is checked on file rows, not on the 1 Hz samples after resampling; "
-    "two rows 10^6 s apart become 1,000,001 samples (and 1e308 s raises numpy's bare ValueError)",
-)
 @pytest.mark.parametrize("last_t", ["1000000", "1e308"])
 def test_resampling_may_not_exceed_max_samples(last_t):
     with pytest.raises(CycleDataError, match=rf"more than the {MAX_SAMPLES} samples allowed"):
         cycle_from_csv(f"time_s,speed_mph\n0,0\n{last_t},0\n")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="bug: decimal commas are detected from the first 50 data rows only, so a semicolon file "
-    "whose first comma value comes later (a long idle written as '0') is rejected",
-)
 def test_decimal_comma_after_row_50_is_read():
     rows = "".join(f"{t};0\n" for t in range(60)) + "60;1,8\n61;3,6\n"
     cycle = cycle_from_csv("time_s;speed_kmh\n" + rows)
@@ -597,30 +587,18 @@ def test_decimal_comma_after_row_50_is_read():
     assert any("decimal comma" in note for note in cycle.notes)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="bug: blank lines are dropped before line numbers are counted, so messages point at the wrong line",
-)
 def test_line_numbers_count_blank_lines():
     # 'abc' is on line 4 of the file (line 2 is blank).
     with pytest.raises(CycleDataError, match=r"line 4: speed 'abc' is not a number"):
         cycle_from_csv("time_s,speed_mph\n\n0,0\n1,abc\n")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="bug: a time header naming another unit (ms, min, h) is silently read as seconds",
-)
 @pytest.mark.parametrize("header", ["time_ms,speed_kmh", "time_min,speed_kmh", "time (h),speed_kmh"])
 def test_time_in_other_units_is_rejected(header):
     with pytest.raises(CycleDataError, match=r"time"):
         cycle_from_csv(f"{header}\n0,0\n1,1\n2,2\n")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="bug: Python's float() accepts digit-group underscores, so the cell '1_0' is read as 10",
-)
 def test_underscore_in_number_is_rejected():
     with pytest.raises(CycleDataError, match=r"line 3: speed '1_0' is not a number"):
         cycle_from_csv("time_s,speed_mph\n0,0\n1,1_0\n")

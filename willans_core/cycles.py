@@ -47,6 +47,7 @@ _UNIT_PATTERNS = (
     ("m/s", re.compile(r"m/s|\bmps\b|metres? per second|meters? per second")),
 )
 _TIME_PATTERN = re.compile(r"^(t|sec|secs|seconds|s)\b|\btime\b")
+_OTHER_TIME_UNITS = re.compile(r"\b(ms|msec|milliseconds?|min|mins|minutes?|h|hr|hrs|hours?)\b")
 _SPEED_PATTERN = re.compile(r"speed|velocity|\bv\b|mph|km/h|kmh|kph|m/s|mps")
 
 
@@ -356,7 +357,10 @@ def cycle_from_csv(data: bytes | str, *, name: str = "uploaded cycle") -> Cycle:
 def _parse_text(text: str, name: str) -> tuple[np.ndarray, np.ndarray, list[str]]:
     """Parse and validate CSV text into (time_s, speed_mps, notes)."""
     notes: list[str] = []
-    lines = [line for line in text.splitlines() if line.strip()]
+    numbered = [(no, line) for no, line in enumerate(text.splitlines(), 1) if line.strip()]
+    lines = [line for _, line in numbered]
+    # File line number of each data row (blank lines are skipped but counted).
+    line_nos = [no for no, _ in numbered[1:]]
     if not lines:
         raise CycleDataError(f"{name}: the file is empty; expected a header such as 'time_s,speed_mph' and rows")
     if len(lines) - 1 > MAX_SAMPLES:
@@ -374,13 +378,13 @@ def _parse_text(text: str, name: str) -> tuple[np.ndarray, np.ndarray, list[str]
     body = rows[1:]
     if len(body) < 2:
         raise CycleDataError(f"{name}: {len(body)} data row(s); a cycle needs at least 2 samples")
-    decimal_comma = delimiter != "," and any("," in cell for row in body[:50] for cell in row)
+    decimal_comma = delimiter != "," and any("," in cell for row in body for cell in row)
     if decimal_comma:
         notes.append("read decimal commas as decimal points")
     time_s = np.empty(len(body))
     speed = np.empty(len(body))
     for i, row in enumerate(body):
-        line_no = i + 2
+        line_no = line_nos[i]
         if len(row) <= max(time_col, speed_col):
             raise CycleDataError(
                 f"{name}: line {line_no} has {len(row)} column(s); expected a value in "
@@ -389,12 +393,17 @@ def _parse_text(text: str, name: str) -> tuple[np.ndarray, np.ndarray, list[str]
         time_s[i] = _number(row[time_col], name, line_no, "time", decimal_comma)
         speed[i] = _number(row[speed_col], name, line_no, "speed", decimal_comma)
     speed_mps = speed * _SPEED_UNITS[unit]
-    _validate(time_s, speed_mps, name, unit)
+    _validate(time_s, speed_mps, name, unit, line_nos)
     if time_s[0] != 0.0:
         notes.append(f"shifted time to start at 0 (file starts at {time_s[0]:g} s)")
         time_s = time_s - time_s[0]
     dt = np.diff(time_s)
     if not np.allclose(dt, 1.0, rtol=0.0, atol=1e-9):
+        if time_s[-1] + 1.0 > MAX_SAMPLES:
+            raise CycleDataError(
+                f"{name}: resampling {time_s[-1]:g} s to 1 Hz gives more than the {MAX_SAMPLES} samples allowed "
+                f"(about {MAX_SAMPLES // 3600} h at 1 Hz)"
+            )
         n_steps = int(math.floor(time_s[-1] + 1e-9))
         if n_steps < 1:
             raise CycleDataError(
@@ -422,6 +431,10 @@ def _columns(header: list[str], name: str) -> tuple[int, int, str]:
     time_col = next((i for i, h in enumerate(header) if _TIME_PATTERN.search(h)), None)
     if time_col is None:
         raise CycleDataError(f"{name}: no time column in header {header!r}; expected {allowed}")
+    if _OTHER_TIME_UNITS.search(header[time_col]):
+        raise CycleDataError(
+            f"{name}: the time column {header[time_col]!r} is not in seconds; give time in seconds (e.g. 'time_s')"
+        )
     speed_col = next((i for i, h in enumerate(header) if i != time_col and _SPEED_PATTERN.search(h)), None)
     if speed_col is None:
         raise CycleDataError(f"{name}: no speed column in header {header!r}; expected {allowed}")
@@ -437,6 +450,8 @@ def _columns(header: list[str], name: str) -> tuple[int, int, str]:
 
 def _number(cell: str, name: str, line_no: int, what: str, decimal_comma: bool) -> float:
     text = cell.strip()
+    if "_" in text:  # float() would read '1_0' as 10
+        raise CycleDataError(f"{name}: line {line_no}: {what} {text!r} is not a number")
     if decimal_comma:
         text = text.replace(",", ".")
     try:
@@ -448,26 +463,26 @@ def _number(cell: str, name: str, line_no: int, what: str, decimal_comma: bool) 
     return value
 
 
-def _validate(time_s: np.ndarray, speed_mps: np.ndarray, name: str, unit: str) -> None:
+def _validate(time_s: np.ndarray, speed_mps: np.ndarray, name: str, unit: str, line_nos: list[int]) -> None:
     dt = np.diff(time_s)
     bad = np.flatnonzero(dt <= 0)
     if bad.size:
         i = int(bad[0])
         raise CycleDataError(
-            f"{name}: time must strictly increase, but line {i + 3} has t = {time_s[i + 1]:g} s "
+            f"{name}: time must strictly increase, but line {line_nos[i + 1]} has t = {time_s[i + 1]:g} s "
             f"after t = {time_s[i]:g} s (duplicated or out-of-order time stamps)"
         )
     neg = np.flatnonzero(speed_mps < 0)
     if neg.size:
         i = int(neg[0])
         raise CycleDataError(
-            f"{name}: line {i + 2}: speed {speed_mps[i] / _SPEED_UNITS[unit]:g} {unit} is negative; speeds must be >= 0"
+            f"{name}: line {line_nos[i]}: speed {speed_mps[i] / _SPEED_UNITS[unit]:g} {unit} is negative; speeds must be >= 0"
         )
     fast = np.flatnonzero(speed_mps > MAX_PLAUSIBLE_SPEED_MPS)
     if fast.size:
         i = int(fast[0])
         raise CycleDataError(
-            f"{name}: line {i + 2}: speed {speed_mps[i] / _SPEED_UNITS[unit]:g} {unit} is implausible; "
+            f"{name}: line {line_nos[i]}: speed {speed_mps[i] / _SPEED_UNITS[unit]:g} {unit} is implausible; "
             f"the limit is 250 km/h ({MAX_PLAUSIBLE_SPEED_MPS / _SPEED_UNITS[unit]:.4g} {unit}). "
             "Check the unit named in the header."
         )
@@ -476,6 +491,6 @@ def _validate(time_s: np.ndarray, speed_mps: np.ndarray, name: str, unit: str) -
     if steep.size:
         i = int(steep[0])
         raise CycleDataError(
-            f"{name}: lines {i + 2}-{i + 3}: acceleration {accel[i]:.3g} m/s² is implausible; "
+            f"{name}: lines {line_nos[i]}-{line_nos[i + 1]}: acceleration {accel[i]:.3g} m/s² is implausible; "
             f"the limit is ±{MAX_PLAUSIBLE_ACCEL_MPS2:g} m/s². Check the time and speed units."
         )
