@@ -31,8 +31,8 @@ PLAUSIBLE_RANGES = {
 #: the others bound what a light-duty EV can plausibly draw.
 HARD_LIMITS = {
     "marginal_efficiency": (0.60, 1.00),
-    "offset_w": (0.0, 5000.0),
-    "accessory_w": (0.0, 5000.0),
+    "offset_w": (0.0, 2000.0),
+    "accessory_w": (0.0, 3000.0),
     "regen_fraction": (0.0, 1.0),
     "cutoff_mps": (0.0, 30.0 * MPS_PER_MPH),
     "max_regen_w": (0.0, math.inf),
