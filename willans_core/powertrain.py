@@ -148,3 +148,22 @@ def battery_power_w(
     p_motor = np.where(brake, p_regen * me, p_tractive_w / me) + off
     p_battery = np.where(moving, p_motor, 0.0) + acc
     return p_battery, p_regen
+
+
+def willans_lines_kw(params: PowertrainParams, p_min_w: float, p_max_w: float, points: int = 60) -> dict:
+    """Battery power along the propel and brake Willans lines, for plotting [kW].
+
+    Propel, ``P_TR`` from 0 to ``p_max_w``: ``P_bat = P_TR/ME + offset + P_accy``
+    (Eq. 3.12-3.13). Brake, ``P_TR`` from ``p_min_w`` (negative) to 0, regen
+    active: ``P_bat = max(RF·P_TR, -P_max)·ME + offset + P_accy`` (Eq. 3.14-3.16).
+    """
+    me, base = params.marginal_efficiency, params.offset_w + params.accessory_w
+    x_p = np.linspace(0.0, max(p_max_w, 1.0), points)
+    x_b = np.linspace(min(p_min_w, -1.0), 0.0, points)
+    y_b = np.maximum(params.regen_fraction * x_b, -params.max_regen_w) * me + base
+    return {
+        "propel_x_kw": x_p / 1000.0,
+        "propel_y_kw": (x_p / me + base) / 1000.0,
+        "brake_x_kw": x_b / 1000.0,
+        "brake_y_kw": y_b / 1000.0,
+    }

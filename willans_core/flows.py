@@ -1,0 +1,66 @@
+"""Where the energy goes: flows for an energy-flow diagram, cumulative energy.
+
+Flows follow the bi-directional Willans line, per mile of the counted steps:
+the battery feeds the motor (propel), the accessories and the offset while
+braking; the motor delivers ``E_TR+`` to the wheels and loses
+``E_TR+·(1/ME - 1) + offset·t_propel``; the wheels lose the net tractive
+energy to road load and hand ``|E_TR-|`` to braking, of which ``|E_regen|``
+goes to the motor (``|E_regen|·ME`` back to the battery) and the rest to the
+friction brakes. Discharge minus recharge equals the net battery energy.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .simulation import SimulationResult
+from .units import J_PER_WH
+
+BATTERY_OUT = "Battery (discharge)"
+BATTERY_IN = "Battery (recharge)"
+MOTOR = "Motor & inverter (propel)"
+WHEELS = "Wheels"
+ROAD = "Road load (drag, rolling, grade)"
+BRAKING = "Braking"
+FRICTION = "Friction brakes"
+REGEN = "Regen"
+ACCESSORIES = "Accessories"
+LOSSES = "Powertrain losses"
+
+
+def energy_flows(result: SimulationResult) -> list[tuple[str, str, float]]:
+    """(source, target, Wh/mi) flows, all positive, for one run."""
+    e = result.energies
+    p = result.params
+    per_mi = 1.0 / (J_PER_WH * e.distance_mi)
+    me, off, acc = p.marginal_efficiency, p.offset_w, p.accessory_w
+    propel = float(e.tractive_propel_j)
+    brake = -float(e.tractive_brake_j)
+    regen = -float(e.tractive_regen_j)
+    t_propel, t_brake = float(e.propel_s), float(e.brake_s)
+    flows = [
+        (BATTERY_OUT, MOTOR, propel / me + off * t_propel),
+        (BATTERY_OUT, ACCESSORIES, acc * e.duration_s),
+        (BATTERY_OUT, LOSSES, off * t_brake),
+        (MOTOR, WHEELS, propel),
+        (MOTOR, LOSSES, propel * (1.0 / me - 1.0) + off * t_propel),
+        (WHEELS, ROAD, propel - brake),
+        (WHEELS, BRAKING, brake),
+        (BRAKING, FRICTION, brake - regen),
+        (BRAKING, REGEN, regen),
+        (REGEN, BATTERY_IN, regen * me),
+        (REGEN, LOSSES, regen * (1.0 - me)),
+    ]
+    return [(s, t, v * per_mi) for s, t, v in flows if v * per_mi > 1e-9]
+
+
+def cumulative_wh(result: SimulationResult) -> dict[str, np.ndarray]:
+    """Cumulative net battery, net tractive and regen energy over the counted steps [Wh]."""
+    traces = result.traces
+    weight = np.where(result.cycle.step_mask, result.cycle.dt_s, 0.0) / J_PER_WH
+    return {
+        "cum_battery_wh": np.cumsum(traces["p_battery_w"] * weight),
+        "cum_tractive_wh": np.cumsum(traces["p_tractive_w"] * weight),
+        "cum_regen_wh": np.cumsum(traces["p_regen_w"] * weight),
+    }
+
