@@ -1,0 +1,181 @@
+"""Vehicle & cycle: pick a vehicle (or define one) and a drive cycle; see their data."""
+
+import math
+
+import pandas as pd
+import streamlit as st
+
+from ui import components, figures, model, state
+from willans_core import CycleDataError, all_vehicles, cycle_from_csv, cycle_ids
+from willans_core.cycles import BUILT_IN_CYCLES, MAX_SAMPLES
+from willans_core.epa import epa_dc_wh_per_mi
+from willans_core.units import MPS_PER_MPH
+
+components.page("Vehicle & cycle")
+st.title("Vehicle & cycle")
+
+VEHICLE_NAMES = {v.vehicle_id: v.name for v in all_vehicles()}
+VEHICLE_NAMES[state.CUSTOM_ID] = "Custom vehicle (your own A, B, C and EPA results)"
+
+
+def _on_vehicle():
+    state.set_vehicle(st.session_state["w_vehicle"])
+
+
+def _on_cycle():
+    state.set_cycle(st.session_state["w_cycle"])
+
+
+left, right = st.columns(2)
+with left:
+    st.subheader("Vehicle")
+    st.session_state["w_vehicle"] = state.vehicle_id()
+    st.selectbox(
+        "vehicle",
+        options=list(VEHICLE_NAMES),
+        format_func=VEHICLE_NAMES.get,
+        key="w_vehicle",
+        on_change=_on_vehicle,
+    )
+    with st.expander("Custom vehicle", expanded=state.vehicle_id() == state.CUSTOM_ID):
+        custom = st.session_state[state.CUSTOM]
+        with st.form("custom_vehicle"):
+            name = st.text_input("name", value=custom["name"], max_chars=80)
+            c1, c2, c3 = st.columns(3)
+            a = c1.number_input("A [lbf]", value=float(custom["a_lbf"]), min_value=-50.0, max_value=500.0, format="%.3f")
+            b = c2.number_input("B [lbf/mph]", value=float(custom["b_lbf_per_mph"]), min_value=-5.0, max_value=10.0, format="%.5f")
+            c = c3.number_input("C [lbf/mph²]", value=float(custom["c_lbf_per_mph2"]), min_value=0.0, max_value=1.0, format="%.6f")
+            mass = st.number_input("test mass (EPA ETW) [kg]", value=float(custom["test_mass_kg"]), min_value=300.0, max_value=10000.0)
+            unit = st.radio("EPA energy given as", ["MPGe", "DC Wh/mi"], index=0 if custom["energy_unit"] == "MPGe" else 1, horizontal=True)
+            c4, c5 = st.columns(2)
+            city = c4.number_input(f"City (UDDS) [{unit}]", value=float(custom["city"]), min_value=0.0, max_value=2000.0)
+            highway = c5.number_input(f"Highway (HWFET) [{unit}]", value=float(custom["highway"]), min_value=0.0, max_value=2000.0)
+            mode = st.radio(
+                "charging efficiency from",
+                ["efficiency", "energies"],
+                format_func={"efficiency": "a value", "energies": "usable and AC recharge energy"}.get,
+                index=0 if custom["charge_mode"] == "efficiency" else 1,
+                horizontal=True,
+            )
+            c6, c7, c8 = st.columns(3)
+            eff = c6.number_input("charging efficiency [fraction]", value=float(custom["charge_efficiency"]), min_value=0.5, max_value=1.0, format="%.3f")
+            usable = c7.number_input("usable battery [kWh]", value=float(custom["usable_kwh"]), min_value=0.0, max_value=500.0)
+            recharge = c8.number_input("AC recharge [kWh]", value=float(custom["recharge_ac_kwh"]), min_value=0.0, max_value=600.0)
+            submitted = st.form_submit_button("Use this vehicle", type="primary")
+        if submitted:
+            inputs = {
+                "name": name,
+                "a_lbf": a,
+                "b_lbf_per_mph": b,
+                "c_lbf_per_mph2": c,
+                "test_mass_kg": mass,
+                "energy_unit": "MPGe" if unit == "MPGe" else "Wh/mi",
+                "city": city,
+                "highway": highway,
+                "charge_mode": mode,
+                "charge_efficiency": eff,
+                "usable_kwh": usable,
+                "recharge_ac_kwh": recharge,
+            }
+            st.session_state[state.CUSTOM] = inputs  # kept even when invalid, so nothing typed is lost
+            vehicle, error = state.build_custom_vehicle(inputs)
+            if error:
+                st.error(f"Custom vehicle not used: {error}")
+            else:
+                state.set_vehicle(state.CUSTOM_ID)
+                st.rerun()
+
+with right:
+    st.subheader("Drive cycle")
+    options = cycle_ids() + ([state.UPLOAD_ID] if st.session_state.get(state.UPLOAD) else [])
+    names = {cid: BUILT_IN_CYCLES[cid].name for cid in cycle_ids()}
+    if st.session_state.get(state.UPLOAD):
+        names[state.UPLOAD_ID] = f"Uploaded: {st.session_state[state.UPLOAD][0]}"
+    st.session_state["w_cycle"] = state.cycle_id() if state.cycle_id() in options else "udds"
+    st.selectbox("cycle", options=options, format_func=names.get, key="w_cycle", on_change=_on_cycle)
+    upload = st.file_uploader(
+        f"or upload a CSV: a time column in seconds and a speed column naming its unit (mph, km/h or m/s), at most {MAX_SAMPLES} rows",
+        type=["csv", "txt"],
+        key="w_upload",
+    )
+    if upload is not None:
+        data = upload.getvalue()
+        try:
+            new_cycle = cycle_from_csv(data, name=upload.name)
+        except CycleDataError as exc:
+            st.error(f"This file was not loaded: {exc}")
+        else:
+            if st.session_state.get(state.UPLOAD) != (upload.name, data):
+                st.session_state[state.UPLOAD] = (upload.name, data)
+                state.set_cycle(state.UPLOAD_ID)
+                st.rerun()
+            for note in new_cycle.notes:
+                st.info(f"{upload.name}: {note}")
+
+vehicle = state.current_vehicle()
+cycle = state.current_cycle()
+params = state.current_params()
+
+st.divider()
+c1, c2 = st.columns(2)
+with c1:
+    st.subheader(vehicle.name)
+    a_n, b_n, c_n = vehicle.road_load_si
+    rows = [
+        ("test mass (EPA ETW)", f"{vehicle.test_mass_kg:.1f} kg"),
+        ("road load A", f"{vehicle.a_lbf:g} lbf ({a_n:.2f} N)"),
+        ("road load B", f"{vehicle.b_lbf_per_mph:g} lbf/mph ({b_n:.4f} N/(m/s))"),
+        ("road load C", f"{vehicle.c_lbf_per_mph2:g} lbf/mph² ({c_n:.5f} N/(m/s)²)"),
+        ("drive", vehicle.drive or "–"),
+        ("motor power", "–" if math.isnan(vehicle.motor_kw) else f"{vehicle.motor_kw:g} kW"),
+        ("usable battery", "–" if math.isnan(vehicle.usable_kwh) else f"{vehicle.usable_kwh:g} kWh"),
+        ("AC recharge energy", "–" if math.isnan(vehicle.recharge_ac_kwh) else f"{vehicle.recharge_ac_kwh:g} kWh"),
+        ("charging efficiency", f"{100 * vehicle.charge_efficiency:.1f} %" + (" (suspect: outside 85–92 %)" if vehicle.charge_efficiency_suspect else "")),
+        ("City (UDDS)", f"{vehicle.mpge('udds'):.1f} MPGe = {epa_dc_wh_per_mi(vehicle, 'udds'):.1f} DC Wh/mi"),
+        ("Highway (HWFET)", f"{vehicle.mpge('hwfet'):.1f} MPGe = {epa_dc_wh_per_mi(vehicle, 'hwfet'):.1f} DC Wh/mi"),
+        ("label range", "–" if math.isnan(vehicle.label_range_mi) else f"{vehicle.label_range_mi:g} mi"),
+    ]
+    for cid in vehicle.measured_cycles:
+        if cid not in ("udds", "hwfet"):
+            rows.append((f"measured {cid}", f"{vehicle.mpge(cid):.1f} MPGe = {epa_dc_wh_per_mi(vehicle, cid):.1f} DC Wh/mi"))
+    rows.append(("source", vehicle.source))
+    vdf = pd.DataFrame(rows, columns=["quantity", "value"])
+    components.table(vdf, "vehicle", key="vehicle")
+    if vehicle.charge_efficiency_suspect:
+        st.warning("The charging efficiency is outside 85–92 %, the range MODEL.md §4 calls plausible.")
+
+with c2:
+    st.subheader(cycle.name)
+    s = cycle.stats
+    sdf = pd.DataFrame(
+        [
+            ("duration", f"{s.duration_s:.0f} s"),
+            ("distance", f"{s.distance_mi:.3f} mi"),
+            ("average speed", f"{s.average_speed_mph:.2f} mph"),
+            ("maximum speed", f"{s.max_speed_mph:.1f} mph"),
+            ("peak acceleration", f"{s.peak_accel_mps2:.2f} m/s²"),
+            ("peak deceleration", f"{s.peak_decel_mps2:.2f} m/s²"),
+            ("idle time", f"{s.idle_s:.0f} s ({100 * s.idle_s / s.duration_s:.1f} %)"),
+            ("stops", f"{s.stops}"),
+        ],
+        columns=["statistic", "value"],
+    )
+    components.table(sdf, "cycle_stats", key="cycle_stats")
+    for note in cycle.notes:
+        st.caption(f"Note: {note}")
+    if cycle.cycle_id in ("us06-city", "us06-highway"):
+        st.caption("US06 parts count only their own steps of one run of the whole US06 (MODEL.md §1); the trace shows all of US06.")
+
+fig, df = figures.speed_trace(cycle, cycle.speed_mps / MPS_PER_MPH)
+components.chart(fig, df, "speed_trace")
+
+result = model.run(vehicle, cycle, params)
+split = result.energies.tractive_wh_per_mi
+fig, df = figures.tractive_split(
+    {"propel": float(split["propel"]), "brake": float(split["brake"]), "regen (to motor)": float(split["regen"]), "net": float(split["net"])}
+)
+components.chart(fig, df, "tractive_split")
+st.caption(
+    f"Tractive energy on {cycle.name}: propel {float(split['propel']):.1f}, brake {float(split['brake']):.1f}, "
+    f"net {float(split['net']):.1f} Wh/mi (Eq. 3.8–3.9)."
+)

@@ -1,0 +1,50 @@
+"""Plots: battery power over the cycle, where the energy goes, efficiency and sensitivity."""
+
+import streamlit as st
+
+from ui import components, figures, model, state
+from willans_core import TUNED_PARAMETERS
+
+components.page("Plots")
+vehicle = state.current_vehicle()
+cycle = state.current_cycle()
+params = state.current_params()
+
+st.title("Plots")
+st.caption(f"{vehicle.name} on {cycle.name}, with the current parameters.")
+
+result = model.run(vehicle, cycle, params)
+traces = model.plot_traces(result)
+
+view = "whole cycle"
+if cycle.cycle_id in ("udds", "ftp75"):
+    view = st.radio("view", ["whole cycle", "first 505 s (UDDS bag 1)"], horizontal=True, key="w_plots_view")
+x_range = (0, 505) if view.startswith("first") else None
+fig, df = figures.power_trace(traces, f"Speed and battery power: {vehicle.name} on {cycle.name}", x_range)
+components.chart(fig, df, "power_trace")
+
+fig, df = figures.cumulative(traces, f"Cumulative energy over {cycle.name}")
+components.chart(fig, df, "cumulative")
+
+fig, df = figures.sankey(model.flows(result), f"Energy flow on {cycle.name} [Wh/mi]")
+components.chart(fig, df, "sankey")
+
+curves = model.efficiency(vehicle, params)
+fig, df = figures.efficiency(curves, params.marginal_efficiency, "Powertrain efficiency over the power range of City and Highway")
+components.chart(fig, df, "efficiency")
+
+st.subheader("Sensitivity (each input swept, the others held)")
+st.caption(
+    "Solid: the full 1 Hz model; dotted: the transfer function Eq. (4.3) with α held at its current value. "
+    "The dotted vertical line marks the current value."
+)
+sweeps = model.sweeps(vehicle, params)
+tabs = st.tabs([model.DISPLAY[n][0] for n in TUNED_PARAMETERS])
+for tab, name in zip(tabs, TUNED_PARAMETERS, strict=True):
+    label, unit, factor = model.DISPLAY[name]
+    with tab:
+        fig, df = figures.sensitivity(sweeps[name], getattr(params, name), label, factor, unit)
+        components.chart(fig, df, f"sensitivity_{name}")
+
+st.subheader("Transfer function (Eq. 4.3) and derivatives (Eq. 4.5–4.8)")
+components.table(model.transfer_table(vehicle, params), "transfer_function", key="transfer")

@@ -1,0 +1,61 @@
+"""Validate: predictions beyond City and Highway against measured data, and the three-point fit."""
+
+import streamlit as st
+
+from ui import components, figures, model, state
+from willans_core import CycleDataError, cycle_ids, fit_line
+from willans_core.cycles import cycle_from_csv
+from willans_core.epa import cycles_with_epa_data
+from willans_core.netline import epa_points, model_points
+
+components.page("Validate")
+vehicle = state.current_vehicle()
+params = state.current_params()
+
+st.title("Validate")
+st.caption(
+    f"{vehicle.name}: parameters tuned on City and Highway predict other cycles (MODEL.md §8). "
+    "Measured data exist for the 2019 Tesla Model X on US06 City and US06 Highway (thesis Table 4.7)."
+)
+
+extra = None
+upload = st.file_uploader("add your own cycle (CSV with time in s and speed in mph, km/h or m/s)", type=["csv", "txt"], key="w_validate_upload")
+if upload is not None:
+    try:
+        extra = cycle_from_csv(upload.getvalue(), name=upload.name)
+    except CycleDataError as exc:
+        st.error(f"This file was not loaded: {exc}")
+
+rows = model.validation_rows(vehicle, params, [c for c in cycle_ids()], extra)
+fig, df = figures.validation_bars(rows, f"Predicted and measured DC energy: {vehicle.name}")
+components.chart(fig, df, "validation")
+components.table(df, "validation_table", key="validation_table")
+measured = df.dropna(subset=["measured_wh_per_mi"])
+if len(measured) > 2:
+    beyond = measured[~measured.cycle.isin(["udds", "hwfet"])]
+    st.markdown(
+        "Beyond City and Highway: "
+        + ", ".join(f"**{r.cycle}** {r.pct_diff:+.1f} %" for r in beyond.itertuples())
+        + " (model minus measured, % of measured)."
+    )
+else:
+    st.info(f"{vehicle.name} has no measured data beyond City and Highway; the table shows predictions only.")
+
+st.subheader("Three-point net Willans line (City, Highway, whole US06)")
+three = ["udds", "hwfet", "us06"]
+model_line = fit_line(model_points(vehicle, params, three))
+have = [c for c in three if c in cycles_with_epa_data(vehicle)]
+if len(have) == 3:
+    epa_line = fit_line(epa_points(vehicle, three))
+    fig, df = figures.net_line(epa_line, model_line, "Three-point net Willans line (least squares)")
+    components.chart(fig, df, "netline_3pt")
+    c1, c2 = st.columns(2)
+    c1.metric("EPA: ME_net, offset_net, R²", f"{100 * epa_line.marginal_efficiency_net:.2f} %, {epa_line.offset_net_kw:.3f} kW, {epa_line.r2:.4f}")
+    c2.metric("Model: ME_net, offset_net, R²", f"{100 * model_line.marginal_efficiency_net:.2f} %, {model_line.offset_net_kw:.3f} kW, {model_line.r2:.4f}")
+    st.caption("The whole-US06 EPA point combines the measured US06 City and Highway parts by distance.")
+else:
+    epa_line = fit_line(epa_points(vehicle, ["udds", "hwfet"]))
+    fig, df = figures.net_line(epa_line, model_line, "Model three-point line against the two-point EPA line")
+    components.chart(fig, df, "netline_3pt")
+    st.metric("Model: ME_net, offset_net, R²", f"{100 * model_line.marginal_efficiency_net:.2f} %, {model_line.offset_net_kw:.3f} kW, {model_line.r2:.4f}")
+    st.info(f"{vehicle.name} has no measured US06 data, so the EPA line has only its City and Highway points.")

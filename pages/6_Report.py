@@ -1,0 +1,73 @@
+"""Report: the current vehicle's figures, tables and parameters as one HTML file, a ZIP of images, JSON."""
+
+import streamlit as st
+
+from ui import components, export, report, state
+
+components.page("Report")
+vehicle = state.current_vehicle()
+cycle = state.current_cycle()
+params = state.current_params()
+
+st.title("Report & export")
+st.markdown(
+    f"Everything for **{vehicle.name}** on **{cycle.name}** with the current parameters. "
+    "Each chart on the other pages also downloads on its own: PNG from its toolbar (camera icon), SVG and CSV from "
+    "the buttons beneath it."
+)
+
+
+def _html() -> bytes:
+    figs = report.all_figures(vehicle, cycle, params)
+    tabs = report.tables(vehicle, cycle, params)
+    sections = [
+        ("Parameters", [tabs["parameters"], export.params_json(params, vehicle.vehicle_id)]),
+        ("Energy by phase (Table 4.4 layout)", [tabs["energy_table"]]),
+        ("Transfer function and derivatives", [tabs["transfer_function"]]),
+    ]
+    sections += [(name.replace("_", " "), [fig]) for name, (fig, _df) in figs.items()]
+    return export.html_report(f"Willans EV Lab report: {vehicle.name} on {cycle.name}", sections).encode("utf-8")
+
+
+def _zip() -> bytes:
+    figs = {components.file_stem(name): fig for name, (fig, _df) in report.all_figures(vehicle, cycle, params).items()}
+    return export.figures_zip(figs)
+
+
+c1, c2, c3 = st.columns(3)
+c1.download_button(
+    "HTML report (interactive figures)",
+    data=_html,
+    file_name=f"{components.file_stem('report')}.html",
+    mime="text/html",
+    key="w_report_html",
+    on_click="ignore",
+    icon=":material/description:",
+    type="primary",
+)
+if export.chromium_available():
+    c2.download_button(
+        "All figures as PNG and SVG (ZIP)",
+        data=_zip,
+        file_name=f"{components.file_stem('figures')}.zip",
+        mime="application/zip",
+        key="w_report_zip",
+        on_click="ignore",
+        icon=":material/folder_zip:",
+    )
+else:
+    c2.button("All figures (ZIP)", disabled=True, help="Server-side image export needs Chromium on this machine")
+c3.download_button(
+    "Parameters (JSON)",
+    data=export.params_json(params, vehicle.vehicle_id),
+    file_name=f"{components.file_stem('params')}.json",
+    mime="application/json",
+    key="w_report_json",
+    on_click="ignore",
+    icon=":material/data_object:",
+)
+st.caption("The ZIP is rendered on the server with kaleido and Chromium; it takes a few seconds after the click.")
+
+for name, df in report.tables(vehicle, cycle, params).items():
+    st.subheader(name.replace("_", " "))
+    components.table(df, name, key=f"report_{name}")

@@ -1,0 +1,92 @@
+"""Pieces every page uses: page setup, the sidebar, charts with their downloads."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import streamlit as st
+
+from ui import export, state
+from willans_core import AssetError
+
+_SAFE = re.compile(r"[^A-Za-z0-9._-]+")
+
+
+def page(title: str, icon: str = "🔋") -> None:
+    """Page config, state from the URL, notices, the sidebar; stops with a clear error if assets are broken."""
+    st.set_page_config(page_title=f"{title} · Willans EV Lab", page_icon=icon, layout="wide")
+    try:
+        state.init()
+        vehicle = state.current_vehicle()
+        cycle = state.current_cycle()
+        params = state.current_params()
+    except AssetError as exc:
+        st.error(f"Willans EV Lab cannot start: {exc}. Reinstall or restore the file named above.")
+        st.stop()
+    state.sync_url()
+    for notice in state.pop_notices():
+        st.warning(notice, icon="⚠️")
+    sidebar(vehicle, cycle, params)
+
+
+def sidebar(vehicle, cycle, params) -> None:
+    with st.sidebar:
+        st.markdown("### Current selection")
+        st.markdown(f"**Vehicle:** {vehicle.name}  \n**Cycle:** {cycle.name}")
+        pmax = "none" if math.isinf(params.max_regen_w) else f"{params.max_regen_w / 1000:.0f} kW"
+        st.markdown(
+            f"ME **{100 * params.marginal_efficiency:.2f} %** · offset **{params.offset_w:.0f} W**  \n"
+            f"accessory **{params.accessory_w:.0f} W** · RF **{100 * params.regen_fraction:.1f} %**  \n"
+            f"cutoff {params.cutoff_mph:.1f} mph · regen limit {pmax}"
+        )
+        locked = sorted(state.locks())
+        if locked:
+            st.caption("Locked: " + ", ".join(locked))
+        st.caption("The page's URL holds this selection: copy it to share the view.")
+
+
+def file_stem(name: str) -> str:
+    return _SAFE.sub("-", f"willans_{state.slug()}_{name}")
+
+
+def chart(fig, df, name: str, *, key: str | None = None) -> None:
+    """A Plotly chart (PNG from its toolbar) with SVG and CSV downloads of the same chart."""
+    stem = file_stem(name)
+    st.plotly_chart(fig, width="stretch", config=export.toolbar_config(stem), key=key or f"chart_{name}", theme=None)
+    cols = st.columns([1, 1, 6])
+    cols[0].download_button(
+        "CSV data",
+        data=export.csv_bytes(df),
+        file_name=f"{stem}.csv",
+        mime="text/csv",
+        key=f"csv_{key or name}",
+        on_click="ignore",
+        icon=":material/table:",
+    )
+    if export.chromium_available():
+        cols[1].download_button(
+            "SVG image",
+            data=lambda fig=fig: export.figure_image(fig, "svg"),
+            file_name=f"{stem}.svg",
+            mime="image/svg+xml",
+            key=f"svg_{key or name}",
+            on_click="ignore",
+            icon=":material/image:",
+        )
+    else:
+        cols[1].button("SVG image", disabled=True, key=f"svg_{key or name}", help="Server-side export needs Chromium")
+
+
+def table(df, name: str, *, key: str | None = None, fmt: str = "%.4g") -> None:
+    """A data table with its CSV download."""
+    st.dataframe(df, hide_index=True, width="stretch")
+    st.download_button(
+        "CSV",
+        data=export.csv_bytes(df),
+        file_name=f"{file_stem(name)}.csv",
+        mime="text/csv",
+        key=f"tablecsv_{key or name}",
+        on_click="ignore",
+        icon=":material/table:",
+    )

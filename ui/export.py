@@ -1,0 +1,183 @@
+"""Exports for reports: images (kaleido with the system Chromium), CSV, JSON, HTML, ZIP."""
+
+from __future__ import annotations
+
+import html
+import io
+import json
+import math
+import shutil
+import tempfile
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import plotly.graph_objects as go
+import plotly.io as pio
+
+from willans_core import HARD_LIMITS, ParameterError, PowertrainParams
+
+#: Report resolution of exported images.
+IMAGE_WIDTH, IMAGE_HEIGHT, IMAGE_SCALE = 1200, 700, 3
+#: Fields of a parameter-set JSON file.
+PARAM_FIELDS = (
+    "marginal_efficiency",
+    "offset_w",
+    "accessory_w",
+    "regen_fraction",
+    "cutoff_mph",
+    "max_regen_kw",
+)
+MAX_JSON_BYTES = 20_000
+
+
+def chromium_available() -> bool:
+    """True when a Chromium for kaleido is on this machine."""
+    return any(shutil.which(name) for name in ("chromium", "chromium-browser", "google-chrome", "chrome"))
+
+
+def toolbar_config(file_stem: str) -> dict:
+    """Plotly toolbar: PNG at report resolution under a file name with vehicle and cycle."""
+    return {
+        "displaylogo": False,
+        "toImageButtonOptions": {
+            "format": "png",
+            "filename": file_stem,
+            "width": IMAGE_WIDTH,
+            "height": IMAGE_HEIGHT,
+            "scale": IMAGE_SCALE,
+        },
+    }
+
+
+def figure_image(fig: go.Figure, fmt: str) -> bytes:
+    """Render a figure to PNG or SVG on the server."""
+    return pio.to_image(fig, format=fmt, width=IMAGE_WIDTH, height=IMAGE_HEIGHT, scale=IMAGE_SCALE if fmt == "png" else 1)
+
+
+def csv_bytes(df: pd.DataFrame) -> bytes:
+    """CSV of a chart's or table's data; refuses NaN/inf silently reaching a file."""
+    numeric = df.select_dtypes(include=[np.number])
+    if numeric.size and not np.isfinite(numeric.to_numpy(dtype=float)).all():
+        df = df.copy()
+        df[numeric.columns] = numeric.where(np.isfinite(numeric), np.nan)
+    return df.to_csv(index=False, na_rep="").encode("utf-8")
+
+
+def figures_zip(figures: dict[str, go.Figure], formats=("png", "svg")) -> bytes:
+    """A ZIP of every figure in each format, rendered on the server."""
+    buffer = io.BytesIO()
+    with tempfile.TemporaryDirectory() as tmp, zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as zf:
+        for fmt in formats:
+            names = list(figures)
+            paths = [Path(tmp) / f"{name}.{fmt}" for name in names]
+            pio.write_images(
+                [figures[n] for n in names],
+                paths,
+                format=fmt,
+                width=IMAGE_WIDTH,
+                height=IMAGE_HEIGHT,
+                scale=IMAGE_SCALE if fmt == "png" else 1,
+            )
+            for path in paths:
+                zf.write(path, arcname=path.name)
+    return buffer.getvalue()
+
+
+def params_json(params: PowertrainParams, vehicle_id: str) -> str:
+    """The parameter set as JSON (fractions, W, mph, kW)."""
+    data = {
+        "vehicle": vehicle_id,
+        "marginal_efficiency": params.marginal_efficiency,
+        "offset_w": params.offset_w,
+        "accessory_w": params.accessory_w,
+        "regen_fraction": params.regen_fraction,
+        "cutoff_mph": params.cutoff_mph,
+        "max_regen_kw": None if math.isinf(params.max_regen_w) else params.max_regen_w / 1000.0,
+    }
+    return json.dumps(data, indent=2)
+
+
+def params_from_json(data: bytes | str, base: PowertrainParams) -> tuple[PowertrainParams, list[str]]:
+    """Read a parameter-set JSON; missing fields keep ``base``'s values.
+
+    Returns the parameters and notes (ignored keys, vehicle id). Raises
+    ParameterError with a clear message for anything malformed.
+    """
+    if isinstance(data, bytes):
+        if len(data) > MAX_JSON_BYTES:
+            raise ParameterError(f"the file is {len(data)} bytes; a parameter file is at most {MAX_JSON_BYTES} bytes")
+        try:
+            data = data.decode("utf-8-sig")
+        except UnicodeDecodeError:
+            raise ParameterError("the file is not UTF-8 text; expected a JSON parameter file") from None
+    try:
+        obj = json.loads(data)
+    except json.JSONDecodeError as exc:
+        raise ParameterError(f"not valid JSON ({exc.msg} at line {exc.lineno}); expected an object of parameters") from None
+    if not isinstance(obj, dict):
+        raise ParameterError(f"expected a JSON object of parameters, got {type(obj).__name__}")
+    notes = []
+    extra = sorted(set(obj) - set(PARAM_FIELDS) - {"vehicle"})
+    if extra:
+        notes.append(f"ignored unknown keys: {', '.join(map(str, extra))[:200]}")
+    missing = [f for f in PARAM_FIELDS if f not in obj]
+    if missing:
+        notes.append(f"kept current values for: {', '.join(missing)}")
+    changes = {}
+    for key in PARAM_FIELDS:
+        if key not in obj:
+            continue
+        value = obj[key]
+        if key == "max_regen_kw" and value is None:
+            changes["max_regen_w"] = math.inf
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ParameterError(f"{key} must be a finite number, got {value!r}")
+        if key == "cutoff_mph":
+            changes["cutoff_mps"] = value * 0.44704
+        elif key == "max_regen_kw":
+            if value <= 0:
+                raise ParameterError(f"max_regen_kw must be positive, got {value!r}")
+            changes["max_regen_w"] = value * 1000.0
+        else:
+            low, high = HARD_LIMITS[key]
+            if not low <= value <= high:
+                hint = " (fractions, not percent)" if key in ("marginal_efficiency", "regen_fraction") else ""
+                raise ParameterError(f"{key} = {value!r} is out of range; allowed {low:g} to {high:g}{hint}")
+            changes[key] = float(value)
+    if "vehicle" in obj:
+        notes.append(f"file was saved for vehicle {str(obj['vehicle'])[:80]!r}")
+    params = PowertrainParams(**{**base.as_dict(), **changes})
+    return params, notes
+
+
+def html_report(title: str, sections: list[tuple[str, list]]) -> str:
+    """One self-contained HTML file: figures (interactive), tables and text.
+
+    ``sections`` is a list of (heading, items); an item is a Plotly figure, a
+    data frame, or a string of plain text.
+    """
+    parts = [
+        "<!DOCTYPE html><html><head><meta charset='utf-8'>",
+        f"<title>{html.escape(title)}</title>",
+        "<style>body{font-family:Arial,Helvetica,sans-serif;max-width:1200px;margin:2em auto;color:#222}"
+        "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:4px 8px;text-align:right}"
+        "th{background:#f3f3f3}h1{font-size:1.6em}h2{font-size:1.25em;margin-top:2em}</style>",
+        "</head><body>",
+        f"<h1>{html.escape(title)}</h1>",
+    ]
+    first_fig = True
+    for heading, items in sections:
+        parts.append(f"<h2>{html.escape(heading)}</h2>")
+        for item in items:
+            if isinstance(item, go.Figure):
+                parts.append(pio.to_html(item, full_html=False, include_plotlyjs=True if first_fig else False))
+                first_fig = False
+            elif isinstance(item, pd.DataFrame):
+                parts.append(item.to_html(index=False, float_format=lambda v: f"{v:.4g}", escape=True, border=0))
+            else:
+                parts.append(f"<p>{html.escape(str(item))}</p>")
+    parts.append("</body></html>")
+    return "\n".join(parts)

@@ -1,0 +1,462 @@
+"""Plotly figure builders: core results in, (figure, data frame) out.
+
+No physics here: every number comes from ``willans_core``; this module only
+arranges, labels and colours it. The data frame is what the chart shows,
+for its CSV download. Colours are the same on every chart: EPA vs model,
+propel vs brake.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import plotly.graph_objects as go
+from plotly.subplots import make_subplots
+
+COLORS = {
+    "epa": "#D62728",
+    "model": "#1F77B4",
+    "propel": "#FF7F0E",
+    "brake": "#2CA02C",
+    "idle": "#7F7F7F",
+    "accessory": "#9467BD",
+    "loss": "#8C564B",
+    "speed": "#17BECF",
+    "plausible": "#2CA02C",
+}
+PHASE_NAMES = {0: "idle", 1: "propel", 2: "brake"}
+FONT = {"family": "Arial, Helvetica, sans-serif", "size": 14, "color": "#222"}
+
+
+def style(fig: go.Figure, title: str, x_title: str | None = None, y_title: str | None = None, height: int = 460):
+    """Report-ready look: white background, readable fonts, units in the axis titles."""
+    fig.update_layout(
+        template="plotly_white",
+        title={"text": title, "x": 0.0, "xanchor": "left", "font": {"size": 17}},
+        font=FONT,
+        paper_bgcolor="white",
+        plot_bgcolor="white",
+        height=height,
+        margin={"l": 70, "r": 30, "t": 60, "b": 60},
+        legend={"orientation": "h", "yanchor": "bottom", "y": 1.02, "xanchor": "right", "x": 1.0},
+    )
+    if x_title:
+        fig.update_xaxes(title_text=x_title)
+    if y_title:
+        fig.update_yaxes(title_text=y_title)
+    fig.update_xaxes(showline=True, linecolor="#444", mirror=True, gridcolor="#e5e5e5", zerolinecolor="#bbb")
+    fig.update_yaxes(showline=True, linecolor="#444", mirror=True, gridcolor="#e5e5e5", zerolinecolor="#bbb")
+    return fig
+
+
+# ---- vehicle & cycle ----------------------------------------------------------------------------------------------
+
+
+def speed_trace(cycle, speed_mph: np.ndarray):
+    df = pd.DataFrame({"time_s": cycle.time_s, "speed_mph": speed_mph})
+    fig = go.Figure(go.Scatter(x=df.time_s, y=df.speed_mph, mode="lines", line={"color": COLORS["speed"]}, name="speed"))
+    style(fig, f"Speed trace: {cycle.name}", "time [s]", "speed [mph]", height=380)
+    return fig, df
+
+
+def tractive_split(rows: dict):
+    """Bar chart of tractive energy per mile: propel, brake, net [Wh/mi]."""
+    df = pd.DataFrame({"quantity": list(rows), "wh_per_mi": list(rows.values())})
+    colors = [COLORS["propel"], COLORS["brake"], COLORS["brake"], COLORS["model"]][: len(df)]
+    fig = go.Figure(go.Bar(x=df.quantity, y=df.wh_per_mi, marker_color=colors, text=df.wh_per_mi.round(1)))
+    style(fig, "Tractive energy split", None, "energy [Wh/mi]", height=360)
+    return fig, df
+
+
+# ---- net Willans line ---------------------------------------------------------------------------------------------
+
+
+def _line_xy(line, x_max: float):
+    x = np.array([0.0, x_max])
+    return x, line.battery_kw(x)
+
+
+def net_line(epa, model, title: str = "Net Willans line"):
+    """EPA points and line against the model points and line [kW]."""
+    x_max = 1.15 * max(p.tractive_kw for p in (*epa.points, *model.points))
+    fig = go.Figure()
+    rows = []
+    for key, line in (("epa", epa), ("model", model)):
+        label = "EPA" if key == "epa" else "Model"
+        x, y = _line_xy(line, x_max)
+        fig.add_trace(
+            go.Scatter(
+                x=x,
+                y=y,
+                mode="lines",
+                line={"color": COLORS[key], "dash": "solid" if key == "epa" else "dash", "width": 2},
+                name=f"{label} line: P_bat = {line.slope:.4f}·P_TR + {line.offset_net_kw:.3f} kW "
+                f"(ME_net {100 * line.marginal_efficiency_net:.2f} %)",
+            )
+        )
+        fig.add_trace(
+            go.Scatter(
+                x=[p.tractive_kw for p in line.points],
+                y=[p.battery_kw for p in line.points],
+                mode="markers+text",
+                marker={"color": COLORS[key], "size": 12, "symbol": "circle" if key == "epa" else "x"},
+                text=[p.cycle for p in line.points],
+                textposition="top left" if key == "epa" else "bottom right",
+                name=f"{label} points",
+            )
+        )
+        for p in line.points:
+            rows.append({"source": key, "cycle": p.cycle, "tractive_kw": p.tractive_kw, "battery_kw": p.battery_kw})
+    style(fig, title, "cycle-average net tractive power P_TR [kW]", "cycle-average battery power P_bat [kW]")
+    fig.update_layout(legend={"orientation": "v", "x": 0.01, "y": 0.99, "xanchor": "left", "yanchor": "top"})
+    df = pd.DataFrame(rows)
+    for key, line in (("epa", epa), ("model", model)):
+        df.loc[df.source == key, "slope"] = line.slope
+        df.loc[df.source == key, "offset_net_kw"] = line.offset_net_kw
+        df.loc[df.source == key, "marginal_efficiency_net"] = line.marginal_efficiency_net
+    return fig, df
+
+
+def bidirectional(traces: dict, lines: dict, avg_points: list[dict], title: str):
+    """Per-second operating points with both Willans lines and the cycle averages [kW].
+
+    ``lines`` holds arrays ``propel_x_kw, propel_y_kw, brake_x_kw, brake_y_kw``
+    computed by the core; ``avg_points`` the cycle-average points.
+    """
+    phase = traces["phase"]
+    counted = traces["counted"]
+    df = pd.DataFrame(
+        {
+            "time_s": traces["time_s"],
+            "tractive_kw": traces["p_tractive_w"] / 1000.0,
+            "battery_kw": traces["p_battery_w"] / 1000.0,
+            "phase": [PHASE_NAMES[int(p)] for p in phase],
+            "counted": counted,
+        }
+    )
+    fig = go.Figure()
+    for name in ("propel", "brake"):
+        sel = df[(df.phase == name) & df.counted]
+        fig.add_trace(
+            go.Scattergl(
+                x=sel.tractive_kw,
+                y=sel.battery_kw,
+                mode="markers",
+                marker={"color": COLORS[name], "size": 5, "opacity": 0.45},
+                name=f"{name} seconds",
+            )
+        )
+    fig.add_trace(
+        go.Scatter(
+            x=lines["propel_x_kw"],
+            y=lines["propel_y_kw"],
+            mode="lines",
+            line={"color": COLORS["propel"], "width": 3},
+            name="propel Willans line (slope 1/ME)",
+        )
+    )
+    fig.add_trace(
+        go.Scatter(
+            x=lines["brake_x_kw"],
+            y=lines["brake_y_kw"],
+            mode="lines",
+            line={"color": COLORS["brake"], "width": 3},
+            name="brake Willans line (slope RF·ME)",
+        )
+    )
+    for point in avg_points:
+        fig.add_trace(
+            go.Scatter(
+                x=[point["tractive_kw"]],
+                y=[point["battery_kw"]],
+                mode="markers",
+                marker={"color": COLORS[point["source"]], "size": 14, "symbol": "diamond", "line": {"color": "white"}},
+                name=f"{point['source'].upper()} cycle average ({point['cycle']})",
+            )
+        )
+    style(fig, title, "tractive power P_TR [kW]", "battery power P_bat [kW]", height=500)
+    fig.update_layout(legend={"orientation": "v", "x": 0.01, "y": 0.99, "xanchor": "left", "yanchor": "top"})
+    return fig, df
+
+
+def family_heatmap(family, current: dict, color_by: str = "accessory_w"):
+    """The exact fits over (ME, RF): colour = offset or accessory; plausible region outlined."""
+    me = family.marginal_efficiency * 100.0
+    rf = family.regen_fraction * 100.0
+    z = getattr(family, color_by)
+    label = {"accessory_w": "accessory load [W]", "offset_w": "offset [W]"}[color_by]
+    shown = np.where(family.plausible, z, np.nan)
+    fig = go.Figure()
+    fig.add_trace(
+        go.Heatmap(
+            x=me,
+            y=rf,
+            z=z.T,
+            colorscale="Greys",
+            showscale=False,
+            opacity=0.35,
+            hovertemplate="ME %{x:.2f} %<br>RF %{y:.1f} %<br>" + label + " %{z:.0f}<extra>not plausible</extra>",
+            name="all exact fits",
+        )
+    )
+    fig.add_trace(
+        go.Heatmap(
+            x=me,
+            y=rf,
+            z=shown.T,
+            colorscale="Viridis",
+            colorbar={"title": {"text": label}},
+            hovertemplate="ME %{x:.2f} %<br>RF %{y:.1f} %<br>" + label + " %{z:.0f}<extra>plausible</extra>",
+            name="plausible exact fits",
+        )
+    )
+    fig.add_trace(
+        go.Contour(
+            x=me,
+            y=rf,
+            z=family.plausible.T.astype(float),
+            contours={"start": 0.5, "end": 0.5, "size": 1, "coloring": "none"},
+            line={"color": COLORS["plausible"], "width": 3},
+            showscale=False,
+            hoverinfo="skip",
+            name="plausible region",
+            showlegend=True,
+        )
+    )
+    fig.add_trace(
+        go.Scatter(
+            x=[current["marginal_efficiency"] * 100.0],
+            y=[current["regen_fraction"] * 100.0],
+            mode="markers",
+            marker={"symbol": "star", "size": 18, "color": COLORS["epa"], "line": {"color": "white", "width": 1}},
+            name="current ME, RF",
+        )
+    )
+    style(fig, "Family of exact fits to EPA City and Highway", "marginal efficiency ME [%]", "regen fraction RF [%]")
+    mm, rr = np.meshgrid(family.marginal_efficiency, family.regen_fraction, indexing="ij")
+    df = pd.DataFrame(
+        {
+            "marginal_efficiency": mm.ravel(),
+            "regen_fraction": rr.ravel(),
+            "offset_w": family.offset_w.ravel(),
+            "accessory_w": family.accessory_w.ravel(),
+            "plausible": family.plausible.ravel(),
+        }
+    )
+    return fig, df
+
+
+# ---- plots page ---------------------------------------------------------------------------------------------------
+
+
+def power_trace(traces: dict, title: str, x_range=None):
+    """Speed and battery power on twin axes."""
+    df = pd.DataFrame(
+        {
+            "time_s": traces["time_s"],
+            "speed_mph": traces["speed_mph"],
+            "battery_kw": traces["p_battery_w"] / 1000.0,
+            "tractive_kw": traces["p_tractive_w"] / 1000.0,
+        }
+    )
+    fig = make_subplots(specs=[[{"secondary_y": True}]])
+    fig.add_trace(
+        go.Scatter(x=df.time_s, y=df.speed_mph, name="speed [mph]", line={"color": COLORS["speed"]}),
+        secondary_y=False,
+    )
+    fig.add_trace(
+        go.Scatter(x=df.time_s, y=df.battery_kw, name="battery power [kW]", line={"color": COLORS["model"], "width": 1.5}),
+        secondary_y=True,
+    )
+    style(fig, title, "time [s]", None, height=460)
+    fig.update_yaxes(title_text="speed (step average) [mph]", secondary_y=False)
+    fig.update_yaxes(title_text="battery power [kW] (+ discharge)", secondary_y=True, showgrid=False)
+    if x_range is not None:
+        fig.update_xaxes(range=list(x_range))
+    fig.update_layout(hovermode="x unified")
+    return fig, df
+
+
+def cumulative(traces: dict, title: str):
+    df = pd.DataFrame(
+        {
+            "time_s": traces["time_s"],
+            "battery_wh": traces["cum_battery_wh"],
+            "tractive_wh": traces["cum_tractive_wh"],
+            "regen_wh": traces["cum_regen_wh"],
+        }
+    )
+    fig = go.Figure()
+    fig.add_trace(go.Scatter(x=df.time_s, y=df.battery_wh, name="battery, net", line={"color": COLORS["model"]}))
+    fig.add_trace(go.Scatter(x=df.time_s, y=df.tractive_wh, name="tractive, net", line={"color": COLORS["propel"]}))
+    fig.add_trace(go.Scatter(x=df.time_s, y=df.regen_wh, name="regen at the wheel", line={"color": COLORS["brake"]}))
+    style(fig, title, "time [s]", "cumulative energy [Wh]", height=400)
+    return fig, df
+
+
+def sankey(flows: list[tuple[str, str, float]], title: str):
+    """Energy flow diagram; ``flows`` are (source, target, Wh/mi) with positive values."""
+    nodes = []
+    for s, t, _ in flows:
+        for n in (s, t):
+            if n not in nodes:
+                nodes.append(n)
+    node_colors = {
+        "Battery (discharge)": COLORS["model"],
+        "Battery (recharge)": COLORS["model"],
+        "Accessories": COLORS["accessory"],
+        "Powertrain losses": COLORS["loss"],
+        "Friction brakes": COLORS["idle"],
+        "Regen": COLORS["brake"],
+        "Braking": COLORS["brake"],
+    }
+    fig = go.Figure(
+        go.Sankey(
+            arrangement="snap",
+            valueformat=".1f",
+            valuesuffix=" Wh/mi",
+            node={
+                "label": nodes,
+                "pad": 18,
+                "thickness": 18,
+                "color": [node_colors.get(n, COLORS["propel"]) for n in nodes],
+            },
+            link={
+                "source": [nodes.index(s) for s, _, _ in flows],
+                "target": [nodes.index(t) for _, t, _ in flows],
+                "value": [v for _, _, v in flows],
+                "color": "rgba(150,150,150,0.35)",
+            },
+        )
+    )
+    style(fig, title, height=480)
+    df = pd.DataFrame(flows, columns=["from", "to", "wh_per_mi"])
+    return fig, df
+
+
+def efficiency(curves: dict, me: float, title: str):
+    df_p = pd.DataFrame({"power_kw": curves["propel_power_w"] / 1000.0, "efficiency_pct": 100 * curves["propel_efficiency"]})
+    df_r = pd.DataFrame({"power_kw": curves["regen_power_w"] / 1000.0, "efficiency_pct": 100 * curves["regen_efficiency"]})
+    fig = go.Figure()
+    fig.add_trace(go.Scatter(x=df_p.power_kw, y=df_p.efficiency_pct, name="propel: P_out/(P_out/ME + offset)", line={"color": COLORS["propel"], "width": 3}))
+    fig.add_trace(go.Scatter(x=df_r.power_kw, y=df_r.efficiency_pct, name="regen: (P_in·ME − offset)/P_in", line={"color": COLORS["brake"], "width": 3}))
+    fig.add_hline(y=100 * me, line={"dash": "dot", "color": "#444"}, annotation_text=f"ME = {100 * me:.1f} %", annotation_position="bottom right")
+    style(fig, title, "power at the wheel [kW] (output when propelling, input when regenerating)", "efficiency [%]")
+    fig.update_yaxes(range=[0, 100])
+    df = pd.concat([df_p.assign(direction="propel"), df_r.assign(direction="regen")], ignore_index=True)
+    return fig, df
+
+
+def sensitivity(sweep, current_value: float, label: str, scale: float, unit: str):
+    """Change in and new net battery power per cycle, and the moved net line."""
+    x = sweep.values * scale
+    fig = make_subplots(
+        rows=1,
+        cols=3,
+        subplot_titles=("change in battery power [kW]", "new battery power [kW]", "moved model net line"),
+        specs=[[{}, {}, {"secondary_y": True}]],
+        horizontal_spacing=0.09,
+    )
+    cycle_colors = {"udds": COLORS["propel"], "hwfet": COLORS["model"]}
+    rows = {"value": sweep.values}
+    for cycle in sweep.cycles:
+        color = cycle_colors.get(cycle, COLORS["idle"])
+        change = sweep.change_kw(cycle)
+        fig.add_trace(go.Scatter(x=x, y=change, name=f"{cycle}", line={"color": color}, legendgroup=cycle), row=1, col=1)
+        fig.add_trace(
+            go.Scatter(x=x, y=sweep.battery_kw[cycle], name=f"{cycle}", line={"color": color}, legendgroup=cycle, showlegend=False),
+            row=1,
+            col=2,
+        )
+        fig.add_trace(
+            go.Scatter(
+                x=x,
+                y=sweep.linear_battery_kw[cycle],
+                name=f"{cycle}, Eq. (4.3) with α fixed",
+                line={"color": color, "dash": "dot"},
+                legendgroup=cycle,
+            ),
+            row=1,
+            col=2,
+        )
+        rows[f"{cycle}_battery_kw"] = sweep.battery_kw[cycle]
+        rows[f"{cycle}_change_kw"] = change
+        rows[f"{cycle}_eq43_kw"] = sweep.linear_battery_kw[cycle]
+    fig.add_trace(
+        go.Scatter(x=x, y=100 * sweep.marginal_efficiency_net, name="ME_net [%]", line={"color": COLORS["epa"]}),
+        row=1,
+        col=3,
+        secondary_y=False,
+    )
+    fig.add_trace(
+        go.Scatter(x=x, y=sweep.offset_net_kw, name="offset_net [kW]", line={"color": COLORS["accessory"], "dash": "dash"}),
+        row=1,
+        col=3,
+        secondary_y=True,
+    )
+    for col in (1, 2, 3):
+        fig.add_vline(x=current_value * scale, line={"color": "#444", "dash": "dot"}, row=1, col=col)
+    style(fig, f"Sensitivity to {label}", None, None, height=420)
+    fig.update_xaxes(title_text=f"{label} [{unit}]")
+    fig.update_yaxes(title_text="ME_net [%]", row=1, col=3, secondary_y=False)
+    fig.update_yaxes(title_text="offset_net [kW]", row=1, col=3, secondary_y=True, showgrid=False)
+    rows["marginal_efficiency_net"] = sweep.marginal_efficiency_net
+    rows["offset_net_kw"] = sweep.offset_net_kw
+    return fig, pd.DataFrame(rows)
+
+
+# ---- validate / compare / primer ----------------------------------------------------------------------------------
+
+
+def validation_bars(rows: list[dict], title: str):
+    df = pd.DataFrame(rows)
+    fig = go.Figure()
+    fig.add_trace(go.Bar(x=df.cycle, y=df.predicted_wh_per_mi, name="model prediction", marker_color=COLORS["model"]))
+    measured = df.dropna(subset=["measured_wh_per_mi"])
+    fig.add_trace(go.Bar(x=measured.cycle, y=measured.measured_wh_per_mi, name="measured", marker_color=COLORS["epa"]))
+    style(fig, title, "cycle", "DC battery energy [Wh/mi]", height=420)
+    fig.update_layout(barmode="group")
+    return fig, df
+
+
+def compare_lines(lines: list[dict], per_tonne: bool):
+    """EPA net lines of many vehicles on one chart; ``lines`` hold name, slope, offset, x range and points."""
+    fig = go.Figure()
+    rows = []
+    unit = "kW/t" if per_tonne else "kW"
+    palette = ["#1F77B4", "#FF7F0E", "#2CA02C", "#D62728", "#9467BD", "#8C564B", "#E377C2", "#17BECF", "#BCBD22"]
+    for i, line in enumerate(lines):
+        color = palette[i % len(palette)]
+        fig.add_trace(
+            go.Scatter(x=line["x"], y=line["y"], mode="lines", line={"color": color}, name=line["name"], legendgroup=line["name"])
+        )
+        fig.add_trace(
+            go.Scatter(
+                x=line["points_x"],
+                y=line["points_y"],
+                mode="markers",
+                marker={"color": color, "size": 9},
+                showlegend=False,
+                legendgroup=line["name"],
+                hovertext=line["points_label"],
+            )
+        )
+        for px, py, label in zip(line["points_x"], line["points_y"], line["points_label"], strict=True):
+            rows.append({"vehicle": line["name"], "cycle": label, f"tractive_{unit}": px, f"battery_{unit}": py})
+    style(fig, "EPA net Willans lines" + (" per tonne of test mass" if per_tonne else ""), f"net tractive power [{unit}]", f"battery power [{unit}]", height=520)
+    fig.update_layout(legend={"orientation": "v", "x": 1.02, "xanchor": "left", "y": 1.0, "yanchor": "top"})
+    return fig, pd.DataFrame(rows)
+
+
+def primer(p_out_kw: np.ndarray, p_in_kw: np.ndarray, eff: np.ndarray, slope: float, offset_kw: float):
+    df = pd.DataFrame({"output_kw": p_out_kw, "input_kw": p_in_kw, "efficiency_pct": 100 * eff})
+    fig = make_subplots(rows=1, cols=2, subplot_titles=("Willans line: P_in = slope·P_out + offset", "efficiency P_out/P_in"))
+    fig.add_trace(go.Scatter(x=df.output_kw, y=df.input_kw, name="Willans line", line={"color": COLORS["model"], "width": 3}), row=1, col=1)
+    fig.add_trace(go.Scatter(x=df.output_kw, y=df.output_kw, name="ideal (P_in = P_out)", line={"color": "#999", "dash": "dot"}), row=1, col=1)
+    fig.add_trace(go.Scatter(x=df.output_kw, y=df.efficiency_pct, name="efficiency", line={"color": COLORS["propel"], "width": 3}), row=1, col=2)
+    fig.add_hline(y=100 / slope, line={"dash": "dash", "color": COLORS["epa"]}, row=1, col=2, annotation_text=f"marginal efficiency 1/slope = {100 / slope:.1f} %", annotation_position="bottom right")
+    style(fig, f"A generic Willans line: slope {slope:g}, offset {offset_kw:g} kW", None, None, height=420)
+    fig.update_xaxes(title_text="output power P_out [kW]")
+    fig.update_yaxes(title_text="input power P_in [kW]", row=1, col=1)
+    fig.update_yaxes(title_text="efficiency [%]", range=[0, 100], row=1, col=2)
+    return fig, df

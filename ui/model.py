@@ -1,0 +1,233 @@
+"""What the pages show, computed by ``willans_core`` and shaped into tables.
+
+Pages call these; no page does arithmetic on physical quantities. Results are
+plain core objects or pandas frames with units in the column names.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import streamlit as st
+
+from willans_core import (
+    TUNED_PARAMETERS,
+    autofit,
+    epa_net_line,
+    exact_fit_family,
+    load_cycle,
+    load_vehicle,
+    model_net_line,
+    simulate,
+    vehicle_ids,
+)
+from willans_core.efficiency import efficiency_curves
+from willans_core.epa import epa_dc_wh_per_mi
+from willans_core.flows import cumulative_wh, energy_flows
+from willans_core.netline import CITY_HIGHWAY
+from willans_core.powertrain import willans_lines_kw
+from willans_core.sensitivity import default_sweep_values, sweep, transfer_function
+from willans_core.units import MPS_PER_MPH
+from willans_core.validation import predict
+
+#: How each tuned parameter is shown: label, display unit, factor from SI to display.
+DISPLAY = {
+    "marginal_efficiency": ("marginal efficiency ME", "%", 100.0),
+    "offset_w": ("powertrain offset", "W", 1.0),
+    "accessory_w": ("accessory load", "W", 1.0),
+    "regen_fraction": ("regen fraction RF", "%", 100.0),
+}
+
+
+def run(vehicle, cycle, params):
+    """One simulation (fast: tens of microseconds, traces on demand)."""
+    return simulate(vehicle, cycle, params)
+
+
+def net_lines(vehicle, params):
+    """(EPA line, model line) over City and Highway."""
+    return epa_net_line(vehicle), model_net_line(vehicle, params)
+
+
+def residuals_pct(vehicle, params) -> dict:
+    """Model minus EPA net battery energy per mile, in percent of EPA, per cycle."""
+    out = {}
+    for cycle_id in CITY_HIGHWAY:
+        model = float(simulate(vehicle, load_cycle(cycle_id), params).energies.battery_net_wh_per_mi)
+        epa = epa_dc_wh_per_mi(vehicle, cycle_id)
+        out[cycle_id] = (model - epa) / epa * 100.0
+    return out
+
+
+def energy_table(results: dict) -> pd.DataFrame:
+    """Table 4.4 layout: per-phase tractive and battery energy [Wh/mi] per cycle."""
+    rows = []
+    labels = [
+        ("net tractive energy", "tractive", "net"),
+        ("propel tractive energy", "tractive", "propel"),
+        ("brake tractive energy", "tractive", "brake"),
+        ("regen tractive energy (routed to the motor)", "tractive", "regen"),
+        ("propel battery energy", "battery", "propel"),
+        ("regen battery energy", "battery", "brake"),
+        ("idle accessory energy", "battery", "idle"),
+        ("net battery energy", "battery", "net"),
+    ]
+    for label, kind, key in labels:
+        row = {"quantity [Wh/mi]": label}
+        for cycle_id, result in results.items():
+            e = result.energies
+            table = e.tractive_wh_per_mi if kind == "tractive" else e.battery_wh_per_mi
+            row[cycle_id] = float(table[key])
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def bidirectional_inputs(result, vehicle, params):
+    """Traces, Willans line points and cycle-average points for the bi-directional chart."""
+    traces = result.traces
+    p = traces["p_tractive_w"]
+    lines = willans_lines_kw(params, float(p.min()), float(p.max()))
+    e = result.energies
+    points = [
+        {"source": "model", "cycle": result.cycle.cycle_id, "tractive_kw": float(e.tractive_kw_cycle_avg), "battery_kw": float(e.battery_kw_cycle_avg)}
+    ]
+    epa = epa_dc_wh_per_mi(vehicle, result.cycle.cycle_id) if result.cycle.built_in else None
+    if epa is not None:
+        from willans_core.epa import battery_kw_cycle_avg
+
+        points.append(
+            {
+                "source": "epa",
+                "cycle": result.cycle.cycle_id,
+                "tractive_kw": float(e.tractive_kw_cycle_avg),
+                "battery_kw": battery_kw_cycle_avg(epa, result.cycle),
+            }
+        )
+    return traces, lines, points
+
+
+def plot_traces(result) -> dict:
+    """Traces for the Plots page: speed in mph and cumulative energies."""
+    traces = dict(result.traces)
+    traces["speed_mph"] = traces["speed_mps"] / MPS_PER_MPH
+    traces.update(cumulative_wh(result))
+    return traces
+
+
+def flows(result):
+    return energy_flows(result)
+
+
+def efficiency(vehicle, params):
+    return efficiency_curves(vehicle, params)
+
+
+def sweeps(vehicle, params, points: int = 61) -> dict:
+    """A sweep of each tuned parameter over its MODEL.md §7 range."""
+    return {name: sweep(vehicle, name, default_sweep_values(name, points), params) for name in TUNED_PARAMETERS}
+
+
+def family(vehicle, params):
+    return exact_fit_family(vehicle, base=params)
+
+
+def fit(vehicle, params, locks: dict, cycles=CITY_HIGHWAY):
+    return autofit(vehicle, cycles=cycles, locks=locks, base=params)
+
+
+def transfer_table(vehicle, params) -> pd.DataFrame:
+    rows = []
+    for cycle_id in CITY_HIGHWAY:
+        tf = transfer_function(vehicle, cycle_id, params)
+        d = tf.derivatives(params)
+        rows.append(
+            {
+                "cycle": cycle_id,
+                "P̄_TR+ [kW]": tf.propel_kw,
+                "P̄_TR- [kW]": tf.brake_kw,
+                "α": tf.alpha,
+                "β": tf.beta,
+                "capture ratio RF·α": tf.alpha * params.regen_fraction,
+                "∂P/∂ME [kW per %]": d["marginal_efficiency"] / 100.0,
+                "∂P/∂offset [W/W]": d["offset_w"] * 1000.0,
+                "∂P/∂accessory [W/W]": d["accessory_w"] * 1000.0,
+                "∂P/∂RF [kW per %]": d["regen_fraction"] / 100.0,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def validation_rows(vehicle, params, cycle_ids_: list[str], extra_cycle=None) -> list[dict]:
+    rows = []
+    cycles = [load_cycle(c) for c in cycle_ids_]
+    if extra_cycle is not None:
+        cycles.append(extra_cycle)
+    for cycle in cycles:
+        pred = predict(vehicle, cycle, params)
+        rows.append(
+            {
+                "cycle": cycle.cycle_id,
+                "name": cycle.name,
+                "predicted_wh_per_mi": pred.battery_wh_per_mi,
+                "measured_wh_per_mi": pred.measured_wh_per_mi if pred.measured_wh_per_mi is not None else math.nan,
+                "pct_diff": pred.pct_diff if pred.pct_diff is not None else math.nan,
+            }
+        )
+    return rows
+
+
+@st.cache_data(show_spinner=False)
+def fleet_fits() -> pd.DataFrame:
+    """Auto-fit and net lines of the eight thesis vehicles (cached: about 0.1 s)."""
+    rows = []
+    for vid in vehicle_ids():
+        vehicle = load_vehicle(vid)
+        epa, model = net_lines(vehicle, vehicle.preset)
+        fit_ = autofit(vehicle, with_family=False)
+        rows.append(
+            {
+                "vehicle_id": vid,
+                "vehicle": vehicle.name,
+                "test_mass_kg": vehicle.test_mass_kg,
+                "ME_net [%]": 100 * epa.marginal_efficiency_net,
+                "offset_net [kW]": epa.offset_net_kw,
+                "slope": epa.slope,
+                "udds_tractive_kw": epa.points[0].tractive_kw,
+                "udds_battery_kw": epa.points[0].battery_kw,
+                "hwfet_tractive_kw": epa.points[1].tractive_kw,
+                "hwfet_battery_kw": epa.points[1].battery_kw,
+                "thesis ME [%]": 100 * vehicle.preset.marginal_efficiency,
+                "thesis offset [W]": vehicle.preset.offset_w,
+                "thesis accessory [W]": vehicle.preset.accessory_w,
+                "thesis RF [%]": 100 * vehicle.preset.regen_fraction,
+                "fit ME [%]": 100 * fit_.params.marginal_efficiency,
+                "fit offset [W]": fit_.params.offset_w,
+                "fit accessory [W]": fit_.params.accessory_w,
+                "fit RF [%]": 100 * fit_.params.regen_fraction,
+                "fit plausible": fit_.plausible,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def compare_lines(df: pd.DataFrame, per_tonne: bool) -> list[dict]:
+    """Net lines of the compared vehicles, optionally per tonne of test mass."""
+    lines = []
+    for _, row in df.iterrows():
+        scale = 1000.0 / row["test_mass_kg"] if per_tonne else 1.0
+        xs = np.array([row["udds_tractive_kw"], row["hwfet_tractive_kw"]]) * scale
+        ys = np.array([row["udds_battery_kw"], row["hwfet_battery_kw"]]) * scale
+        x_line = np.array([0.0, 1.15 * xs.max()])
+        lines.append(
+            {
+                "name": row["vehicle"],
+                "x": x_line,
+                "y": row["slope"] * x_line + row["offset_net [kW]"] * scale,
+                "points_x": xs,
+                "points_y": ys,
+                "points_label": ["udds", "hwfet"],
+            }
+        )
+    return lines
