@@ -69,9 +69,8 @@ def _set_advanced() -> None:
 
 controls, charts = st.columns([1, 2.2], gap="large")
 with controls:
-    b1, b2 = st.columns(2)
-    b1.button("Auto-fit", type="primary", on_click=_autofit, key="w_autofit", width="stretch")
-    b2.button("Reset to thesis values", on_click=_reset, key="w_reset", width="stretch")
+    st.button("Auto-fit", type="primary", on_click=_autofit, key="w_autofit", width="stretch", icon=":material/auto_fix_high:")
+    st.button("Reset to thesis values", on_click=_reset, key="w_reset", width="stretch", icon=":material/restart_alt:")
     if "us06" in cycles_with_epa_data(vehicle):
         st.checkbox("fit to City, Highway and US06 (least squares)", key="w_fit_us06")
     message = st.session_state.get(state.FIT_MESSAGE)
@@ -86,7 +85,7 @@ with controls:
         st.session_state[skey] = min(max(value, low), high)
         st.session_state[nkey] = value
         st.session_state[lkey] = name in state.locks()
-        head, lock = st.columns([3, 1])
+        head, lock = st.columns([3, 2])
         head.markdown(f"**{label}** [{unit}]")
         lock.toggle("lock", key=lkey, on_change=_toggle_lock, args=(name,), help="Auto-fit keeps a locked value")
         s_col, n_col = st.columns([3, 2])
@@ -209,9 +208,14 @@ with charts:
     residuals = model.residuals_pct(vehicle, params)
     m1, m2, m3, m4 = st.columns(4)
     m1.metric("City residual", f"{residuals['udds']:+.2f} %", help="model minus EPA net battery energy, % of EPA")
-    m2.metric("Highway residual", f"{residuals['hwfet']:+.2f} %")
-    m3.metric("EPA ME_net / offset", f"{100 * epa_line.marginal_efficiency_net:.2f} % / {epa_line.offset_net_kw:.3f} kW")
-    m4.metric("model ME_net / offset", f"{100 * model_line.marginal_efficiency_net:.2f} % / {model_line.offset_net_kw:.3f} kW")
+    m2.metric("Highway residual", f"{residuals['hwfet']:+.2f} %", help="model minus EPA net battery energy, % of EPA")
+    m3.metric("EPA ME_net", f"{100 * epa_line.marginal_efficiency_net:.2f} %", f"offset {epa_line.offset_net_kw:.3f} kW", delta_color="off")
+    m4.metric(
+        "model ME_net",
+        f"{100 * model_line.marginal_efficiency_net:.2f} %",
+        f"offset {model_line.offset_net_kw:.3f} kW",
+        delta_color="off",
+    )
     fig, df = figures.net_line(epa_line, model_line, f"Net Willans line: {vehicle.name}")
     components.chart(fig, df, "net_line")
 

@@ -54,8 +54,8 @@ def chart(fig, df, name: str, *, key: str | None = None) -> None:
     """A Plotly chart (PNG from its toolbar) with SVG and CSV downloads of the same chart."""
     stem = file_stem(name)
     st.plotly_chart(fig, width="stretch", config=export.toolbar_config(stem), key=key or f"chart_{name}", theme=None)
-    cols = st.columns([1, 1, 6])
-    cols[0].download_button(
+    row = st.container(horizontal=True, gap="small")
+    row.download_button(
         "CSV data",
         data=export.csv_bytes(df),
         file_name=f"{stem}.csv",
@@ -65,7 +65,7 @@ def chart(fig, df, name: str, *, key: str | None = None) -> None:
         icon=":material/table:",
     )
     if export.chromium_available():
-        cols[1].download_button(
+        row.download_button(
             "SVG image",
             data=lambda fig=fig: export.figure_image(fig, "svg"),
             file_name=f"{stem}.svg",
@@ -75,12 +75,13 @@ def chart(fig, df, name: str, *, key: str | None = None) -> None:
             icon=":material/image:",
         )
     else:
-        cols[1].button("SVG image", disabled=True, key=f"svg_{key or name}", help="Server-side export needs Chromium")
+        row.button("SVG image", disabled=True, key=f"svg_{key or name}", help="Server-side export needs Chromium")
 
 
 def table(df, name: str, *, key: str | None = None, fmt: str = "%.4g") -> None:
     """A data table with its CSV download."""
-    st.dataframe(df, hide_index=True, width="stretch")
+    height = 35 * (len(df) + 1) + 3 if len(df) <= 25 else 600
+    st.dataframe(df, hide_index=True, width="stretch", height=height)
     st.download_button(
         "CSV",
         data=export.csv_bytes(df),

@@ -142,7 +142,7 @@ def bidirectional(traces: dict, lines: dict, avg_points: list[dict], title: str)
                 x=sel.tractive_kw,
                 y=sel.battery_kw,
                 mode="markers",
-                marker={"color": COLORS[name], "size": 5, "opacity": 0.45},
+                marker={"color": COLORS[name], "size": 7, "opacity": 0.5, "line": {"width": 0.5, "color": "#333"}},
                 name=f"{name} seconds",
             )
         )
@@ -151,7 +151,7 @@ def bidirectional(traces: dict, lines: dict, avg_points: list[dict], title: str)
             x=lines["propel_x_kw"],
             y=lines["propel_y_kw"],
             mode="lines",
-            line={"color": COLORS["propel"], "width": 3},
+            line={"color": COLORS["propel"], "width": 1.5},
             name="propel Willans line (slope 1/ME)",
         )
     )
@@ -160,7 +160,7 @@ def bidirectional(traces: dict, lines: dict, avg_points: list[dict], title: str)
             x=lines["brake_x_kw"],
             y=lines["brake_y_kw"],
             mode="lines",
-            line={"color": COLORS["brake"], "width": 3},
+            line={"color": COLORS["brake"], "width": 1.5},
             name="brake Willans line (slope RF·ME)",
         )
     )
@@ -270,7 +270,7 @@ def power_trace(traces: dict, title: str, x_range=None):
     )
     style(fig, title, "time [s]", None, height=460)
     fig.update_yaxes(title_text="speed (step average) [mph]", secondary_y=False)
-    fig.update_yaxes(title_text="battery power [kW] (+ discharge)", secondary_y=True, showgrid=False)
+    fig.update_yaxes(title_text="battery power [kW] (+ discharge)", secondary_y=True, showgrid=False, tickmode="auto")
     if x_range is not None:
         fig.update_xaxes(range=list(x_range))
     fig.update_layout(hovermode="x unified")
@@ -396,7 +396,8 @@ def sensitivity(sweep, current_value: float, label: str, scale: float, unit: str
     )
     for col in (1, 2, 3):
         fig.add_vline(x=current_value * scale, line={"color": "#444", "dash": "dot"}, row=1, col=col)
-    style(fig, f"Sensitivity to {label}", None, None, height=420)
+    style(fig, f"Sensitivity to {label}", None, None, height=470)
+    fig.update_layout(legend={"orientation": "h", "yanchor": "top", "y": -0.22, "xanchor": "left", "x": 0.0}, margin={"b": 110, "t": 80})
     fig.update_xaxes(title_text=f"{label} [{unit}]")
     fig.update_yaxes(title_text="ME_net [%]", row=1, col=3, secondary_y=False)
     fig.update_yaxes(title_text="offset_net [kW]", row=1, col=3, secondary_y=True, showgrid=False)

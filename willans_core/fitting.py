@@ -437,7 +437,8 @@ def exact_fit_family(
     Parameters
     ----------
     marginal_efficiency, regen_fraction : array_like, optional
-        Grid axes; default 100 values each over ME 80-100 % and RF 60-100 %.
+        Grid axes; default 100 values each over ME 84-100 % and RF 70-100 %
+        (a margin around the plausible ranges).
 
     Returns
     -------
@@ -447,8 +448,8 @@ def exact_fit_family(
     """
     if len(cycles) != 2:
         raise FitError(f"the family of exact fits needs exactly 2 cycles, got {list(cycles)}")
-    me = np.linspace(0.80, 1.00, 100) if marginal_efficiency is None else np.asarray(marginal_efficiency, dtype=float)
-    rf = np.linspace(0.60, 1.00, 100) if regen_fraction is None else np.asarray(regen_fraction, dtype=float)
+    me = np.linspace(0.84, 1.00, 100) if marginal_efficiency is None else np.asarray(marginal_efficiency, dtype=float)
+    rf = np.linspace(0.70, 1.00, 100) if regen_fraction is None else np.asarray(regen_fraction, dtype=float)
     problem = _problem or _Problem(vehicle, cycles, vehicle.preset if base is None else base, grade_pct)
     rhs = problem.target_j - problem.nonlinear_part_j(me[:, None], rf[None, :])
     (t1, t2), (d1, d2) = problem.moving_s, problem.duration_s
