@@ -20,36 +20,33 @@ def home() -> None:
         "offset, an always-on accessory load and regen braking, matched to EPA's City and Highway energy use."
     )
 
-    left, right = st.columns([3, 2])
-    with left:
-        st.subheader("The method in five lines")
-        st.markdown(
-            "1. **Tractive power** each second: $P_{TR} = (A + Bv + Cv^2 + m f_i a)\\,v$, with $f_i = 1.04$ (Eq. 3.2–3.7).\n"
-            "2. **Propel**: $P_{bat} = P_{TR}/ME + \\text{offset} + P_{accy}$ (Eq. 3.12–3.13).\n"
-            "3. **Brake**: $P_{bat} = RF\\,P_{TR}\\,ME + \\text{offset} + P_{accy}$ above 5 mph, "
-            "capped at the regen power limit (Eq. 3.14–3.16); **idle** draws $P_{accy}$ (Eq. 3.17).\n"
-            "4. **EPA points**: $E_{DC} = 33{,}700/\\text{MPGe} \\cdot \\eta_{chrg}$ gives a cycle-average battery "
-            "power for City and Highway (Eq. 3.21–3.24).\n"
-            "5. **Net Willans line** through the two points: its slope gives $ME_{net}$, its intercept the net offset. "
-            "Tuning makes the model's line match EPA's."
-        )
-    with right:
-        st.subheader("Power flow")
-        st.graphviz_chart(
-            """
-            digraph {
-              rankdir=LR; node [shape=box, style="rounded,filled", fillcolor="#f5f5f5", fontname="Arial"];
-              battery [label="Battery", fillcolor="#dbe9f6"]; pt [label="Powertrain\\n(Willans line:\\nslope 1/ME, offset)"];
-              wheels [label="Wheels\\nP_TR"]; road [label="Road load\\nA + Bv + Cv²"]; acc [label="Accessories\\nP_accy"];
-              friction [label="Friction brakes"];
-              battery -> pt [label="propel"]; pt -> wheels [label="P_TR > 0"]; wheels -> road;
-              battery -> acc [label="always on"];
-              wheels -> pt [label="regen RF·P_TR\\n(> 5 mph)", color="#2ca02c", fontcolor="#2ca02c"];
-              pt -> battery [label="× ME", color="#2ca02c", fontcolor="#2ca02c"];
-              wheels -> friction [label="the rest"];
-            }
-            """
-        )
+    st.subheader("The method in five lines")
+    st.markdown(
+        "1. **Tractive power** each second: $P_{TR} = (A + Bv + Cv^2 + m f_i a)\\,v$, with $f_i = 1.04$ (Eq. 3.2–3.7).\n"
+        "2. **Propel**: $P_{bat} = P_{TR}/ME + \\text{offset} + P_{accy}$ (Eq. 3.12–3.13).\n"
+        "3. **Brake**: $P_{bat} = RF\\,P_{TR}\\,ME + \\text{offset} + P_{accy}$ above 5 mph, "
+        "capped at the regen power limit (Eq. 3.14–3.16); **idle** draws $P_{accy}$ (Eq. 3.17).\n"
+        "4. **EPA points**: $E_{DC} = 33{,}700/\\text{MPGe} \\cdot \\eta_{chrg}$ gives a cycle-average battery "
+        "power for City and Highway (Eq. 3.21–3.24).\n"
+        "5. **Net Willans line** through the two points: its slope gives $ME_{net}$, its intercept the net offset. "
+        "Tuning makes the model's line match EPA's."
+    )
+    st.subheader("Power flow")
+    st.graphviz_chart(
+        """
+        digraph {
+          rankdir=LR; node [shape=box, style="rounded,filled", fillcolor="#f5f5f5", fontname="Arial"];
+          battery [label="Battery", fillcolor="#dbe9f6"]; pt [label="Powertrain\\n(Willans line:\\nslope 1/ME, offset)"];
+          wheels [label="Wheels\\nP_TR"]; road [label="Road load\\nA + Bv + Cv²"]; acc [label="Accessories\\nP_accy"];
+          friction [label="Friction brakes"];
+          battery -> pt [label="propel"]; pt -> wheels [label="P_TR > 0"]; wheels -> road;
+          battery -> acc [label="always on"];
+          wheels -> pt [label="regen RF·P_TR\\n(> 5 mph)", color="#2ca02c", fontcolor="#2ca02c"];
+          pt -> battery [label="× ME", color="#2ca02c", fontcolor="#2ca02c"];
+          wheels -> friction [label="the rest"];
+        }
+        """
+    )
 
     st.subheader("Quick start")
     st.markdown(

@@ -209,12 +209,13 @@ with charts:
     m1, m2, m3, m4 = st.columns(4)
     m1.metric("City residual", f"{residuals['udds']:+.2f} %", help="model minus EPA net battery energy, % of EPA")
     m2.metric("Highway residual", f"{residuals['hwfet']:+.2f} %", help="model minus EPA net battery energy, % of EPA")
-    m3.metric("EPA ME_net", f"{100 * epa_line.marginal_efficiency_net:.2f} %", f"offset {epa_line.offset_net_kw:.3f} kW", delta_color="off")
+    m3.metric("EPA ME_net", f"{100 * epa_line.marginal_efficiency_net:.2f} %", f"offset {epa_line.offset_net_kw:.3f} kW", delta_color="off", delta_arrow="off")
     m4.metric(
         "model ME_net",
         f"{100 * model_line.marginal_efficiency_net:.2f} %",
         f"offset {model_line.offset_net_kw:.3f} kW",
         delta_color="off",
+        delta_arrow="off",
     )
     fig, df = figures.net_line(epa_line, model_line, f"Net Willans line: {vehicle.name}")
     components.chart(fig, df, "net_line")
