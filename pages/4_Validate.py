@@ -28,7 +28,7 @@ if upload is not None:
 
 rows = model.validation_rows(vehicle, params, [c for c in cycle_ids()], extra)
 fig, df = figures.validation_bars(rows, f"Predicted and measured DC energy: {vehicle.name}")
-components.chart(fig, df, "validation")
+components.chart(fig, df, "validation", missing_ok=("measured_wh_per_mi", "pct_diff"))
 components.table(df, "validation_table", key="validation_table")
 measured = df.dropna(subset=["measured_wh_per_mi"])
 if len(measured) > 2:

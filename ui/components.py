@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 import re
 
+import numpy as np
+
 import streamlit as st
 
 from ui import export, state
@@ -50,9 +52,22 @@ def file_stem(name: str) -> str:
     return _SAFE.sub("-", f"willans_{state.slug()}_{name}")
 
 
-def chart(fig, df, name: str, *, key: str | None = None) -> None:
-    """A Plotly chart (PNG from its toolbar) with SVG and CSV downloads of the same chart."""
+def _non_finite_count(df) -> int:
+    numeric = df.select_dtypes(include=[np.number])
+    return int((~np.isfinite(numeric.to_numpy(dtype=float))).sum()) if numeric.size else 0
+
+
+def chart(fig, df, name: str, *, key: str | None = None, missing_ok: tuple[str, ...] = ()) -> None:
+    """A Plotly chart (PNG from its toolbar) with SVG and CSV downloads of the same chart.
+
+    Non-finite values never pass silently: the chart says how many there are,
+    and the CSV leaves those cells empty. Columns in ``missing_ok`` may hold
+    NaN for "no data" (a cycle without a measurement).
+    """
     stem = file_stem(name)
+    bad = _non_finite_count(df.drop(columns=[c for c in missing_ok if c in df.columns]))
+    if bad:
+        st.warning(f"{bad} value(s) of this chart are not finite numbers (NaN or infinity); they are left out.")
     st.plotly_chart(fig, width="stretch", config=export.toolbar_config(stem), key=key or f"chart_{name}", theme=None)
     row = st.container(horizontal=True, gap="small")
     row.download_button(
