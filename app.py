@@ -71,7 +71,9 @@ def home() -> None:
     offset_kw = c2.slider("offset [kW]", min_value=0.0, max_value=5.0, value=1.0, step=0.1, key="primer_offset")
     p_max_kw = c3.slider("largest output [kW]", min_value=5.0, max_value=100.0, value=20.0, step=5.0, key="primer_pmax")
     p_out = np.linspace(0.0, p_max_kw, 200)
-    fig, df = figures.primer(p_out, willans_input_w(p_out, slope, offset_kw), willans_efficiency(p_out, slope, offset_kw), slope, offset_kw)
+    fig, df = figures.primer(
+        p_out, willans_input_w(p_out, slope, offset_kw), willans_efficiency(p_out, slope, offset_kw), slope, offset_kw
+    )
     components.chart(fig, df, "primer")
     st.caption(
         f"At {p_max_kw:g} kW output the efficiency is {100 * float(willans_efficiency(p_max_kw, slope, offset_kw)):.1f} %, "
@@ -81,7 +83,9 @@ def home() -> None:
 
 PAGES = [
     st.Page(home, title="Home", icon=":material/home:", default=True),
-    st.Page("pages/1_Vehicle_and_cycle.py", title="Vehicle & cycle", icon=":material/directions_car:", url_path="vehicle"),
+    st.Page(
+        "pages/1_Vehicle_and_cycle.py", title="Vehicle & cycle", icon=":material/directions_car:", url_path="vehicle"
+    ),
     st.Page("pages/2_Tune.py", title="Tune", icon=":material/tune:", url_path="tune"),
     st.Page("pages/3_Plots.py", title="Plots", icon=":material/monitoring:", url_path="plots"),
     st.Page("pages/4_Validate.py", title="Validate", icon=":material/fact_check:", url_path="validate"),

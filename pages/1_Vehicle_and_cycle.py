@@ -42,14 +42,31 @@ with left:
         with st.form("custom_vehicle"):
             name = st.text_input("name", value=custom["name"], max_chars=80)
             c1, c2, c3 = st.columns(3)
-            a = c1.number_input("A [lbf]", value=float(custom["a_lbf"]), min_value=-50.0, max_value=500.0, format="%.3f")
-            b = c2.number_input("B [lbf/mph]", value=float(custom["b_lbf_per_mph"]), min_value=-5.0, max_value=10.0, format="%.5f")
-            c = c3.number_input("C [lbf/mph²]", value=float(custom["c_lbf_per_mph2"]), min_value=0.0, max_value=1.0, format="%.6f")
-            mass = st.number_input("test mass (EPA ETW) [kg]", value=float(custom["test_mass_kg"]), min_value=300.0, max_value=10000.0)
-            unit = st.radio("EPA energy given as", ["MPGe", "DC Wh/mi"], index=0 if custom["energy_unit"] == "MPGe" else 1, horizontal=True)
+            a = c1.number_input(
+                "A [lbf]", value=float(custom["a_lbf"]), min_value=-50.0, max_value=500.0, format="%.3f"
+            )
+            b = c2.number_input(
+                "B [lbf/mph]", value=float(custom["b_lbf_per_mph"]), min_value=-5.0, max_value=10.0, format="%.5f"
+            )
+            c = c3.number_input(
+                "C [lbf/mph²]", value=float(custom["c_lbf_per_mph2"]), min_value=0.0, max_value=1.0, format="%.6f"
+            )
+            mass = st.number_input(
+                "test mass (EPA ETW) [kg]", value=float(custom["test_mass_kg"]), min_value=300.0, max_value=10000.0
+            )
+            unit = st.radio(
+                "EPA energy given as",
+                ["MPGe", "DC Wh/mi"],
+                index=0 if custom["energy_unit"] == "MPGe" else 1,
+                horizontal=True,
+            )
             c4, c5 = st.columns(2)
-            city = c4.number_input(f"City (UDDS) [{unit}]", value=float(custom["city"]), min_value=0.0, max_value=2000.0)
-            highway = c5.number_input(f"Highway (HWFET) [{unit}]", value=float(custom["highway"]), min_value=0.0, max_value=2000.0)
+            city = c4.number_input(
+                f"City (UDDS) [{unit}]", value=float(custom["city"]), min_value=0.0, max_value=2000.0
+            )
+            highway = c5.number_input(
+                f"Highway (HWFET) [{unit}]", value=float(custom["highway"]), min_value=0.0, max_value=2000.0
+            )
             mode = st.radio(
                 "charging efficiency from",
                 ["efficiency", "energies"],
@@ -58,9 +75,19 @@ with left:
                 horizontal=True,
             )
             c6, c7, c8 = st.columns(3)
-            eff = c6.number_input("charging efficiency [fraction]", value=float(custom["charge_efficiency"]), min_value=0.5, max_value=1.0, format="%.3f")
-            usable = c7.number_input("usable battery [kWh]", value=float(custom["usable_kwh"]), min_value=0.0, max_value=500.0)
-            recharge = c8.number_input("AC recharge [kWh]", value=float(custom["recharge_ac_kwh"]), min_value=0.0, max_value=600.0)
+            eff = c6.number_input(
+                "charging efficiency [fraction]",
+                value=float(custom["charge_efficiency"]),
+                min_value=0.5,
+                max_value=1.0,
+                format="%.3f",
+            )
+            usable = c7.number_input(
+                "usable battery [kWh]", value=float(custom["usable_kwh"]), min_value=0.0, max_value=500.0
+            )
+            recharge = c8.number_input(
+                "AC recharge [kWh]", value=float(custom["recharge_ac_kwh"]), min_value=0.0, max_value=600.0
+            )
             submitted = st.form_submit_button("Use this vehicle", type="primary")
         if submitted:
             inputs = {
@@ -130,14 +157,20 @@ with c1:
         ("motor power", "–" if math.isnan(vehicle.motor_kw) else f"{vehicle.motor_kw:g} kW"),
         ("usable battery", "–" if math.isnan(vehicle.usable_kwh) else f"{vehicle.usable_kwh:g} kWh"),
         ("AC recharge energy", "–" if math.isnan(vehicle.recharge_ac_kwh) else f"{vehicle.recharge_ac_kwh:g} kWh"),
-        ("charging efficiency", f"{100 * vehicle.charge_efficiency:.1f} %" + (" (suspect: outside 85–92 %)" if vehicle.charge_efficiency_suspect else "")),
+        (
+            "charging efficiency",
+            f"{100 * vehicle.charge_efficiency:.1f} %"
+            + (" (suspect: outside 85–92 %)" if vehicle.charge_efficiency_suspect else ""),
+        ),
         ("City (UDDS)", f"{vehicle.mpge('udds'):.1f} MPGe = {epa_dc_wh_per_mi(vehicle, 'udds'):.1f} DC Wh/mi"),
         ("Highway (HWFET)", f"{vehicle.mpge('hwfet'):.1f} MPGe = {epa_dc_wh_per_mi(vehicle, 'hwfet'):.1f} DC Wh/mi"),
         ("label range", "–" if math.isnan(vehicle.label_range_mi) else f"{vehicle.label_range_mi:g} mi"),
     ]
     for cid in vehicle.measured_cycles:
         if cid not in ("udds", "hwfet"):
-            rows.append((f"measured {cid}", f"{vehicle.mpge(cid):.1f} MPGe = {epa_dc_wh_per_mi(vehicle, cid):.1f} DC Wh/mi"))
+            rows.append(
+                (f"measured {cid}", f"{vehicle.mpge(cid):.1f} MPGe = {epa_dc_wh_per_mi(vehicle, cid):.1f} DC Wh/mi")
+            )
     rows.append(("source", vehicle.source))
     vdf = pd.DataFrame(rows, columns=["quantity", "value"])
     components.table(vdf, "vehicle", key="vehicle")
@@ -164,7 +197,9 @@ with c2:
     for note in cycle.notes:
         st.caption(f"Note: {note}")
     if cycle.cycle_id in ("us06-city", "us06-highway"):
-        st.caption("US06 parts count only their own steps of one run of the whole US06 (MODEL.md §1); the trace shows all of US06.")
+        st.caption(
+            "US06 parts count only their own steps of one run of the whole US06 (MODEL.md §1); the trace shows all of US06."
+        )
 
 fig, df = figures.speed_trace(cycle, cycle.speed_mps / MPS_PER_MPH)
 components.chart(fig, df, "speed_trace")
@@ -172,7 +207,12 @@ components.chart(fig, df, "speed_trace")
 result = model.run(vehicle, cycle, params)
 split = result.energies.tractive_wh_per_mi
 fig, df = figures.tractive_split(
-    {"propel": float(split["propel"]), "brake": float(split["brake"]), "regen (to motor)": float(split["regen"]), "net": float(split["net"])}
+    {
+        "propel": float(split["propel"]),
+        "brake": float(split["brake"]),
+        "regen (to motor)": float(split["regen"]),
+        "net": float(split["net"]),
+    }
 )
 components.chart(fig, df, "tractive_split")
 st.caption(

@@ -69,7 +69,9 @@ def _set_advanced() -> None:
 
 controls, charts = st.columns([1, 2.2], gap="large")
 with controls:
-    st.button("Auto-fit", type="primary", on_click=_autofit, key="w_autofit", width="stretch", icon=":material/auto_fix_high:")
+    st.button(
+        "Auto-fit", type="primary", on_click=_autofit, key="w_autofit", width="stretch", icon=":material/auto_fix_high:"
+    )
     st.button("Reset to thesis values", on_click=_reset, key="w_reset", width="stretch", icon=":material/restart_alt:")
     if "us06" in cycles_with_epa_data(vehicle):
         st.checkbox("fit to City, Highway and US06 (least squares)", key="w_fit_us06")
@@ -209,7 +211,13 @@ with charts:
     m1, m2, m3, m4 = st.columns(4)
     m1.metric("City residual", f"{residuals['udds']:+.2f} %", help="model minus EPA net battery energy, % of EPA")
     m2.metric("Highway residual", f"{residuals['hwfet']:+.2f} %", help="model minus EPA net battery energy, % of EPA")
-    m3.metric("EPA ME_net", f"{100 * epa_line.marginal_efficiency_net:.2f} %", f"offset {epa_line.offset_net_kw:.3f} kW", delta_color="off", delta_arrow="off")
+    m3.metric(
+        "EPA ME_net",
+        f"{100 * epa_line.marginal_efficiency_net:.2f} %",
+        f"offset {epa_line.offset_net_kw:.3f} kW",
+        delta_color="off",
+        delta_arrow="off",
+    )
     m4.metric(
         "model ME_net",
         f"{100 * model_line.marginal_efficiency_net:.2f} %",
@@ -222,7 +230,9 @@ with charts:
 
     result = model.run(vehicle, cycle, params)
     traces, lines, points = model.bidirectional_inputs(result, vehicle, params)
-    fig, df = figures.bidirectional(traces, lines, points, f"Bi-directional Willans line: {vehicle.name} on {cycle.name}")
+    fig, df = figures.bidirectional(
+        traces, lines, points, f"Bi-directional Willans line: {vehicle.name} on {cycle.name}"
+    )
     components.chart(fig, df, "bidirectional")
 
     st.subheader("Energy by phase (Table 4.4 layout)")
@@ -234,7 +244,13 @@ with charts:
     st.subheader("Family of exact fits")
     family = model.family(vehicle, params)
     ranges = family.ranges()
-    color_by = st.radio("colour by", ["accessory_w", "offset_w"], format_func={"accessory_w": "accessory load", "offset_w": "offset"}.get, horizontal=True, key="w_family_color")
+    color_by = st.radio(
+        "colour by",
+        ["accessory_w", "offset_w"],
+        format_func={"accessory_w": "accessory load", "offset_w": "offset"}.get,
+        horizontal=True,
+        key="w_family_color",
+    )
     fig, df = figures.family_heatmap(family, params.as_dict(), color_by)
     components.chart(fig, df, "family")
     if ranges.count:
@@ -246,4 +262,6 @@ with charts:
             f"RF {100 * r['regen_fraction'][0]:.0f}–{100 * r['regen_fraction'][1]:.0f} %."
         )
     else:
-        st.caption("No grid point fits both EPA points exactly inside the plausible ranges; Auto-fit names the bound that binds.")
+        st.caption(
+            "No grid point fits both EPA points exactly inside the plausible ranges; Auto-fit names the bound that binds."
+        )

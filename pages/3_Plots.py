@@ -26,11 +26,13 @@ components.chart(fig, df, "power_trace")
 fig, df = figures.cumulative(traces, f"Cumulative energy over {cycle.name}")
 components.chart(fig, df, "cumulative")
 
-fig, df = figures.sankey(model.flows(result), f"Energy flow on {cycle.name} [Wh/mi]")
+fig, df = figures.sankey(*model.sankey_args(result, cycle.name))
 components.chart(fig, df, "sankey")
 
 curves = model.efficiency(vehicle, params)
-fig, df = figures.efficiency(curves, params.marginal_efficiency, "Powertrain efficiency over the power range of City and Highway")
+fig, df = figures.efficiency(
+    curves, params.marginal_efficiency, "Powertrain efficiency over the power range of City and Highway"
+)
 components.chart(fig, df, "efficiency")
 
 st.subheader("Sensitivity (each input swept, the others held)")

@@ -3,7 +3,7 @@
 import streamlit as st
 
 from ui import components, figures, model, state
-from willans_core import CycleDataError, cycle_ids, fit_line
+from willans_core import CycleDataError, ParameterError, cycle_ids, fit_line
 from willans_core.cycles import cycle_from_csv
 from willans_core.epa import cycles_with_epa_data
 from willans_core.netline import epa_points, model_points
@@ -19,14 +19,22 @@ st.caption(
 )
 
 extra = None
-upload = st.file_uploader("add your own cycle (CSV with time in s and speed in mph, km/h or m/s)", type=["csv", "txt"], key="w_validate_upload")
+upload = st.file_uploader(
+    "add your own cycle (CSV with time in s and speed in mph, km/h or m/s)",
+    type=["csv", "txt"],
+    key="w_validate_upload",
+)
 if upload is not None:
     try:
         extra = cycle_from_csv(upload.getvalue(), name=upload.name)
     except CycleDataError as exc:
         st.error(f"This file was not loaded: {exc}")
 
-rows = model.validation_rows(vehicle, params, [c for c in cycle_ids()], extra)
+try:
+    rows = model.validation_rows(vehicle, params, cycle_ids(), extra)
+except ParameterError as exc:
+    st.error(f"{upload.name} is left out: {exc}")
+    rows = model.validation_rows(vehicle, params, cycle_ids())
 fig, df = figures.validation_bars(rows, f"Predicted and measured DC energy: {vehicle.name}")
 components.chart(fig, df, "validation", missing_ok=("measured_wh_per_mi", "pct_diff"))
 components.table(df, "validation_table", key="validation_table")
@@ -50,12 +58,21 @@ if len(have) == 3:
     fig, df = figures.net_line(epa_line, model_line, "Three-point net Willans line (least squares)")
     components.chart(fig, df, "netline_3pt")
     c1, c2 = st.columns(2)
-    c1.metric("EPA: ME_net, offset_net, R²", f"{100 * epa_line.marginal_efficiency_net:.2f} %, {epa_line.offset_net_kw:.3f} kW, {epa_line.r2:.4f}")
-    c2.metric("Model: ME_net, offset_net, R²", f"{100 * model_line.marginal_efficiency_net:.2f} %, {model_line.offset_net_kw:.3f} kW, {model_line.r2:.4f}")
+    c1.metric(
+        "EPA: ME_net, offset_net, R²",
+        f"{100 * epa_line.marginal_efficiency_net:.2f} %, {epa_line.offset_net_kw:.3f} kW, {epa_line.r2:.4f}",
+    )
+    c2.metric(
+        "Model: ME_net, offset_net, R²",
+        f"{100 * model_line.marginal_efficiency_net:.2f} %, {model_line.offset_net_kw:.3f} kW, {model_line.r2:.4f}",
+    )
     st.caption("The whole-US06 EPA point combines the measured US06 City and Highway parts by distance.")
 else:
     epa_line = fit_line(epa_points(vehicle, ["udds", "hwfet"]))
     fig, df = figures.net_line(epa_line, model_line, "Model three-point line against the two-point EPA line")
     components.chart(fig, df, "netline_3pt")
-    st.metric("Model: ME_net, offset_net, R²", f"{100 * model_line.marginal_efficiency_net:.2f} %, {model_line.offset_net_kw:.3f} kW, {model_line.r2:.4f}")
+    st.metric(
+        "Model: ME_net, offset_net, R²",
+        f"{100 * model_line.marginal_efficiency_net:.2f} %, {model_line.offset_net_kw:.3f} kW, {model_line.r2:.4f}",
+    )
     st.info(f"{vehicle.name} has no measured US06 data, so the EPA line has only its City and Highway points.")

@@ -6,7 +6,6 @@ import math
 import re
 
 import numpy as np
-
 import streamlit as st
 
 from ui import export, state

@@ -53,7 +53,9 @@ def toolbar_config(file_stem: str) -> dict:
 
 def figure_image(fig: go.Figure, fmt: str) -> bytes:
     """Render a figure to PNG or SVG on the server."""
-    return pio.to_image(fig, format=fmt, width=IMAGE_WIDTH, height=IMAGE_HEIGHT, scale=IMAGE_SCALE if fmt == "png" else 1)
+    return pio.to_image(
+        fig, format=fmt, width=IMAGE_WIDTH, height=IMAGE_HEIGHT, scale=IMAGE_SCALE if fmt == "png" else 1
+    )
 
 
 def csv_bytes(df: pd.DataFrame) -> bytes:
@@ -115,7 +117,9 @@ def params_from_json(data: bytes | str, base: PowertrainParams) -> tuple[Powertr
     try:
         obj = json.loads(data)
     except json.JSONDecodeError as exc:
-        raise ParameterError(f"not valid JSON ({exc.msg} at line {exc.lineno}); expected an object of parameters") from None
+        raise ParameterError(
+            f"not valid JSON ({exc.msg} at line {exc.lineno}); expected an object of parameters"
+        ) from None
     if not isinstance(obj, dict):
         raise ParameterError(f"expected a JSON object of parameters, got {type(obj).__name__}")
     notes = []

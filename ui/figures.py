@@ -54,7 +54,9 @@ def style(fig: go.Figure, title: str, x_title: str | None = None, y_title: str |
 
 def speed_trace(cycle, speed_mph: np.ndarray):
     df = pd.DataFrame({"time_s": cycle.time_s, "speed_mph": speed_mph})
-    fig = go.Figure(go.Scatter(x=df.time_s, y=df.speed_mph, mode="lines", line={"color": COLORS["speed"]}, name="speed"))
+    fig = go.Figure(
+        go.Scatter(x=df.time_s, y=df.speed_mph, mode="lines", line={"color": COLORS["speed"]}, name="speed")
+    )
     style(fig, f"Speed trace: {cycle.name}", "time [s]", "speed [mph]", height=380)
     return fig, df
 
@@ -265,7 +267,9 @@ def power_trace(traces: dict, title: str, x_range=None):
         secondary_y=False,
     )
     fig.add_trace(
-        go.Scatter(x=df.time_s, y=df.battery_kw, name="battery power [kW]", line={"color": COLORS["model"], "width": 1.5}),
+        go.Scatter(
+            x=df.time_s, y=df.battery_kw, name="battery power [kW]", line={"color": COLORS["model"], "width": 1.5}
+        ),
         secondary_y=True,
     )
     style(fig, title, "time [s]", None, height=460)
@@ -294,8 +298,8 @@ def cumulative(traces: dict, title: str):
     return fig, df
 
 
-def sankey(flows: list[tuple[str, str, float]], title: str):
-    """Energy flow diagram; ``flows`` are (source, target, Wh/mi) with positive values."""
+def sankey(flows: list[tuple[str, str, float]], title: str, unit: str = "Wh/mi"):
+    """Energy flow diagram; ``flows`` are (source, target, value in ``unit``) with positive values."""
     nodes = []
     for s, t, _ in flows:
         for n in (s, t):
@@ -314,7 +318,7 @@ def sankey(flows: list[tuple[str, str, float]], title: str):
         go.Sankey(
             arrangement="snap",
             valueformat=".1f",
-            valuesuffix=" Wh/mi",
+            valuesuffix=f" {unit}",
             node={
                 "label": nodes,
                 "pad": 18,
@@ -330,17 +334,40 @@ def sankey(flows: list[tuple[str, str, float]], title: str):
         )
     )
     style(fig, title, height=480)
-    df = pd.DataFrame(flows, columns=["from", "to", "wh_per_mi"])
+    df = pd.DataFrame(flows, columns=["from", "to", "wh_per_mi" if unit == "Wh/mi" else "wh"])
     return fig, df
 
 
 def efficiency(curves: dict, me: float, title: str):
-    df_p = pd.DataFrame({"power_kw": curves["propel_power_w"] / 1000.0, "efficiency_pct": 100 * curves["propel_efficiency"]})
-    df_r = pd.DataFrame({"power_kw": curves["regen_power_w"] / 1000.0, "efficiency_pct": 100 * curves["regen_efficiency"]})
+    df_p = pd.DataFrame(
+        {"power_kw": curves["propel_power_w"] / 1000.0, "efficiency_pct": 100 * curves["propel_efficiency"]}
+    )
+    df_r = pd.DataFrame(
+        {"power_kw": curves["regen_power_w"] / 1000.0, "efficiency_pct": 100 * curves["regen_efficiency"]}
+    )
     fig = go.Figure()
-    fig.add_trace(go.Scatter(x=df_p.power_kw, y=df_p.efficiency_pct, name="propel: P_out/(P_out/ME + offset)", line={"color": COLORS["propel"], "width": 3}))
-    fig.add_trace(go.Scatter(x=df_r.power_kw, y=df_r.efficiency_pct, name="regen: (P_in·ME − offset)/P_in", line={"color": COLORS["brake"], "width": 3}))
-    fig.add_hline(y=100 * me, line={"dash": "dot", "color": "#444"}, annotation_text=f"ME = {100 * me:.1f} %", annotation_position="bottom right")
+    fig.add_trace(
+        go.Scatter(
+            x=df_p.power_kw,
+            y=df_p.efficiency_pct,
+            name="propel: P_out/(P_out/ME + offset)",
+            line={"color": COLORS["propel"], "width": 3},
+        )
+    )
+    fig.add_trace(
+        go.Scatter(
+            x=df_r.power_kw,
+            y=df_r.efficiency_pct,
+            name="regen: (P_in·ME − offset)/P_in",
+            line={"color": COLORS["brake"], "width": 3},
+        )
+    )
+    fig.add_hline(
+        y=100 * me,
+        line={"dash": "dot", "color": "#444"},
+        annotation_text=f"ME = {100 * me:.1f} %",
+        annotation_position="bottom right",
+    )
     style(fig, title, "power at the wheel [kW] (output when propelling, input when regenerating)", "efficiency [%]")
     fig.update_yaxes(range=[0, 100])
     df = pd.concat([df_p.assign(direction="propel"), df_r.assign(direction="regen")], ignore_index=True)
@@ -362,9 +389,18 @@ def sensitivity(sweep, current_value: float, label: str, scale: float, unit: str
     for cycle in sweep.cycles:
         color = cycle_colors.get(cycle, COLORS["idle"])
         change = sweep.change_kw(cycle)
-        fig.add_trace(go.Scatter(x=x, y=change, name=f"{cycle}", line={"color": color}, legendgroup=cycle), row=1, col=1)
         fig.add_trace(
-            go.Scatter(x=x, y=sweep.battery_kw[cycle], name=f"{cycle}", line={"color": color}, legendgroup=cycle, showlegend=False),
+            go.Scatter(x=x, y=change, name=f"{cycle}", line={"color": color}, legendgroup=cycle), row=1, col=1
+        )
+        fig.add_trace(
+            go.Scatter(
+                x=x,
+                y=sweep.battery_kw[cycle],
+                name=f"{cycle}",
+                line={"color": color},
+                legendgroup=cycle,
+                showlegend=False,
+            ),
             row=1,
             col=2,
         )
@@ -389,7 +425,9 @@ def sensitivity(sweep, current_value: float, label: str, scale: float, unit: str
         secondary_y=False,
     )
     fig.add_trace(
-        go.Scatter(x=x, y=sweep.offset_net_kw, name="offset_net [kW]", line={"color": COLORS["accessory"], "dash": "dash"}),
+        go.Scatter(
+            x=x, y=sweep.offset_net_kw, name="offset_net [kW]", line={"color": COLORS["accessory"], "dash": "dash"}
+        ),
         row=1,
         col=3,
         secondary_y=True,
@@ -397,7 +435,10 @@ def sensitivity(sweep, current_value: float, label: str, scale: float, unit: str
     for col in (1, 2, 3):
         fig.add_vline(x=current_value * scale, line={"color": "#444", "dash": "dot"}, row=1, col=col)
     style(fig, f"Sensitivity to {label}", None, None, height=470)
-    fig.update_layout(legend={"orientation": "h", "yanchor": "top", "y": -0.22, "xanchor": "left", "x": 0.0}, margin={"b": 110, "t": 80})
+    fig.update_layout(
+        legend={"orientation": "h", "yanchor": "top", "y": -0.22, "xanchor": "left", "x": 0.0},
+        margin={"b": 110, "t": 80},
+    )
     fig.update_xaxes(title_text=f"{label} [{unit}]")
     fig.update_yaxes(title_text="ME_net [%]", row=1, col=3, secondary_y=False)
     fig.update_yaxes(title_text="offset_net [kW]", row=1, col=3, secondary_y=True, showgrid=False)
@@ -429,7 +470,14 @@ def compare_lines(lines: list[dict], per_tonne: bool):
     for i, line in enumerate(lines):
         color = palette[i % len(palette)]
         fig.add_trace(
-            go.Scatter(x=line["x"], y=line["y"], mode="lines", line={"color": color}, name=line["name"], legendgroup=line["name"])
+            go.Scatter(
+                x=line["x"],
+                y=line["y"],
+                mode="lines",
+                line={"color": color},
+                name=line["name"],
+                legendgroup=line["name"],
+            )
         )
         fig.add_trace(
             go.Scatter(
@@ -444,20 +492,52 @@ def compare_lines(lines: list[dict], per_tonne: bool):
         )
         for px, py, label in zip(line["points_x"], line["points_y"], line["points_label"], strict=True):
             rows.append({"vehicle": line["name"], "cycle": label, f"tractive_{unit}": px, f"battery_{unit}": py})
-    style(fig, "EPA net Willans lines" + (" per tonne of test mass" if per_tonne else ""), f"net tractive power [{unit}]", f"battery power [{unit}]", height=520)
+    style(
+        fig,
+        "EPA net Willans lines" + (" per tonne of test mass" if per_tonne else ""),
+        f"net tractive power [{unit}]",
+        f"battery power [{unit}]",
+        height=520,
+    )
     fig.update_layout(legend={"orientation": "v", "x": 1.02, "xanchor": "left", "y": 1.0, "yanchor": "top"})
     return fig, pd.DataFrame(rows)
 
 
 def primer(p_out_kw: np.ndarray, p_in_kw: np.ndarray, eff: np.ndarray, slope: float, offset_kw: float):
     df = pd.DataFrame({"output_kw": p_out_kw, "input_kw": p_in_kw, "efficiency_pct": 100 * eff})
-    fig = make_subplots(rows=1, cols=2, subplot_titles=("Willans line: P_in = slope·P_out + offset", "efficiency P_out/P_in"))
-    fig.add_trace(go.Scatter(x=df.output_kw, y=df.input_kw, name="Willans line", line={"color": COLORS["model"], "width": 3}), row=1, col=1)
-    fig.add_trace(go.Scatter(x=df.output_kw, y=df.output_kw, name="ideal (P_in = P_out)", line={"color": "#999", "dash": "dot"}), row=1, col=1)
-    fig.add_trace(go.Scatter(x=df.output_kw, y=df.efficiency_pct, name="efficiency", line={"color": COLORS["propel"], "width": 3}), row=1, col=2)
-    fig.add_hline(y=100 / slope, line={"dash": "dash", "color": COLORS["epa"]}, row=1, col=2, annotation_text=f"marginal efficiency 1/slope = {100 / slope:.1f} %", annotation_position="bottom right")
+    fig = make_subplots(
+        rows=1, cols=2, subplot_titles=("Willans line: P_in = slope·P_out + offset", "efficiency P_out/P_in")
+    )
+    fig.add_trace(
+        go.Scatter(x=df.output_kw, y=df.input_kw, name="Willans line", line={"color": COLORS["model"], "width": 3}),
+        row=1,
+        col=1,
+    )
+    fig.add_trace(
+        go.Scatter(x=df.output_kw, y=df.output_kw, name="ideal (P_in = P_out)", line={"color": "#999", "dash": "dot"}),
+        row=1,
+        col=1,
+    )
+    fig.add_trace(
+        go.Scatter(
+            x=df.output_kw, y=df.efficiency_pct, name="efficiency", line={"color": COLORS["propel"], "width": 3}
+        ),
+        row=1,
+        col=2,
+    )
+    fig.add_hline(
+        y=100 / slope,
+        line={"dash": "dash", "color": COLORS["epa"]},
+        row=1,
+        col=2,
+        annotation_text=f"marginal efficiency 1/slope = {100 / slope:.1f} %",
+        annotation_position="bottom right",
+    )
     style(fig, f"A generic Willans line: slope {slope:g}, offset {offset_kw:g} kW", None, None, height=460)
-    fig.update_layout(legend={"orientation": "h", "yanchor": "top", "y": -0.2, "xanchor": "left", "x": 0.0}, margin={"b": 100, "t": 80})
+    fig.update_layout(
+        legend={"orientation": "h", "yanchor": "top", "y": -0.2, "xanchor": "left", "x": 0.0},
+        margin={"b": 100, "t": 80},
+    )
     fig.update_xaxes(title_text="output power P_out [kW]")
     fig.update_yaxes(title_text="input power P_in [kW]", row=1, col=1)
     fig.update_yaxes(title_text="efficiency [%]", range=[0, 100], row=1, col=2)

@@ -91,7 +91,12 @@ def bidirectional_inputs(result, vehicle, params):
     lines = willans_lines_kw(params, float(p.min()), float(p.max()))
     e = result.energies
     points = [
-        {"source": "model", "cycle": result.cycle.cycle_id, "tractive_kw": float(e.tractive_kw_cycle_avg), "battery_kw": float(e.battery_kw_cycle_avg)}
+        {
+            "source": "model",
+            "cycle": result.cycle.cycle_id,
+            "tractive_kw": float(e.tractive_kw_cycle_avg),
+            "battery_kw": float(e.battery_kw_cycle_avg),
+        }
     ]
     epa = epa_dc_wh_per_mi(vehicle, result.cycle.cycle_id) if result.cycle.built_in else None
     if epa is not None:
@@ -116,8 +121,10 @@ def plot_traces(result) -> dict:
     return traces
 
 
-def flows(result):
-    return energy_flows(result)
+def sankey_args(result, cycle_name: str) -> tuple[list, str, str]:
+    """(flows, title, unit) for the energy-flow diagram."""
+    flows_, unit = energy_flows(result)
+    return flows_, f"Energy flow on {cycle_name} [{unit}]", unit
 
 
 def efficiency(vehicle, params):

@@ -16,14 +16,18 @@ def all_figures(vehicle, cycle, params) -> dict:
     out["net_line"] = figures.net_line(epa_line, model_line, f"Net Willans line: {vehicle.name}")
     result = model.run(vehicle, cycle, params)
     traces, lines, points = model.bidirectional_inputs(result, vehicle, params)
-    out["bidirectional"] = figures.bidirectional(traces, lines, points, f"Bi-directional Willans line: {vehicle.name} on {cycle.name}")
+    out["bidirectional"] = figures.bidirectional(
+        traces, lines, points, f"Bi-directional Willans line: {vehicle.name} on {cycle.name}"
+    )
     out["family"] = figures.family_heatmap(model.family(vehicle, params), params.as_dict())
     out["speed_trace"] = figures.speed_trace(cycle, cycle.speed_mps / MPS_PER_MPH)
     plot_traces = model.plot_traces(result)
     out["power_trace"] = figures.power_trace(plot_traces, f"Speed and battery power: {vehicle.name} on {cycle.name}")
     out["cumulative"] = figures.cumulative(plot_traces, f"Cumulative energy over {cycle.name}")
-    out["sankey"] = figures.sankey(model.flows(result), f"Energy flow on {cycle.name} [Wh/mi]")
-    out["efficiency"] = figures.efficiency(model.efficiency(vehicle, params), params.marginal_efficiency, "Powertrain efficiency")
+    out["sankey"] = figures.sankey(*model.sankey_args(result, cycle.name))
+    out["efficiency"] = figures.efficiency(
+        model.efficiency(vehicle, params), params.marginal_efficiency, "Powertrain efficiency"
+    )
     sweeps = model.sweeps(vehicle, params)
     for name in TUNED_PARAMETERS:
         label, unit, factor = model.DISPLAY[name]

@@ -20,7 +20,6 @@ from willans_core import (
     CycleDataError,
     ParameterError,
     PowertrainParams,
-    UnknownIdError,
     custom_vehicle,
     cycle_from_csv,
     cycle_ids,

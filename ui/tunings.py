@@ -90,7 +90,9 @@ class TuningStore:
             raise ParameterError(f"the name has {len(name)} characters; at most {MAX_NAME_LENGTH} are allowed")
         with self._connect() as con:
             count = con.execute("SELECT COUNT(*) FROM tunings WHERE vehicle_id = ?", (vehicle_id,)).fetchone()[0]
-            exists = con.execute("SELECT 1 FROM tunings WHERE vehicle_id = ? AND name = ?", (vehicle_id, name)).fetchone()
+            exists = con.execute(
+                "SELECT 1 FROM tunings WHERE vehicle_id = ? AND name = ?", (vehicle_id, name)
+            ).fetchone()
             if count >= MAX_TUNINGS_PER_VEHICLE and not exists:
                 raise ParameterError(f"at most {MAX_TUNINGS_PER_VEHICLE} saved tunings per vehicle; delete one first")
             con.execute(

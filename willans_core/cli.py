@@ -179,6 +179,14 @@ def cmd_simulate(args):
     out = result.summary()
     if cycle.notes:
         out["cycle_notes"] = list(cycle.notes)
+    if cycle.distance_m <= 0:
+        note = "the cycle covers no distance, so energy per mile is undefined (null)"
+        out["note"] = note
+        text = (
+            f"{vehicle.name} on {cycle.name}: {out['duration_s']:.0f} s standing still; {note}. "
+            f"Cycle-average battery power {out['battery_kw_cycle_avg']:.3f} kW (the accessory load)."
+        )
+        return out, text
     lines = [
         f"{vehicle.name} on {cycle.name}: {out['distance_mi']:.3f} mi in {out['duration_s']:.0f} s "
         f"(idle {out['idle_s']:.0f} s, propel {out['propel_s']:.0f} s, brake {out['brake_s']:.0f} s)",

@@ -28,11 +28,16 @@ ACCESSORIES = "Accessories"
 LOSSES = "Powertrain losses"
 
 
-def energy_flows(result: SimulationResult) -> list[tuple[str, str, float]]:
-    """(source, target, Wh/mi) flows, all positive, for one run."""
+def energy_flows(result: SimulationResult) -> tuple[list[tuple[str, str, float]], str]:
+    """(source, target, value) flows, all positive, for one run, and their unit.
+
+    The unit is Wh/mi, or Wh for a cycle that covers no distance (per mile
+    is undefined there).
+    """
     e = result.energies
     p = result.params
-    per_mi = 1.0 / (J_PER_WH * e.distance_mi)
+    moved = e.distance_m > 0.0
+    per_mi = 1.0 / (J_PER_WH * e.distance_mi) if moved else 1.0 / J_PER_WH
     me, off, acc = p.marginal_efficiency, p.offset_w, p.accessory_w
     propel = float(e.tractive_propel_j)
     brake = -float(e.tractive_brake_j)
@@ -51,7 +56,7 @@ def energy_flows(result: SimulationResult) -> list[tuple[str, str, float]]:
         (REGEN, BATTERY_IN, regen * me),
         (REGEN, LOSSES, regen * (1.0 - me)),
     ]
-    return [(s, t, v * per_mi) for s, t, v in flows if v * per_mi > 1e-9]
+    return [(s, t, v * per_mi) for s, t, v in flows if v * per_mi > 1e-9], "Wh/mi" if moved else "Wh"
 
 
 def cumulative_wh(result: SimulationResult) -> dict[str, np.ndarray]:
@@ -63,4 +68,3 @@ def cumulative_wh(result: SimulationResult) -> dict[str, np.ndarray]:
         "cum_tractive_wh": np.cumsum(traces["p_tractive_w"] * weight),
         "cum_regen_wh": np.cumsum(traces["p_regen_w"] * weight),
     }
-

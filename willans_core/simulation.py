@@ -75,6 +75,9 @@ class Energies:
         return self.battery_propel_j + self.battery_brake_j + self.battery_idle_j
 
     def _per_mi(self, energy_j):
+        """Energy per mile [Wh/mi]; NaN for a cycle that covers no distance (undefined)."""
+        if self.distance_m <= 0.0:
+            return np.full(np.shape(energy_j), np.nan) if np.ndim(energy_j) else math.nan
         return energy_j / J_PER_WH / self.distance_mi
 
     @property
@@ -146,8 +149,11 @@ class Energies:
 
 
 def _plain(value):
+    """Plain float(s) for JSON; NaN (a per-mile value of a cycle with no distance) becomes None."""
     arr = np.asarray(value, dtype=float)
-    return float(arr) if arr.ndim == 0 else arr.tolist()
+    if arr.ndim == 0:
+        return float(arr) if np.isfinite(arr) else None
+    return [float(x) if np.isfinite(x) else None for x in arr]
 
 
 def simulate_arrays(

@@ -7,10 +7,12 @@ prediction is compared with them.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from .cycles import Cycle
 from .epa import epa_dc_wh_per_mi
+from .errors import ParameterError
 from .powertrain import PowertrainParams
 from .simulation import simulate
 from .vehicles import Vehicle
@@ -45,8 +47,10 @@ def predict(
     vehicle has no measurement on that cycle (user cycles never have one).
     """
     energies = simulate(vehicle, cycle, params, grade_pct=grade_pct).energies
-    predicted = float(energies.battery_net_wh_per_mi)
+    predicted = float(energies.battery_net_wh_per_mi)  # NaN for a cycle with no distance
     measured = epa_dc_wh_per_mi(vehicle, cycle.cycle_id) if cycle.built_in and grade_pct == 0.0 else None
+    if not math.isfinite(predicted):
+        raise ParameterError(f"cycle {cycle.name!r} covers no distance, so energy per mile is undefined")
     pct = None if measured is None else (predicted - measured) / measured * 100.0
     return Prediction(
         vehicle=vehicle.vehicle_id,
