@@ -138,6 +138,39 @@ class Cycle:
         return _readonly(self.step_speed_mps > 0.0)
 
     @cached_property
+    def kinematic_basis(self) -> np.ndarray:
+        """Rows ``v, v², v³, a·v`` per step, shape (4, N): tractive power is a
+        linear combination of them (``A, B, C, m·f_i``), Eq. (3.3)-(3.7)."""
+        v = self.step_speed_mps
+        return _readonly(np.stack([v, v * v, v * v * v, self.step_accel_mps2 * v]))
+
+    @cached_property
+    def step_weight_s(self) -> np.ndarray:
+        """Weight of each step in the cycle's sums: Δt [s] for counted steps, else 0."""
+        return _readonly(np.where(self.step_mask, self.dt_s, 0.0))
+
+    @cached_property
+    def unit_weights(self) -> bool:
+        """True when every counted step lasts 1 s (sums of weights are step counts)."""
+        counted = self.dt_s[self.step_mask]
+        return bool(np.all(counted == 1.0))
+
+    @cached_property
+    def _cutoff_weights(self) -> dict:
+        return {}
+
+    def cutoff_weights(self, cutoff_mps: float) -> np.ndarray:
+        """Weights ``[Δt, Δt·(v_avg > cutoff)]`` of the counted steps, shape (N, 2) (cached per cutoff)."""
+        cache = self._cutoff_weights
+        out = cache.get(cutoff_mps)
+        if out is None:
+            w = self.step_weight_s
+            out = _readonly(np.ascontiguousarray(np.stack([w, w * (self.step_speed_mps > cutoff_mps)], axis=1)))
+            if len(cache) < 64:
+                cache[cutoff_mps] = out
+        return out
+
+    @cached_property
     def duration_s(self) -> float:
         """Time of the counted steps [s]."""
         return float(self.dt_s[self.step_mask].sum())

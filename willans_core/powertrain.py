@@ -10,7 +10,7 @@ power is positive when discharging.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -103,7 +103,10 @@ class PowertrainParams:
 
     def as_dict(self) -> dict:
         """Return the parameters as a plain dict (SI names)."""
-        return asdict(self)
+        return {name: getattr(self, name) for name in _FIELDS}
+
+
+_FIELDS = tuple(f.name for f in fields(PowertrainParams))
 
 
 def battery_power_w(

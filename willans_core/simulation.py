@@ -54,9 +54,11 @@ class Energies:
     regen_fraction: np.ndarray
 
     def __post_init__(self):
+        if isinstance(self.battery_propel_j, float):  # a single run holds plain floats
+            return
         for f in fields(self):
             value = getattr(self, f.name)
-            if isinstance(value, np.ndarray):
+            if isinstance(value, np.ndarray) and value.flags.writeable:
                 value.setflags(write=False)
 
     @property
@@ -178,47 +180,82 @@ def simulate_arrays(
     :func:`~willans_core.roadload.tractive_power_w` and
     :class:`~willans_core.powertrain.PowertrainParams`.
     """
-    weight = cycle_weights(cycle)
-    p_tr = tractive_power_w(
-        cycle, mass_kg=mass_kg, a_n=a_n, b_n_per_mps=b_n_per_mps, c_n_per_mps2=c_n_per_mps2, grade_pct=grade_pct
-    )
+    weight = cycle.step_weight_s
+    p = _tractive_power(cycle, mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct)
     me = np.asarray(marginal_efficiency, dtype=float)
     off = np.asarray(offset_w, dtype=float)
     acc = np.asarray(accessory_w, dtype=float)
     rf = np.asarray(regen_fraction, dtype=float)
-    cutoff = np.asarray(cutoff_mps, dtype=float)[..., None]
-    pmax = np.asarray(max_regen_w, dtype=float)[..., None]
+    pmax = np.asarray(max_regen_w, dtype=float)
 
-    brake = p_tr < 0.0
-    p_neg = np.where(brake, p_tr, 0.0)
-    e_neg = p_neg @ weight
-    e_pos = p_tr @ weight - e_neg
-    t_brake = brake @ weight
-    moving_s = cycle.duration_s - cycle.idle_s
-    t_propel = moving_s - t_brake
-    regen_on = cycle.step_speed_mps > cutoff
-    p_regen = np.maximum(rf[..., None] * p_neg, -pmax) * regen_on
-    e_regen = p_regen @ weight
-    shape = np.broadcast_shapes(e_pos.shape, me.shape, off.shape, acc.shape, rf.shape)
-    return Energies(
-        distance_m=cycle.distance_m,
-        duration_s=cycle.duration_s,
-        idle_s=cycle.idle_s,
-        propel_s=np.broadcast_to(t_propel, shape).copy(),
-        brake_s=np.broadcast_to(t_brake, shape).copy(),
-        tractive_propel_j=np.broadcast_to(e_pos, shape).copy(),
-        tractive_brake_j=np.broadcast_to(e_neg, shape).copy(),
-        tractive_regen_j=np.broadcast_to(e_regen, shape).copy(),
-        battery_propel_j=np.broadcast_to(e_pos / me + (off + acc) * t_propel, shape).copy(),
-        battery_brake_j=np.broadcast_to(e_regen * me + (off + acc) * t_brake, shape).copy(),
-        battery_idle_j=np.broadcast_to(acc * cycle.idle_s, shape).copy(),
-        regen_fraction=np.broadcast_to(rf, shape).copy(),
-    )
+    e_net = p @ weight
+    np.minimum(p, 0.0, out=p)  # p is now the braking part P_TR- (0 elsewhere)
+    if np.ndim(cutoff_mps) == 0:
+        active = None
+        sums = p @ cycle.cutoff_weights(float(cutoff_mps))
+        e_neg, e_active = sums[..., 0], sums[..., 1]
+    else:
+        active = cycle.step_speed_mps > np.asarray(cutoff_mps, dtype=float)[..., None]
+        e_neg = p @ weight
+        e_active = (p * active) @ weight
+    if cycle.unit_weights and cycle.step_mask.all():
+        t_brake = np.count_nonzero(p < 0.0, axis=-1).astype(float)
+    else:
+        t_brake = (p < 0.0) @ weight
+    e_pos = e_net - e_neg
+    t_propel = (cycle.duration_s - cycle.idle_s) - t_brake
+    # E_regen = Σ max(RF·P_TR, -P_max)·Δt over regen-active braking steps, Eq. (3.14): linear in RF
+    # unless the limit binds somewhere; only then is the clipped sum computed step by step.
+    e_regen = rf * e_active
+    if not (math.isinf(pmax) if pmax.ndim == 0 else np.all(np.isinf(pmax))):
+        binds = rf * p.min(axis=-1) < -pmax  # the most negative braking step decides
+        if np.any(binds):
+            if active is None:
+                active = cycle.step_speed_mps > float(cutoff_mps)
+            rf_b = np.broadcast_to(rf, binds.shape)[..., None]
+            pmax_b = np.broadcast_to(pmax, binds.shape)[..., None]
+            clipped = (np.maximum(rf_b * p, -pmax_b) * active) @ weight
+            e_regen = np.where(binds, clipped, e_regen)
+    fields_ = {
+        "propel_s": t_propel,
+        "brake_s": t_brake,
+        "tractive_propel_j": e_pos,
+        "tractive_brake_j": e_neg,
+        "tractive_regen_j": e_regen,
+        "battery_propel_j": e_pos / me + (off + acc) * t_propel,
+        "battery_brake_j": e_regen * me + (off + acc) * t_brake,
+        "battery_idle_j": acc * cycle.idle_s,
+        "regen_fraction": rf,
+    }
+    shape = () if p.ndim == 1 and all(np.ndim(v) == 0 for v in fields_.values()) else None
+    if shape is None:  # a batch: every field on the common shape, as read-only views
+        shape = np.broadcast_shapes(*(np.shape(v) for v in fields_.values()))
+        fields_ = {k: np.broadcast_to(v, shape) for k, v in fields_.items()}
+    else:
+        fields_ = {k: float(v) for k, v in fields_.items()}
+    return Energies(distance_m=cycle.distance_m, duration_s=cycle.duration_s, idle_s=cycle.idle_s, **fields_)
+
+
+def _tractive_power(cycle: Cycle, mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct) -> np.ndarray:
+    """P_TR per step as ``[A + m·g·sin θ, B, C, m·f_i] @ [v, v², v³, a·v]`` [W], Eq. (3.1)-(3.7)."""
+    inputs = (mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct)
+    if all(isinstance(x, (float, int)) for x in inputs):  # one vehicle: no broadcasting needed
+        a = a_n + (grade_force_n(mass_kg, grade_pct) if grade_pct else 0.0)
+        coeffs = np.array([a, b_n_per_mps, c_n_per_mps2, mass_kg * ROTATING_INERTIA_FACTOR], dtype=float)
+        return coeffs @ cycle.kinematic_basis
+    mass = np.asarray(mass_kg, dtype=float)
+    a = np.asarray(a_n, dtype=float)
+    if np.any(np.asarray(grade_pct) != 0.0):
+        a = a + grade_force_n(mass, grade_pct)
+    b = np.asarray(b_n_per_mps, dtype=float)
+    c = np.asarray(c_n_per_mps2, dtype=float)
+    coeffs = np.stack(np.broadcast_arrays(a, b, c, mass * ROTATING_INERTIA_FACTOR), axis=-1)
+    return coeffs @ cycle.kinematic_basis
 
 
 def cycle_weights(cycle: Cycle) -> np.ndarray:
     """Weight of each step in the cycle's sums: ``Δt`` [s] for counted steps, else 0."""
-    return np.where(cycle.step_mask, cycle.dt_s, 0.0)
+    return cycle.step_weight_s
 
 
 def vehicle_arrays(vehicles: Sequence[Vehicle]) -> dict[str, np.ndarray]:
