@@ -109,10 +109,10 @@ class Sweep:
     base_battery_kw: dict
     battery_kw: dict
     linear_battery_kw: dict
-    marginal_efficiency_net: np.ndarray
-    offset_net_kw: np.ndarray
-    base_marginal_efficiency_net: float
-    base_offset_net_kw: float
+    marginal_efficiency_net: np.ndarray | None  # None with fewer than two cycles (no net line)
+    offset_net_kw: np.ndarray | None
+    base_marginal_efficiency_net: float | None
+    base_offset_net_kw: float | None
 
     def change_kw(self, cycle: str) -> np.ndarray:
         """Change of cycle-average net battery power from the base [kW]."""
@@ -129,8 +129,10 @@ class Sweep:
                         "cycle": cycle,
                         "battery_kw_cycle_avg": float(self.battery_kw[cycle][i]),
                         "change_kw": float(self.change_kw(cycle)[i]),
-                        "marginal_efficiency_net": float(self.marginal_efficiency_net[i]),
-                        "offset_net_kw": float(self.offset_net_kw[i]),
+                        "marginal_efficiency_net": None
+                        if self.marginal_efficiency_net is None
+                        else float(self.marginal_efficiency_net[i]),
+                        "offset_net_kw": None if self.offset_net_kw is None else float(self.offset_net_kw[i]),
                     }
                 )
         return rows
@@ -169,9 +171,15 @@ def sweep(
         tf = transfer_function(vehicle, cycle_id, base, grade_pct=grade_pct)
         linear[cycle_id] = np.broadcast_to(tf.battery_kw(**swept), values.shape).copy()
     x = np.array([tractive[c] for c in cycles])
-    slope, offset = line_through(np.broadcast_to(x, values.shape + x.shape), np.stack([battery[c] for c in cycles], -1))
-    base_slope, base_offset = line_through(x, np.array([base_kw[c] for c in cycles]))
-    for arr in (*battery.values(), *linear.values(), slope, offset, values):
+    if len(cycles) >= 2 and np.ptp(x) > 0:
+        slope, offset = line_through(np.broadcast_to(x, values.shape + x.shape), np.stack([battery[c] for c in cycles], -1))
+        base_slope, base_offset = line_through(x, np.array([base_kw[c] for c in cycles]))
+        me_net, base_me_net, base_offset = 1.0 / slope, float(1.0 / base_slope), float(base_offset)
+        me_net.setflags(write=False)
+        offset.setflags(write=False)
+    else:  # a net line needs two cycles of different tractive power: left out
+        me_net = offset = base_me_net = base_offset = None
+    for arr in (*battery.values(), *linear.values(), values):
         arr.setflags(write=False)
     return Sweep(
         parameter=parameter,
@@ -182,10 +190,10 @@ def sweep(
         base_battery_kw=base_kw,
         battery_kw=battery,
         linear_battery_kw=linear,
-        marginal_efficiency_net=1.0 / slope,
+        marginal_efficiency_net=me_net,
         offset_net_kw=offset,
-        base_marginal_efficiency_net=float(1.0 / base_slope),
-        base_offset_net_kw=float(base_offset),
+        base_marginal_efficiency_net=base_me_net,
+        base_offset_net_kw=base_offset,
     )
 
 
