@@ -160,12 +160,12 @@ class Cycle:
         return {}
 
     def cutoff_weights(self, cutoff_mps: float) -> np.ndarray:
-        """Weights ``[Δt, Δt·(v_avg > cutoff)]`` of the counted steps, shape (N, 2) (cached per cutoff)."""
+        """Weights ``Δt·(v_avg > cutoff)`` of the counted steps, shape (N,) (cached per cutoff)."""
         cache = self._cutoff_weights
         out = cache.get(cutoff_mps)
         if out is None:
             w = self.step_weight_s
-            out = _readonly(np.ascontiguousarray(np.stack([w, w * (self.step_speed_mps > cutoff_mps)], axis=1)))
+            out = _readonly(w * (self.step_speed_mps > cutoff_mps))
             if len(cache) < 64:
                 cache[cutoff_mps] = out
         return out

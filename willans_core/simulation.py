@@ -190,16 +190,18 @@ def simulate_arrays(
 
     e_net = p @ weight
     np.minimum(p, 0.0, out=p)  # p is now the braking part P_TR- (0 elsewhere)
-    if np.ndim(cutoff_mps) == 0:
+    cutoff = np.asarray(cutoff_mps, dtype=float)
+    if cutoff.ndim == 0 or np.all(cutoff == cutoff.flat[0]):  # one cutoff for all: two matrix-vector sums
+        cutoff_mps = float(cutoff.flat[0])
         active = None
-        sums = p @ cycle.cutoff_weights(float(cutoff_mps))
-        e_neg, e_active = sums[..., 0], sums[..., 1]
+        e_neg = p @ weight
+        e_active = p @ cycle.cutoff_weights(cutoff_mps)
     else:
         active = cycle.step_speed_mps > np.asarray(cutoff_mps, dtype=float)[..., None]
         e_neg = p @ weight
         e_active = (p * active) @ weight
     if cycle.unit_weights and cycle.step_mask.all():
-        t_brake = np.count_nonzero(p < 0.0, axis=-1).astype(float)
+        t_brake = np.add.reduce(p < 0.0, axis=-1, dtype=np.int64).astype(float)
     else:
         t_brake = (p < 0.0) @ weight
     e_pos = e_net - e_neg
