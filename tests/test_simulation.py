@@ -499,12 +499,6 @@ def test_cycle_sums_batch_of_vehicles(vehicles, us06):
         assert float(free[i]) == pytest.approx(step_battery_j(result), rel=REL_SAME)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="core bug (cosmetic): CycleSums.regen_j computes -P_max/RF under np.errstate(divide='ignore') only, "
-    "so a tiny valid RF (subnormal, e.g. 1e-310) overflows and emits 'RuntimeWarning: overflow encountered in "
-    "divide'; the result is right (threshold -inf). Fix: np.errstate(divide='ignore', over='ignore')",
-)
 def test_cycle_sums_tiny_regen_fraction_warns_nothing(bmw, us06):
     sums = vehicle_cycle_sums(bmw, us06, cutoff_mps=bmw.preset.cutoff_mps)
     with warnings.catch_warnings():

@@ -377,10 +377,14 @@ def main(argv: list[str] | None = None) -> int:
     except AssetError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
-    if args.json:
-        print(json.dumps(out, indent=2, allow_nan=False, default=_json_default))
-    else:
-        print(text)
+    try:
+        if args.json:
+            print(json.dumps(out, indent=2, allow_nan=False, default=_json_default))
+        else:
+            print(text)
+        sys.stdout.flush()
+    except BrokenPipeError:  # e.g. piped into `head`: stop quietly
+        sys.stdout = None
     return 0
 
 

@@ -440,7 +440,7 @@ class CycleSums:
         total = self.regen_active_brake_j
         if np.all(np.isinf(pmax)):
             return rf * total
-        with np.errstate(divide="ignore"):
+        with np.errstate(divide="ignore", over="ignore"):
             threshold = np.where(rf > 0, -pmax / np.where(rf > 0, rf, 1.0), -np.inf)
         p = self.regen_power_w
         if p.ndim == 1:
