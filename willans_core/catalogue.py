@@ -22,6 +22,7 @@ from __future__ import annotations
 import csv
 import difflib
 import math
+import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, fields, replace
 from functools import lru_cache
@@ -258,9 +259,11 @@ def catalogue_facets() -> dict[str, list]:
 def search_vehicles(text: str, limit: int | None = 20) -> list[Vehicle]:
     """Thesis and catalogue vehicles whose id, name, make, model, year or drive match ``text``.
 
-    Case-insensitive; every word of ``text`` must occur (in any order), so ``"model 3 2019"``
-    and ``"xd219"`` both work. The thesis vehicles come first, then the catalogue in its order
-    (make, model, year). An empty ``text`` matches every vehicle.
+    Case-insensitive. ``text`` is split into words at spaces and punctuation; every word must
+    begin a word of the vehicle's text, or, from three letters on, occur anywhere in it. So
+    ``"model 3 2019"``, ``"mach-e"``, ``"xd219"`` and ``"aycan"`` all work, while ``"3"`` does
+    not match every 2013 vehicle. The thesis vehicles come first, then the catalogue in its
+    order (make, model, year). An empty ``text`` matches every vehicle.
 
     Parameters
     ----------
@@ -271,14 +274,18 @@ def search_vehicles(text: str, limit: int | None = 20) -> list[Vehicle]:
     """
     if limit is not None and (isinstance(limit, bool) or not isinstance(limit, int) or limit < 1):
         raise ParameterError(f"limit must be a positive whole number or None, got {limit!r}")
-    words = str(text or "").casefold().split()
+    query = _words(str(text or ""))
     found = []
-    for vehicle, haystack in _haystacks():
-        if all(w in haystack for w in words):
+    for vehicle, words, joined in _haystacks():
+        if all(any(w.startswith(q) for w in words) or (len(q) >= 3 and q in joined) for q in query):
             found.append(vehicle)
             if limit is not None and len(found) >= limit:
                 break
     return found
+
+
+def _words(text: str) -> tuple[str, ...]:
+    return tuple(re.findall(r"[0-9a-z]+", text.casefold()))
 
 
 def search_rows(text: str, limit: int | None = 20) -> list[dict]:
@@ -311,14 +318,12 @@ def vehicle_row(vehicle: Vehicle) -> dict:
 
 
 @lru_cache(maxsize=1)
-def _haystacks() -> tuple[tuple[Vehicle, str], ...]:
-    out = []
-    for v in all_vehicles():
-        out.append((v, f"{v.vehicle_id} {v.name} {v.make} {v.model} {v.model_year} {v.drive}".casefold()))
+def _haystacks() -> tuple[tuple[Vehicle, tuple[str, ...], str], ...]:
+    texts = [(v, f"{v.vehicle_id} {v.name} {v.make} {v.model} {v.model_year} {v.drive}") for v in all_vehicles()]
     for v, row in zip(catalogue_vehicles(), load_catalogue(), strict=True):
-        text = f"{v.vehicle_id} {v.name} {v.drive} {row['test_vehicle_id']} {row.get('epa_make', '')} "
-        out.append((v, (text + row.get("epa_model", "")).casefold()))
-    return tuple(out)
+        extra = f"{row['test_vehicle_id']} {row.get('epa_make', '')} {row.get('epa_model', '')}"
+        texts.append((v, f"{v.vehicle_id} {v.name} {v.drive} {extra}"))
+    return tuple((v, _words(text), " ".join(_words(text))) for v, text in texts)
 
 
 # ---- filters ---------------------------------------------------------------------------------------------------------
@@ -628,8 +633,6 @@ def fleet_results(
 # ---- the vectorised auto-fit -----------------------------------------------------------------------------------------
 
 _FIT_NAMES = ("marginal_efficiency", "offset_w", "accessory_w", "regen_fraction")
-#: Vehicles per block of the grid search (keeps the (block, ME, RF) arrays in cache).
-_BLOCK = 24
 
 
 class _Batch:
@@ -673,78 +676,171 @@ class _Batch:
         return out
 
 
-def _pick(batch: _Batch, rows: np.ndarray, me: np.ndarray, rf: np.ndarray, boxes: dict, tolerance_pct: float):
-    """Vectorised :func:`willans_core.fitting._pick` for vehicles ``rows`` on grids me (R, A), rf (R, B)."""
-    y = batch.target_j[rows][:, None, None, :]  # (R,1,1,2)
-    regen = batch.regen_j(rows, rf)[:, None, :, :]  # (R,1,B,2)
-    m = me[:, :, None, None]  # (R,A,1,1)
-    nonlinear = batch.propel_j[rows][:, None, None, :] / m + m * regen  # (R,A,B,2)
-    b = 1.0 - nonlinear / y  # target minus nonlinear part, relative (weights 1/target)
-    c1 = batch.moving_s / batch.target_j[rows]  # (R,2)
-    c2 = batch.duration_s / batch.target_j[rows]
-    m11 = (c1 * c1).sum(-1)[:, None, None]
-    m12 = (c1 * c2).sum(-1)[:, None, None]
-    m22 = (c2 * c2).sum(-1)[:, None, None]
-    b0, b1 = b[..., 0], b[..., 1]
-    c1_0, c1_1 = (c1[:, k][:, None, None] for k in (0, 1))
-    c2_0, c2_1 = (c2[:, k][:, None, None] for k in (0, 1))
-    rhs1 = b0 * c1_0 + b1 * c1_1
-    rhs2 = b0 * c2_0 + b1 * c2_1
-    det = m11 * m22 - m12 * m12
+#: Grid points per block of vehicles in :func:`_pick` (keeps the (block, ME, RF) arrays in cache).
+_BLOCK_POINTS = 120_000
+
+
+def _pick(
+    batch: _Batch,
+    rows: np.ndarray,
+    me: np.ndarray,
+    rf: np.ndarray,
+    boxes: dict,
+    tolerance_pct: float,
+    *,
+    plausible_box: bool,
+) -> dict:
+    """Vectorised :func:`willans_core.fitting._pick` for vehicles ``rows`` on grids me (R, A), rf (R, B).
+
+    At every grid point the exact (offset, accessory) comes from the 2×2 solve, in closed form.
+    The residual of the bounded fit is zero where that solution lies in the box; elsewhere it is
+    bounded below by ``λ_min(M)·d²`` and above by the residual of the clipped solution (``M`` the
+    normal matrix of the relative residuals, ``d`` the distance to the box), so the bounded
+    least-squares fit (the same candidates as ``fitting._solve_linear``) is computed only where
+    those bounds leave the answer open: near the box for the exact-fit test, and near the
+    smallest residual for vehicles with no exact fit. Vehicles are processed in blocks.
+    """
+    per_block = max(1, _BLOCK_POINTS // (me.shape[1] * rf.shape[1]))
+    parts = [
+        _pick_block(batch, rows[i : i + per_block], me[i : i + per_block], rf[i : i + per_block], boxes, tolerance_pct, plausible_box)
+        for i in range(0, len(rows), per_block)
+    ]
+    return {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
+
+
+def _normalised(name: str, value):
+    lo, hi = PLAUSIBLE_RANGES[name]
+    return (value - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
+
+
+def _pick_block(batch, rows, me, rf, boxes, tolerance_pct, plausible_box) -> dict:
+    n_rows = len(rows)
+    y = batch.target_j[rows]  # (R,2)
+    p = batch.propel_j[rows]
+    regen = batch.regen_j(rows, rf)  # (R,B,2)
+    t, d = batch.moving_s, batch.duration_s
+    det = t[0] * d[1] - t[1] * d[0]
+    # N_k = P_k/ME + ME·E_regen,k; offset* = ((Y0-N0)·D1 - (Y1-N1)·D0)/det, accessory* = (T0·(Y1-N1) - T1·(Y0-N0))/det
+    inv_me = 1.0 / me
+    k_o = (y[:, 0] * d[1] - y[:, 1] * d[0]) / det
+    b_o = -(p[:, 0] * d[1] - p[:, 1] * d[0]) / det
+    q_o = -(regen[..., 0] * d[1] - regen[..., 1] * d[0]) / det
+    k_a = (t[0] * y[:, 1] - t[1] * y[:, 0]) / det
+    b_a = -(t[0] * p[:, 1] - t[1] * p[:, 0]) / det
+    q_a = -(t[0] * regen[..., 1] - t[1] * regen[..., 0]) / det
+    o = (k_o[:, None] + b_o[:, None] * inv_me)[:, :, None] + me[:, :, None] * q_o[:, None, :]  # (R,A,B)
+    a = (k_a[:, None] + b_a[:, None] * inv_me)[:, :, None] + me[:, :, None] * q_a[:, None, :]
+    c1, c2 = t / y, d / y  # relative-residual columns of offset and accessory, (R,2)
+    m11 = (c1 * c1).sum(-1)
+    m12 = (c1 * c2).sum(-1)
+    m22 = (c2 * c2).sum(-1)
+    lam = 0.5 * (m11 + m22) - np.sqrt((0.5 * (m11 - m22)) ** 2 + m12 * m12)
     lo_o, hi_o = boxes["offset_w"]
     lo_a, hi_a = boxes["accessory_w"]
-    shape = rhs1.shape
-    candidates = [((m22 * rhs1 - m12 * rhs2) / det, (m11 * rhs2 - m12 * rhs1) / det)]  # the exact 2×2 solve
-    for edge in (lo_o, hi_o):
-        candidates.append((np.full(shape, edge), np.clip((rhs2 - edge * m12) / m22, lo_a, hi_a)))
-    for edge in (lo_a, hi_a):
-        candidates.append((np.clip((rhs1 - edge * m12) / m11, lo_o, hi_o), np.full(shape, edge)))
-    best_off = np.full(shape, np.nan)
-    best_acc = np.full(shape, np.nan)
-    best_err = np.full(shape, np.inf)
-    for off, acc in candidates:
-        feasible = (off >= lo_o - 1e-9) & (off <= hi_o + 1e-9) & (acc >= lo_a - 1e-9) & (acc <= hi_a + 1e-9)
-        r0 = b0 - off * c1_0 - acc * c2_0
-        r1 = b1 - off * c1_1 - acc * c2_1
-        err = np.where(feasible, r0 * r0 + r1 * r1, np.inf)
+    do = np.clip(o, lo_o, hi_o)
+    do -= o
+    da = np.clip(a, lo_a, hi_a)
+    da -= a
+    inside = (do == 0.0) & (da == 0.0)
+    q = do * do
+    q += da * da
+    # The bounded fit's err = r0² + r1² (relative residuals) is at least lam·q, and
+    # worst |residual| >= 100·sqrt(err/2): below this bound a point may be exact.
+    full = ~inside & (q < (2.0 * (tolerance_pct / 100.0) ** 2 / lam)[:, None, None])
+    any_inside = inside.reshape(n_rows, -1).any(axis=1)
+    open_rows = np.flatnonzero(~any_inside)
+    if open_rows.size:  # no sure exact fit: also evaluate every point that may have the least residual
+        dos, das = do[open_rows], da[open_rows]
+        upper = m11[open_rows, None, None] * dos * dos
+        upper += 2.0 * m12[open_rows, None, None] * dos * das
+        upper += m22[open_rows, None, None] * das * das
+        best_upper = upper.reshape(open_rows.size, -1).min(axis=1)
+        full[open_rows] |= lam[open_rows, None, None] * q[open_rows] <= (best_upper * (1.0 + 1e-6) + 1e-26)[:, None, None]
+
+    off = np.where(inside, o, np.nan)
+    acc = np.where(inside, a, np.nan)
+    exact = inside.copy()
+    idx = np.nonzero(full)
+    r = idx[0]
+    fo, fa = o[idx], a[idx]
+    g11, g12, g22 = m11[r], m12[r], m22[r]
+    within = (fo >= lo_o - 1e-9) & (fo <= hi_o + 1e-9) & (fa >= lo_a - 1e-9) & (fa <= hi_a + 1e-9)
+    best_o, best_a = fo.copy(), fa.copy()
+    best_err = np.where(within, 0.0, np.inf)
+    for edge in (lo_o, hi_o):  # offset on an edge, accessory by least squares along it
+        dx = edge - fo
+        ca = np.clip(fa - g12 / g22 * dx, lo_a, hi_a)
+        dy = ca - fa
+        err = dx * (g11 * dx + 2.0 * g12 * dy) + g22 * dy * dy
         better = err < best_err
         best_err = np.where(better, err, best_err)
-        best_off = np.where(better, off, best_off)
-        best_acc = np.where(better, acc, best_acc)
-    off = np.clip(best_off, lo_o, hi_o)
-    acc = np.clip(best_acc, lo_a, hi_a)
-    res0 = -(b0 - off * c1_0 - acc * c2_0) * 100.0  # model minus EPA, over EPA [%]
-    res1 = -(b1 - off * c1_1 - acc * c2_1) * 100.0
-    worst = np.maximum(np.abs(res0), np.abs(res1))
-    rms = np.sqrt(0.5 * (res0 * res0 + res1 * res1))
-    exact = worst < tolerance_pct
-    me_g = np.broadcast_to(me[:, :, None], shape)
-    rf_g = np.broadcast_to(rf[:, None, :], shape)
-    norm = {}
-    for name, value in (("marginal_efficiency", me_g), ("offset_w", off), ("accessory_w", acc), ("regen_fraction", rf_g)):
-        lo, hi = PLAUSIBLE_RANGES[name]
-        norm[name] = (value - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
-    centre = norm["marginal_efficiency"] ** 2 + norm["offset_w"] ** 2 + norm["accessory_w"] ** 2
-    violation = sum(np.maximum(np.abs(x) - 1.0, 0.0) ** 2 for x in norm.values())
-    flat = (len(rows), -1)
-    exact_f, centre_f, rms_f = exact.reshape(flat), centre.reshape(flat), rms.reshape(flat)
-    least = np.where(exact_f, violation.reshape(flat), np.inf)
-    keep = least <= least.min(axis=1, keepdims=True) + 1e-12
-    gap = np.where(keep, np.abs(rf_g.reshape(flat) - PREFERRED_REGEN_FRACTION), np.inf)
-    rf_best = gap <= gap.min(axis=1, keepdims=True) + 1e-12
-    score_exact = np.where(rf_best, centre_f, np.inf)
-    near = rms_f <= rms_f.min(axis=1, keepdims=True) * (1 + 1e-9) + 1e-12
-    score_ls = np.where(near, centre_f, np.inf)
-    score = np.where(exact_f.any(axis=1, keepdims=True), score_exact, score_ls)
-    i = np.argmin(score, axis=1)
-    pick = np.arange(len(rows))
+        best_o = np.where(better, edge, best_o)
+        best_a = np.where(better, ca, best_a)
+    for edge in (lo_a, hi_a):
+        dy = edge - fa
+        co = np.clip(fo - g12 / g11 * dy, lo_o, hi_o)
+        dx = co - fo
+        err = dx * (g11 * dx + 2.0 * g12 * dy) + g22 * dy * dy
+        better = err < best_err
+        best_err = np.where(better, err, best_err)
+        best_o = np.where(better, co, best_o)
+        best_a = np.where(better, edge, best_a)
+    best_o = np.clip(best_o, lo_o, hi_o)
+    best_a = np.clip(best_a, lo_a, hi_a)
+    dx, dy = best_o - fo, best_a - fa
+    res0 = 100.0 * (dx * c1[r, 0] + dy * c2[r, 0])  # model minus EPA, over EPA [%]
+    res1 = 100.0 * (dx * c1[r, 1] + dy * c2[r, 1])
+    full_worst = np.maximum(np.abs(res0), np.abs(res1))
+    full_rms = np.sqrt(0.5 * (res0 * res0 + res1 * res1))
+    off[idx], acc[idx] = best_o, best_a
+    exact[idx] = full_worst < tolerance_pct
+
+    # Closeness to the middle of the plausible ranges (ME, offset, accessory).
+    with np.errstate(invalid="ignore"):
+        n_me = _normalised("marginal_efficiency", me)[:, :, None]
+        n_off = _normalised("offset_w", off)
+        n_acc = _normalised("accessory_w", acc)
+        centre = n_me * n_me + n_off * n_off + n_acc * n_acc
+    rf_gap = np.abs(rf - PREFERRED_REGEN_FRACTION)  # (R,B)
+    if plausible_box:
+        keep = exact  # every point of the plausible box violates nothing
+    else:
+        n_rf = _normalised("regen_fraction", rf)[:, None, :]
+        with np.errstate(invalid="ignore"):
+            violation = np.maximum(np.abs(n_me) - 1.0, 0.0) ** 2 + np.maximum(np.abs(n_rf) - 1.0, 0.0) ** 2
+            violation = violation + np.maximum(np.abs(n_off) - 1.0, 0.0) ** 2 + np.maximum(np.abs(n_acc) - 1.0, 0.0) ** 2
+        least = np.where(exact, violation, np.inf)
+        keep = least <= least.reshape(n_rows, -1).min(axis=1)[:, None, None] + 1e-12
+    # Among those: the RF closest to the preferred one (a property of the grid column), then the centre.
+    col_gap = np.where(keep.any(axis=1), rf_gap, np.inf)  # (R,B)
+    best_cols = col_gap <= col_gap.min(axis=1, keepdims=True) + 1e-12
+    score = np.where(keep & best_cols[:, None, :], centre, np.inf)
+    any_exact = exact.reshape(n_rows, -1).any(axis=1)
+    ls_rows = np.flatnonzero(~any_exact)
+    if ls_rows.size:  # no exact fit: the smallest residual, near-ties broken by the centre
+        rms = np.full(o.shape, np.inf)
+        rms[idx] = full_rms
+        rms_ls = rms[ls_rows].reshape(ls_rows.size, -1)
+        near = rms_ls <= rms_ls.min(axis=1, keepdims=True) * (1 + 1e-9) + 1e-12
+        score[ls_rows] = np.where(near, centre[ls_rows].reshape(ls_rows.size, -1), np.inf).reshape(score[ls_rows].shape)
+    flat = score.reshape(n_rows, -1)
+    i = np.argmin(flat, axis=1)
+    ia, ib = np.unravel_index(i, o.shape[1:])
+    pick = np.arange(n_rows)
+    me_p, rf_p = me[pick, ia], rf[pick, ib]
+    off_p, acc_p = off[pick, ia, ib], acc[pick, ia, ib]
+    # Residual at the pick (zero, to rounding, where the exact solution was inside the box).
+    dx, dy = off_p - o[pick, ia, ib], acc_p - a[pick, ia, ib]
+    res0 = 100.0 * (dx * c1[:, 0] + dy * c2[:, 0])
+    res1 = 100.0 * (dx * c1[:, 1] + dy * c2[:, 1])
     return {
-        "marginal_efficiency": me_g.reshape(flat)[pick, i],
-        "offset_w": off.reshape(flat)[pick, i],
-        "accessory_w": acc.reshape(flat)[pick, i],
-        "regen_fraction": rf_g.reshape(flat)[pick, i],
-        "worst_pct": worst.reshape(flat)[pick, i],
-        "rms_pct": rms_f[pick, i],
+        "marginal_efficiency": me_p,
+        "offset_w": off_p,
+        "accessory_w": acc_p,
+        "regen_fraction": rf_p,
+        "worst_pct": np.maximum(np.abs(res0), np.abs(res1)),
+        "rms_pct": np.sqrt(0.5 * (res0 * res0 + res1 * res1)),
+        "any_exact": any_exact,
     }
 
 
@@ -753,45 +849,67 @@ def _grid(box: tuple[float, float], step: float) -> np.ndarray:
     return np.linspace(low, high, int(round((high - low) / step)) + 1)
 
 
-def _search(batch: _Batch, rows: np.ndarray, boxes: dict, coarse: int = 1) -> dict:
-    """Vectorised :func:`willans_core.fitting._search`: a grid, then five zooms (vehicles in blocks)."""
-    out = {k: np.empty(len(rows)) for k in (*_FIT_NAMES, "worst_pct", "rms_pct")}
+def _search(batch: _Batch, rows: np.ndarray, boxes: dict, *, coarse: int = 1, plausible_box: bool) -> dict:
+    """Vectorised :func:`willans_core.fitting._search`: a grid, then five zooms around the pick.
+
+    In the plausible box every exact fit violates nothing, so the RF rule decides first: the
+    grid column(s) nearest the preferred RF are tried alone, and only vehicles with no exact fit
+    there are searched over the whole grid (the same pick, found sooner).
+    """
     me0 = _grid(boxes["marginal_efficiency"], _ME_STEP * coarse)
     rf0 = _grid(boxes["regen_fraction"], _RF_STEP * coarse)
-    for start in range(0, len(rows), _BLOCK):
-        block = rows[start : start + _BLOCK]
-        n = len(block)
+    n = len(rows)
+    found = None
+    if plausible_box:
+        gap = np.abs(rf0 - PREFERRED_REGEN_FRACTION)
+        cols = rf0[gap <= gap.min() + 1e-12]
         found = _pick(
-            batch, block, np.tile(me0, (n, 1)), np.tile(rf0, (n, 1)), boxes, EXACT_TOLERANCE_PCT
+            batch, rows, np.tile(me0, (n, 1)), np.tile(cols, (n, 1)), boxes, EXACT_TOLERANCE_PCT, plausible_box=True
         )
-        steps = {"marginal_efficiency": _ME_STEP * coarse, "regen_fraction": _RF_STEP * coarse}
-        done = found["worst_pct"] < 1e-8
-        t = np.linspace(0.0, 1.0, 21)
-        for k in range(1, 6):
-            if done.all():
-                break
-            grids = {}
-            for name in steps:
-                lo, hi = boxes[name]
-                a = np.maximum(lo, found[name] - 2 * steps[name])
-                z = np.minimum(hi, found[name] + 2 * steps[name])
-                grids[name] = a[:, None] + (z - a)[:, None] * t
-                steps[name] /= 5.0
-            todo = np.flatnonzero(~done)
-            new = _pick(
-                batch,
-                block[todo],
-                grids["marginal_efficiency"][todo],
-                grids["regen_fraction"][todo],
-                boxes,
-                EXACT_TOLERANCE_PCT * 10.0 ** (-2 * k),
-            )
+        todo = np.flatnonzero(~found["any_exact"])
+    else:
+        todo = np.arange(n)
+    if todo.size:
+        rest = _pick(
+            batch,
+            rows[todo],
+            np.tile(me0, (todo.size, 1)),
+            np.tile(rf0, (todo.size, 1)),
+            boxes,
+            EXACT_TOLERANCE_PCT,
+            plausible_box=plausible_box,
+        )
+        if found is None:
+            found = rest
+        else:
             for key in found:
-                found[key][todo] = new[key]
-            done = found["worst_pct"] < 1e-8
-        for key in out:
-            out[key][start : start + n] = found[key]
-    return out
+                found[key][todo] = rest[key]
+    steps = {"marginal_efficiency": _ME_STEP * coarse, "regen_fraction": _RF_STEP * coarse}
+    t = np.linspace(0.0, 1.0, 21)
+    for k in range(1, 6):
+        done = found["worst_pct"] < 1e-8
+        if done.all():
+            break
+        grids = {}
+        for name in steps:
+            lo, hi = boxes[name]
+            low = np.maximum(lo, found[name] - 2 * steps[name])
+            high = np.minimum(hi, found[name] + 2 * steps[name])
+            grids[name] = low[:, None] + (high - low)[:, None] * t
+            steps[name] /= 5.0
+        todo = np.flatnonzero(~done)
+        new = _pick(
+            batch,
+            rows[todo],
+            grids["marginal_efficiency"][todo],
+            grids["regen_fraction"][todo],
+            boxes,
+            EXACT_TOLERANCE_PCT * 10.0 ** (-2 * k),
+            plausible_box=plausible_box,
+        )
+        for key in found:
+            found[key][todo] = new[key]
+    return found
 
 
 def batch_autofit(arrays: dict, cutoff_mps, max_regen_w, target_j: np.ndarray, cycles) -> dict:
@@ -827,12 +945,12 @@ def batch_autofit(arrays: dict, cutoff_mps, max_regen_w, target_j: np.ndarray, c
     batch = _Batch(arrays, np.asarray(cutoff_mps, dtype=float), max_regen_w, target_j, cycles)
     rows = np.arange(n)
     plausible_boxes = dict(PLAUSIBLE_RANGES)
-    found = _search(batch, rows, plausible_boxes)
+    found = _search(batch, rows, plausible_boxes, plausible_box=True)
     exact = found["worst_pct"] < EXACT_TOLERANCE_PCT
     redo = np.flatnonzero(~exact)
     if redo.size:
         hard = {name: HARD_LIMITS[name] for name in _FIT_NAMES}
-        wide = _search(batch, redo, hard, coarse=4)
+        wide = _search(batch, redo, hard, coarse=4, plausible_box=False)
         better = wide["rms_pct"] < found["rms_pct"][redo] - 1e-9
         take = redo[better]
         for key in found:

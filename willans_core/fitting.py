@@ -168,53 +168,65 @@ def _solve_linear(problem: _Problem, rhs_j, locks: Mapping[str, float], boxes):
     """Bounded least squares for (offset, accessory) on relative residuals.
 
     ``rhs_j`` has shape G + (n_cycles,): target minus the nonlinear part.
-    Returns offset, accessory (shape G) inside their boxes.
+    Returns offset, accessory (shape G) inside their boxes. Works cycle-major
+    (one contiguous (G,) array per cycle), which is several times faster on
+    the search grids than reducing over a short last axis.
     """
     w = 1.0 / problem.target_j  # relative residuals
     cols = {"offset_w": problem.moving_s * w, "accessory_w": problem.duration_s * w}
-    b = rhs_j * w
+    scaled = rhs_j * w
+    b = [scaled[..., k] for k in range(scaled.shape[-1])]  # per cycle, shape G
+    grid_shape = scaled.shape[:-1]
+
+    def dot(rows, col):
+        out = rows[0] * col[0]
+        for row, c in zip(rows[1:], col[1:], strict=True):
+            out = out + row * c
+        return out
+
+    def minus(rows, x, col):
+        return [row - x * c for row, c in zip(rows, col, strict=True)]
+
     free = [n for n in ("offset_w", "accessory_w") if n not in locks]
-    fixed = {n: np.full(b.shape[:-1], float(locks[n])) for n in ("offset_w", "accessory_w") if n in locks}
+    fixed = {n: np.full(grid_shape, float(locks[n])) for n in ("offset_w", "accessory_w") if n in locks}
     for n, value in fixed.items():
-        b = b - value[..., None] * cols[n]
+        b = minus(b, value, cols[n])
     if not free:
         return fixed["offset_w"], fixed["accessory_w"]
 
-    def solve_one(name, b_):
+    def solve_one(name, rows):
         col = cols[name]
-        x = (b_ @ col) / (col @ col)
-        return np.clip(x, *boxes[name])
+        return np.clip(dot(rows, col) / (col @ col), *boxes[name])
 
     if len(free) == 1:
-        x = solve_one(free[0], b)
-        out = {free[0]: x, **fixed}
+        out = {free[0]: solve_one(free[0], b), **fixed}
         return out["offset_w"], out["accessory_w"]
 
     # Both free: try the unconstrained solution and every active set; keep the best feasible.
     c1, c2 = cols["offset_w"], cols["accessory_w"]
     m = np.array([[c1 @ c1, c1 @ c2], [c1 @ c2, c2 @ c2]])
-    rhs = np.stack([b @ c1, b @ c2], axis=-1)
-    sol = rhs @ np.linalg.inv(m).T
-    candidates = [(sol[..., 0], sol[..., 1])]
+    inv = np.linalg.inv(m)
+    r1, r2 = dot(b, c1), dot(b, c2)
+    candidates = [(r1 * inv[0, 0] + r2 * inv[0, 1], r1 * inv[1, 0] + r2 * inv[1, 1])]
     for edge in boxes["offset_w"]:
-        off = np.full(b.shape[:-1], edge)
-        candidates.append((off, solve_one("accessory_w", b - off[..., None] * c1)))
+        off = np.full(grid_shape, edge)
+        candidates.append((off, solve_one("accessory_w", minus(b, off, c1))))
     for edge in boxes["accessory_w"]:
-        acc = np.full(b.shape[:-1], edge)
-        candidates.append((solve_one("offset_w", b - acc[..., None] * c2), acc))
-    best_off = np.full(b.shape[:-1], np.nan)
-    best_acc = np.full(b.shape[:-1], np.nan)
-    best_err = np.full(b.shape[:-1], np.inf)
+        acc = np.full(grid_shape, edge)
+        candidates.append((solve_one("offset_w", minus(b, acc, c2)), acc))
+    best_off = np.full(grid_shape, np.nan)
+    best_acc = np.full(grid_shape, np.nan)
+    best_err = np.full(grid_shape, np.inf)
     lo_o, hi_o = boxes["offset_w"]
     lo_a, hi_a = boxes["accessory_w"]
     for off, acc in candidates:
         feasible = (off >= lo_o - 1e-9) & (off <= hi_o + 1e-9) & (acc >= lo_a - 1e-9) & (acc <= hi_a + 1e-9)
-        r = b - off[..., None] * c1 - acc[..., None] * c2
-        err = np.where(feasible, (r * r).sum(axis=-1), np.inf)
-        better = err < best_err
-        best_err = np.where(better, err, best_err)
-        best_off = np.where(better, off, best_off)
-        best_acc = np.where(better, acc, best_acc)
+        r = minus(minus(b, off, c1), acc, c2)
+        err = dot(r, r)
+        better = feasible & (err < best_err)
+        np.copyto(best_err, err, where=better)
+        np.copyto(best_off, off, where=better)
+        np.copyto(best_acc, acc, where=better)
     return np.clip(best_off, lo_o, hi_o), np.clip(best_acc, lo_a, hi_a)
 
 

@@ -74,15 +74,20 @@ def fit_line(points: Sequence[NetPoint]) -> NetLine:
     """
     if len(points) < 2:
         raise FitError(f"a net Willans line needs at least 2 cycles, got {len(points)}")
-    x = np.array([p.tractive_kw for p in points])
-    y = np.array([p.battery_kw for p in points])
-    if np.ptp(x) <= 1e-12 * max(1.0, np.abs(x).max()):
+    # A handful of points: plain floats are faster than numpy here (equal to rounding).
+    x = [float(p.tractive_kw) for p in points]
+    y = [float(p.battery_kw) for p in points]
+    if max(x) - min(x) <= 1e-12 * max(1.0, max(abs(v) for v in x)):
         raise FitError("the cycles have the same net tractive power; choose cycles of different speeds")
-    slope, offset = line_through(x, y)
-    residual = y - (slope * x + offset)
-    total = y - y.mean()
-    ss_tot = float(total @ total)
-    r2 = 1.0 - float(residual @ residual) / ss_tot if ss_tot > 0 else 1.0
+    n = len(x)
+    xm, ym = sum(x) / n, sum(y) / n
+    dx = [v - xm for v in x]
+    dy = [v - ym for v in y]
+    slope = sum(a * b for a, b in zip(dx, dy, strict=True)) / sum(a * a for a in dx)
+    offset = ym - slope * xm
+    residual = [yi - (slope * xi + offset) for xi, yi in zip(x, y, strict=True)]
+    ss_tot = sum(d * d for d in dy)
+    r2 = 1.0 - sum(r * r for r in residual) / ss_tot if ss_tot > 0 else 1.0
     return NetLine(points=tuple(points), slope=float(slope), offset_net_kw=float(offset), r2=r2)
 
 

@@ -180,14 +180,42 @@ def simulate_arrays(
     :func:`~willans_core.roadload.tractive_power_w` and
     :class:`~willans_core.powertrain.PowertrainParams`.
     """
-    weight = cycle.step_weight_s
-    p = _tractive_power(cycle, mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct)
+    coeffs = _tractive_coefficients(mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct)
     me = np.asarray(marginal_efficiency, dtype=float)
     off = np.asarray(offset_w, dtype=float)
     acc = np.asarray(accessory_w, dtype=float)
     rf = np.asarray(regen_fraction, dtype=float)
     pmax = np.asarray(max_regen_w, dtype=float)
+    if coeffs.ndim == 1:  # one vehicle: one (N,) trace, parameters possibly batched
+        p = coeffs @ cycle.kinematic_basis
+        e_net, e_neg, t_brake, e_regen = _step_sums(cycle, p, cutoff_mps, rf, pmax)
+    else:  # a vehicle batch: block by block, so the (rows, N) work array stays in cache
+        e_net, e_neg, t_brake, e_regen = _blocked_step_sums(cycle, coeffs, cutoff_mps, rf, pmax)
+    e_pos = e_net - e_neg
+    t_propel = (cycle.duration_s - cycle.idle_s) - t_brake
+    fields_ = {
+        "propel_s": t_propel,
+        "brake_s": t_brake,
+        "tractive_propel_j": e_pos,
+        "tractive_brake_j": e_neg,
+        "tractive_regen_j": e_regen,
+        "battery_propel_j": e_pos / me + (off + acc) * t_propel,
+        "battery_brake_j": e_regen * me + (off + acc) * t_brake,
+        "battery_idle_j": acc * cycle.idle_s,
+        "regen_fraction": rf,
+    }
+    shape = () if coeffs.ndim == 1 and all(np.ndim(v) == 0 for v in fields_.values()) else None
+    if shape is None:  # a batch: every field on the common shape, as read-only views
+        shape = np.broadcast_shapes(*(np.shape(v) for v in fields_.values()))
+        fields_ = {k: np.broadcast_to(v, shape) for k, v in fields_.items()}
+    else:
+        fields_ = {k: float(v) for k, v in fields_.items()}
+    return Energies(distance_m=cycle.distance_m, duration_s=cycle.duration_s, idle_s=cycle.idle_s, **fields_)
 
+
+def _step_sums(cycle: Cycle, p: np.ndarray, cutoff_mps, rf, pmax):
+    """``E_TR,net, E_TR-, t_brake, E_regen`` from tractive power ``p`` (shape S + (N,), overwritten)."""
+    weight = cycle.step_weight_s
     e_net = p @ weight
     np.minimum(p, 0.0, out=p)  # p is now the braking part P_TR- (0 elsewhere)
     cutoff = np.asarray(cutoff_mps, dtype=float)
@@ -204,8 +232,6 @@ def simulate_arrays(
         t_brake = np.add.reduce(p < 0.0, axis=-1, dtype=np.int64).astype(float)
     else:
         t_brake = (p < 0.0) @ weight
-    e_pos = e_net - e_neg
-    t_propel = (cycle.duration_s - cycle.idle_s) - t_brake
     # E_regen = Σ max(RF·P_TR, -P_max)·Δt over regen-active braking steps, Eq. (3.14): linear in RF
     # unless the limit binds somewhere; only then is the clipped sum computed step by step.
     e_regen = rf * e_active
@@ -218,41 +244,56 @@ def simulate_arrays(
             pmax_b = np.broadcast_to(pmax, binds.shape)[..., None]
             clipped = (np.maximum(rf_b * p, -pmax_b) * active) @ weight
             e_regen = np.where(binds, clipped, e_regen)
-    fields_ = {
-        "propel_s": t_propel,
-        "brake_s": t_brake,
-        "tractive_propel_j": e_pos,
-        "tractive_brake_j": e_neg,
-        "tractive_regen_j": e_regen,
-        "battery_propel_j": e_pos / me + (off + acc) * t_propel,
-        "battery_brake_j": e_regen * me + (off + acc) * t_brake,
-        "battery_idle_j": acc * cycle.idle_s,
-        "regen_fraction": rf,
-    }
-    shape = () if p.ndim == 1 and all(np.ndim(v) == 0 for v in fields_.values()) else None
-    if shape is None:  # a batch: every field on the common shape, as read-only views
-        shape = np.broadcast_shapes(*(np.shape(v) for v in fields_.values()))
-        fields_ = {k: np.broadcast_to(v, shape) for k, v in fields_.items()}
-    else:
-        fields_ = {k: float(v) for k, v in fields_.items()}
-    return Energies(distance_m=cycle.distance_m, duration_s=cycle.duration_s, idle_s=cycle.idle_s, **fields_)
+    return e_net, e_neg, t_brake, e_regen
 
 
-def _tractive_power(cycle: Cycle, mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct) -> np.ndarray:
-    """P_TR per step as ``[A + m·g·sin θ, B, C, m·f_i] @ [v, v², v³, a·v]`` [W], Eq. (3.1)-(3.7)."""
+#: Elements per block of a vehicle batch: the (rows, N) work array stays in cache.
+_BLOCK_ELEMENTS = 1 << 16
+
+
+def _blocked_step_sums(cycle: Cycle, coeffs: np.ndarray, cutoff_mps, rf, pmax):
+    """:func:`_step_sums` of a vehicle batch, a block of rows at a time.
+
+    Same sums as one pass over the whole (S, N) array, but the tractive power
+    is computed into one reused (rows, N) array, so the batch runs from cache
+    instead of streaming several (S, N) temporaries through memory.
+    """
+    shape = np.broadcast_shapes(coeffs.shape[:-1], np.shape(cutoff_mps), rf.shape, pmax.shape)
+    coeffs = np.broadcast_to(coeffs, shape + (4,)).reshape(-1, 4)
+    cutoff = None if np.ndim(cutoff_mps) == 0 else np.broadcast_to(cutoff_mps, shape).reshape(-1)
+    rf, pmax = (np.broadcast_to(x, shape).reshape(-1) for x in (rf, pmax))
+    basis = cycle.kinematic_basis
+    total, n = coeffs.shape[0], basis.shape[1]
+    rows = max(1, min(total, _BLOCK_ELEMENTS // max(n, 1)))
+    out = [np.empty(total) for _ in range(4)]
+    work = np.empty((rows, n))
+    for i in range(0, total, rows):
+        j = min(total, i + rows)
+        p = np.matmul(coeffs[i:j], basis, out=work[: j - i])
+        block_cutoff = cutoff_mps if cutoff is None else cutoff[i:j]
+        for dest, value in zip(out, _step_sums(cycle, p, block_cutoff, rf[i:j], pmax[i:j]), strict=True):
+            dest[i:j] = value
+    return tuple(x.reshape(shape) for x in out)
+
+
+def _tractive_coefficients(mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct) -> np.ndarray:
+    """``[A + m·g·sin θ, B, C, m·f_i]``, shape S + (4,): ``P_TR = coeffs @ cycle.kinematic_basis`` [W]."""
     inputs = (mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct)
     if all(isinstance(x, (float, int)) for x in inputs):  # one vehicle: no broadcasting needed
         a = a_n + (grade_force_n(mass_kg, grade_pct) if grade_pct else 0.0)
-        coeffs = np.array([a, b_n_per_mps, c_n_per_mps2, mass_kg * ROTATING_INERTIA_FACTOR], dtype=float)
-        return coeffs @ cycle.kinematic_basis
+        return np.array([a, b_n_per_mps, c_n_per_mps2, mass_kg * ROTATING_INERTIA_FACTOR], dtype=float)
     mass = np.asarray(mass_kg, dtype=float)
     a = np.asarray(a_n, dtype=float)
     if np.any(np.asarray(grade_pct) != 0.0):
         a = a + grade_force_n(mass, grade_pct)
     b = np.asarray(b_n_per_mps, dtype=float)
     c = np.asarray(c_n_per_mps2, dtype=float)
-    coeffs = np.stack(np.broadcast_arrays(a, b, c, mass * ROTATING_INERTIA_FACTOR), axis=-1)
-    return coeffs @ cycle.kinematic_basis
+    return np.stack(np.broadcast_arrays(a, b, c, mass * ROTATING_INERTIA_FACTOR), axis=-1)
+
+
+def _tractive_power(cycle: Cycle, mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct) -> np.ndarray:
+    """P_TR per step as ``[A + m·g·sin θ, B, C, m·f_i] @ [v, v², v³, a·v]`` [W], Eq. (3.1)-(3.7)."""
+    return _tractive_coefficients(mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct) @ cycle.kinematic_basis
 
 
 def cycle_weights(cycle: Cycle) -> np.ndarray:
