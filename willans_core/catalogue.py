@@ -45,7 +45,7 @@ CATALOGUE_FILE = VEHICLES_DIR / "epa_catalogue.csv"
 
 def _middle(name: str) -> float:
     low, high = PLAUSIBLE_RANGES[name]
-    return 0.5 * (low + high)
+    return round(0.5 * (low + high), 12)
 
 
 #: Preset of every catalogue vehicle: the middle of the plausible ranges (ME 0.92, offset 500 W,
@@ -231,9 +231,9 @@ def _index() -> dict[str, int]:
 
 def _unknown(vehicle_id) -> UnknownIdError:
     close = difflib.get_close_matches(str(vehicle_id), list(_index()), n=3, cutoff=0.8)
-    hint = f"; did you mean {', '.join(close)}?" if close else ""
+    hint = f" (did you mean {', '.join(close)}?)" if close else ""
     return UnknownIdError(
-        f"unknown catalogue vehicle {vehicle_id!r}{hint} Find ids with "
+        f"unknown catalogue vehicle {vehicle_id!r}{hint}; find ids with "
         "`python -m willans_core vehicles --search TEXT` (or willans_core.catalogue.search_vehicles)"
     )
 
@@ -702,7 +702,15 @@ def _pick(
     """
     per_block = max(1, _BLOCK_POINTS // (me.shape[1] * rf.shape[1]))
     parts = [
-        _pick_block(batch, rows[i : i + per_block], me[i : i + per_block], rf[i : i + per_block], boxes, tolerance_pct, plausible_box)
+        _pick_block(
+            batch,
+            rows[i : i + per_block],
+            me[i : i + per_block],
+            rf[i : i + per_block],
+            boxes,
+            tolerance_pct,
+            plausible_box,
+        )
         for i in range(0, len(rows), per_block)
     ]
     return {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
@@ -755,7 +763,9 @@ def _pick_block(batch, rows, me, rf, boxes, tolerance_pct, plausible_box) -> dic
         upper += 2.0 * m12[open_rows, None, None] * dos * das
         upper += m22[open_rows, None, None] * das * das
         best_upper = upper.reshape(open_rows.size, -1).min(axis=1)
-        full[open_rows] |= lam[open_rows, None, None] * q[open_rows] <= (best_upper * (1.0 + 1e-6) + 1e-26)[:, None, None]
+        full[open_rows] |= (
+            lam[open_rows, None, None] * q[open_rows] <= (best_upper * (1.0 + 1e-6) + 1e-26)[:, None, None]
+        )
 
     off = np.where(inside, o, np.nan)
     acc = np.where(inside, a, np.nan)
@@ -808,7 +818,9 @@ def _pick_block(batch, rows, me, rf, boxes, tolerance_pct, plausible_box) -> dic
         n_rf = _normalised("regen_fraction", rf)[:, None, :]
         with np.errstate(invalid="ignore"):
             violation = np.maximum(np.abs(n_me) - 1.0, 0.0) ** 2 + np.maximum(np.abs(n_rf) - 1.0, 0.0) ** 2
-            violation = violation + np.maximum(np.abs(n_off) - 1.0, 0.0) ** 2 + np.maximum(np.abs(n_acc) - 1.0, 0.0) ** 2
+            violation = (
+                violation + np.maximum(np.abs(n_off) - 1.0, 0.0) ** 2 + np.maximum(np.abs(n_acc) - 1.0, 0.0) ** 2
+            )
         least = np.where(exact, violation, np.inf)
         keep = least <= least.reshape(n_rows, -1).min(axis=1)[:, None, None] + 1e-12
     # Among those: the RF closest to the preferred one (a property of the grid column), then the centre.
@@ -960,7 +972,12 @@ def batch_autofit(arrays: dict, cutoff_mps, max_regen_w, target_j: np.ndarray, c
     for name in _FIT_NAMES:
         lo, hi = PLAUSIBLE_RANGES[name]
         plausible &= (found[name] >= lo - 1e-9) & (found[name] <= hi + 1e-9)
-    return {**{k: found[k] for k in _FIT_NAMES}, "worst_pct": found["worst_pct"], "exact": exact, "plausible": plausible}
+    return {
+        **{k: found[k] for k in _FIT_NAMES},
+        "worst_pct": found["worst_pct"],
+        "exact": exact,
+        "plausible": plausible,
+    }
 
 
 __all__ = [

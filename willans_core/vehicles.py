@@ -189,19 +189,32 @@ def vehicle_ids() -> list[str]:
     return list(_thesis_vehicles())
 
 
+#: Prefix of the EPA catalogue's ids (``willans_core.catalogue``), e.g. ``epa-2019-tsl-xd219-126944-0``.
+CATALOGUE_ID_PREFIX = "epa-"
+
+
 def load_vehicle(vehicle_id: str) -> Vehicle:
-    """Load a built-in vehicle by id.
+    """Load a built-in vehicle by id: a thesis vehicle, or an EPA catalogue vehicle (``epa-...``).
+
+    Catalogue vehicles come with the default charging efficiency 0.88 and the catalogue preset
+    (see :mod:`willans_core.catalogue`).
 
     Raises
     ------
     UnknownIdError
-        If ``vehicle_id`` is not a built-in vehicle.
+        If ``vehicle_id`` is neither; the message lists the thesis ids and how to find catalogue ids.
     """
     vehicles = _thesis_vehicles()
-    try:
+    if vehicle_id in vehicles:
         return vehicles[vehicle_id]
-    except KeyError:
-        raise UnknownIdError(f"unknown vehicle {vehicle_id!r}; allowed: {', '.join(vehicles)}") from None
+    if isinstance(vehicle_id, str) and vehicle_id.startswith(CATALOGUE_ID_PREFIX):
+        from .catalogue import catalogue_vehicle  # lazy: the catalogue module imports this one
+
+        return catalogue_vehicle(vehicle_id)
+    raise UnknownIdError(
+        f"unknown vehicle {vehicle_id!r}; allowed: {', '.join(vehicles)}, or an EPA catalogue id such as "
+        "epa-2019-tsl-xd219-126944-0 (find one with `python -m willans_core vehicles --search TEXT`)"
+    )
 
 
 def all_vehicles() -> list[Vehicle]:
