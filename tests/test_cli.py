@@ -338,8 +338,10 @@ def test_vehicles_listing(capsys):
     assert [r["id"] for r in rows] == vehicle_ids()
     assert set(rows[0]) == {"id", "name", "test_mass_kg", "city_mpge", "highway_mpge"}
     assert rows[0]["city_mpge"] == 184.0
+    # --search covers the thesis vehicles (first) and the EPA catalogue (ids "epa-...").
     rows = run_json(capsys, "vehicles", "--search", "mach-e")
-    assert [r["id"] for r in rows] == ["ford-mach-e-sr-2021", "ford-mach-e-er-2021"]
+    assert [r["id"] for r in rows[:2]] == ["ford-mach-e-sr-2021", "ford-mach-e-er-2021"]
+    assert len(rows) > 2 and all(r["id"].startswith("epa-") for r in rows[2:])
     status, text, _ = run(capsys, "vehicles")
     assert status == 0 and all(v in text for v in vehicle_ids())
 

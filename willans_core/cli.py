@@ -8,11 +8,14 @@ line naming the bad value and what is allowed.
 from __future__ import annotations
 
 import argparse
+import csv
+import io
 import json
 import math
 import sys
 from dataclasses import replace
 
+from .catalogue import FLEET_COLUMNS, catalogue_facets, catalogue_ids, fleet_results, search_rows
 from .cycles import BUILT_IN_CYCLES, load_cycle, load_cycle_or_file
 from .epa import epa_dc_wh_per_mi
 from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
@@ -23,7 +26,7 @@ from .sensitivity import sweep
 from .simulation import params_to_public, simulate
 from .units import MPS_PER_MPH
 from .validation import predict
-from .vehicles import all_vehicles, load_vehicle
+from .vehicles import DEFAULT_CHARGE_EFFICIENCY, all_vehicles, load_vehicle
 
 
 class UsageError(Exception):
@@ -43,6 +46,23 @@ def _float_arg(text: str) -> float:
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
     return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be at least 1")
+    return value
+
+
+def _year_arg(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a model year (a whole number such as 2021)") from None
 
 
 _PARAM_FLAGS = {
@@ -138,7 +158,20 @@ def _locks(items: list[str]) -> dict[str, float]:
 # ---- commands -----------------------------------------------------------------------------------------------------
 
 
+_VEHICLE_COLUMNS = ["id", "name", "test_mass_kg", "city_mpge", "highway_mpge"]
+
+
 def cmd_vehicles(args):
+    if args.search is not None:
+        if not any(ch.isalnum() for ch in args.search):
+            raise UsageError("--search needs some text, e.g. --search 'model 3' or --search leaf")
+        rows = search_rows(args.search, limit=args.limit)
+        text = _table(rows, ["id", "name", "drive", "test_mass_kg", "city_mpge", "highway_mpge", "source"])
+        if not rows:
+            text = f"no vehicle matches {args.search!r}; try part of a make, model, year or id (e.g. 'tesla 2019')"
+        return rows, text
+    if args.limit is not None:
+        raise UsageError("--limit applies to --search; use --search TEXT --limit N")
     rows = [
         {
             "id": v.vehicle_id,
@@ -149,10 +182,60 @@ def cmd_vehicles(args):
         }
         for v in all_vehicles()
     ]
-    if args.search:
-        needle = args.search.lower()
-        rows = [r for r in rows if needle in f"{r['id']} {r['name']}".lower()]
-    return rows, _table(rows, ["id", "name", "test_mass_kg", "city_mpge", "highway_mpge"])
+    facets = catalogue_facets()
+    years = facets["years"]
+    note = (
+        f"plus {len(catalogue_ids())} EPA catalogue vehicles (MY{years[0]}-{years[-1]}, every battery-electric "
+        "vehicle in the EPA Test Car List): find them with `vehicles --search TEXT`, list them with `fleet`"
+    )
+    return rows, _table(rows, _VEHICLE_COLUMNS) + "\n" + note
+
+
+_FLEET_TABLE = [
+    ("vehicle_id", "id"),
+    ("name", "name"),
+    ("drive", "drive"),
+    ("city_mpge", "city_mpge"),
+    ("highway_mpge", "hwy_mpge"),
+    ("marginal_efficiency_net", "ME_net"),
+    ("offset_net_kw", "offset_net_kw"),
+    ("fit_marginal_efficiency", "fit_ME"),
+    ("fit_offset_w", "fit_offset_w"),
+    ("fit_accessory_w", "fit_acc_w"),
+    ("fit_regen_fraction", "fit_RF"),
+    ("fit_status", "fit"),
+]
+
+
+def cmd_fleet(args):
+    if args.json and args.csv:
+        raise UsageError("choose one of --json and --csv")
+    eta = args.charge_efficiency
+    if eta is not None and not 0.5 <= eta <= 1.0:
+        raise UsageError(f"--charge-efficiency {eta:g} is out of range; allowed 0.5 to 1 (a fraction, not percent)")
+    result = fleet_results(year=args.year, make=args.make, drive=args.drive, charge_efficiency=eta)
+    rows = result.rows()
+    if args.csv:
+        buffer = io.StringIO()
+        writer = csv.DictWriter(buffer, fieldnames=list(FLEET_COLUMNS), lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(rows)
+        return rows, buffer.getvalue().rstrip("\n")
+    table_rows = []
+    for row in rows:
+        short = {}
+        for key, label in _FLEET_TABLE:
+            value = row[key]
+            short[label] = round(value, 4 if abs(value) < 10 else 1) if isinstance(value, float) else value
+        table_rows.append(short)
+    counts = result.counts()
+    eta_text = f"{DEFAULT_CHARGE_EFFICIENCY:g} (default)" if eta is None else f"{eta:g}"
+    summary = (
+        f"{counts['vehicles']} vehicles: {counts['plausible_exact']} with a plausible exact fit, "
+        f"{counts['without_plausible_exact']} without; charging efficiency {eta_text}; "
+        "--json or --csv for every column"
+    )
+    return rows, _table(table_rows, [label for _, label in _FLEET_TABLE]) + "\n" + summary
 
 
 def cmd_cycles(args):
@@ -334,8 +417,23 @@ def build_parser() -> argparse.ArgumentParser:
         p.set_defaults(func=func)
         return p
 
-    p = add("vehicles", cmd_vehicles, "list the built-in vehicles")
-    p.add_argument("--search", help="keep vehicles whose id or name contains TEXT")
+    p = add("vehicles", cmd_vehicles, "list the thesis vehicles, or search them and the EPA catalogue")
+    p.add_argument(
+        "--search",
+        metavar="TEXT",
+        help="search the thesis vehicles and the EPA catalogue by make, model, year, drive or id (e.g. 'model 3 2019')",
+    )
+    p.add_argument("--limit", type=_positive_int, help="with --search: at most N vehicles (default: all)")
+    p = add("fleet", cmd_fleet, "EPA net line and auto-fit of every EPA catalogue vehicle (or a filtered part)")
+    p.add_argument("--year", type=_year_arg, help="model year, e.g. 2021")
+    p.add_argument("--make", help="make, or part of it (any case), e.g. tesla")
+    p.add_argument("--drive", help="AWD, 4WD, FWD or RWD")
+    p.add_argument("--csv", action="store_true", help="print CSV instead of a table")
+    p.add_argument(
+        "--charge-efficiency",
+        type=_float_arg,
+        help="charging efficiency for every vehicle, a fraction (default 0.88, the catalogue's documented default)",
+    )
     add("cycles", cmd_cycles, "list the built-in drive cycles")
     p = add("simulate", cmd_simulate, "simulate one vehicle on one cycle")
     p.add_argument("--vehicle", required=True, help="vehicle id (see 'vehicles')")
