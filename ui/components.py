@@ -8,6 +8,8 @@ import re
 import numpy as np
 import streamlit as st
 
+from streamlit.errors import StreamlitPageNotFoundError
+
 from ui import export, state
 from willans_core import AssetError
 
@@ -31,8 +33,26 @@ def page(title: str, icon: str = "🔋") -> None:
     sidebar(vehicle, cycle, params)
 
 
+#: The pages, in menu order: (file, label, icon). Deep links are the file names without the number.
+NAVIGATION = (
+    ("app.py", "Home", ":material/home:"),
+    ("pages/1_Vehicle_and_cycle.py", "Vehicle & cycle", ":material/directions_car:"),
+    ("pages/2_Tune.py", "Tune", ":material/tune:"),
+    ("pages/3_Plots.py", "Plots", ":material/monitoring:"),
+    ("pages/4_Validate.py", "Validate", ":material/fact_check:"),
+    ("pages/5_Compare.py", "Compare", ":material/compare:"),
+    ("pages/6_Report.py", "Report", ":material/description:"),
+)
+
+
 def sidebar(vehicle, cycle, params) -> None:
     with st.sidebar:
+        try:
+            for path, label, icon in NAVIGATION:
+                st.page_link(path, label=label, icon=icon)
+            st.divider()
+        except StreamlitPageNotFoundError:
+            pass  # a page run on its own (as in a unit test) has no menu: app.py is not its entry point
         st.markdown("### Current selection")
         st.markdown(f"**Vehicle:** {vehicle.name}  \n**Cycle:** {cycle.name}")
         pmax = "none" if math.isinf(params.max_regen_w) else f"{params.max_regen_w / 1000:.0f} kW"
