@@ -260,9 +260,9 @@ def search_vehicles(text: str, limit: int | None = 20) -> list[Vehicle]:
     """Thesis and catalogue vehicles whose id, name, make, model, year or drive match ``text``.
 
     Case-insensitive. ``text`` is split into words at spaces and punctuation; every word must
-    begin a word of the vehicle's text, or, from three letters on, occur anywhere in it. So
-    ``"model 3 2019"``, ``"mach-e"``, ``"xd219"`` and ``"aycan"`` all work, while ``"3"`` does
-    not match every 2013 vehicle. The thesis vehicles come first, then the catalogue in its
+    begin a word of the vehicle's text (a one- or two-digit number must equal one), or, from
+    three characters on, occur anywhere in it. So ``"model 3 2019"``, ``"mach-e"``, ``"xd219"``
+    and ``"aycan"`` all work, while ``"3"`` does not match every 2013 vehicle. The thesis vehicles come first, then the catalogue in its
     order (make, model, year). An empty ``text`` matches every vehicle.
 
     Parameters
@@ -277,11 +277,19 @@ def search_vehicles(text: str, limit: int | None = 20) -> list[Vehicle]:
     query = _words(str(text or ""))
     found = []
     for vehicle, words, joined in _haystacks():
-        if all(any(w.startswith(q) for w in words) or (len(q) >= 3 and q in joined) for q in query):
+        if all(_matches(q, words, joined) for q in query):
             found.append(vehicle)
             if limit is not None and len(found) >= limit:
                 break
     return found
+
+
+def _matches(word: str, words: tuple[str, ...], joined: str) -> bool:
+    if len(word) >= 3 and word in joined:
+        return True
+    if word.isdigit():  # "3" is Model 3, not every id or year holding a 3
+        return word in words
+    return any(w.startswith(word) for w in words)
 
 
 def _words(text: str) -> tuple[str, ...]:
@@ -340,18 +348,22 @@ def _as_list(value) -> list | None:
 
 
 def filter_vehicles(vehicles: Sequence[Vehicle], *, year=None, make=None, drive=None) -> list[Vehicle]:
-    """Keep the vehicles matching every filter given.
+    """Keep the vehicles matching every filter given (in their order).
 
     Each filter is one value or several (any of them matches). ``year`` is a model year;
     ``make`` matches case-insensitively, as the whole make or part of it (``"mercedes"``);
-    ``drive`` is one of AWD, 4WD, FWD, RWD (any case).
+    ``drive`` is one of AWD, 4WD, FWD, RWD (any case). Each value is checked against all of
+    ``vehicles``, so valid filters whose combination matches nothing give an empty list.
 
     Raises
     ------
     UnknownIdError
         If a value matches none of the vehicles (the message lists the values there are).
+    ParameterError
+        If a year is not a whole number.
     """
     vehicles = list(vehicles)
+    keep = [True] * len(vehicles)
     years = _as_list(year)
     if years is not None:
         have = sorted({v.model_year for v in vehicles})
@@ -361,24 +373,24 @@ def filter_vehicles(vehicles: Sequence[Vehicle], *, year=None, make=None, drive=
                 y_int = int(y)
             except (TypeError, ValueError):
                 raise ParameterError(f"year {y!r} is not a whole number; years here: {_span(have)}") from None
-            if y_int != y and not isinstance(y, str):
+            if not isinstance(y, str) and y_int != y:
                 raise ParameterError(f"year {y!r} is not a whole number; years here: {_span(have)}")
             if y_int not in have:
                 raise UnknownIdError(f"no vehicle of model year {y_int}; years here: {_span(have)}")
             wanted.add(y_int)
-        vehicles = [v for v in vehicles if v.model_year in wanted]
+        keep = [k and v.model_year in wanted for k, v in zip(keep, vehicles, strict=True)]
     makes = _as_list(make)
     if makes is not None:
         have = sorted({v.make for v in vehicles}, key=str.casefold)
-        keep = set()
+        wanted = set()
         for m in makes:
             needle = str(m).strip().casefold()
             exact = {h for h in have if h.casefold() == needle}
             hits = exact or {h for h in have if needle and needle in h.casefold()}
             if not hits:
                 raise UnknownIdError(f"no vehicle of make {m!r}; makes here: {', '.join(have)}")
-            keep |= hits
-        vehicles = [v for v in vehicles if v.make in keep]
+            wanted |= hits
+        keep = [k and v.make in wanted for k, v in zip(keep, vehicles, strict=True)]
     drives = _as_list(drive)
     if drives is not None:
         wanted = set()
@@ -387,8 +399,8 @@ def filter_vehicles(vehicles: Sequence[Vehicle], *, year=None, make=None, drive=
             if label not in DRIVES:
                 raise UnknownIdError(f"unknown drive {d!r}; allowed: {', '.join(DRIVES)}")
             wanted.add(label)
-        vehicles = [v for v in vehicles if v.drive.upper() in wanted]
-    return vehicles
+        keep = [k and v.drive.upper() in wanted for k, v in zip(keep, vehicles, strict=True)]
+    return [v for k, v in zip(keep, vehicles, strict=True) if k]
 
 
 def _span(years: list[int]) -> str:
