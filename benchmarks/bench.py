@@ -118,12 +118,14 @@ class Case:
     max_runs: int = 1_000_000
     budget_s: float | None = None  # default from Settings
     teardown: Callable[[], object] | None = None  # run after timing, even on error
+    # Samples measured by the case itself (e.g. latencies seen in a browser) [s], instead of timing a callable.
+    collect: Callable[[Settings], list[float]] | None = None
 
     def __post_init__(self):
         if self.unit not in _UNIT_SCALE:
             raise ValueError(f"case {self.name!r}: unit must be one of {', '.join(_UNIT_SCALE)}, got {self.unit!r}")
-        if (self.func is None) == (self.setup is None):
-            raise ValueError(f"case {self.name!r}: give exactly one of func= and setup=")
+        if sum(x is not None for x in (self.func, self.setup, self.collect)) != 1:
+            raise ValueError(f"case {self.name!r}: give exactly one of func=, setup= and collect=")
 
 
 @dataclass
@@ -250,6 +252,11 @@ def run_case(case: Case, settings: Settings) -> Result:
     result = Result(case=case)
     func = None
     try:
+        if case.collect is not None:
+            result.times_s = np.asarray(case.collect(settings), dtype=float)
+            if case.notes is not None:
+                result.extra = [str(line) for line in case.notes(result)]
+            return result
         t0 = time.perf_counter()
         func = case.func if case.setup is None else case.setup(settings)
         result.setup_s = time.perf_counter() - t0
@@ -517,20 +524,24 @@ CASES: list[Case] = [
 # More cases: CASES.append(Case(...)) here, or in benchmarks/ui_cases.py (see the module doc).
 
 UI_CASES_FILE = Path(__file__).with_name("ui_cases.py")
+#: Extra case files, imported in this order when present (each may define ``register(cases)``).
+EXTRA_CASE_MODULES = ("ui_cases", "catalogue_cases")
 
 
 def load_extra_cases() -> str | None:
-    """Import benchmarks/ui_cases.py if present; return an error line if it fails."""
-    if not UI_CASES_FILE.exists():
-        return None
-    try:
-        module = importlib.import_module("benchmarks.ui_cases")
-        register = getattr(module, "register", None)
-        if callable(register):
-            register(CASES)
-    except Exception as exc:  # noqa: BLE001 - the core cases still run
-        return f"benchmarks/ui_cases.py not loaded: {type(exc).__name__}: {exc}"
-    return None
+    """Import benchmarks/ui_cases.py and benchmarks/catalogue_cases.py if present; return an error line if one fails."""
+    errors = []
+    for name in EXTRA_CASE_MODULES:
+        if not Path(__file__).with_name(f"{name}.py").exists():
+            continue
+        try:
+            module = importlib.import_module(f"benchmarks.{name}")
+            register = getattr(module, "register", None)
+            if callable(register):
+                register(CASES)
+        except Exception as exc:  # noqa: BLE001 - the core cases still run
+            errors.append(f"benchmarks/{name}.py not loaded: {type(exc).__name__}: {exc}")
+    return "; ".join(errors) or None
 
 
 # --------------------------------------------------------------------------- environment and report

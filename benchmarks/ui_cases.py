@@ -1,8 +1,8 @@
 """Dashboard cases for benchmarks/bench.py: Tune-page rerun, cold start, browser latency, load test.
 
 The browser cases start ``streamlit run app.py`` on a free local port and drive
-it with Playwright and the system Chromium (skipped with a note when Chromium
-is missing).
+it with Playwright and the system Chromium; they are left out (with a line
+saying so) where Chromium is missing or ``WILLANS_BENCH_NO_BROWSER`` is set.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
 TUNE_PAGE = "pages/2_Tune.py"
+LOAD_SESSIONS = 10
 
 
 def _tune_rerun(settings):
@@ -37,26 +38,39 @@ def _tune_rerun(settings):
     return step
 
 
-def _browser_cases():
-    from tests import browser_support as bs
+def _cold_start(settings):
+    from benchmarks.load_test import cold_start_s
 
-    def cold_start(settings):
-        def once():
-            with bs.running_app() as url, bs.browser() as browser:
-                page = browser.new_page()
-                bs.open_page(page, url, "tune")
+    return [cold_start_s() for _ in range(1 if settings.quick else 2)]
 
-        return once
 
-    def slider_latency(settings):
-        stack = bs.ExitStackHolder()
-        url = stack.enter(bs.running_app())
-        browser = stack.enter(bs.browser())
-        page = browser.new_page(viewport={"width": 1400, "height": 1000})
-        bs.open_page(page, url, "tune")
-        return lambda: bs.nudge_slider_and_wait(page)
+def _single_session(settings):
+    from benchmarks.load_test import run_load_test
 
-    return cold_start, slider_latency
+    report = run_load_test(1, 10.0 if settings.quick else 20.0)
+    if not report.ok:
+        raise RuntimeError("; ".join(report.errors) or "no interactions")
+    return [x for s in report.per_session for x in s["latencies_s"]]
+
+
+_LOAD = {}
+
+
+def _load(settings):
+    from benchmarks.load_test import run_load_test
+
+    report = run_load_test(LOAD_SESSIONS, 15.0 if settings.quick else 60.0)
+    _LOAD["report"] = report
+    if not report.interactions:
+        raise RuntimeError("; ".join(report.errors[:3]) or "no interactions")
+    return [x for s in report.per_session for x in s["latencies_s"]]
+
+
+def _load_notes(result):
+    from benchmarks.load_test import format_report
+
+    report = _LOAD.get("report")
+    return format_report(report).splitlines() if report else []
 
 
 def register(cases):
@@ -75,34 +89,32 @@ def register(cases):
         )
     )
     if not shutil.which("chromium") or os.environ.get("WILLANS_BENCH_NO_BROWSER"):
+        print("benchmarks/ui_cases.py: browser cases left out (no chromium, or WILLANS_BENCH_NO_BROWSER set)")
         return
-    cold_start, slider_latency = _browser_cases()
-    cases.append(
+    cases += [
         Case(
             "cold_start",
-            setup=cold_start,
-            target_s=None,
+            collect=_cold_start,
             unit="s",
-            description="streamlit run app.py to the Tune page's first chart in Chromium",
+            description="streamlit run app.py to the Tune page's first drawn chart in Chromium",
             group="ui",
-            warmup=0,
-            min_runs=2,
-            max_runs=3,
-            budget_s=1.0,
             counted=False,
-        )
-    )
-    cases.append(
+        ),
         Case(
             "slider_to_chart",
-            setup=slider_latency,
-            target_s=None,
+            collect=_single_session,
             unit="ms",
-            description="browser: slider key press to the updated chart and sidebar",
+            description="one browser session: slider key press to the page redrawn with the new value",
             group="ui",
-            warmup=2,
-            min_runs=15,
-            budget_s=6.0,
             counted=False,
-        )
-    )
+        ),
+        Case(
+            "load_10_sessions",
+            collect=_load,
+            unit="ms",
+            description=f"{LOAD_SESSIONS} simultaneous browser sessions, each on its own vehicle, moving a slider",
+            notes=_load_notes,
+            group="ui",
+            counted=False,
+        ),
+    ]
