@@ -782,31 +782,26 @@ def _pick_block(batch, rows, me, rf, boxes, tolerance_pct, plausible_box) -> dic
     off = np.where(inside, o, np.nan)
     acc = np.where(inside, a, np.nan)
     exact = inside.copy()
-    idx = np.nonzero(full)
-    r = idx[0]
-    fo, fa = o[idx], a[idx]
+    idx = np.flatnonzero(full)  # flat indices: much faster to gather and scatter than index tuples
+    r = idx // (o.shape[1] * o.shape[2])
+    fo, fa = o.ravel()[idx], a.ravel()[idx]
     g11, g12, g22 = m11[r], m12[r], m22[r]
     within = (fo >= lo_o - 1e-9) & (fo <= hi_o + 1e-9) & (fa >= lo_a - 1e-9) & (fa <= hi_a + 1e-9)
-    best_o, best_a = fo.copy(), fa.copy()
-    best_err = np.where(within, 0.0, np.inf)
-    for edge in (lo_o, hi_o):  # offset on an edge, accessory by least squares along it
-        dx = edge - fo
-        ca = np.clip(fa - g12 / g22 * dx, lo_a, hi_a)
-        dy = ca - fa
-        err = dx * (g11 * dx + 2.0 * g12 * dy) + g22 * dy * dy
-        better = err < best_err
-        best_err = np.where(better, err, best_err)
-        best_o = np.where(better, edge, best_o)
-        best_a = np.where(better, ca, best_a)
-    for edge in (lo_a, hi_a):
-        dy = edge - fa
-        co = np.clip(fo - g12 / g11 * dy, lo_o, hi_o)
-        dx = co - fo
-        err = dx * (g11 * dx + 2.0 * g12 * dy) + g22 * dy * dy
-        better = err < best_err
-        best_err = np.where(better, err, best_err)
-        best_o = np.where(better, co, best_o)
-        best_a = np.where(better, edge, best_a)
+    # The bounded optimum lies on an edge that the exact solution is beyond (convexity), so of
+    # fitting._solve_linear's four edge candidates only those one or two can win; ties go to
+    # the offset edge, as there.
+    fdo, fda = do.ravel()[idx], da.ravel()[idx]
+    edge_o = np.clip(fo, lo_o, hi_o)  # offset on its edge, accessory by least squares along it
+    along_a = np.clip(fa - g12 / g22 * fdo, lo_a, hi_a)
+    dy = along_a - fa
+    err_o = np.where(fdo != 0.0, fdo * (g11 * fdo + 2.0 * g12 * dy) + g22 * dy * dy, np.inf)
+    edge_a = np.clip(fa, lo_a, hi_a)  # accessory on its edge, offset along it
+    along_o = np.clip(fo - g12 / g11 * fda, lo_o, hi_o)
+    dx = along_o - fo
+    err_a = np.where(fda != 0.0, dx * (g11 * dx + 2.0 * g12 * fda) + g22 * fda * fda, np.inf)
+    use_a = err_a < err_o
+    best_o = np.where(within, fo, np.where(use_a, along_o, edge_o))
+    best_a = np.where(within, fa, np.where(use_a, edge_a, along_a))
     best_o = np.clip(best_o, lo_o, hi_o)
     best_a = np.clip(best_a, lo_a, hi_a)
     dx, dy = best_o - fo, best_a - fa
@@ -814,8 +809,8 @@ def _pick_block(batch, rows, me, rf, boxes, tolerance_pct, plausible_box) -> dic
     res1 = 100.0 * (dx * c1[r, 1] + dy * c2[r, 1])
     full_worst = np.maximum(np.abs(res0), np.abs(res1))
     full_rms = np.sqrt(0.5 * (res0 * res0 + res1 * res1))
-    off[idx], acc[idx] = best_o, best_a
-    exact[idx] = full_worst < tolerance_pct
+    off.ravel()[idx], acc.ravel()[idx] = best_o, best_a
+    exact.ravel()[idx] = full_worst < tolerance_pct
 
     # Closeness to the middle of the plausible ranges (ME, offset, accessory).
     with np.errstate(invalid="ignore"):
@@ -843,7 +838,7 @@ def _pick_block(batch, rows, me, rf, boxes, tolerance_pct, plausible_box) -> dic
     ls_rows = np.flatnonzero(~any_exact)
     if ls_rows.size:  # no exact fit: the smallest residual, near-ties broken by the centre
         rms = np.full(o.shape, np.inf)
-        rms[idx] = full_rms
+        rms.ravel()[idx] = full_rms
         rms_ls = rms[ls_rows].reshape(ls_rows.size, -1)
         near = rms_ls <= rms_ls.min(axis=1, keepdims=True) * (1 + 1e-9) + 1e-12
         score[ls_rows] = np.where(near, centre[ls_rows].reshape(ls_rows.size, -1), np.inf).reshape(score[ls_rows].shape)
