@@ -140,7 +140,7 @@ def bidirectional(traces: dict, lines: dict, avg_points: list[dict], title: str)
     for name in ("propel", "brake"):
         sel = df[(df.phase == name) & df.counted]
         fig.add_trace(
-            go.Scattergl(
+            go.Scatter(
                 x=sel.tractive_kw,
                 y=sel.battery_kw,
                 mode="markers",
