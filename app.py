@@ -8,7 +8,6 @@ import streamlit as st
 from ui import components, figures
 from willans_core.efficiency import willans_efficiency, willans_input_w
 
-
 components.page("Home")
 
 

@@ -10,10 +10,7 @@ from willans_core import HARD_LIMITS, TUNED_PARAMETERS, ParameterError, load_cyc
 from willans_core.epa import cycles_with_epa_data
 from willans_core.units import MPS_PER_MPH
 
-components.page("Tune")
-vehicle = state.current_vehicle()
-cycle = state.current_cycle()
-params = state.current_params()
+vehicle, cycle, params = components.page("Tune")
 
 st.title("Tune")
 st.caption(

@@ -2,13 +2,10 @@
 
 import streamlit as st
 
-from ui import components, figures, model, state
+from ui import components, figures, model
 from willans_core import TUNED_PARAMETERS
 
-components.page("Plots")
-vehicle = state.current_vehicle()
-cycle = state.current_cycle()
-params = state.current_params()
+vehicle, cycle, params = components.page("Plots")
 
 st.title("Plots")
 st.caption(f"{vehicle.name} on {cycle.name}, with the current parameters.")

@@ -2,15 +2,13 @@
 
 import streamlit as st
 
-from ui import components, figures, model, state
+from ui import components, figures, model
 from willans_core import CycleDataError, ParameterError, cycle_ids, fit_line
 from willans_core.cycles import cycle_from_csv
 from willans_core.epa import cycles_with_epa_data
 from willans_core.netline import epa_points, model_points
 
-components.page("Validate")
-vehicle = state.current_vehicle()
-params = state.current_params()
+vehicle, _cycle, params = components.page("Validate")
 
 st.title("Validate")
 st.caption(

@@ -2,12 +2,9 @@
 
 import streamlit as st
 
-from ui import components, export, report, state
+from ui import components, export, report
 
-components.page("Report")
-vehicle = state.current_vehicle()
-cycle = state.current_cycle()
-params = state.current_params()
+vehicle, cycle, params = components.page("Report")
 
 st.title("Report & export")
 st.markdown(

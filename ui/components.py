@@ -7,7 +7,6 @@ import re
 
 import numpy as np
 import streamlit as st
-
 from streamlit.errors import StreamlitPageNotFoundError
 
 from ui import export, state
@@ -16,8 +15,11 @@ from willans_core import AssetError
 _SAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
 
-def page(title: str, icon: str = "🔋") -> None:
-    """Page config, state from the URL, notices, the sidebar; stops with a clear error if assets are broken."""
+def page(title: str, icon: str = "🔋"):
+    """Page config, state from the URL, notices, the sidebar; stops with a clear error if assets are broken.
+
+    Returns the current (vehicle, cycle, params).
+    """
     st.set_page_config(page_title=f"{title} · Willans EV Lab", page_icon=icon, layout="wide")
     try:
         state.init()
@@ -31,6 +33,7 @@ def page(title: str, icon: str = "🔋") -> None:
     for notice in state.pop_notices():
         st.warning(notice, icon="⚠️")
     sidebar(vehicle, cycle, params)
+    return vehicle, cycle, params
 
 
 #: The pages, in menu order: (file, label, icon). Deep links are the file names without the number.
@@ -89,15 +92,7 @@ def chart(fig, df, name: str, *, key: str | None = None, missing_ok: tuple[str, 
         st.warning(f"{bad} value(s) of this chart are not finite numbers (NaN or infinity); they are left out.")
     st.plotly_chart(fig, width="stretch", config=export.toolbar_config(stem), key=key or f"chart_{name}", theme=None)
     row = st.container(horizontal=True, gap="small")
-    row.download_button(
-        "CSV data",
-        data=export.csv_bytes(df),
-        file_name=f"{stem}.csv",
-        mime="text/csv",
-        key=f"csv_{key or name}",
-        on_click="ignore",
-        icon=":material/table:",
-    )
+    csv_button(row, df, stem, key=f"csv_{key or name}", label="CSV data")
     if export.chromium_available():
         row.download_button(
             "SVG image",
@@ -116,12 +111,17 @@ def table(df, name: str, *, key: str | None = None, fmt: str = "%.4g") -> None:
     """A data table with its CSV download."""
     height = 35 * (len(df) + 1) + 3 if len(df) <= 25 else 600
     st.dataframe(df, hide_index=True, width="stretch", height=height)
-    st.download_button(
-        "CSV",
+    csv_button(st, df, file_stem(name), key=f"tablecsv_{key or name}", label="CSV")
+
+
+def csv_button(where, df, stem: str, *, key: str, label: str) -> None:
+    """A download button for a data frame as CSV (non-finite cells left empty)."""
+    where.download_button(
+        label,
         data=export.csv_bytes(df),
-        file_name=f"{file_stem(name)}.csv",
+        file_name=f"{stem}.csv",
         mime="text/csv",
-        key=f"tablecsv_{key or name}",
+        key=key,
         on_click="ignore",
         icon=":material/table:",
     )

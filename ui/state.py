@@ -20,12 +20,12 @@ from willans_core import (
     CycleDataError,
     ParameterError,
     PowertrainParams,
+    UnknownIdError,
     custom_vehicle,
     cycle_from_csv,
     cycle_ids,
     load_cycle,
     load_vehicle,
-    vehicle_ids,
 )
 from willans_core.cycles import BUILT_IN_CYCLES
 from willans_core.units import MPS_PER_MPH
@@ -83,20 +83,8 @@ def init() -> None:
     ss[LOCKS] = set()
     ss[CUSTOM] = dict(CUSTOM_DEFAULTS)
     query = st.query_params
-    vehicle_id = query.get("vehicle", DEFAULT_VEHICLE)
-    if vehicle_id not in vehicle_ids():
-        ss[NOTICES].append(
-            f"The link's vehicle {vehicle_id[:60]!r} is not known; showing {DEFAULT_VEHICLE} instead. "
-            f"Known vehicles: {', '.join(vehicle_ids())}."
-        )
-        vehicle_id = DEFAULT_VEHICLE
-    cycle_id = query.get("cycle", DEFAULT_CYCLE)
-    if cycle_id not in cycle_ids():
-        ss[NOTICES].append(
-            f"The link's cycle {cycle_id[:60]!r} is not known; showing {DEFAULT_CYCLE} instead. "
-            f"Known cycles: {', '.join(cycle_ids())}."
-        )
-        cycle_id = DEFAULT_CYCLE
+    vehicle_id = _id_from_link("vehicle", query.get("vehicle"), _is_vehicle, DEFAULT_VEHICLE)
+    cycle_id = _id_from_link("cycle", query.get("cycle"), lambda c: c in cycle_ids(), DEFAULT_CYCLE)
     ss[VEHICLE] = vehicle_id
     ss[CYCLE] = cycle_id
     params = load_vehicle(vehicle_id).preset.as_dict()
@@ -118,6 +106,25 @@ def init() -> None:
         params[name] = value
     ss[PARAMS] = params
     ss[INITIALISED] = True
+
+
+def _is_vehicle(value: str) -> bool:
+    try:
+        load_vehicle(value)
+    except UnknownIdError:
+        return False
+    return True
+
+
+def _id_from_link(kind: str, value: str | None, known, default: str) -> str:
+    """The link's id if it is known, else the default with a notice naming the bad value."""
+    if value is None or known(value):
+        return default if value is None else value
+    st.session_state[NOTICES].append(
+        f"The link's {kind} {value[:60]!r} is not known; showing {default} instead. "
+        f"Pick a {kind} on the Vehicle & cycle page (its list shows every known {kind})."
+    )
+    return default
 
 
 def sync_url() -> None:
