@@ -63,7 +63,7 @@ c3.download_button(
     on_click="ignore",
     icon=":material/data_object:",
 )
-st.caption("The ZIP is rendered on the server with kaleido and Chromium; it takes a few seconds after the click.")
+st.caption("The ZIP is rendered on the server with kaleido and Chromium; it takes up to half a minute after the click.")
 
 for name, df in report.tables(vehicle, cycle, params).items():
     st.subheader(name.replace("_", " "))

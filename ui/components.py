@@ -107,10 +107,10 @@ def chart(fig, df, name: str, *, key: str | None = None, missing_ok: tuple[str, 
         row.button("SVG image", disabled=True, key=f"svg_{key or name}", help="Server-side export needs Chromium")
 
 
-def table(df, name: str, *, key: str | None = None, fmt: str = "%.4g") -> None:
-    """A data table with its CSV download."""
+def table(df, name: str, *, key: str | None = None, decimals: int = 3) -> None:
+    """A data table (floats shown to ``decimals`` places) with a CSV download of the full values."""
     height = 35 * (len(df) + 1) + 3 if len(df) <= 25 else 600
-    st.dataframe(df, hide_index=True, width="stretch", height=height)
+    st.dataframe(df.round(decimals), hide_index=True, width="stretch", height=height)
     csv_button(st, df, file_stem(name), key=f"tablecsv_{key or name}", label="CSV")
 
 

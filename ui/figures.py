@@ -314,13 +314,16 @@ def sankey(flows: list[tuple[str, str, float]], title: str, unit: str = "Wh/mi")
         "Regen": COLORS["brake"],
         "Braking": COLORS["brake"],
     }
+    inflow = {n: sum(v for _, t, v in flows if t == n) for n in nodes}
+    outflow = {n: sum(v for s, _, v in flows if s == n) for n in nodes}
+    labels = [f"{n}: {max(inflow[n], outflow[n]):.1f} {unit}" for n in nodes]
     fig = go.Figure(
         go.Sankey(
             arrangement="snap",
             valueformat=".1f",
             valuesuffix=f" {unit}",
             node={
-                "label": nodes,
+                "label": labels,
                 "pad": 18,
                 "thickness": 18,
                 "color": [node_colors.get(n, COLORS["propel"]) for n in nodes],
