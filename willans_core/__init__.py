@@ -4,6 +4,7 @@ Pure numpy (scipy where it earns its place); no streamlit, no plotly, no I/O
 at import time. See MODEL.md (the method) and the README (the glossary).
 """
 
+from .catalogue import FleetResults, catalogue_vehicles, fleet_results, search_vehicles
 from .cycles import Cycle, CycleStats, cycle_from_csv, cycle_ids, load_cycle, load_cycle_or_file
 from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
 from .fitting import FitFamily, FitResult, autofit, exact_fit_family
@@ -28,6 +29,7 @@ __all__ = [
     "FitError",
     "FitFamily",
     "FitResult",
+    "FleetResults",
     "NetLine",
     "NetPoint",
     "ParameterError",
@@ -37,16 +39,19 @@ __all__ = [
     "Vehicle",
     "all_vehicles",
     "autofit",
+    "catalogue_vehicles",
     "custom_vehicle",
     "cycle_from_csv",
     "cycle_ids",
     "epa_net_line",
     "exact_fit_family",
     "fit_line",
+    "fleet_results",
     "load_cycle",
     "load_cycle_or_file",
     "load_vehicle",
     "model_net_line",
+    "search_vehicles",
     "simulate",
     "simulate_batch",
     "vehicle_ids",
