@@ -6,7 +6,8 @@ import pandas as pd
 import streamlit as st
 
 from ui import components, figures, model, state
-from willans_core import CycleDataError, all_vehicles, cycle_from_csv, cycle_ids
+from willans_core import CycleDataError, cycle_from_csv, cycle_ids
+from willans_core.catalogue import search_rows
 from willans_core.cycles import BUILT_IN_CYCLES, MAX_SAMPLES
 from willans_core.epa import epa_dc_wh_per_mi
 from willans_core.units import MPS_PER_MPH
@@ -14,7 +15,8 @@ from willans_core.units import MPS_PER_MPH
 components.page("Vehicle & cycle")
 st.title("Vehicle & cycle")
 
-VEHICLE_NAMES = {v.vehicle_id: v.name for v in all_vehicles()}
+# The eight thesis vehicles first, then every battery-electric vehicle of the EPA Test Car List.
+VEHICLE_NAMES = {row["id"]: row["label"] for row in search_rows("", limit=None)}
 VEHICLE_NAMES[state.CUSTOM_ID] = "Custom vehicle (your own A, B, C and EPA results)"
 
 
@@ -30,13 +32,26 @@ left, right = st.columns(2)
 with left:
     st.subheader("Vehicle")
     st.session_state["w_vehicle"] = state.vehicle_id()
+    if state.vehicle_id() not in VEHICLE_NAMES:
+        VEHICLE_NAMES[state.vehicle_id()] = state.current_vehicle().name
     st.selectbox(
-        "vehicle",
+        f"vehicle: type part of a make, model or year to search {len(VEHICLE_NAMES) - 1} vehicles",
         options=list(VEHICLE_NAMES),
         format_func=VEHICLE_NAMES.get,
         key="w_vehicle",
         on_change=_on_vehicle,
     )
+    if state.is_catalogue(state.vehicle_id()):
+        st.session_state["w_charge_eff"] = st.session_state[state.CHARGE]
+        st.number_input(
+            "charging efficiency for EPA catalogue vehicles [fraction] (the Test Car List gives none; 0.88 by default)",
+            min_value=state.CHARGE_RANGE[0],
+            max_value=state.CHARGE_RANGE[1],
+            step=0.01,
+            format="%.3f",
+            key="w_charge_eff",
+            on_change=lambda: state.set_charge_efficiency(st.session_state["w_charge_eff"]),
+        )
     with st.expander("Custom vehicle", expanded=state.vehicle_id() == state.CUSTOM_ID):
         custom = st.session_state[state.CUSTOM]
         with st.form("custom_vehicle"):

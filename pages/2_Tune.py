@@ -6,7 +6,7 @@ import pandas as pd
 import streamlit as st
 
 from ui import components, export, figures, model, state, tunings
-from willans_core import HARD_LIMITS, TUNED_PARAMETERS, ParameterError, load_cycle
+from willans_core import HARD_LIMITS, TUNED_PARAMETERS, ParameterError, load_cycle, vehicle_ids
 from willans_core.epa import cycles_with_epa_data
 from willans_core.units import MPS_PER_MPH
 
@@ -51,7 +51,11 @@ def _autofit() -> None:
 
 def _reset() -> None:
     state.set_params(state.current_vehicle().preset)
-    st.session_state[state.FIT_MESSAGE] = ("info", "Parameters reset to the thesis values (Table 4.6).")
+    thesis = state.vehicle_id() in vehicle_ids()
+    st.session_state[state.FIT_MESSAGE] = (
+        "info",
+        "Parameters reset to the thesis values (Table 4.6)." if thesis else "Parameters reset to the preset.",
+    )
 
 
 def _set_advanced() -> None:
@@ -69,7 +73,15 @@ with controls:
     st.button(
         "Auto-fit", type="primary", on_click=_autofit, key="w_autofit", width="stretch", icon=":material/auto_fix_high:"
     )
-    st.button("Reset to thesis values", on_click=_reset, key="w_reset", width="stretch", icon=":material/restart_alt:")
+    thesis = vehicle.vehicle_id in vehicle_ids()
+    st.button(
+        "Reset to thesis values" if thesis else "Reset to the preset",
+        on_click=_reset,
+        key="w_reset",
+        width="stretch",
+        icon=":material/restart_alt:",
+        help=None if thesis else "This vehicle has no thesis values; its preset is the middle of the plausible ranges",
+    )
     if "us06" in cycles_with_epa_data(vehicle):
         st.checkbox("fit to City, Highway and US06 (least squares)", key="w_fit_us06")
     message = st.session_state.get(state.FIT_MESSAGE)

@@ -44,6 +44,7 @@ NAVIGATION = (
     ("pages/3_Plots.py", "Plots", ":material/monitoring:"),
     ("pages/4_Validate.py", "Validate", ":material/fact_check:"),
     ("pages/5_Compare.py", "Compare", ":material/compare:"),
+    ("pages/7_Fleet.py", "Fleet", ":material/scatter_plot:"),
     ("pages/6_Report.py", "Report", ":material/description:"),
 )
 
@@ -79,7 +80,7 @@ def _non_finite_count(df) -> int:
     return int((~np.isfinite(numeric.to_numpy(dtype=float))).sum()) if numeric.size else 0
 
 
-def chart(fig, df, name: str, *, key: str | None = None, missing_ok: tuple[str, ...] = ()) -> None:
+def chart(fig, df, name: str, *, key: str | None = None, missing_ok: tuple[str, ...] = (), on_select=None):
     """A Plotly chart (PNG from its toolbar) with SVG and CSV downloads of the same chart.
 
     Non-finite values never pass silently: the chart says how many there are,
@@ -90,7 +91,10 @@ def chart(fig, df, name: str, *, key: str | None = None, missing_ok: tuple[str, 
     bad = _non_finite_count(df.drop(columns=[c for c in missing_ok if c in df.columns]))
     if bad:
         st.warning(f"{bad} value(s) of this chart are not finite numbers (NaN or infinity); they are left out.")
-    st.plotly_chart(fig, width="stretch", config=export.toolbar_config(stem), key=key or f"chart_{name}", theme=None)
+    extra = {"on_select": on_select, "selection_mode": "points"} if on_select else {}
+    event = st.plotly_chart(
+        fig, width="stretch", config=export.toolbar_config(stem), key=key or f"chart_{name}", theme=None, **extra
+    )
     row = st.container(horizontal=True, gap="small")
     csv_button(row, df, stem, key=f"csv_{key or name}", label="CSV data")
     if export.chromium_available():
@@ -105,6 +109,7 @@ def chart(fig, df, name: str, *, key: str | None = None, missing_ok: tuple[str, 
         )
     else:
         row.button("SVG image", disabled=True, key=f"svg_{key or name}", help="Server-side export needs Chromium")
+    return event
 
 
 def table(df, name: str, *, key: str | None = None, decimals: int = 3) -> None:

@@ -545,3 +545,49 @@ def primer(p_out_kw: np.ndarray, p_in_kw: np.ndarray, eff: np.ndarray, slope: fl
     fig.update_yaxes(title_text="input power P_in [kW]", row=1, col=1)
     fig.update_yaxes(title_text="efficiency [%]", range=[0, 100], row=1, col=2)
     return fig, df
+
+
+def fleet_scatter(df: pd.DataFrame, x: str, y: str, color_by: str, title: str, x_title: str, y_title: str):
+    """One point per vehicle, coloured by make, year or drive; hover names the vehicle; points are selectable."""
+    fig = go.Figure()
+    palette = [
+        "#1F77B4",
+        "#FF7F0E",
+        "#2CA02C",
+        "#D62728",
+        "#9467BD",
+        "#8C564B",
+        "#E377C2",
+        "#7F7F7F",
+        "#BCBD22",
+        "#17BECF",
+    ]
+    groups = sorted(df[color_by].unique(), key=str)
+    for i, group in enumerate(groups):
+        sel = df[df[color_by] == group]
+        fig.add_trace(
+            go.Scatter(
+                x=sel[x],
+                y=sel[y],
+                mode="markers",
+                name=str(group),
+                marker={
+                    "color": palette[i % len(palette)],
+                    "size": 9,
+                    "symbol": [("circle" if ok else "x") for ok in sel["fit_plausible"]],
+                    "line": {"width": 0.5, "color": "#333"},
+                },
+                customdata=sel[["vehicle_id"]].to_numpy(),
+                text=sel["name"],
+                hovertemplate="%{text}<br>"
+                + x_title
+                + " %{x:.3g}<br>"
+                + y_title
+                + " %{y:.3g}<extra>%{fullData.name}</extra>",
+            )
+        )
+    style(fig, title, x_title, y_title, height=520)
+    fig.update_layout(
+        legend={"orientation": "v", "x": 1.02, "xanchor": "left", "y": 1.0, "yanchor": "top"}, clickmode="event+select"
+    )
+    return fig, df[["vehicle_id", "name", color_by, x, y, "fit_plausible"]]

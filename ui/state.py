@@ -27,9 +27,13 @@ from willans_core import (
     load_cycle,
     load_vehicle,
 )
+from willans_core.catalogue import catalogue_vehicle
 from willans_core.cycles import BUILT_IN_CYCLES
 from willans_core.units import MPS_PER_MPH
-from willans_core.vehicles import DEFAULT_CHARGE_EFFICIENCY
+from willans_core.vehicles import CATALOGUE_ID_PREFIX, DEFAULT_CHARGE_EFFICIENCY
+
+#: Charging efficiencies a user may set for catalogue vehicles.
+CHARGE_RANGE = (0.5, 1.0)
 
 # ---- keys ---------------------------------------------------------------------------------------------------------
 VEHICLE = "wl_vehicle_id"
@@ -41,6 +45,7 @@ UPLOAD = "wl_uploaded_cycle"  # (file name, bytes) of the user's cycle
 NOTICES = "wl_notices"  # messages to show once (URL fallbacks)
 INITIALISED = "wl_initialised"
 FIT_MESSAGE = "wl_fit_message"
+CHARGE = "wl_catalogue_charge_efficiency"  # charging efficiency used for EPA catalogue vehicles
 
 DEFAULT_VEHICLE = "bmw-i3-2017"
 DEFAULT_CYCLE = "udds"
@@ -87,6 +92,20 @@ def init() -> None:
     cycle_id = _id_from_link("cycle", query.get("cycle"), lambda c: c in cycle_ids(), DEFAULT_CYCLE)
     ss[VEHICLE] = vehicle_id
     ss[CYCLE] = cycle_id
+    ss[CHARGE] = DEFAULT_CHARGE_EFFICIENCY
+    if "charge_eff" in query:
+        text = query.get("charge_eff")
+        try:
+            value = float(text)
+        except (TypeError, ValueError):
+            value = math.nan
+        if math.isfinite(value) and CHARGE_RANGE[0] <= value <= CHARGE_RANGE[1]:
+            ss[CHARGE] = value
+        else:
+            ss[NOTICES].append(
+                f"The link's charge_eff={str(text)[:40]!r} is not valid (allowed {CHARGE_RANGE[0]:g} to "
+                f"{CHARGE_RANGE[1]:g}); using {DEFAULT_CHARGE_EFFICIENCY:g}."
+            )
     params = load_vehicle(vehicle_id).preset.as_dict()
     for key, (name, factor) in URL_PARAMS.items():
         if key not in query:
@@ -136,6 +155,8 @@ def sync_url() -> None:
         value = p[name] / factor
         if math.isfinite(value):
             wanted[key] = f"{value:.6g}"
+    if is_catalogue(ss[VEHICLE]):
+        wanted["charge_eff"] = f"{ss[CHARGE]:.6g}"
     current = {k: st.query_params.get(k) for k in wanted}
     if current != wanted or set(st.query_params.keys()) - set(wanted):
         st.query_params.from_dict(wanted)
@@ -173,7 +194,19 @@ def current_vehicle():
         if vehicle is not None:
             return vehicle
         ss[VEHICLE] = DEFAULT_VEHICLE
+    if is_catalogue(ss[VEHICLE]):
+        return catalogue_vehicle(ss[VEHICLE], charge_efficiency=ss[CHARGE])
     return load_vehicle(ss[VEHICLE])
+
+
+def is_catalogue(vehicle_id: str) -> bool:
+    """True for an EPA Test Car List catalogue vehicle (not a thesis or custom one)."""
+    return vehicle_id.startswith(CATALOGUE_ID_PREFIX)
+
+
+def set_charge_efficiency(value: float) -> None:
+    """Charging efficiency for catalogue vehicles (the Test Car List gives none)."""
+    st.session_state[CHARGE] = float(value)
 
 
 def build_custom_vehicle(inputs: dict):
