@@ -54,71 +54,48 @@ with left:
         )
     with st.expander("Custom vehicle", expanded=state.vehicle_id() == state.CUSTOM_ID):
         custom = st.session_state[state.CUSTOM]
+        # Stable keys, filled from the stored inputs only when missing: a correction after an invalid submit
+        # is never lost (a widget's value= changing between runs would give it a new identity).
+        for field_name, value in custom.items():
+            st.session_state.setdefault(f"w_custom_{field_name}", value)
         with st.form("custom_vehicle"):
-            name = st.text_input("name", value=custom["name"], max_chars=80)
+            st.text_input("name", max_chars=80, key="w_custom_name")
             c1, c2, c3 = st.columns(3)
-            a = c1.number_input(
-                "A [lbf]", value=float(custom["a_lbf"]), min_value=-50.0, max_value=500.0, format="%.3f"
-            )
-            b = c2.number_input(
-                "B [lbf/mph]", value=float(custom["b_lbf_per_mph"]), min_value=-5.0, max_value=10.0, format="%.5f"
-            )
-            c = c3.number_input(
-                "C [lbf/mph²]", value=float(custom["c_lbf_per_mph2"]), min_value=0.0, max_value=1.0, format="%.6f"
-            )
-            mass = st.number_input(
-                "test mass (EPA ETW) [kg]", value=float(custom["test_mass_kg"]), min_value=300.0, max_value=10000.0
-            )
-            unit = st.radio(
+            c1.number_input("A [lbf]", min_value=-50.0, max_value=500.0, format="%.3f", key="w_custom_a_lbf")
+            c2.number_input("B [lbf/mph]", min_value=-5.0, max_value=10.0, format="%.5f", key="w_custom_b_lbf_per_mph")
+            c3.number_input("C [lbf/mph²]", min_value=0.0, max_value=1.0, format="%.6f", key="w_custom_c_lbf_per_mph2")
+            st.number_input("test mass (EPA ETW) [kg]", min_value=300.0, max_value=10000.0, key="w_custom_test_mass_kg")
+            st.radio(
                 "EPA energy given as",
-                ["MPGe", "DC Wh/mi"],
-                index=0 if custom["energy_unit"] == "MPGe" else 1,
+                ["MPGe", "Wh/mi"],
+                format_func={"MPGe": "MPGe", "Wh/mi": "DC Wh/mi"}.get,
                 horizontal=True,
+                key="w_custom_energy_unit",
             )
+            unit = "MPGe" if st.session_state["w_custom_energy_unit"] == "MPGe" else "DC Wh/mi"
             c4, c5 = st.columns(2)
-            city = c4.number_input(
-                f"City (UDDS) [{unit}]", value=float(custom["city"]), min_value=0.0, max_value=2000.0
-            )
-            highway = c5.number_input(
-                f"Highway (HWFET) [{unit}]", value=float(custom["highway"]), min_value=0.0, max_value=2000.0
-            )
-            mode = st.radio(
+            c4.number_input(f"City (UDDS) [{unit}]", min_value=0.0, max_value=2000.0, key="w_custom_city")
+            c5.number_input(f"Highway (HWFET) [{unit}]", min_value=0.0, max_value=2000.0, key="w_custom_highway")
+            st.radio(
                 "charging efficiency from",
                 ["efficiency", "energies"],
                 format_func={"efficiency": "a value", "energies": "usable and AC recharge energy"}.get,
-                index=0 if custom["charge_mode"] == "efficiency" else 1,
                 horizontal=True,
+                key="w_custom_charge_mode",
             )
             c6, c7, c8 = st.columns(3)
-            eff = c6.number_input(
+            c6.number_input(
                 "charging efficiency [fraction]",
-                value=float(custom["charge_efficiency"]),
                 min_value=0.5,
                 max_value=1.0,
                 format="%.3f",
+                key="w_custom_charge_efficiency",
             )
-            usable = c7.number_input(
-                "usable battery [kWh]", value=float(custom["usable_kwh"]), min_value=0.0, max_value=500.0
-            )
-            recharge = c8.number_input(
-                "AC recharge [kWh]", value=float(custom["recharge_ac_kwh"]), min_value=0.0, max_value=600.0
-            )
+            c7.number_input("usable battery [kWh]", min_value=0.0, max_value=500.0, key="w_custom_usable_kwh")
+            c8.number_input("AC recharge [kWh]", min_value=0.0, max_value=600.0, key="w_custom_recharge_ac_kwh")
             submitted = st.form_submit_button("Use this vehicle", type="primary")
         if submitted:
-            inputs = {
-                "name": name,
-                "a_lbf": a,
-                "b_lbf_per_mph": b,
-                "c_lbf_per_mph2": c,
-                "test_mass_kg": mass,
-                "energy_unit": "MPGe" if unit == "MPGe" else "Wh/mi",
-                "city": city,
-                "highway": highway,
-                "charge_mode": mode,
-                "charge_efficiency": eff,
-                "usable_kwh": usable,
-                "recharge_ac_kwh": recharge,
-            }
+            inputs = {field_name: st.session_state[f"w_custom_{field_name}"] for field_name in custom}
             st.session_state[state.CUSTOM] = inputs  # kept even when invalid, so nothing typed is lost
             vehicle, error = state.build_custom_vehicle(inputs)
             if error:

@@ -68,6 +68,8 @@ CUSTOM_DEFAULTS = {
     "recharge_ac_kwh": 68.0,
 }
 
+#: URL value of ``max_regen_kw`` for "no regen power limit".
+NO_LIMIT = "none"
 #: URL query parameter -> (PowertrainParams field, factor from URL unit to SI).
 URL_PARAMS = {
     "me": ("marginal_efficiency", 1.0),
@@ -112,12 +114,19 @@ def init() -> None:
             continue
         text = query.get(key)
         low, high = HARD_LIMITS[name]
+        if name == "max_regen_w" and str(text).strip().lower() == NO_LIMIT:
+            params[name] = math.inf
+            continue
         try:
             value = float(text) * factor
         except (TypeError, ValueError):
             value = math.nan
         if not (math.isfinite(value) and low <= value <= high) or (name == "max_regen_w" and value <= 0):
-            allowed = f"{low / factor:g} to {high / factor:g}" if math.isfinite(high) else f"above {low / factor:g}"
+            allowed = (
+                f"{low / factor:g} to {high / factor:g}"
+                if math.isfinite(high)
+                else f"a positive number or {NO_LIMIT!r}"
+            )
             ss[NOTICES].append(
                 f"The link's {key}={str(text)[:40]!r} is not valid (allowed {allowed}); using the preset value."
             )
@@ -153,8 +162,7 @@ def sync_url() -> None:
     wanted = {"vehicle": ss[VEHICLE], "cycle": ss[CYCLE]}
     for key, (name, factor) in URL_PARAMS.items():
         value = p[name] / factor
-        if math.isfinite(value):
-            wanted[key] = f"{value:.6g}"
+        wanted[key] = f"{value:.6g}" if math.isfinite(value) else NO_LIMIT
     if is_catalogue(ss[VEHICLE]):
         wanted["charge_eff"] = f"{ss[CHARGE]:.6g}"
     current = {k: st.query_params.get(k) for k in wanted}
