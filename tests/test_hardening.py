@@ -231,3 +231,21 @@ def test_corrupt_vehicle_asset_names_the_file(tmp_path, monkeypatch):
             vehicles_mod.load_vehicle("bmw-i3-2017")
     finally:
         vehicles_mod._thesis_vehicles.cache_clear()
+
+
+def test_a_corrupt_asset_stops_the_dashboard_with_a_message_naming_the_file(tmp_path, monkeypatch):
+    from streamlit.testing.v1 import AppTest
+
+    (tmp_path / "hwfet.csv").write_text("time_s,speed_mph\n0,0\n1,oops\n")
+    for name in cycles_mod.BUILT_IN_CYCLES.values():
+        if name.file != "hwfet.csv" and not (tmp_path / name.file).exists():
+            (tmp_path / name.file).write_bytes((cycles_mod.CYCLES_DIR / name.file).read_bytes())
+    monkeypatch.setattr(cycles_mod, "CYCLES_DIR", tmp_path)
+    cycles_mod.load_cycle.cache_clear()
+    try:
+        at = AppTest.from_file("pages/2_Tune.py", default_timeout=60).run()
+    finally:
+        cycles_mod.load_cycle.cache_clear()
+    assert not at.exception
+    [error] = [e.value for e in at.error]
+    assert "hwfet.csv" in error and "corrupt" in error and "cannot start" in error

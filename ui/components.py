@@ -10,7 +10,8 @@ import streamlit as st
 from streamlit.errors import StreamlitPageNotFoundError
 
 from ui import export, state
-from willans_core import AssetError
+from willans_core import AssetError, all_vehicles, cycle_ids, load_cycle
+from willans_core.catalogue import catalogue_ids
 
 _SAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
@@ -22,6 +23,7 @@ def page(title: str, icon: str = "🔋"):
     """
     st.set_page_config(page_title=f"{title} · Willans EV Lab", page_icon=icon, layout="wide")
     try:
+        check_assets()
         state.init()
         vehicle = state.current_vehicle()
         cycle = state.current_cycle()
@@ -47,6 +49,14 @@ NAVIGATION = (
     ("pages/7_Fleet.py", "Fleet", ":material/scatter_plot:"),
     ("pages/6_Report.py", "Report", ":material/description:"),
 )
+
+
+def check_assets() -> None:
+    """Load every shipped data file once (cached by the core): a missing or corrupt one raises AssetError naming it."""
+    for cycle_id in cycle_ids():
+        load_cycle(cycle_id)
+    all_vehicles()
+    catalogue_ids()
 
 
 def sidebar(vehicle, cycle, params) -> None:
