@@ -79,23 +79,20 @@ def _open(event) -> None:
     st.switch_page("pages/2_Tune.py")
 
 
-left, right = st.columns(2)
-with left:
-    fig, data = figures.fleet_scatter(
-        plot, "offset_net_kw", "me_net_pct", color_by, "EPA net Willans lines", "offset_net [kW]", "ME_net [%]"
-    )
-    _open(components.chart(fig, data, "fleet_netlines", on_select="rerun"))
-with right:
-    fig, data = figures.fleet_scatter(
-        plot,
-        "fit_offset_w",
-        "fit_me_pct",
-        color_by,
-        "Auto-fit: ME against offset (× = not plausible)",
-        "fitted offset [W]",
-        "fitted ME [%]",
-    )
-    _open(components.chart(fig, data, "fleet_fits", on_select="rerun"))
+fig, data = figures.fleet_scatter(
+    plot, "offset_net_kw", "me_net_pct", color_by, "EPA net Willans lines", "offset_net [kW]", "ME_net [%]"
+)
+_open(components.chart(fig, data, "fleet_netlines", on_select="rerun"))
+fig, data = figures.fleet_scatter(
+    plot,
+    "fit_offset_w",
+    "fit_me_pct",
+    color_by,
+    "Auto-fit: ME against offset (× = not plausible)",
+    "fitted offset [W]",
+    "fitted ME [%]",
+)
+_open(components.chart(fig, data, "fleet_fits", on_select="rerun"))
 
 columns = [
     "vehicle_id",
