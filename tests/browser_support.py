@@ -1,0 +1,297 @@
+"""Shared helpers for the browser tests and scripts/screenshots.py: start the app, drive chromium.
+
+The app runs as a real ``streamlit run app.py`` on a free local port with its
+saved-tunings database in a temporary folder; the browser is the system
+chromium (``shutil.which("chromium")``) through Playwright's sync API, never a
+browser that Playwright downloads.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.error
+import urllib.parse
+import urllib.request
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SCREENSHOT_DIR = ROOT / "docs" / "screenshots"
+
+#: Every page of the app: (screenshot name, label of its link in the sidebar menu), in menu order.
+#: The menu is ui.components.NAVIGATION (file, label, icon), so a page added to it is visited and
+#: photographed too; the screenshot name is the label's first word ("Vehicle & cycle" -> vehicle).
+#: The URL of each page is read from the menu's links in the browser (``page_paths``).
+FALLBACK_PAGES = ["Home", "Vehicle & cycle", "Tune", "Plots", "Validate", "Compare", "Report"]
+
+
+def _menu_labels() -> list[str]:
+    if str(ROOT) not in sys.path:
+        sys.path.insert(0, str(ROOT))
+    try:
+        from ui.components import NAVIGATION
+    except ImportError:
+        return FALLBACK_PAGES
+    return [label for _path, label, _icon in NAVIGATION]
+
+
+PAGES = [(label.split()[0].lower(), label) for label in _menu_labels()]
+#: Pages with no Plotly chart of their own (the Report page offers downloads and tables).
+PAGES_WITHOUT_CHARTS = {"report"}
+MENU_LINKS = '[data-testid="stSidebar"] a[href]'
+
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+VIEWPORT = {"width": 1400, "height": 2400}
+
+CHART = '[data-testid="stPlotlyChart"] .js-plotly-plot'
+EXCEPTION = '[data-testid="stException"]'
+
+
+def chromium_path() -> str | None:
+    return shutil.which("chromium")
+
+
+def free_port() -> int:
+    with contextlib.closing(socket.socket(socket.AF_INET, socket.SOCK_STREAM)) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@dataclass
+class Server:
+    url: str
+    process: subprocess.Popen
+    log_path: Path
+    tunings_db: Path
+    paths: dict[str, str] = field(default_factory=dict)
+
+    def log(self) -> str:
+        try:
+            return self.log_path.read_text(errors="replace")
+        except OSError:
+            return ""
+
+
+def _wait_healthy(url: str, process: subprocess.Popen, log_path: Path, timeout: float) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if process.poll() is not None:
+            raise RuntimeError(
+                f"streamlit exited with code {process.returncode} before it was healthy:\n"
+                + log_path.read_text(errors="replace")[-4000:]
+            )
+        try:
+            with urllib.request.urlopen(f"{url}/_stcore/health", timeout=2) as response:
+                if response.status == 200 and response.read().strip() == b"ok":
+                    return
+        except (urllib.error.URLError, ConnectionError, TimeoutError, OSError):
+            pass
+        time.sleep(0.2)
+    raise RuntimeError(f"streamlit was not healthy at {url} after {timeout:.0f} s:\n" + log_path.read_text()[-4000:])
+
+
+def _stop(process: subprocess.Popen) -> None:
+    """Stop the server this module started (its own process only, by its handle)."""
+    if process.poll() is not None:
+        return
+    process.terminate()
+    try:
+        process.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait(timeout=10)
+
+
+@contextlib.contextmanager
+def running_app(workdir: Path | None = None, timeout: float = 60.0, app_dir: Path = ROOT) -> Iterator[Server]:
+    """``streamlit run app.py`` on a free port, healthy on entry, stopped on exit.
+
+    The saved-tunings database lives in ``workdir`` (a temporary folder if not
+    given), so a run never touches the user's own tunings. ``app_dir`` is the folder holding
+    app.py (this repository by default).
+    """
+    with contextlib.ExitStack() as stack:
+        if workdir is None:
+            workdir = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="willans-browser-")))
+        workdir.mkdir(parents=True, exist_ok=True)
+        port = free_port()
+        url = f"http://127.0.0.1:{port}"
+        env = dict(os.environ)
+        env["WILLANS_TUNINGS_DB"] = str(workdir / "tunings.sqlite")
+        env["STREAMLIT_BROWSER_GATHER_USAGE_STATS"] = "false"
+        log_path = workdir / "streamlit.log"
+        log = stack.enter_context(open(log_path, "wb"))
+        cmd = [
+            sys.executable,
+            "-m",
+            "streamlit",
+            "run",
+            "app.py",
+            "--server.port",
+            str(port),
+            "--server.address",
+            "127.0.0.1",
+            "--server.headless",
+            "true",
+            "--server.fileWatcherType",
+            "none",
+            "--browser.gatherUsageStats",
+            "false",
+        ]
+        process = subprocess.Popen(cmd, cwd=app_dir, env=env, stdout=log, stderr=subprocess.STDOUT)
+        stack.callback(_stop, process)
+        _wait_healthy(url, process, log_path, timeout)
+        yield Server(url=url, process=process, log_path=log_path, tunings_db=workdir / "tunings.sqlite")
+
+
+@contextlib.contextmanager
+def chromium_browser() -> Iterator:
+    """A headless system chromium through Playwright (raises RuntimeError if chromium is not on PATH)."""
+    from playwright.sync_api import sync_playwright
+
+    path = chromium_path()
+    if path is None:
+        raise RuntimeError("chromium is not on PATH; install the chromium package (apt-get install chromium)")
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=path, headless=True, args=CHROMIUM_ARGS)
+        try:
+            yield browser
+        finally:
+            browser.close()
+
+
+def new_context(browser, **kwargs):
+    return browser.new_context(viewport=VIEWPORT, accept_downloads=True, **kwargs)
+
+
+def page_paths(page, server: Server) -> dict[str, str]:
+    """Screenshot name -> URL path of each page, read from the links of the sidebar menu on the home page."""
+    if server.paths:
+        return server.paths
+    page.goto(server.url + "/", wait_until="domcontentloaded")
+    wait_for_app(page)
+    page.wait_for_selector(MENU_LINKS, timeout=30_000)
+    found = {}
+    for link in page.locator(MENU_LINKS).all():
+        label = link.inner_text().strip().splitlines()[-1].strip()  # the icon's ligature name comes first
+        href = link.get_attribute("href") or ""
+        found[label] = urllib.parse.urlparse(href).path.strip("/")
+    missing = [label for _name, label in PAGES if label not in found]
+    if missing:
+        raise RuntimeError(f"the sidebar menu has no link for {missing}; it has {sorted(found)}")
+    server.paths = {name: found[label] for name, label in PAGES}
+    return server.paths
+
+
+def page_url(server: Server, path: str, query: str = "") -> str:
+    url = f"{server.url}/{path}"
+    return f"{url}?{query}" if query else url
+
+
+def wait_for_app(page, timeout: float = 30_000) -> None:
+    """Wait until the script run is over and its output is drawn.
+
+    The page has its title (every page calls st.title), no element is marked stale, the status
+    widget does not say the app is running, every data frame has drawn its grid, and the DOM has
+    been quiet for a moment (a condition, not a fixed sleep).
+    """
+    page.wait_for_selector('[data-testid="stMain"] h1', timeout=timeout)
+    page.wait_for_function(
+        """() => {
+            const status = document.querySelector('[data-testid="stStatusWidget"]');
+            if (status && /running/i.test(status.innerText || '')) return false;
+            if (document.querySelector('[data-stale="true"]')) return false;
+            if (document.querySelector('[data-testid="stSkeleton"]')) return false;
+            const frames = document.querySelectorAll('[data-testid="stDataFrame"]');
+            return Array.from(frames).every(f => f.querySelector('[data-testid="data-grid-canvas"]'));
+        }""",
+        timeout=timeout,
+    )
+    wait_for_quiet_dom(page, timeout=timeout)
+
+
+def wait_for_quiet_dom(page, quiet_ms: int = 250, timeout: float = 30_000) -> None:
+    """Wait until the DOM has not changed for ``quiet_ms`` milliseconds."""
+    page.evaluate(
+        """([quietMs, timeoutMs]) => new Promise((resolve, reject) => {
+            let timer = setTimeout(done, quietMs);
+            const observer = new MutationObserver(() => { clearTimeout(timer); timer = setTimeout(done, quietMs); });
+            const giveUp = setTimeout(() => { observer.disconnect(); reject(new Error('the DOM did not settle')); }, timeoutMs);
+            function done() { observer.disconnect(); clearTimeout(giveUp); resolve(); }
+            observer.observe(document.body, {childList: true, subtree: true, attributes: true, characterData: true});
+        })""",
+        [quiet_ms, timeout],
+    )
+
+
+def wait_for_charts(page, minimum: int = 1, timeout: float = 30_000) -> int:
+    """Wait until at least ``minimum`` Plotly charts have drawn their SVG; returns how many are on the page."""
+    page.wait_for_function(
+        """(minimum) => {
+            const plots = document.querySelectorAll('[data-testid="stPlotlyChart"] .js-plotly-plot');
+            if (plots.length < minimum) return false;
+            return Array.from(plots).every(p => p.querySelector('svg.main-svg') !== null);
+        }""",
+        arg=minimum,
+        timeout=timeout,
+    )
+    wait_for_app(page, timeout)  # includes a quiet DOM: the charts are drawn, not only started
+    return page.locator(CHART).count()
+
+
+def exceptions(page) -> list[str]:
+    return [e.inner_text() for e in page.locator(EXCEPTION).all()]
+
+
+def open_page(page, server: Server, path: str, query: str = "", charts: bool = True) -> int:
+    """Go to a page and wait for it (and its charts) to render; returns the chart count."""
+    page.goto(page_url(server, path, query), wait_until="domcontentloaded")
+    if charts:
+        return wait_for_charts(page)
+    wait_for_app(page)
+    return 0
+
+
+def screenshot(page, name: str, folder: Path = SCREENSHOT_DIR) -> Path:
+    """A full-page PNG of what the browser shows, after the charts have drawn."""
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{name}.png"
+    # Plotly and the data grids draw on animation frames: let two frames pass after the DOM settled.
+    wait_for_quiet_dom(page)
+    page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+    page.screenshot(path=str(path), full_page=True)
+    return path
+
+
+def save_all_screenshots(server: Server, browser, folder: Path = SCREENSHOT_DIR) -> list[Path]:
+    """Visit every page with the default selection and save ``folder/<page>.png``."""
+    context = new_context(browser)
+    try:
+        page = context.new_page()
+        paths = page_paths(page, server)
+        out = []
+        for name, _label in PAGES:
+            open_page(page, server, paths[name], charts=name not in PAGES_WITHOUT_CHARTS)
+            problems = exceptions(page)
+            if problems:
+                raise RuntimeError(f"page {name!r} shows an exception: {problems[0][:500]}")
+            out.append(screenshot(page, name, folder))
+        return out
+    finally:
+        context.close()

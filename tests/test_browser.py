@@ -1,0 +1,267 @@
+"""The running app in a real browser, used as a person would: every page draws its charts, the Tune
+page's slider and number input redraw the chart, downloads give files that parse, a copied URL
+reproduces the view, and a deep link works on a fresh server.
+
+A session-scoped fixture starts ``streamlit run app.py`` on a free port with a temporary saved-tunings
+database; the browser is the system chromium through Playwright. Every page's screenshot is saved to
+docs/screenshots/<page>.png (regenerate them alone with ``python scripts/screenshots.py``).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import re
+import urllib.parse
+
+import pytest
+from browser_support import (
+    CHART,
+    PAGES,
+    PAGES_WITHOUT_CHARTS,
+    chromium_path,
+    exceptions,
+    new_context,
+    open_page,
+    page_paths,
+    running_app,
+    screenshot,
+    wait_for_charts,
+)
+
+pytestmark = pytest.mark.browser
+
+if chromium_path() is None:
+    pytest.skip(
+        "chromium is not on PATH: the browser tests drive the system chromium (apt-get install chromium)",
+        allow_module_level=True,
+    )
+sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed (requirements-dev.txt)")
+expect = sync_api.expect
+
+ERROR_ALERT = '[data-testid="stAlertContentError"]'
+SIDEBAR = '[data-testid="stSidebar"]'
+LEGEND = ".js-plotly-plot .legendtext"
+
+
+@pytest.fixture(scope="session")
+def server(tmp_path_factory):
+    with running_app(tmp_path_factory.mktemp("browser-app")) as app:
+        yield app
+        # A server-side traceback would show in the page too; the log keeps it for the failure report.
+        assert "Traceback" not in app.log(), app.log()[-4000:]
+
+
+@pytest.fixture(scope="session")
+def browser():
+    from browser_support import chromium_browser
+
+    with chromium_browser() as b:
+        yield b
+
+
+@pytest.fixture(scope="session")
+def paths(server, browser) -> dict[str, str]:
+    context = new_context(browser)
+    try:
+        return dict(page_paths(context.new_page(), server))
+    finally:
+        context.close()
+
+
+@pytest.fixture
+def page(browser):
+    """A fresh browser context (a new Streamlit session) and its page; JS errors are collected."""
+    context = new_context(browser)
+    pg = context.new_page()
+    pg.js_errors = []
+    pg.on("pageerror", lambda exc: pg.js_errors.append(str(exc)))
+    yield pg
+    context.close()
+
+
+def assert_healthy(page) -> None:
+    assert not exceptions(page), exceptions(page)[0][:2000]
+    errors = page.locator(ERROR_ALERT).all_inner_texts()
+    assert not errors, errors
+    dialogs = page.locator('[role="dialog"]').all_inner_texts()
+    assert not dialogs, dialogs
+    assert not page.js_errors, page.js_errors
+
+
+def sidebar(page) -> str:
+    return page.locator(SIDEBAR).inner_text()
+
+
+def legend_entry(page, prefix: str):
+    return page.locator(LEGEND, has_text=re.compile("^" + re.escape(prefix))).first
+
+
+def metric_value(page, label: str):
+    return page.locator('[data-testid="stMetric"]', has_text=label).locator('[data-testid="stMetricValue"]')
+
+
+def query(page) -> dict[str, str]:
+    return dict(urllib.parse.parse_qsl(urllib.parse.urlparse(page.url).query))
+
+
+# ---- every page -----------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("name", "label"), PAGES, ids=[name for name, _ in PAGES])
+def test_every_page_draws_its_charts_without_errors(page, server, paths, name, label):
+    charts = open_page(page, server, paths[name], charts=name not in PAGES_WITHOUT_CHARTS)
+    if name not in PAGES_WITHOUT_CHARTS:
+        assert charts >= 1
+        # Every chart on the page has drawn (Plotly adds its SVG once the data are plotted).
+        assert page.locator(f"{CHART} svg.main-svg").count() >= charts
+    assert page.locator("h1").first.inner_text().strip(), "the page has a title"
+    assert "Current selection" in sidebar(page)
+    assert_healthy(page)
+    screenshot(page, name)
+
+
+def test_a_deep_link_works_on_a_fresh_servers_first_session(browser, paths, tmp_path):
+    """Streamlit's st.navigation showed 'Page not found' over a deep link on a server's first session."""
+    with running_app(tmp_path) as fresh:
+        context = new_context(browser)
+        try:
+            pg = context.new_page()
+            pg.js_errors = []
+            open_page(pg, fresh, paths["tune"], "vehicle=nissan-leaf-2016&me=0.95")
+            assert pg.locator("h1").first.inner_text().strip() == "Tune"
+            assert "2016 Nissan Leaf" in sidebar(pg)
+            assert_healthy(pg)
+        finally:
+            context.close()
+
+
+def test_the_sidebar_menu_moves_between_pages_and_keeps_the_vehicle(page, server, paths):
+    open_page(page, server, paths["vehicle"])
+    # Choose the Leaf in the vehicle select box, as a person would: open it, type, pick the option.
+    page.locator('[data-testid="stSelectbox"]').first.click()
+    page.keyboard.type("Nissan Leaf")
+    page.get_by_role("option", name=re.compile(r"^2016 Nissan Leaf")).first.click()
+    expect(page.locator(SIDEBAR)).to_contain_text("2016 Nissan Leaf")
+    wait_for_charts(page)
+    for name, label in PAGES:
+        link = page.locator(f"{SIDEBAR} a[href]", has_text=re.compile(rf"{re.escape(label)}\s*$")).first
+        link.click()
+        page.wait_for_url(re.compile(rf"/{re.escape(paths[name])}(\?|$)"))
+        expect(page).to_have_title(re.compile("^" + re.escape(label)))
+        expect(page.locator(SIDEBAR)).to_contain_text("2016 Nissan Leaf")
+        assert query(page).get("vehicle") == "nissan-leaf-2016", name
+        assert_healthy(page)
+
+
+# ---- Tune ---------------------------------------------------------------------------------------------------------
+
+
+def test_the_me_slider_moves_the_model_line_and_not_the_epa_line(page, server, paths):
+    open_page(page, server, paths["tune"])
+    model = legend_entry(page, "Model line")
+    epa = legend_entry(page, "EPA line")
+    model_before, epa_before = model.text_content(), epa.text_content()
+    city_before = metric_value(page, "City residual").inner_text()
+    assert "ME 92.00 %" in sidebar(page)
+
+    # Step 0.1 % per key press. A person watches the thumb between presses; presses closer than about
+    # 100 ms apart can be lost while the page reruns (see the report), so each step waits for the app.
+    slider = page.get_by_role("slider", name="marginal efficiency ME [%]")
+    for step in range(1, 4):
+        slider.focus()
+        page.keyboard.press("ArrowRight")
+        expect(page.locator(SIDEBAR)).to_contain_text(f"ME {92 + step / 10:.2f} %")
+    expect(model).not_to_have_text(model_before)
+    wait_for_charts(page)
+    assert epa.text_content() == epa_before
+    assert metric_value(page, "City residual").inner_text() != city_before
+    assert query(page)["me"] == "0.923"
+    assert page.get_by_label("marginal efficiency ME exact [%]").input_value() == "92.30"
+    assert_healthy(page)
+
+    # Auto-fit: the model line meets EPA's.
+    page.get_by_role("button", name="Auto-fit").click()
+    expect(page.locator('[data-testid="stAlertContentSuccess"]')).to_contain_text("Auto-fit")
+    wait_for_charts(page)
+    for label in ("City residual", "Highway residual"):
+        assert metric_value(page, label).inner_text().strip() in ("+0.00 %", "-0.00 %")
+    assert epa.text_content() == epa_before
+    assert_healthy(page)
+
+
+def test_chart_csv_and_parameters_json_downloads_parse(page, server, paths):
+    open_page(page, server, paths["tune"], "me=0.93")
+
+    # CSV data under the first chart (the net Willans line).
+    with page.expect_download() as info:
+        page.get_by_role("button", name="CSV data").first.click()
+    download = info.value
+    assert download.suggested_filename.endswith(".csv")
+    assert "bmw-i3-2017" in download.suggested_filename
+    with open(download.path(), newline="", encoding="utf-8") as f:
+        rows = list(csv.reader(f))
+    header, data = rows[0], rows[1:]
+    assert len(header) >= 2 and all(h.strip() for h in header)
+    assert "tractive_kw" in header and "battery_kw" in header
+    assert len(data) >= 2 and all(len(r) == len(header) for r in data)
+    float(data[0][header.index("battery_kw")])
+
+    # The parameters as JSON, inside their expander.
+    page.get_by_text("Parameters as JSON").first.click()
+    button = page.get_by_role("button", name="Download parameters (JSON)")
+    expect(button).to_be_visible()
+    with page.expect_download() as info:
+        button.click()
+    download = info.value
+    assert download.suggested_filename.endswith(".json")
+    with open(download.path(), encoding="utf-8") as f:
+        params = json.load(f)
+    assert params["marginal_efficiency"] == pytest.approx(0.93)
+    assert params["vehicle"] == "bmw-i3-2017"
+    assert {"offset_w", "accessory_w", "regen_fraction", "cutoff_mph", "max_regen_kw"} <= set(params)
+    assert_healthy(page)
+
+
+def test_typing_an_exact_value_redraws_and_a_copied_url_reproduces_it(page, browser, server, paths):
+    open_page(page, server, paths["tune"])
+    model = legend_entry(page, "Model line")
+    before = model.text_content()
+    for label, typed, shown in (
+        ("powertrain offset exact [W]", "250", "offset 250 W"),
+        ("marginal efficiency ME exact [%]", "93.37", "ME 93.37 %"),
+    ):
+        box = page.get_by_label(label)
+        box.fill(typed)
+        box.press("Enter")
+        expect(page.locator(SIDEBAR)).to_contain_text(shown)
+    expect(model).not_to_have_text(before)
+    wait_for_charts(page)
+    page.wait_for_url(re.compile(r"[?&]me=0\.9337(&|$)"))
+    assert query(page)["offset_w"] == "250"
+    assert_healthy(page)
+    link = page.url  # what a person copies from the address bar
+
+    other = new_context(browser)
+    try:
+        pg = other.new_page()
+        pg.js_errors = []
+        pg.on("pageerror", lambda exc: pg.js_errors.append(str(exc)))
+        pg.goto(link, wait_until="domcontentloaded")
+        wait_for_charts(pg)
+        text = sidebar(pg)
+        assert "ME 93.37 %" in text and "offset 250 W" in text
+        assert pg.get_by_label("marginal efficiency ME exact [%]").input_value() == "93.37"
+        assert legend_entry(pg, "Model line").text_content() == model.text_content()
+        assert_healthy(pg)
+    finally:
+        other.close()
+
+
+def test_a_bad_link_shows_a_notice_in_the_browser(page, server, paths):
+    open_page(page, server, paths["tune"], "me=abc&vehicle=..%2F..%2Fetc")
+    alerts = page.locator('[data-testid="stAlertContentWarning"]').all_inner_texts()
+    assert any("me='abc'" in a for a in alerts) and any("'../../etc'" in a for a in alerts), alerts
+    assert "2017 BMW i3" in sidebar(page)
+    assert query(page)["me"] == "0.92"
+    assert_healthy(page)
