@@ -197,17 +197,22 @@ fig, df = figures.speed_trace(cycle, cycle.speed_mps / MPS_PER_MPH)
 components.chart(fig, df, "speed_trace")
 
 result = model.run(vehicle, cycle, params)
-split = result.energies.tractive_wh_per_mi
-fig, df = figures.tractive_split(
-    {
-        "propel": float(split["propel"]),
-        "brake": float(split["brake"]),
-        "regen (to motor)": float(split["regen"]),
-        "net": float(split["net"]),
-    }
-)
-components.chart(fig, df, "tractive_split")
-st.caption(
-    f"Tractive energy on {cycle.name}: propel {float(split['propel']):.1f}, brake {float(split['brake']):.1f}, "
-    f"net {float(split['net']):.1f} Wh/mi (Eq. 3.8–3.9)."
-)
+if result.energies.distance_m <= 0:
+    st.info(
+        f"{cycle.name} covers no distance, so energy per mile is undefined; the vehicle only draws its accessory load."
+    )
+else:
+    split = result.energies.tractive_wh_per_mi
+    fig, df = figures.tractive_split(
+        {
+            "propel": float(split["propel"]),
+            "brake": float(split["brake"]),
+            "regen (to motor)": float(split["regen"]),
+            "net": float(split["net"]),
+        }
+    )
+    components.chart(fig, df, "tractive_split")
+    st.caption(
+        f"Tractive energy on {cycle.name}: propel {float(split['propel']):.1f}, brake {float(split['brake']):.1f}, "
+        f"net {float(split['net']):.1f} Wh/mi (Eq. 3.8–3.9)."
+    )

@@ -41,11 +41,12 @@ def _autofit() -> None:
     cycles = ("udds", "hwfet", "us06") if use_us06 else ("udds", "hwfet")
     result = model.fit(state.current_vehicle(), state.current_params(), state.locked_values(), cycles)
     state.set_params(result.params)
-    residuals = ", ".join(f"{c} {r:+.3f} %" for c, r in result.residual_pct.items())
+    residuals = ", ".join(f"{c} {components.signed_pct(r, 3)}" for c, r in result.residual_pct.items())
     kind = "success" if result.exact and result.plausible else "warning"
     text = f"Auto-fit: {result.message}. Residuals: {residuals}."
-    if result.binding_bounds:
-        text += " Bounds: " + "; ".join(result.binding_bounds) + "."
+    bounds = "; ".join(result.binding_bounds)
+    if bounds and bounds not in result.message:
+        text += f" Bounds: {bounds}."
     st.session_state[state.FIT_MESSAGE] = (kind, text)
 
 
@@ -189,7 +190,7 @@ with controls:
             c1, c2, c3 = st.columns([3, 1, 1])
             p = t.params
             c1.markdown(
-                f"**{t.name}**: ME {100 * p.marginal_efficiency:.2f} %, offset {p.offset_w:.0f} W, "
+                f"**{components.md_escape(t.name)}**: ME {100 * p.marginal_efficiency:.2f} %, offset {p.offset_w:.0f} W, "
                 f"accessory {p.accessory_w:.0f} W, RF {100 * p.regen_fraction:.1f} %"
             )
             c2.button("Load", key=f"w_tload_{t.id}", on_click=state.set_params, args=(p,))
@@ -218,8 +219,14 @@ with charts:
     epa_line, model_line = model.net_lines(vehicle, params)
     residuals = model.residuals_pct(vehicle, params)
     m1, m2, m3, m4 = st.columns(4)
-    m1.metric("City residual", f"{residuals['udds']:+.2f} %", help="model minus EPA net battery energy, % of EPA")
-    m2.metric("Highway residual", f"{residuals['hwfet']:+.2f} %", help="model minus EPA net battery energy, % of EPA")
+    m1.metric(
+        "City residual", components.signed_pct(residuals["udds"]), help="model minus EPA net battery energy, % of EPA"
+    )
+    m2.metric(
+        "Highway residual",
+        components.signed_pct(residuals["hwfet"]),
+        help="model minus EPA net battery energy, % of EPA",
+    )
     m3.metric(
         "EPA ME_net",
         f"{100 * epa_line.marginal_efficiency_net:.2f} %",

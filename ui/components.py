@@ -122,10 +122,17 @@ def chart(fig, df, name: str, *, key: str | None = None, missing_ok: tuple[str, 
     return event
 
 
-def table(df, name: str, *, key: str | None = None, decimals: int = 3) -> None:
-    """A data table (floats shown to ``decimals`` places) with a CSV download of the full values."""
+def table(df, name: str, *, key: str | None = None, decimals: int = 3, no_data: tuple[str, ...] = ()) -> None:
+    """A data table (floats shown to ``decimals`` places) with a CSV download of the full values.
+
+    Missing values in the ``no_data`` columns are shown as "no data".
+    """
     height = 35 * (len(df) + 1) + 3 if len(df) <= 25 else 600
-    st.dataframe(df.round(decimals), hide_index=True, width="stretch", height=height)
+    shown = df.round(decimals)
+    for column in no_data:
+        if column in shown.columns:
+            shown[column] = shown[column].astype(object).where(shown[column].notna(), "no data")
+    st.dataframe(shown, hide_index=True, width="stretch", height=height)
     csv_button(st, df, file_stem(name), key=f"tablecsv_{key or name}", label="CSV")
 
 
@@ -140,3 +147,17 @@ def csv_button(where, df, stem: str, *, key: str, label: str) -> None:
         on_click="ignore",
         icon=":material/table:",
     )
+
+
+def signed_pct(value: float, decimals: int = 2) -> str:
+    """A signed percentage that never shows "-0.00 %"."""
+    rounded = round(value, decimals)
+    return f"{0.0 if rounded == 0 else rounded:+.{decimals}f} %"
+
+
+_MARKDOWN_SPECIAL = re.compile(r"([\\`*_{}\[\]()#+\-.!|$<>~])")
+
+
+def md_escape(text: str) -> str:
+    """Text shown literally inside st.markdown (a user's tuning name, for example)."""
+    return _MARKDOWN_SPECIAL.sub(r"\\\1", text)

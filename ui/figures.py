@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import plotly.graph_objects as go
+from plotly import colors as px_colors
 from plotly.subplots import make_subplots
 
 COLORS = {
@@ -25,6 +26,8 @@ COLORS = {
     "plausible": "#2CA02C",
 }
 PHASE_NAMES = {0: "idle", 1: "propel", 2: "brake"}
+#: Enough distinct colours for every make of the EPA catalogue (37) without repeats.
+FLEET_PALETTE = px_colors.qualitative.Alphabet + px_colors.qualitative.Dark24
 FONT = {"family": "Arial, Helvetica, sans-serif", "size": 14, "color": "#222"}
 
 
@@ -109,8 +112,12 @@ def net_line(epa, model, title: str = "Net Willans line"):
         )
         for p in line.points:
             rows.append({"source": key, "cycle": p.cycle, "tractive_kw": p.tractive_kw, "battery_kw": p.battery_kw})
-    style(fig, title, "cycle-average net tractive power P_TR [kW]", "cycle-average battery power P_bat [kW]")
-    fig.update_layout(legend={"orientation": "v", "x": 0.01, "y": 0.99, "xanchor": "left", "yanchor": "top"})
+    style(
+        fig, title, "cycle-average net tractive power P_TR [kW]", "cycle-average battery power P_bat [kW]", height=520
+    )
+    fig.update_layout(
+        legend={"orientation": "h", "yanchor": "top", "y": -0.18, "xanchor": "left", "x": 0.0}, margin={"b": 130}
+    )
     df = pd.DataFrame(rows)
     for key, line in (("epa", epa), ("model", model)):
         df.loc[df.source == key, "slope"] = line.slope
@@ -173,7 +180,7 @@ def bidirectional(traces: dict, lines: dict, avg_points: list[dict], title: str)
                 y=[point["battery_kw"]],
                 mode="markers",
                 marker={"color": COLORS[point["source"]], "size": 14, "symbol": "diamond", "line": {"color": "white"}},
-                name=f"{point['source'].upper()} cycle average ({point['cycle']})",
+                name=f"{ {'epa': 'EPA', 'model': 'Model'}[point['source']] } cycle average ({point['cycle']})",
             )
         )
     style(fig, title, "tractive power P_TR [kW]", "battery power P_bat [kW]", height=500)
@@ -235,6 +242,9 @@ def family_heatmap(family, current: dict, color_by: str = "accessory_w"):
         )
     )
     style(fig, "Family of exact fits to EPA City and Highway", "marginal efficiency ME [%]", "regen fraction RF [%]")
+    fig.update_layout(
+        legend={"orientation": "h", "yanchor": "top", "y": -0.16, "xanchor": "left", "x": 0.0}, margin={"b": 110}
+    )
     mm, rr = np.meshgrid(family.marginal_efficiency, family.regen_fraction, indexing="ij")
     df = pd.DataFrame(
         {
@@ -263,7 +273,7 @@ def power_trace(traces: dict, title: str, x_range=None):
     )
     fig = make_subplots(specs=[[{"secondary_y": True}]])
     fig.add_trace(
-        go.Scatter(x=df.time_s, y=df.speed_mph, name="speed [mph]", line={"color": COLORS["speed"]}),
+        go.Scatter(x=df.time_s, y=df.speed_mph, name="speed [mph]", line={"color": "#555555", "width": 1.5}),
         secondary_y=False,
     )
     fig.add_trace(
@@ -316,7 +326,7 @@ def sankey(flows: list[tuple[str, str, float]], title: str, unit: str = "Wh/mi")
     }
     inflow = {n: sum(v for _, t, v in flows if t == n) for n in nodes}
     outflow = {n: sum(v for s, _, v in flows if s == n) for n in nodes}
-    labels = [f"{n}: {max(inflow[n], outflow[n]):.1f} {unit}" for n in nodes]
+    labels = [f"{n}<br>{max(inflow[n], outflow[n]):.1f} {unit}" for n in nodes]
     fig = go.Figure(
         go.Sankey(
             arrangement="snap",
@@ -336,7 +346,8 @@ def sankey(flows: list[tuple[str, str, float]], title: str, unit: str = "Wh/mi")
             },
         )
     )
-    style(fig, title, height=480)
+    style(fig, title, height=560)
+    fig.update_layout(margin={"l": 20, "r": 20, "t": 60, "b": 20})
     df = pd.DataFrame(flows, columns=["from", "to", "wh_per_mi" if unit == "Wh/mi" else "wh"])
     return fig, df
 
