@@ -384,6 +384,9 @@ def efficiency(curves: dict, me: float, title: str):
     )
     style(fig, title, "power at the wheel [kW] (output when propelling, input when regenerating)", "efficiency [%]")
     fig.update_yaxes(range=[0, 100])
+    fig.update_layout(
+        legend={"orientation": "h", "yanchor": "top", "y": -0.18, "xanchor": "left", "x": 0.0}, margin={"b": 120}
+    )
     df = pd.concat([df_p.assign(direction="propel"), df_r.assign(direction="regen")], ignore_index=True)
     return fig, df
 
