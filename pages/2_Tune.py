@@ -147,15 +147,7 @@ with controls:
         )
 
     with st.expander("Parameters as JSON: download or load"):
-        st.download_button(
-            "Download parameters (JSON)",
-            data=export.params_json(params, vehicle.vehicle_id),
-            file_name=f"{components.file_stem('params')}.json",
-            mime="application/json",
-            key="w_params_json",
-            on_click="ignore",
-            icon=":material/download:",
-        )
+        components.params_json_button(st, vehicle, params, key="w_params_json")
         upload = st.file_uploader("load a parameter JSON file", type=["json"], key="w_params_upload")
         if upload is not None:
             try:

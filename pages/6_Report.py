@@ -54,15 +54,7 @@ if export.chromium_available():
     )
 else:
     c2.button("All figures (ZIP)", disabled=True, help="Server-side image export needs Chromium on this machine")
-c3.download_button(
-    "Parameters (JSON)",
-    data=export.params_json(params, vehicle.vehicle_id),
-    file_name=f"{components.file_stem('params')}.json",
-    mime="application/json",
-    key="w_report_json",
-    on_click="ignore",
-    icon=":material/data_object:",
-)
+components.params_json_button(c3, vehicle, params, key="w_report_json", label="Parameters (JSON)")
 st.caption("The ZIP is rendered on the server with kaleido and Chromium; it takes up to half a minute after the click.")
 
 for name, df in report.tables(vehicle, cycle, params).items():

@@ -161,3 +161,16 @@ _MARKDOWN_SPECIAL = re.compile(r"([\\`*_{}\[\]()#+\-.!|$<>~])")
 def md_escape(text: str) -> str:
     """Text shown literally inside st.markdown (a user's tuning name, for example)."""
     return _MARKDOWN_SPECIAL.sub(r"\\\1", text)
+
+
+def params_json_button(where, vehicle, params, *, key: str, label: str = "Download parameters (JSON)") -> None:
+    """A download button for the current parameter set as JSON (loads back on the Tune page)."""
+    where.download_button(
+        label,
+        data=export.params_json(params, vehicle.vehicle_id),
+        file_name=f"{file_stem('params')}.json",
+        mime="application/json",
+        key=key,
+        on_click="ignore",
+        icon=":material/data_object:",
+    )
