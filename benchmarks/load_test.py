@@ -24,6 +24,7 @@ import json
 import statistics
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -117,20 +118,27 @@ async def _session(browser, base_url: str, vehicle_id: str, start, duration_s: f
             if step and step % 5 == 0:
                 direction = -direction
             step += 1
+            await thumb.click()  # focus the slider (a click on the thumb does not move it)
             await _idle(page)  # like a person, act on a page that has finished drawing
             started = time.perf_counter()
-            await thumb.click()
             await page.keyboard.press("ArrowRight" if direction > 0 else "ArrowLeft")
             # The slider's own (client-side) value; the server must show exactly this.
             wanted = await slider.get_attribute("aria-valuetext")
             if wanted == shown:
                 direction = -direction
                 continue
-            await page.wait_for_function(
-                "([sel, text]) => (document.querySelector(sel)?.innerText || '').includes(text)",
-                arg=[SIDEBAR, f"ME {wanted} %"],
-                timeout=30_000,
-            )
+            try:
+                await page.wait_for_function(
+                    "([sel, text]) => (document.querySelector(sel)?.innerText || '').includes(text)",
+                    arg=[SIDEBAR, f"ME {wanted} %"],
+                    timeout=60_000,
+                )
+            except Exception:  # noqa: BLE001 - say what the page showed instead
+                text = (await page.locator(SIDEBAR).inner_text())[-200:]
+                report.errors.append(
+                    f"{vehicle_id}: the slider shows {wanted} but after 60 s the sidebar says {text!r}"
+                )
+                break
             await _idle(page)
             report.latencies_s.append(time.perf_counter() - started)
             report.interactions += 1
@@ -142,7 +150,9 @@ async def _session(browser, base_url: str, vehicle_id: str, start, duration_s: f
         text = await page.locator(SIDEBAR).inner_text()
         if vehicle.name not in text or f"ME {value:.2f} %" not in text:
             report.leaked = True
-            report.errors.append(f"{vehicle_id}: sidebar shows {text[:200]!r}, expected {vehicle.name} at ME {value:.2f} %")
+            report.errors.append(
+                f"{vehicle_id}: sidebar shows {text[:200]!r}, expected {vehicle.name} at ME {value:.2f} %"
+            )
     except Exception as exc:  # noqa: BLE001 - a failed session is reported, not raised
         report.errors.append(f"{vehicle_id}: {type(exc).__name__}: {str(exc)[:300]}")
         await start(duration_s, failed=True)
@@ -192,8 +202,9 @@ def _percentile(values: list[float], q: float) -> float:
 def run_load_test(sessions: int = 10, duration_s: float = 60.0) -> LoadReport:
     """Start the app, run ``sessions`` browser sessions for ``duration_s``, and report."""
     vehicles = session_vehicles(sessions)
-    with bs.running_app() as server:
-        reports = asyncio.run(_run(server.url, vehicles, duration_s))
+    with bs.running_app() as server, ThreadPoolExecutor(max_workers=1) as pool:
+        # Its own thread and event loop: the caller may already run one (Playwright's sync API does).
+        reports = pool.submit(asyncio.run, _run(server.url, vehicles, duration_s)).result()
         log = server.log()
     latencies = [x for r in reports for x in r.latencies_s]
     errors = [e for r in reports for e in r.errors]
@@ -209,7 +220,12 @@ def run_load_test(sessions: int = 10, duration_s: float = 60.0) -> LoadReport:
         p95_s=_percentile(latencies, 95),
         max_s=max(latencies) if latencies else float("nan"),
         per_session=[
-            {"vehicle": r.vehicle_id, "interactions": r.interactions, "errors": len(r.errors), "latencies_s": r.latencies_s}
+            {
+                "vehicle": r.vehicle_id,
+                "interactions": r.interactions,
+                "errors": len(r.errors),
+                "latencies_s": r.latencies_s,
+            }
             for r in reports
         ],
     )

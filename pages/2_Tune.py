@@ -22,6 +22,12 @@ STEPS = {"marginal_efficiency": 0.1, "offset_w": 1.0, "accessory_w": 1.0, "regen
 FORMATS = {"marginal_efficiency": "%.2f", "offset_w": "%.0f", "accessory_w": "%.0f", "regen_fraction": "%.2f"}
 
 
+def on_grid(value: float, low: float, high: float, step: float) -> float:
+    """The nearest slider position ``low + k·step`` inside [low, high], free of float noise."""
+    k = round((min(max(value, low), high) - low) / step)
+    return round(low + k * step, 9)
+
+
 def _set_from(name: str, key: str, factor: float) -> None:
     try:
         state.update_param(name, st.session_state[key] / factor)
@@ -94,8 +100,11 @@ with controls:
         low, high = (limit * factor for limit in HARD_LIMITS[name])
         value = getattr(params, name) * factor
         skey, nkey, lkey = f"w_{name}_slider", f"w_{name}_num", f"w_lock_{name}"
-        st.session_state[skey] = min(max(value, low), high)
-        st.session_state[nkey] = value
+        # The slider holds the value on its own step grid, exactly as the browser would snap it: an off-grid
+        # value (94.89999999999999, or an auto-fit's 476.84 W) would be snapped and sent back as a change,
+        # which can overwrite a move made meanwhile. The number input keeps the exact value.
+        st.session_state[skey] = on_grid(value, low, high, STEPS[name])
+        st.session_state[nkey] = round(value, 9)
         st.session_state[lkey] = name in state.locks()
         head, lock = st.columns([3, 2])
         head.markdown(f"**{label}** [{unit}]")

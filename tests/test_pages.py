@@ -244,9 +244,11 @@ def test_autofit_on_the_bmw_gives_zero_residuals_and_a_success_message():
     assert readout["city"] in ("+0.00 %", "-0.00 %") and readout["highway"] in ("+0.00 %", "-0.00 %")
     assert readout["epa"] == epa
     assert [m.value for m in at.success][0].startswith("Auto-fit: exact fit inside the plausible ranges")
-    # The sliders and the sidebar show the fitted values.
+    # The number inputs hold the fitted values exactly; the sliders their nearest step (1 W), so the browser has
+    # nothing to snap and send back; the sidebar shows the fitted values.
     p = params(at)
-    assert at.slider(key="w_accessory_w_slider").value == pytest.approx(p["accessory_w"])
+    assert at.number_input(key="w_accessory_w_num").value == pytest.approx(p["accessory_w"], abs=1e-6)
+    assert at.slider(key="w_accessory_w_slider").value == round(p["accessory_w"])
     assert f"accessory **{p['accessory_w']:.0f} W**" in readout["sidebar"]
 
 
