@@ -214,7 +214,10 @@ def test_the_exact_number_input_sets_the_parameter(name, typed, si, shown):
     assert_clean(at)
     assert params(at)[name] == pytest.approx(si)
     assert shown in sidebar_text(at)
-    assert at.slider(key=f"w_{name}_slider").value == pytest.approx(typed)
+    # The slider moves to its nearest step (0.1 % or 1 W); the exact value stays in the number input.
+    step = 0.1 if name in ("marginal_efficiency", "regen_fraction") else 1.0
+    assert at.slider(key=f"w_{name}_slider").value == pytest.approx(typed, abs=step / 2 + 1e-9)
+    assert at.number_input(key=f"w_{name}_num").value == pytest.approx(typed)
     assert tune_readout(at)["epa"] == epa
 
 
