@@ -244,7 +244,9 @@ def test_a_corrupt_asset_stops_the_dashboard_with_a_message_naming_the_file(tmp_
     monkeypatch.setattr(cycles_mod, "CYCLES_DIR", tmp_path)
     cycles_mod.load_cycle.cache_clear()
     try:
-        at = AppTest.from_file(str(Path(__file__).resolve().parents[1] / "pages" / "2_Tune.py"), default_timeout=60).run()
+        at = AppTest.from_file(
+            str(Path(__file__).resolve().parents[1] / "pages" / "2_Tune.py"), default_timeout=60
+        ).run()
     finally:
         cycles_mod.load_cycle.cache_clear()
     assert not at.exception

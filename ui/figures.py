@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import plotly.graph_objects as go
+import plotly.io as pio
 from plotly import colors as px_colors
 from plotly.subplots import make_subplots
 
@@ -31,24 +32,36 @@ FLEET_PALETTE = px_colors.qualitative.Alphabet + px_colors.qualitative.Dark24
 FONT = {"family": "Arial, Helvetica, sans-serif", "size": 14, "color": "#222"}
 
 
-def style(fig: go.Figure, title: str, x_title: str | None = None, y_title: str | None = None, height: int = 460):
-    """Report-ready look: white background, readable fonts, units in the axis titles."""
-    fig.update_layout(
-        template="plotly_white",
-        title={"text": title, "x": 0.0, "xanchor": "left", "font": {"size": 17}},
+def _template() -> go.layout.Template:
+    """The report look, built once: white background, readable fonts, framed axes with light grids."""
+    template = go.layout.Template(pio.templates["plotly_white"])
+    template.layout.update(
         font=FONT,
         paper_bgcolor="white",
         plot_bgcolor="white",
-        height=height,
         margin={"l": 70, "r": 30, "t": 60, "b": 60},
         legend={"orientation": "h", "yanchor": "bottom", "y": 1.02, "xanchor": "right", "x": 1.0},
+        title={"x": 0.0, "xanchor": "left", "font": {"size": 17}},
     )
+    axis = {"showline": True, "linecolor": "#444", "mirror": True, "gridcolor": "#e5e5e5", "zerolinecolor": "#bbb"}
+    template.layout.xaxis.update(axis)
+    template.layout.yaxis.update(axis)
+    return template
+
+
+# Applying a template per figure costs tens of milliseconds; as the default it costs nothing.
+pio.templates["willans"] = _template()
+pio.templates.default = "willans"
+
+
+def style(fig: go.Figure, title: str, x_title: str | None = None, y_title: str | None = None, height: int = 460):
+    """Title, height and axis titles (with units) on the report template."""
+    layout = {"title": {"text": title}, "height": height}
     if x_title:
-        fig.update_xaxes(title_text=x_title)
+        layout["xaxis"] = {"title": {"text": x_title}}
     if y_title:
-        fig.update_yaxes(title_text=y_title)
-    fig.update_xaxes(showline=True, linecolor="#444", mirror=True, gridcolor="#e5e5e5", zerolinecolor="#bbb")
-    fig.update_yaxes(showline=True, linecolor="#444", mirror=True, gridcolor="#e5e5e5", zerolinecolor="#bbb")
+        layout["yaxis"] = {"title": {"text": y_title}}
+    fig.update_layout(layout)
     return fig
 
 
