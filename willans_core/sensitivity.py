@@ -172,7 +172,9 @@ def sweep(
         linear[cycle_id] = np.broadcast_to(tf.battery_kw(**swept), values.shape).copy()
     x = np.array([tractive[c] for c in cycles])
     if len(cycles) >= 2 and np.ptp(x) > 0:
-        slope, offset = line_through(np.broadcast_to(x, values.shape + x.shape), np.stack([battery[c] for c in cycles], -1))
+        slope, offset = line_through(
+            np.broadcast_to(x, values.shape + x.shape), np.stack([battery[c] for c in cycles], -1)
+        )
         base_slope, base_offset = line_through(x, np.array([base_kw[c] for c in cycles]))
         me_net, base_me_net, base_offset = 1.0 / slope, float(1.0 / base_slope), float(base_offset)
         me_net.setflags(write=False)
