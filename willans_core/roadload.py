@@ -27,6 +27,26 @@ def grade_force_n(mass_kg, grade_pct):
     return np.asarray(mass_kg, dtype=float) * G_MPS2 * np.sin(theta)
 
 
+def tractive_coefficients(
+    mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct=0.0, inertia_factor: float = ROTATING_INERTIA_FACTOR
+) -> np.ndarray:
+    """``[A + m·g·sin θ, B, C, m·f_i]``, shape S + (4,), so that ``P_TR = coeffs @ cycle.kinematic_basis`` [W].
+
+    Scalars (one vehicle) skip broadcasting; arrays of shape ``S`` broadcast together.
+    """
+    inputs = (mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct)
+    if all(isinstance(x, (float, int)) for x in inputs):
+        a = a_n + (float(grade_force_n(mass_kg, grade_pct)) if grade_pct else 0.0)
+        return np.array([a, b_n_per_mps, c_n_per_mps2, mass_kg * inertia_factor], dtype=float)
+    mass = np.asarray(mass_kg, dtype=float)
+    a = np.asarray(a_n, dtype=float)
+    if np.any(np.asarray(grade_pct) != 0.0):
+        a = a + grade_force_n(mass, grade_pct)
+    b = np.asarray(b_n_per_mps, dtype=float)
+    c = np.asarray(c_n_per_mps2, dtype=float)
+    return np.stack(np.broadcast_arrays(a, b, c, mass * inertia_factor), axis=-1)
+
+
 def tractive_power_w(
     cycle: Cycle,
     *,
@@ -38,6 +58,10 @@ def tractive_power_w(
     inertia_factor: float = ROTATING_INERTIA_FACTOR,
 ) -> np.ndarray:
     """Tractive power per step [W], Eq. (3.2)-(3.7).
+
+    ``F_TR = A + B·v + C·v² + m·g·sin θ + m·f_i·a`` at the step speed and
+    acceleration, ``P_TR = F_TR·v``: a linear combination of the cycle's
+    ``kinematic_basis`` rows ``v, v², v³, a·v``.
 
     Parameters
     ----------
@@ -54,15 +78,8 @@ def tractive_power_w(
         ``P_TR`` [W], positive when propelling, negative when braking, zero
         when standing still.
     """
-    v = cycle.step_speed_mps
-    mass = np.asarray(mass_kg, dtype=float)[..., None]
-    a = np.asarray(a_n, dtype=float)[..., None]
-    if np.any(np.asarray(grade_pct) != 0.0):
-        a = a + grade_force_n(mass, np.asarray(grade_pct, dtype=float)[..., None])
-    b = np.asarray(b_n_per_mps, dtype=float)[..., None]
-    c = np.asarray(c_n_per_mps2, dtype=float)[..., None]
-    force = a + v * (b + c * v) + mass * (inertia_factor * cycle.step_accel_mps2)
-    return force * v
+    coeffs = tractive_coefficients(mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct, inertia_factor)
+    return coeffs @ cycle.kinematic_basis
 
 
 def phases(cycle: Cycle, p_tractive_w: np.ndarray) -> np.ndarray:

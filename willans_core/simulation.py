@@ -24,7 +24,7 @@ import numpy as np
 
 from .cycles import Cycle
 from .powertrain import PowertrainParams, battery_power_w
-from .roadload import ROTATING_INERTIA_FACTOR, grade_force_n, phases, tractive_power_w
+from .roadload import ROTATING_INERTIA_FACTOR, grade_force_n, phases, tractive_coefficients, tractive_power_w
 from .units import J_PER_WH, M_PER_MI
 from .vehicles import Vehicle
 
@@ -180,7 +180,7 @@ def simulate_arrays(
     :func:`~willans_core.roadload.tractive_power_w` and
     :class:`~willans_core.powertrain.PowertrainParams`.
     """
-    coeffs = _tractive_coefficients(mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct)
+    coeffs = tractive_coefficients(mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct)
     me = np.asarray(marginal_efficiency, dtype=float)
     off = np.asarray(offset_w, dtype=float)
     acc = np.asarray(accessory_w, dtype=float)
@@ -274,26 +274,6 @@ def _blocked_step_sums(cycle: Cycle, coeffs: np.ndarray, cutoff_mps, rf, pmax):
         for dest, value in zip(out, _step_sums(cycle, p, block_cutoff, rf[i:j], pmax[i:j]), strict=True):
             dest[i:j] = value
     return tuple(x.reshape(shape) for x in out)
-
-
-def _tractive_coefficients(mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct) -> np.ndarray:
-    """``[A + m·g·sin θ, B, C, m·f_i]``, shape S + (4,): ``P_TR = coeffs @ cycle.kinematic_basis`` [W]."""
-    inputs = (mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct)
-    if all(isinstance(x, (float, int)) for x in inputs):  # one vehicle: no broadcasting needed
-        a = a_n + (grade_force_n(mass_kg, grade_pct) if grade_pct else 0.0)
-        return np.array([a, b_n_per_mps, c_n_per_mps2, mass_kg * ROTATING_INERTIA_FACTOR], dtype=float)
-    mass = np.asarray(mass_kg, dtype=float)
-    a = np.asarray(a_n, dtype=float)
-    if np.any(np.asarray(grade_pct) != 0.0):
-        a = a + grade_force_n(mass, grade_pct)
-    b = np.asarray(b_n_per_mps, dtype=float)
-    c = np.asarray(c_n_per_mps2, dtype=float)
-    return np.stack(np.broadcast_arrays(a, b, c, mass * ROTATING_INERTIA_FACTOR), axis=-1)
-
-
-def _tractive_power(cycle: Cycle, mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct) -> np.ndarray:
-    """P_TR per step as ``[A + m·g·sin θ, B, C, m·f_i] @ [v, v², v³, a·v]`` [W], Eq. (3.1)-(3.7)."""
-    return _tractive_coefficients(mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct) @ cycle.kinematic_basis
 
 
 def cycle_weights(cycle: Cycle) -> np.ndarray:
