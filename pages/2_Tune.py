@@ -43,6 +43,12 @@ def _toggle_lock(name: str) -> None:
 
 
 def _autofit() -> None:
+    if len(state.locks()) == len(TUNED_PARAMETERS):
+        st.session_state[state.FIT_MESSAGE] = (
+            "info",
+            "All four parameters are locked; unlock one for Auto-fit to fit.",
+        )
+        return
     use_us06 = st.session_state.get("w_fit_us06", False)
     cycles = ("udds", "hwfet", "us06") if use_us06 else ("udds", "hwfet")
     result = model.fit(state.current_vehicle(), state.current_params(), state.locked_values(), cycles)

@@ -2,7 +2,7 @@
 
 import streamlit as st
 
-from ui import components, export, report
+from ui import components, export, report, state
 
 vehicle, cycle, params = components.page("Report")
 
@@ -26,9 +26,12 @@ def _html() -> bytes:
     return export.html_report(f"Willans EV Lab report: {vehicle.name} on {cycle.name}", sections).encode("utf-8")
 
 
+SLUG = state.slug()  # read now: the deferred download callables run outside the session
+
+
 def _zip() -> bytes:
-    figs = {components.file_stem(name): fig for name, (fig, _df) in report.all_figures(vehicle, cycle, params).items()}
-    return export.figures_zip(figs)
+    figs = report.all_figures(vehicle, cycle, params)
+    return export.figures_zip({components.file_stem(name, SLUG): fig for name, (fig, _df) in figs.items()})
 
 
 c1, c2, c3 = st.columns(3)

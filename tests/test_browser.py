@@ -13,6 +13,7 @@ import csv
 import json
 import re
 import urllib.parse
+import zipfile
 
 import pytest
 from browser_support import (
@@ -264,4 +265,25 @@ def test_a_bad_link_shows_a_notice_in_the_browser(page, server, paths):
     assert any("me='abc'" in a for a in alerts) and any("'../../etc'" in a for a in alerts), alerts
     assert "2017 BMW i3" in sidebar(page)
     assert query(page)["me"] == "0.92"
+    assert_healthy(page)
+
+
+def test_report_downloads_an_html_report_and_a_zip_of_png_and_svg_figures(page, server, paths):
+    open_page(page, server, paths["report"], "vehicle=tesla-model-x-lr-2019&cycle=us06", charts=False)
+
+    with page.expect_download(timeout=120_000) as info:
+        page.get_by_role("button", name="HTML report (interactive figures)").click()
+    html = open(info.value.path(), encoding="utf-8").read()
+    assert "2019 Tesla Model X Long Range" in html and html.count("plotly-graph-div") >= 10
+
+    # Rendered on the server with kaleido in a deferred callable (which runs outside the session).
+    with page.expect_download(timeout=180_000) as info:
+        page.get_by_role("button", name="All figures as PNG and SVG (ZIP)").click()
+    download = info.value
+    assert download.suggested_filename.endswith(".zip") and "tesla-model-x-lr-2019_us06" in download.suggested_filename
+    with zipfile.ZipFile(download.path()) as zf:
+        names = zf.namelist()
+        assert sum(n.endswith(".png") for n in names) >= 10 and sum(n.endswith(".svg") for n in names) >= 10
+        assert zf.read(next(n for n in names if n.endswith(".png")))[:8] == b"\x89PNG\r\n\x1a\n"
+        assert b"<svg" in zf.read(next(n for n in names if n.endswith(".svg")))[:2000]
     assert_healthy(page)

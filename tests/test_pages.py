@@ -260,7 +260,7 @@ def test_a_locked_parameter_keeps_its_value_through_autofit():
     at.number_input(key="w_offset_w_num").set_value(300.0).run()
     at.toggle(key="w_lock_offset_w").set_value(True).run()
     assert_clean(at)
-    assert "Locked: offset_w" in sidebar_text(at)
+    assert "Locked: offset" in sidebar_text(at)
     other_before = {k: v for k, v in params(at).items() if k != "offset_w"}
 
     at.button(key="w_autofit").click().run()
@@ -789,3 +789,30 @@ def test_an_unreadable_row_is_skipped(tmp_path):
             (BMW, "bad", '{"marginal_efficiency": 7}', 0.0),
         )
     assert [t.name for t in store.list(BMW)] == ["good"]
+
+
+def test_an_autofit_message_goes_when_the_parameters_change():
+    at = run(TUNE)
+    at.button(key="w_autofit").click().run()
+    assert [m.value for m in at.success][0].startswith("Auto-fit:")
+    at.number_input(key="w_marginal_efficiency_num").set_value(85.0).run()
+    assert_clean(at)
+    assert not [m.value for m in at.success if m.value.startswith("Auto-fit:")]
+
+
+def test_autofit_with_every_parameter_locked_says_so():
+    at = run(TUNE)
+    for name in ("marginal_efficiency", "offset_w", "accessory_w", "regen_fraction"):
+        at.toggle(key=f"w_lock_{name}").set_value(True).run()
+    before = params(at)
+    at.button(key="w_autofit").click().run()
+    assert_clean(at)
+    assert any("All four parameters are locked" in m.value for m in at.info)
+    assert params(at) == before
+
+
+def test_a_link_made_with_an_uploaded_cycle_says_links_cannot_carry_it():
+    at = run(TUNE, {"cycle": "upload"})
+    assert_clean(at)
+    assert any("uploaded cycle" in w for w in warnings(at))
+    assert at.session_state[state.CYCLE] == "udds"

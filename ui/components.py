@@ -14,6 +14,13 @@ from willans_core import AssetError, all_vehicles, cycle_ids, load_cycle
 from willans_core.catalogue import catalogue_ids
 
 _SAFE = re.compile(r"[^A-Za-z0-9._-]+")
+#: How the sidebar names locked parameters.
+LOCK_LABELS = {
+    "marginal_efficiency": "marginal efficiency",
+    "offset_w": "offset",
+    "accessory_w": "accessory load",
+    "regen_fraction": "regen fraction",
+}
 
 
 def page(title: str, icon: str = "🔋"):
@@ -77,12 +84,17 @@ def sidebar(vehicle, cycle, params) -> None:
         )
         locked = sorted(state.locks())
         if locked:
-            st.caption("Locked: " + ", ".join(locked))
+            st.caption("Locked: " + ", ".join(LOCK_LABELS.get(name, name) for name in locked))
         st.caption("The page's URL holds this selection: copy it to share the view.")
 
 
-def file_stem(name: str) -> str:
-    return _SAFE.sub("-", f"willans_{state.slug()}_{name}")
+def file_stem(name: str, slug: str | None = None) -> str:
+    """A download's file name (no extension) naming vehicle and cycle.
+
+    Pass ``slug`` (``state.slug()`` read during the page run) from code that runs
+    outside the session, such as a download button's deferred callable.
+    """
+    return _SAFE.sub("-", f"willans_{state.slug() if slug is None else slug}_{name}")
 
 
 def _non_finite_count(df) -> int:

@@ -91,7 +91,14 @@ def init() -> None:
     ss[CUSTOM] = dict(CUSTOM_DEFAULTS)
     query = st.query_params
     vehicle_id = _id_from_link("vehicle", query.get("vehicle"), _is_vehicle, DEFAULT_VEHICLE)
-    cycle_id = _id_from_link("cycle", query.get("cycle"), lambda c: c in cycle_ids(), DEFAULT_CYCLE)
+    if query.get("cycle") == UPLOAD_ID:
+        ss[NOTICES].append(
+            "The link was made with an uploaded cycle, which a link cannot carry: upload the file again on the "
+            f"Vehicle & cycle page. Showing {DEFAULT_CYCLE} meanwhile."
+        )
+        cycle_id = DEFAULT_CYCLE
+    else:
+        cycle_id = _id_from_link("cycle", query.get("cycle"), lambda c: c in cycle_ids(), DEFAULT_CYCLE)
     ss[VEHICLE] = vehicle_id
     ss[CYCLE] = cycle_id
     ss[CHARGE] = DEFAULT_CHARGE_EFFICIENCY
@@ -279,7 +286,9 @@ def current_params() -> PowertrainParams:
 
 
 def set_params(params: PowertrainParams) -> None:
+    """Set the parameters; an earlier Auto-fit or reset message no longer describes them and goes."""
     st.session_state[PARAMS] = params.as_dict()
+    st.session_state.pop(FIT_MESSAGE, None)
 
 
 def update_param(name: str, value: float) -> None:
