@@ -262,7 +262,7 @@ with charts:
     results = {cid: model.run(vehicle, load_cycle(cid), params) for cid in ("udds", "hwfet")}
     if cycle.cycle_id not in results:
         results[cycle.cycle_id] = result
-    components.table(model.energy_table(results), "energy_table", key="energy_table")
+    components.table(model.energy_table(results), "energy_table", key="energy_table", decimals=2)
 
     st.subheader("Family of exact fits")
     family = model.family(vehicle, params)

@@ -297,7 +297,9 @@ def power_trace(traces: dict, title: str, x_range=None):
     )
     style(fig, title, "time [s]", None, height=460)
     fig.update_yaxes(title_text="speed (step average) [mph]", secondary_y=False)
-    fig.update_yaxes(title_text="battery power [kW] (+ discharge)", secondary_y=True, showgrid=False, tickmode="auto")
+    fig.update_yaxes(
+        title_text="battery power [kW] (+ discharge)", secondary_y=True, showgrid=False, tickmode="auto", zeroline=False
+    )
     if x_range is not None:
         fig.update_xaxes(range=list(x_range))
     fig.update_layout(hovermode="x unified")
@@ -471,7 +473,7 @@ def sensitivity(sweep, current_value: float, label: str, scale: float, unit: str
     )
     fig.update_xaxes(title_text=f"{label} [{unit}]")
     fig.update_yaxes(title_text="ME_net [%]", row=1, col=3, secondary_y=False)
-    fig.update_yaxes(title_text="offset_net [kW]", row=1, col=3, secondary_y=True, showgrid=False)
+    fig.update_yaxes(title_text="offset_net [kW]", row=1, col=3, secondary_y=True, showgrid=False, tickmode="auto")
     rows["marginal_efficiency_net"] = sweep.marginal_efficiency_net
     rows["offset_net_kw"] = sweep.offset_net_kw
     return fig, pd.DataFrame(rows)
