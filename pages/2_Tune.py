@@ -59,6 +59,8 @@ def _autofit() -> None:
     bounds = "; ".join(result.binding_bounds)
     if bounds and bounds not in result.message:
         text += f" Bounds: {bounds}."
+    for name, label in components.LOCK_LABELS.items():  # the core names parameters as the CLI does
+        text = text.replace(f"{name} ", f"{label} ")
     st.session_state[state.FIT_MESSAGE] = (kind, text)
 
 

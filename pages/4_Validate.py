@@ -35,7 +35,17 @@ except ParameterError as exc:
     rows = model.validation_rows(vehicle, params, cycle_ids())
 fig, df = figures.validation_bars(rows, f"Predicted and measured DC energy: {vehicle.name}")
 components.chart(fig, df, "validation", missing_ok=("measured_wh_per_mi", "pct_diff"))
-components.table(df, "validation_table", key="validation_table", no_data=("measured_wh_per_mi", "pct_diff"))
+TABLE_NAMES = {
+    "predicted_wh_per_mi": "predicted [DC Wh/mi]",
+    "measured_wh_per_mi": "measured [DC Wh/mi]",
+    "pct_diff": "difference [% of measured]",
+}
+components.table(
+    df.rename(columns=TABLE_NAMES),
+    "validation_table",
+    key="validation_table",
+    no_data=(TABLE_NAMES["measured_wh_per_mi"], TABLE_NAMES["pct_diff"]),
+)
 measured = df.dropna(subset=["measured_wh_per_mi"])
 if len(measured) > 2:
     beyond = measured[~measured.cycle.isin(["udds", "hwfet"])]
