@@ -30,7 +30,6 @@ from willans_core.simulation import (
     Energies,
     SimulationResult,
     cycle_sums,
-    cycle_weights,
     params_arrays,
     simulate,
     simulate_arrays,
@@ -96,7 +95,7 @@ def standing_cycle(seconds: int = 60):
 
 def step_battery_j(result: SimulationResult) -> float:
     """Battery energy by the step-by-step Eq. (3.12)-(3.17) traces, over the counted steps [J]."""
-    return float(result.traces["p_battery_w"] @ cycle_weights(result.cycle))
+    return float(result.traces["p_battery_w"] @ result.cycle.step_weight_s)
 
 
 # --------------------------------------------------------------------------------------
@@ -256,7 +255,7 @@ def test_traces_sum_to_energies(bmw, cycle_id):
     result = simulate(bmw, load_cycle(cycle_id))
     tr = result.traces
     e = result.energies
-    w = cycle_weights(result.cycle)
+    w = result.cycle.step_weight_s
     assert step_battery_j(result) == pytest.approx(float(e.battery_net_j), rel=REL_SAME)
     assert float(tr["p_tractive_w"] @ w) == pytest.approx(float(e.tractive_net_j), rel=REL_SAME)
     assert float(tr["p_regen_w"] @ w) == pytest.approx(float(e.tractive_regen_j), rel=REL_SAME)

@@ -22,6 +22,7 @@ from .errors import AssetError, CycleDataError, FitError, ParameterError, Unknow
 from .fitting import autofit
 from .netline import epa_points, fit_line, model_points
 from .powertrain import HARD_LIMITS, TUNED_PARAMETERS, PowertrainParams
+from .roadload import GRADE_LIMITS_PCT
 from .sensitivity import sweep
 from .simulation import params_to_public, simulate
 from .units import MPS_PER_MPH
@@ -112,8 +113,9 @@ def _params_from(args, vehicle) -> PowertrainParams:
 
 def _grade(args) -> float:
     grade = getattr(args, "grade_pct", 0.0) or 0.0
-    if not -30.0 <= grade <= 30.0:
-        raise UsageError(f"--grade-pct {grade:g} is out of range; allowed -30 to 30")
+    low, high = GRADE_LIMITS_PCT
+    if not low <= grade <= high:
+        raise UsageError(f"--grade-pct {grade:g} is out of range; allowed {low:g} to {high:g}")
     return grade
 
 

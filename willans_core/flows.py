@@ -62,7 +62,7 @@ def energy_flows(result: SimulationResult) -> tuple[list[tuple[str, str, float]]
 def cumulative_wh(result: SimulationResult) -> dict[str, np.ndarray]:
     """Cumulative net battery, net tractive and regen energy over the counted steps [Wh]."""
     traces = result.traces
-    weight = np.where(result.cycle.step_mask, result.cycle.dt_s, 0.0) / J_PER_WH
+    weight = result.cycle.step_weight_s / J_PER_WH
     return {
         "cum_battery_wh": np.cumsum(traces["p_battery_w"] * weight),
         "cum_tractive_wh": np.cumsum(traces["p_tractive_w"] * weight),

@@ -7,8 +7,6 @@ tractive power ``P_TR = F_TR·v_avg`` (3.7). Braking tractive power is negative.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .cycles import Cycle
@@ -16,6 +14,9 @@ from .units import G_MPS2
 
 #: Rotating-inertia factor f_i applied to the test mass, Eq. (3.6).
 ROTATING_INERTIA_FACTOR = 1.04
+
+#: Road grades the command line accepts [%].
+GRADE_LIMITS_PCT = (-30.0, 30.0)
 
 #: Phase codes of a step.
 IDLE, PROPEL, BRAKE = 0, 1, 2
@@ -86,8 +87,3 @@ def phases(cycle: Cycle, p_tractive_w: np.ndarray) -> np.ndarray:
     """Phase of each step: ``IDLE`` (v_avg = 0), ``PROPEL`` (P_TR >= 0) or ``BRAKE``."""
     code = np.where(p_tractive_w < 0.0, BRAKE, PROPEL)
     return np.where(cycle.moving, code, IDLE)
-
-
-def grade_is_valid(grade_pct: float) -> bool:
-    """True for a finite grade between -30 % and +30 %."""
-    return math.isfinite(grade_pct) and -30.0 <= grade_pct <= 30.0

@@ -276,11 +276,6 @@ def _blocked_step_sums(cycle: Cycle, coeffs: np.ndarray, cutoff_mps, rf, pmax):
     return tuple(x.reshape(shape) for x in out)
 
 
-def cycle_weights(cycle: Cycle) -> np.ndarray:
-    """Weight of each step in the cycle's sums: ``Δt`` [s] for counted steps, else 0."""
-    return cycle.step_weight_s
-
-
 def vehicle_arrays(vehicles: Sequence[Vehicle]) -> dict[str, np.ndarray]:
     """Stack vehicles' mass and SI road load into arrays along axis 0."""
     road = np.array([v.road_load_si for v in vehicles], dtype=float).reshape(-1, 3)
@@ -511,7 +506,7 @@ def cycle_sums(
 
     ``cutoff_mps`` is a scalar: the regen-active set depends on it.
     """
-    weight = cycle_weights(cycle)
+    weight = cycle.step_weight_s
     p_tr = tractive_power_w(
         cycle, mass_kg=mass_kg, a_n=a_n, b_n_per_mps=b_n_per_mps, c_n_per_mps2=c_n_per_mps2, grade_pct=grade_pct
     )
