@@ -103,44 +103,44 @@ def init() -> None:
     ss[CYCLE] = cycle_id
     ss[CHARGE] = DEFAULT_CHARGE_EFFICIENCY
     if "charge_eff" in query:
-        text = query.get("charge_eff")
-        try:
-            value = float(text)
-        except (TypeError, ValueError):
-            value = math.nan
-        if math.isfinite(value) and CHARGE_RANGE[0] <= value <= CHARGE_RANGE[1]:
+        value = _number_from_link(
+            "charge_eff", query.get("charge_eff"), *CHARGE_RANGE, using=f"{DEFAULT_CHARGE_EFFICIENCY:g}"
+        )
+        if value is not None:
             ss[CHARGE] = value
-        else:
-            ss[NOTICES].append(
-                f"The link's charge_eff={str(text)[:40]!r} is not valid (allowed {CHARGE_RANGE[0]:g} to "
-                f"{CHARGE_RANGE[1]:g}); using {DEFAULT_CHARGE_EFFICIENCY:g}."
-            )
     params = load_vehicle(vehicle_id).preset.as_dict()
     for key, (name, factor) in URL_PARAMS.items():
         if key not in query:
             continue
         text = query.get(key)
-        low, high = HARD_LIMITS[name]
         if name == "max_regen_w" and str(text).strip().lower() == NO_LIMIT:
             params[name] = math.inf
             continue
-        try:
-            value = float(text) * factor
-        except (TypeError, ValueError):
-            value = math.nan
-        if not (math.isfinite(value) and low <= value <= high) or (name == "max_regen_w" and value <= 0):
-            allowed = (
-                f"{low / factor:g} to {high / factor:g}"
-                if math.isfinite(high)
-                else f"a positive number or {NO_LIMIT!r}"
-            )
-            ss[NOTICES].append(
-                f"The link's {key}={str(text)[:40]!r} is not valid (allowed {allowed}); using the preset value."
-            )
-            continue
-        params[name] = value
+        low, high = (limit / factor for limit in HARD_LIMITS[name])
+        positive = name == "max_regen_w"
+        allowed = f"a positive number or {NO_LIMIT!r}" if positive else None
+        value = _number_from_link(key, text, low, high, using="the preset value", allowed=allowed, positive=positive)
+        if value is not None:
+            params[name] = value * factor
     ss[PARAMS] = params
     ss[INITIALISED] = True
+
+
+def _number_from_link(
+    key: str, text, low: float, high: float, *, using: str, allowed: str | None = None, positive: bool = False
+) -> float | None:
+    """The link's number if it is finite and in [low, high] (and > 0 if ``positive``), else None with a notice."""
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        value = math.nan
+    if math.isfinite(value) and low <= value <= high and (value > 0 or not positive):
+        return value
+    allowed = allowed or f"{low:g} to {high:g}"
+    st.session_state[NOTICES].append(
+        f"The link's {key}={str(text)[:40]!r} is not valid (allowed {allowed}); using {using}."
+    )
+    return None
 
 
 def _is_vehicle(value: str) -> bool:
