@@ -5,7 +5,7 @@ import math
 import pandas as pd
 import streamlit as st
 
-from ui import components, figures, model, state
+from ui import components, figures, model, state, text
 from willans_core import CycleDataError, cycle_from_csv, cycle_ids
 from willans_core.catalogue import search_rows
 from willans_core.cycles import BUILT_IN_CYCLES, MAX_SAMPLES
@@ -99,7 +99,7 @@ with left:
             st.session_state[state.CUSTOM] = inputs  # kept even when invalid, so nothing typed is lost
             vehicle, error = state.build_custom_vehicle(inputs)
             if error:
-                st.error(f"Custom vehicle not used: {error}")
+                st.error(f"Custom vehicle not used: {text.plain(error)}")
             else:
                 state.set_vehicle(state.CUSTOM_ID)
                 st.rerun()
@@ -122,14 +122,14 @@ with right:
         try:
             new_cycle = cycle_from_csv(data, name=upload.name)
         except CycleDataError as exc:
-            st.error(f"This file was not loaded: {exc}")
+            st.error(f"This file was not loaded: {text.plain(exc)}")
         else:
             if st.session_state.get(state.UPLOAD) != (upload.name, data):
                 st.session_state[state.UPLOAD] = (upload.name, data)
                 state.set_cycle(state.UPLOAD_ID)
                 st.rerun()
             for note in new_cycle.notes:
-                st.info(f"{upload.name}: {note}")
+                st.info(f"{text.plain(upload.name)}: {text.plain(note)}")
 
 vehicle = state.current_vehicle()
 cycle = state.current_cycle()
@@ -138,7 +138,7 @@ params = state.current_params()
 st.divider()
 c1, c2 = st.columns(2)
 with c1:
-    st.subheader(vehicle.name)
+    st.subheader(text.plain(vehicle.name))
     a_n, b_n, c_n = vehicle.road_load_si
     rows = [
         ("test mass (EPA ETW)", f"{vehicle.test_mass_kg:.1f} kg"),
@@ -170,7 +170,7 @@ with c1:
         st.warning("The charging efficiency is outside 85–92 %, the range MODEL.md §4 calls plausible.")
 
 with c2:
-    st.subheader(cycle.name)
+    st.subheader(text.plain(cycle.name))
     s = cycle.stats
     sdf = pd.DataFrame(
         [
@@ -187,7 +187,7 @@ with c2:
     )
     components.table(sdf, "cycle_stats", key="cycle_stats")
     for note in cycle.notes:
-        st.caption(f"Note: {note}")
+        st.caption(f"Note: {text.plain(note)}")
     if cycle.cycle_id in ("us06-city", "us06-highway"):
         st.caption(
             "US06 parts count only their own steps of one run of the whole US06 (MODEL.md §1); the trace shows all of US06."
@@ -199,7 +199,7 @@ components.chart(fig, df, "speed_trace")
 result = model.run(vehicle, cycle, params)
 if result.energies.distance_m <= 0:
     st.info(
-        f"{cycle.name} covers no distance, so energy per mile is undefined; the vehicle only draws its accessory load."
+        f"{text.plain(cycle.name)} covers no distance, so energy per mile is undefined; the vehicle only draws its accessory load."
     )
 else:
     split = result.energies.tractive_wh_per_mi
@@ -213,6 +213,6 @@ else:
     )
     components.chart(fig, df, "tractive_split")
     st.caption(
-        f"Tractive energy on {cycle.name}: propel {float(split['propel']):.1f}, brake {float(split['brake']):.1f}, "
+        f"Tractive energy on {text.plain(cycle.name)}: propel {float(split['propel']):.1f}, brake {float(split['brake']):.1f}, "
         f"net {float(split['net']):.1f} Wh/mi (Eq. 3.8–3.9)."
     )

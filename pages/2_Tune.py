@@ -2,10 +2,9 @@
 
 import math
 
-import pandas as pd
 import streamlit as st
 
-from ui import components, export, figures, model, state, tunings
+from ui import components, export, figures, model, state, text, tunings_panel
 from willans_core import HARD_LIMITS, TUNED_PARAMETERS, ParameterError, load_cycle, vehicle_ids
 from willans_core.epa import cycles_with_epa_data
 from willans_core.units import MPS_PER_MPH
@@ -14,7 +13,7 @@ vehicle, cycle, params = components.page("Tune")
 
 st.title("Tune")
 st.caption(
-    f"{vehicle.name}: match the model's net Willans line to EPA's City and Highway points. "
+    f"{text.plain(vehicle.name)}: match the model's net Willans line to EPA's City and Highway points. "
     "Four unknowns and two data points: many parameter sets fit exactly (see the heat map)."
 )
 
@@ -101,7 +100,7 @@ with controls:
         st.checkbox("fit to City, Highway and US06 (least squares)", key="w_fit_us06")
     message = st.session_state.get(state.FIT_MESSAGE)
     if message:
-        getattr(st, message[0])(message[1])
+        getattr(st, message[0])(text.plain(message[1]))
 
     for name in TUNED_PARAMETERS:
         label, unit, factor = model.DISPLAY[name]
@@ -115,7 +114,7 @@ with controls:
         st.session_state[nkey] = round(value, 9)
         st.session_state[lkey] = name in state.locks()
         head, lock = st.columns([3, 2])
-        head.markdown(f"**{label}** [{unit}]")
+        head.markdown(f"**{text.plain(label)}** [{text.plain(unit)}]")
         lock.toggle("lock", key=lkey, on_change=_toggle_lock, args=(name,), help="Auto-fit keeps a locked value")
         s_col, n_col = st.columns([3, 2])
         s_col.slider(
@@ -170,10 +169,10 @@ with controls:
             try:
                 loaded, notes = export.params_from_json(upload.getvalue(), params)
             except ParameterError as exc:
-                st.error(f"Not loaded: {exc}")
+                st.error(f"Not loaded: {text.plain(exc)}")
             else:
                 for note in notes:
-                    st.caption(note)
+                    st.caption(text.plain(note))
                 if loaded != params:
                     st.button(
                         "Apply parameters from the file",
@@ -182,47 +181,8 @@ with controls:
                         key="w_apply_json",
                     )
 
-    with st.expander("Saved tunings"):
-        store = tunings.TuningStore()
-        if store.notice:
-            st.warning(store.notice)
-        st.caption(f"Stored in {store.path}")
-        name = st.text_input("name for the current parameters", key="w_tuning_name", max_chars=tunings.MAX_NAME_LENGTH)
-        if st.button("Save", key="w_tuning_save"):
-            try:
-                store.save(vehicle.vehicle_id, name, params)
-                st.success(f"Saved {name.strip()!r}.")
-            except ParameterError as exc:
-                st.error(str(exc))
-        saved = store.list(vehicle.vehicle_id)
-        for t in saved:
-            c1, c2, c3 = st.columns([3, 1, 1])
-            p = t.params
-            c1.markdown(
-                f"**{components.md_escape(t.name)}**: ME {100 * p.marginal_efficiency:.2f} %, offset {p.offset_w:.0f} W, "
-                f"accessory {p.accessory_w:.0f} W, RF {100 * p.regen_fraction:.1f} %"
-            )
-            c2.button("Load", key=f"w_tload_{t.id}", on_click=state.set_params, args=(p,))
-            c3.button("Delete", key=f"w_tdel_{t.id}", on_click=store.delete, args=(t.id,))
-        if len(saved) >= 2:
-            rows = []
-            for t in saved:
-                res = model.residuals_pct(vehicle, t.params)
-                lines = model.net_lines(vehicle, t.params)[1]
-                rows.append(
-                    {
-                        "name": t.name,
-                        "ME [%]": 100 * t.params.marginal_efficiency,
-                        "offset [W]": t.params.offset_w,
-                        "accessory [W]": t.params.accessory_w,
-                        "RF [%]": 100 * t.params.regen_fraction,
-                        "City residual [%]": res["udds"],
-                        "Highway residual [%]": res["hwfet"],
-                        "model ME_net [%]": 100 * lines.marginal_efficiency_net,
-                    }
-                )
-            st.markdown("Compare saved tunings")
-            components.table(pd.DataFrame(rows), "saved_tunings", key="saved_tunings")
+    with st.expander("Saved tunings (shared on this server)"):
+        tunings_panel.show(vehicle, params)
 
 with charts:
     epa_line, model_line = model.net_lines(vehicle, params)
@@ -250,13 +210,13 @@ with charts:
         delta_color="off",
         delta_arrow="off",
     )
-    fig, df = figures.net_line(epa_line, model_line, f"Net Willans line: {vehicle.name}")
+    fig, df = figures.net_line(epa_line, model_line, f"Net Willans line: {text.chart(vehicle.name)}")
     components.chart(fig, df, "net_line")
 
     result = model.run(vehicle, cycle, params)
     traces, lines, points = model.bidirectional_inputs(result, vehicle, params)
     fig, df = figures.bidirectional(
-        traces, lines, points, f"Bi-directional Willans line: {vehicle.name} on {cycle.name}"
+        traces, lines, points, f"Bi-directional Willans line: {text.chart(vehicle.name)} on {text.chart(cycle.name)}"
     )
     components.chart(fig, df, "bidirectional")
 
@@ -281,7 +241,7 @@ with charts:
     if ranges.count:
         r = ranges.ranges
         st.caption(
-            f"{ranges.count} of {ranges.total} grid points fit both EPA points exactly with all four parameters in their "
+            f"{ranges.count:d} of {ranges.total:d} grid points fit both EPA points exactly with all four parameters in their "
             f"plausible ranges: ME {100 * r['marginal_efficiency'][0]:.1f}–{100 * r['marginal_efficiency'][1]:.1f} %, "
             f"offset {r['offset_w'][0]:.0f}–{r['offset_w'][1]:.0f} W, accessory {r['accessory_w'][0]:.0f}–{r['accessory_w'][1]:.0f} W, "
             f"RF {100 * r['regen_fraction'][0]:.0f}–{100 * r['regen_fraction'][1]:.0f} %."

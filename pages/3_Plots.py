@@ -2,13 +2,13 @@
 
 import streamlit as st
 
-from ui import components, figures, model
+from ui import components, figures, model, text
 from willans_core import TUNED_PARAMETERS
 
 vehicle, cycle, params = components.page("Plots")
 
 st.title("Plots")
-st.caption(f"{vehicle.name} on {cycle.name}, with the current parameters.")
+st.caption(f"{text.plain(vehicle.name)} on {text.plain(cycle.name)}, with the current parameters.")
 
 result = model.run(vehicle, cycle, params)
 traces = model.plot_traces(result)
@@ -17,13 +17,15 @@ view = "whole cycle"
 if cycle.cycle_id in ("udds", "ftp75"):
     view = st.radio("view", ["whole cycle", "first 505 s (UDDS bag 1)"], horizontal=True, key="w_plots_view")
 x_range = (0, 505) if view.startswith("first") else None
-fig, df = figures.power_trace(traces, f"Speed and battery power: {vehicle.name} on {cycle.name}", x_range)
+fig, df = figures.power_trace(
+    traces, f"Speed and battery power: {text.chart(vehicle.name)} on {text.chart(cycle.name)}", x_range
+)
 components.chart(fig, df, "power_trace")
 
-fig, df = figures.cumulative(traces, f"Cumulative energy over {cycle.name}")
+fig, df = figures.cumulative(traces, f"Cumulative energy over {text.chart(cycle.name)}")
 components.chart(fig, df, "cumulative")
 
-fig, df = figures.sankey(*model.sankey_args(result, cycle.name))
+fig, df = figures.sankey(*model.sankey_args(result, text.chart(cycle.name)))
 components.chart(fig, df, "sankey")
 
 curves = model.efficiency(vehicle, params)

@@ -2,7 +2,7 @@
 
 import streamlit as st
 
-from ui import components, figures, model
+from ui import components, figures, model, text
 from willans_core import CycleDataError, ParameterError, cycle_ids, fit_line
 from willans_core.cycles import cycle_from_csv
 from willans_core.epa import cycles_with_epa_data
@@ -12,7 +12,7 @@ vehicle, _cycle, params = components.page("Validate")
 
 st.title("Validate")
 st.caption(
-    f"{vehicle.name}: parameters tuned on City and Highway predict other cycles (MODEL.md §8). "
+    f"{text.plain(vehicle.name)}: parameters tuned on City and Highway predict other cycles (MODEL.md §8). "
     "Measured data exist for the 2019 Tesla Model X on US06 City and US06 Highway (thesis Table 4.7)."
 )
 
@@ -26,14 +26,14 @@ if upload is not None:
     try:
         extra = cycle_from_csv(upload.getvalue(), name=upload.name)
     except CycleDataError as exc:
-        st.error(f"This file was not loaded: {exc}")
+        st.error(f"This file was not loaded: {text.plain(exc)}")
 
 try:
     rows = model.validation_rows(vehicle, params, cycle_ids(), extra)
 except ParameterError as exc:
-    st.error(f"{upload.name} is left out: {exc}")
+    st.error(f"{text.plain(upload.name)} is left out: {text.plain(exc)}")
     rows = model.validation_rows(vehicle, params, cycle_ids())
-fig, df = figures.validation_bars(rows, f"Predicted and measured DC energy: {vehicle.name}")
+fig, df = figures.validation_bars(rows, f"Predicted and measured DC energy: {text.chart(vehicle.name)}")
 components.chart(fig, df, "validation", missing_ok=("measured_wh_per_mi", "pct_diff"))
 TABLE_NAMES = {
     "predicted_wh_per_mi": "predicted [DC Wh/mi]",
@@ -51,11 +51,13 @@ if len(measured) > 2:
     beyond = measured[~measured.cycle.isin(["udds", "hwfet"])]
     st.markdown(
         "Beyond City and Highway: "
-        + ", ".join(f"**{r.cycle}** {r.pct_diff:+.1f} %" for r in beyond.itertuples())
+        + ", ".join(f"**{text.plain(r.cycle)}** {r.pct_diff:+.1f} %" for r in beyond.itertuples())
         + " (model minus measured, % of measured)."
     )
 else:
-    st.info(f"{vehicle.name} has no measured data beyond City and Highway; the table shows predictions only.")
+    st.info(
+        f"{text.plain(vehicle.name)} has no measured data beyond City and Highway; the table shows predictions only."
+    )
 
 st.subheader("Three-point net Willans line (City, Highway, whole US06)")
 three = ["udds", "hwfet", "us06"]
@@ -83,4 +85,6 @@ else:
         "Model: ME_net, offset_net, R²",
         f"{100 * model_line.marginal_efficiency_net:.2f} %, {model_line.offset_net_kw:.3f} kW, {model_line.r2:.4f}",
     )
-    st.info(f"{vehicle.name} has no measured US06 data, so the EPA line has only its City and Highway points.")
+    st.info(
+        f"{text.plain(vehicle.name)} has no measured US06 data, so the EPA line has only its City and Highway points."
+    )

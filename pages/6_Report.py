@@ -2,13 +2,13 @@
 
 import streamlit as st
 
-from ui import components, export, report, state
+from ui import components, export, report, state, text
 
 vehicle, cycle, params = components.page("Report")
 
 st.title("Report & export")
 st.markdown(
-    f"Everything for **{vehicle.name}** on **{cycle.name}** with the current parameters. "
+    f"Everything for **{text.plain(vehicle.name)}** on **{text.plain(cycle.name)}** with the current parameters. "
     "Each chart on the other pages also downloads on its own: PNG from its toolbar (camera icon), SVG and CSV from "
     "the buttons beneath it."
 )
@@ -61,5 +61,5 @@ components.params_json_button(c3, vehicle, params, key="w_report_json", label="P
 st.caption("The ZIP is rendered on the server with kaleido and Chromium; it takes up to half a minute after the click.")
 
 for name, df in report.tables(vehicle, cycle, params).items():
-    st.subheader(name.replace("_", " "))
+    st.subheader(text.plain(name.replace("_", " ")))
     components.table(df, name, key=f"report_{name}")

@@ -705,10 +705,13 @@ def test_tuning_store_save_list_load_delete(tmp_path):
     assert [t.name for t in store.list(LEAF)] == ["a"]
 
 
-def test_saving_under_an_existing_name_overwrites(tmp_path):
+def test_saving_under_an_existing_name_overwrites_only_when_asked(tmp_path):
     store = tunings.TuningStore(tmp_path / "t.sqlite")
     store.save(BMW, "mine", pp(offset_w=100.0))
-    store.save(BMW, "mine", pp(offset_w=250.0))
+    with pytest.raises(tunings.NameTakenError):
+        store.save(BMW, "mine", pp(offset_w=250.0))
+    assert store.list(BMW)[0].params.offset_w == 100.0
+    store.save(BMW, "mine", pp(offset_w=250.0), overwrite=True)
     saved = store.list(BMW)
     assert len(saved) == 1
     assert saved[0].params.offset_w == 250.0
@@ -729,15 +732,17 @@ def test_tuning_store_uses_the_environment_path(tmp_path, monkeypatch):
     assert store.path == path and path.exists()
 
 
-def test_a_corrupt_tunings_file_is_moved_aside_with_a_notice(tmp_path):
+def test_a_corrupt_tunings_file_is_moved_aside_with_a_notice(tmp_path, caplog):
     path = tmp_path / "t.sqlite"
     garbage = b"this is not a database\x00\xff" * 200
     path.write_bytes(garbage)
-    store = tunings.TuningStore(path)
-    assert store.notice and "moved to" in store.notice and "new, empty one" in store.notice
+    with caplog.at_level("WARNING", logger="willans_ev_lab"):
+        store = tunings.TuningStore(path)
+    assert store.notice and "moved aside" in store.notice and "new, empty one" in store.notice
     aside = [p for p in tmp_path.iterdir() if p.name.startswith("t.sqlite.corrupt-")]
     assert len(aside) == 1 and aside[0].read_bytes() == garbage, "the corrupt file is kept, not deleted"
-    assert str(aside[0]) in store.notice
+    assert str(tmp_path) not in store.notice, "the page never shows a server path"
+    assert str(aside[0]) in caplog.text, "the operator's log names the moved file"
     # The fresh database works.
     store.save(BMW, "after", pp(offset_w=111.0))
     assert [t.params.offset_w for t in store.list(BMW)] == [111.0]

@@ -2,19 +2,29 @@
 
 from __future__ import annotations
 
+import logging
 import math
-import re
+import secrets
+import sys
 
 import numpy as np
 import streamlit as st
 from streamlit.errors import StreamlitPageNotFoundError
+from streamlit.runtime.scriptrunner import get_script_run_ctx
 
-from ui import export, state
+from ui import export, state, text
 from willans_core import AssetError, all_vehicles, cycle_ids, load_cycle
+from willans_core.assets import ASSETS_DIR
 from willans_core.catalogue import catalogue_ids
 
-_SAFE = re.compile(r"[^A-Za-z0-9._-]+")
 #: How the sidebar names locked parameters.
+_LOG = logging.getLogger("willans_ev_lab")
+if not _LOG.handlers:  # the server's stderr is its log
+    _handler = logging.StreamHandler(sys.stderr)
+    _handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
+    _LOG.addHandler(_handler)
+    _LOG.setLevel(logging.INFO)
+
 LOCK_LABELS = {
     "marginal_efficiency": "marginal efficiency",
     "offset_w": "offset",
@@ -29,6 +39,7 @@ def page(title: str, icon: str = "🔋"):
     Returns the current (vehicle, cycle, params).
     """
     st.set_page_config(page_title=f"{title} · Willans EV Lab", page_icon=icon, layout="wide")
+    install_error_handler()
     try:
         check_assets()
         state.init()
@@ -36,13 +47,38 @@ def page(title: str, icon: str = "🔋"):
         cycle = state.current_cycle()
         params = state.current_params()
     except AssetError as exc:
-        st.error(f"Willans EV Lab cannot start: {exc}. Reinstall or restore the file named above.")
+        message = str(exc).replace(str(ASSETS_DIR), "assets")
+        st.error(f"Willans EV Lab cannot start: {text.plain(message)}. Reinstall or restore the file named above.")
         st.stop()
     state.sync_url()
     for notice in state.pop_notices():
-        st.warning(notice, icon="⚠️")
+        st.warning(text.plain(notice), icon="⚠️")
     sidebar(vehicle, cycle, params)
     return vehicle, cycle, params
+
+
+def error_reference(exc: BaseException) -> str:
+    """Log ``exc`` with its traceback under a new short reference and return the reference."""
+    reference = secrets.token_hex(4)
+    _LOG.error("error reference %s: %s", reference, type(exc).__name__, exc_info=exc)
+    return reference
+
+
+def _on_script_error(exc: Exception) -> bool:
+    """An uncaught error in a page: a short message with a reference; the details go to the server log only."""
+    reference = error_reference(exc)
+    st.error(
+        f"Something went wrong on this page (reference {text.plain(reference)}). Reload the page, or go back to the "
+        "Vehicle & cycle page and pick again; if it happens again, tell the operator the reference."
+    )
+    return True  # Streamlit shows nothing more (and, with client.showErrorDetails = "none", never a traceback)
+
+
+def install_error_handler() -> None:
+    """Route this run's uncaught errors to ``_on_script_error`` (Streamlit's on_script_error hook)."""
+    ctx = get_script_run_ctx()
+    if ctx is not None:
+        ctx.on_script_error = _on_script_error
 
 
 #: The pages, in menu order: (file, label, icon). Deep links are the file names without the number.
@@ -75,16 +111,16 @@ def sidebar(vehicle, cycle, params) -> None:
         except StreamlitPageNotFoundError:
             pass  # a page run on its own (as in a unit test) has no menu: app.py is not its entry point
         st.markdown("### Current selection")
-        st.markdown(f"**Vehicle:** {vehicle.name}  \n**Cycle:** {cycle.name}")
+        st.markdown(f"**Vehicle:** {text.plain(vehicle.name)}  \n**Cycle:** {text.plain(cycle.name)}")
         pmax = "none" if math.isinf(params.max_regen_w) else f"{params.max_regen_w / 1000:.0f} kW"
         st.markdown(
             f"ME **{100 * params.marginal_efficiency:.2f} %** · offset **{params.offset_w:.0f} W**  \n"
             f"accessory **{params.accessory_w:.0f} W** · RF **{100 * params.regen_fraction:.1f} %**  \n"
-            f"cutoff {params.cutoff_mph:.1f} mph · regen limit {pmax}"
+            f"cutoff {params.cutoff_mph:.1f} mph · regen limit {text.plain(pmax)}"
         )
         locked = sorted(state.locks())
         if locked:
-            st.caption("Locked: " + ", ".join(LOCK_LABELS.get(name, name) for name in locked))
+            st.caption("Locked: " + ", ".join(text.plain(LOCK_LABELS.get(name, name)) for name in locked))
         st.caption("The page's URL holds this selection: copy it to share the view.")
 
 
@@ -94,7 +130,7 @@ def file_stem(name: str, slug: str | None = None) -> str:
     Pass ``slug`` (``state.slug()`` read during the page run) from code that runs
     outside the session, such as a download button's deferred callable.
     """
-    return _SAFE.sub("-", f"willans_{state.slug() if slug is None else slug}_{name}")
+    return text.file_name(f"willans_{state.slug() if slug is None else slug}_{name}")
 
 
 def _non_finite_count(df) -> int:
@@ -112,7 +148,7 @@ def chart(fig, df, name: str, *, key: str | None = None, missing_ok: tuple[str, 
     stem = file_stem(name)
     bad = _non_finite_count(df.drop(columns=[c for c in missing_ok if c in df.columns]))
     if bad:
-        st.warning(f"{bad} value(s) of this chart are not finite numbers (NaN or infinity); they are left out.")
+        st.warning(f"{bad:d} value(s) of this chart are not finite numbers (NaN or infinity); they are left out.")
     extra = {"on_select": on_select, "selection_mode": "points"} if on_select else {}
     event = st.plotly_chart(
         fig, width="stretch", config=export.toolbar_config(stem), key=key or f"chart_{name}", theme=None, **extra
@@ -165,14 +201,6 @@ def signed_pct(value: float, decimals: int = 2) -> str:
     """A signed percentage that never shows "-0.00 %"."""
     rounded = round(value, decimals)
     return f"{0.0 if rounded == 0 else rounded:+.{decimals}f} %"
-
-
-_MARKDOWN_SPECIAL = re.compile(r"([\\`*_{}\[\]()#+\-.!|$<>~])")
-
-
-def md_escape(text: str) -> str:
-    """Text shown literally inside st.markdown (a user's tuning name, for example)."""
-    return _MARKDOWN_SPECIAL.sub(r"\\\1", text)
 
 
 def params_json_button(where, vehicle, params, *, key: str, label: str = "Download parameters (JSON)") -> None:

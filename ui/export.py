@@ -16,6 +16,7 @@ import pandas as pd
 import plotly.graph_objects as go
 import plotly.io as pio
 
+from ui import text
 from willans_core import HARD_LIMITS, ParameterError, PowertrainParams
 
 #: Report resolution of exported images.
@@ -64,6 +65,11 @@ def csv_bytes(df: pd.DataFrame) -> bytes:
     if numeric.size and not np.isfinite(numeric.to_numpy(dtype=float)).all():
         df = df.copy()
         df[numeric.columns] = numeric.where(np.isfinite(numeric), np.nan)
+    # Text cells and headers (a cycle's file name, a vehicle's name) never start a spreadsheet formula.
+    df = df.rename(columns=lambda c: text.csv_cell(str(c)))
+    for column in df.columns:
+        if not pd.api.types.is_numeric_dtype(df[column]):
+            df[column] = df[column].map(text.csv_cell)
     return df.to_csv(index=False, na_rep="").encode("utf-8")
 
 
@@ -73,7 +79,8 @@ def figures_zip(figures: dict[str, go.Figure], formats=("png", "svg")) -> bytes:
     with tempfile.TemporaryDirectory() as tmp, zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as zf:
         for fmt in formats:
             names = list(figures)
-            paths = [Path(tmp) / f"{name}.{fmt}" for name in names]
+            safe = _unique_file_names(names)
+            paths = [Path(tmp) / f"{safe[name]}.{fmt}" for name in names]
             pio.write_images(
                 [figures[n] for n in names],
                 paths,
@@ -85,6 +92,19 @@ def figures_zip(figures: dict[str, go.Figure], formats=("png", "svg")) -> bytes:
             for path in paths:
                 zf.write(path, arcname=path.name)
     return buffer.getvalue()
+
+
+def _unique_file_names(names) -> dict[str, str]:
+    """Each name as a safe file name (``text.file_name``), made unique with a counter where two coincide."""
+    out, used = {}, set()
+    for name in names:
+        base = candidate = text.file_name(name)
+        k = 2
+        while candidate in used:
+            candidate, k = f"{base}-{k}", k + 1
+        used.add(candidate)
+        out[name] = candidate
+    return out
 
 
 def params_json(params: PowertrainParams, vehicle_id: str) -> str:

@@ -15,6 +15,8 @@ import plotly.io as pio
 from plotly import colors as px_colors
 from plotly.subplots import make_subplots
 
+from ui import text
+
 COLORS = {
     "epa": "#D62728",
     "model": "#1F77B4",
@@ -73,7 +75,7 @@ def speed_trace(cycle, speed_mph: np.ndarray):
     fig = go.Figure(
         go.Scatter(x=df.time_s, y=df.speed_mph, mode="lines", line={"color": COLORS["speed"]}, name="speed")
     )
-    style(fig, f"Speed trace: {cycle.name}", "time [s]", "speed [mph]", height=380)
+    style(fig, f"Speed trace: {text.chart(cycle.name)}", "time [s]", "speed [mph]", height=380)
     return fig, df
 
 
@@ -485,9 +487,17 @@ def sensitivity(sweep, current_value: float, label: str, scale: float, unit: str
 def validation_bars(rows: list[dict], title: str):
     df = pd.DataFrame(rows)
     fig = go.Figure()
-    fig.add_trace(go.Bar(x=df.cycle, y=df.predicted_wh_per_mi, name="model prediction", marker_color=COLORS["model"]))
+    fig.add_trace(
+        go.Bar(
+            x=df.cycle.map(text.chart), y=df.predicted_wh_per_mi, name="model prediction", marker_color=COLORS["model"]
+        )
+    )
     measured = df.dropna(subset=["measured_wh_per_mi"])
-    fig.add_trace(go.Bar(x=measured.cycle, y=measured.measured_wh_per_mi, name="measured", marker_color=COLORS["epa"]))
+    fig.add_trace(
+        go.Bar(
+            x=measured.cycle.map(text.chart), y=measured.measured_wh_per_mi, name="measured", marker_color=COLORS["epa"]
+        )
+    )
     style(fig, title, "cycle", "DC battery energy [Wh/mi]", height=420)
     fig.update_layout(barmode="group")
     return fig, df

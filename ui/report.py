@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from ui import figures, model
+from ui import figures, model, text
 from willans_core import TUNED_PARAMETERS, load_cycle
 from willans_core.units import MPS_PER_MPH
 
@@ -12,19 +12,20 @@ from willans_core.units import MPS_PER_MPH
 def all_figures(vehicle, cycle, params) -> dict:
     """Name -> (figure, data frame) for the current vehicle, cycle and parameters."""
     out = {}
+    vehicle_name, cycle_name = text.chart(vehicle.name), text.chart(cycle.name)  # Plotly reads its text as HTML
     epa_line, model_line = model.net_lines(vehicle, params)
-    out["net_line"] = figures.net_line(epa_line, model_line, f"Net Willans line: {vehicle.name}")
+    out["net_line"] = figures.net_line(epa_line, model_line, f"Net Willans line: {vehicle_name}")
     result = model.run(vehicle, cycle, params)
     traces, lines, points = model.bidirectional_inputs(result, vehicle, params)
     out["bidirectional"] = figures.bidirectional(
-        traces, lines, points, f"Bi-directional Willans line: {vehicle.name} on {cycle.name}"
+        traces, lines, points, f"Bi-directional Willans line: {vehicle_name} on {cycle_name}"
     )
     out["family"] = figures.family_heatmap(model.family(vehicle, params), params.as_dict())
     out["speed_trace"] = figures.speed_trace(cycle, cycle.speed_mps / MPS_PER_MPH)
     plot_traces = model.plot_traces(result)
-    out["power_trace"] = figures.power_trace(plot_traces, f"Speed and battery power: {vehicle.name} on {cycle.name}")
-    out["cumulative"] = figures.cumulative(plot_traces, f"Cumulative energy over {cycle.name}")
-    out["sankey"] = figures.sankey(*model.sankey_args(result, cycle.name))
+    out["power_trace"] = figures.power_trace(plot_traces, f"Speed and battery power: {vehicle_name} on {cycle_name}")
+    out["cumulative"] = figures.cumulative(plot_traces, f"Cumulative energy over {cycle_name}")
+    out["sankey"] = figures.sankey(*model.sankey_args(result, cycle_name))
     out["efficiency"] = figures.efficiency(
         model.efficiency(vehicle, params), params.marginal_efficiency, "Powertrain efficiency"
     )

@@ -6,7 +6,15 @@ at import time. See MODEL.md (the method) and the README (the glossary).
 
 from .catalogue import FleetResults, catalogue_vehicles, fleet_results, search_vehicles
 from .cycles import Cycle, CycleStats, cycle_from_csv, cycle_ids, load_cycle, load_cycle_or_file
-from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
+from .errors import (
+    AssetError,
+    CycleDataError,
+    FitError,
+    MissingDataError,
+    ParameterError,
+    UnknownIdError,
+    WillansError,
+)
 from .fitting import FitFamily, FitResult, autofit, exact_fit_family
 from .netline import NetLine, NetPoint, epa_net_line, fit_line, model_net_line
 from .powertrain import HARD_LIMITS, PLAUSIBLE_RANGES, SWEEP_RANGES, TUNED_PARAMETERS, PowertrainParams
@@ -30,6 +38,7 @@ __all__ = [
     "FitFamily",
     "FitResult",
     "FleetResults",
+    "MissingDataError",
     "NetLine",
     "NetPoint",
     "ParameterError",
@@ -37,6 +46,7 @@ __all__ = [
     "SimulationResult",
     "UnknownIdError",
     "Vehicle",
+    "WillansError",
     "all_vehicles",
     "autofit",
     "catalogue_vehicles",
