@@ -198,15 +198,13 @@ def test_lock_outside_the_plausible_range(bmw):
     assert np.all(family.offset_w < 0.0)
 
 
-def test_all_four_locked_is_a_simulation(bmw):
+def test_all_four_locked_is_refused_with_what_to_change(bmw):
+    """Issue 15: a fit with every parameter locked has nothing to fit; it says so instead of returning a
+    'fit' that is only a simulation (simulate() gives that directly)."""
     p = bmw.preset
     locks = {n: getattr(p, n) for n in TUNED_PARAMETERS}
-    result = autofit(bmw, locks=locks)
-    assert result.params == p
-    for cycle_id in CITY_HWY:
-        epa = bmw.dc_wh_per_mi(cycle_id)
-        expected = (model_dc_wh_per_mi(bmw, p, cycle_id) - epa) / epa * 100.0
-        assert result.residual_pct[cycle_id] == pytest.approx(expected, abs=1e-9)
+    with pytest.raises(FitError, match="all 4 parameters are locked.*unlock at least one"):
+        autofit(bmw, locks=locks)
 
 
 @pytest.mark.parametrize(

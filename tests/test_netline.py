@@ -109,11 +109,16 @@ def test_line_through_is_batched():
 def test_fit_properties(xy):
     x = np.array([p[0] for p in xy])
     assume(np.ptp(x) > 1e-3)  # equal tractive powers are a FitError (test_same_tractive_power_is_a_fit_error)
-    line = fit_line(pts(*xy))
+    y = np.array([p[1] for p in xy])
+    try:
+        line = fit_line(pts(*xy))
+    except FitError as exc:  # battery power that ignores tractive power: slope 0, ME_net undefined (issue 15)
+        assert "battery power must change with tractive power" in str(exc)
+        assert np.polyfit(x, y, 1)[0] == pytest.approx(0.0, abs=1e-9 * (1 + np.abs(y).max()))
+        return
     assert line.r2 <= 1.0 + 1e-12
     assert math.isfinite(line.slope) and math.isfinite(line.offset_net_kw)
     # The least-squares line passes through the centroid.
-    y = np.array([p[1] for p in xy])
     assert float(line.battery_kw(x.mean())) == pytest.approx(y.mean(), abs=1e-9 * (1 + np.abs(y).max()))
     if len(xy) == 2:
         assert line.r2 == pytest.approx(1.0, abs=1e-12)

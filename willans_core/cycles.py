@@ -404,7 +404,19 @@ def _parse_text(text: str, name: str) -> tuple[np.ndarray, np.ndarray, list[str]
     header_line = lines[0]
     delimiter = _delimiter(header_line)
     reader = csv.reader(io.StringIO("\n".join(lines)), delimiter=delimiter)
-    rows = list(reader)
+    try:
+        rows = list(reader)
+    except csv.Error as exc:  # a field longer than csv.field_size_limit(), or a stray NUL
+        line_no = numbered[min(reader.line_num, len(numbered)) - 1][0] if numbered else 0
+        longest = max((len(line) for line in lines), default=0)
+        reason = (
+            f"a field is longer than {csv.field_size_limit()} characters (the longest line has {longest})"
+            if "field larger" in str(exc)
+            else str(exc)
+        )
+        raise CycleDataError(
+            f"{name}: line {line_no}: {reason}; a cycle CSV holds short numeric fields such as '12.5'"
+        ) from None
     # Underscores separate words in headers such as 'speed_mph'.
     header = [cell.strip().lower().replace("_", " ") for cell in rows[0]]
     time_col, speed_col, unit = _columns(header, name)
@@ -463,36 +475,49 @@ def _columns(header: list[str], name: str) -> tuple[int, int, str]:
     allowed = "a time column in seconds and a speed column with its unit in the header, e.g. 'time_s,speed_mph' (units: mph, km/h, m/s)"
     time_col = next((i for i, h in enumerate(header) if _TIME_PATTERN.search(h)), None)
     if time_col is None:
-        raise CycleDataError(f"{name}: no time column in header {header!r}; expected {allowed}")
+        raise CycleDataError(f"{name}: no time column in header {_header_repr(header)}; expected {allowed}")
     if _OTHER_TIME_UNITS.search(header[time_col]):
         raise CycleDataError(
             f"{name}: the time column {header[time_col]!r} is not in seconds; give time in seconds (e.g. 'time_s')"
         )
     speed_col = next((i for i, h in enumerate(header) if i != time_col and _SPEED_PATTERN.search(h)), None)
     if speed_col is None:
-        raise CycleDataError(f"{name}: no speed column in header {header!r}; expected {allowed}")
+        raise CycleDataError(f"{name}: no speed column in header {_header_repr(header)}; expected {allowed}")
     head = header[speed_col]
     unit = next((u for u, pattern in _UNIT_PATTERNS if pattern.search(head)), None)
     if unit is None:
         raise CycleDataError(
-            f"{name}: the speed column {head!r} does not name its unit; put mph, km/h or m/s in the header "
+            f"{name}: the speed column {_short(head)} does not name its unit; put mph, km/h or m/s in the header "
             "(e.g. 'speed_mph', 'speed (km/h)', 'speed_mps')"
         )
     return time_col, speed_col, unit
 
 
+def _header_repr(header: list[str]) -> str:
+    """``repr`` of a header's cells, each cut to 40 characters, at most 12 cells."""
+    cells = [c if len(c) <= 40 else c[:40] + "…" for c in header[:12]]
+    return repr(cells) + (f" (and {len(header) - 12} more)" if len(header) > 12 else "")
+
+
+def _short(text: str, limit: int = 40) -> str:
+    """``repr`` of a cell, cut to ``limit`` characters (a message quoting a 100,000-character field stays one line)."""
+    return repr(text if len(text) <= limit else text[:limit] + "…")
+
+
 def _number(cell: str, name: str, line_no: int, what: str, decimal_comma: bool) -> float:
     text = cell.strip()
     if "_" in text:  # float() would read '1_0' as 10
-        raise CycleDataError(f"{name}: line {line_no}: {what} {text!r} is not a number")
+        raise CycleDataError(f"{name}: line {line_no}: {what} {_short(text)} is not a number")
     if decimal_comma:
         text = text.replace(",", ".")
     try:
         value = float(text)
     except ValueError:
-        raise CycleDataError(f"{name}: line {line_no}: {what} {cell.strip()!r} is not a number") from None
+        raise CycleDataError(f"{name}: line {line_no}: {what} {_short(cell.strip())} is not a number") from None
     if not math.isfinite(value):
-        raise CycleDataError(f"{name}: line {line_no}: {what} is {cell.strip()!r}; every value must be a finite number")
+        raise CycleDataError(
+            f"{name}: line {line_no}: {what} is {_short(cell.strip())}; every value must be a finite number"
+        )
     return value
 
 

@@ -9,7 +9,7 @@ distance, where a vehicle has them.
 from __future__ import annotations
 
 from .cycles import Cycle, load_cycle
-from .errors import UnknownIdError
+from .errors import MissingDataError
 from .vehicles import Vehicle
 
 #: Cycles whose EPA value is combined from parts, by distance.
@@ -51,7 +51,7 @@ def require_epa_dc_wh_per_mi(vehicle: Vehicle, cycle_id: str) -> float:
     value = epa_dc_wh_per_mi(vehicle, cycle_id)
     if value is None:
         have = ", ".join(cycles_with_epa_data(vehicle))
-        raise UnknownIdError(
+        raise MissingDataError(
             f"{vehicle.name} has no measured EPA energy on cycle {cycle_id!r}; cycles with measured data: {have}"
         )
     return value

@@ -28,8 +28,12 @@ class UnknownIdError(WillansError, ValueError):
     """A vehicle or cycle id is not one of the known ids."""
 
 
-class MissingDataError(WillansError, ValueError):
-    """A vehicle has no measured EPA energy for a cycle that the calculation needs."""
+class MissingDataError(UnknownIdError):
+    """A vehicle has no measured EPA energy for a cycle that the calculation needs.
+
+    A subclass of UnknownIdError, which earlier versions raised for this case, so callers that
+    catch that keep working.
+    """
 
 
 class AssetError(WillansError, RuntimeError):

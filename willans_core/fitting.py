@@ -30,6 +30,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from . import guards as _guards
 from .cycles import load_cycle
 from .epa import battery_kw_cycle_avg, require_epa_dc_wh_per_mi
 from .errors import FitError, ParameterError
@@ -341,6 +342,13 @@ def autofit(
         EPA), whether the fit is plausible and exact, the parameters outside
         their plausible range, and the plausible family's ranges.
     """
+    _guards.check_type(vehicle, Vehicle, "vehicle")
+    cycles = _guards.check_cycle_ids(cycles, what="a fit")
+    _guards.check_not_all_locked(locks, TUNED_PARAMETERS)
+    grade_pct = _guards.check_grade(grade_pct)
+    preferred_regen_fraction = _guards.check_real(preferred_regen_fraction, "preferred_regen_fraction", 0.0, 1.0)
+    if base is not None:
+        _guards.check_type(base, PowertrainParams, "base")
     locks = _check_locks(locks or {})
     base = vehicle.preset if base is None else base
     problem = _Problem(vehicle, cycles, base, grade_pct)
@@ -458,6 +466,15 @@ def exact_fit_family(
         ``offset_w`` and ``accessory_w`` of shape (n_me, n_rf) from the 2×2
         solve, and whether all four parameters are in their plausible ranges.
     """
+    _guards.check_type(vehicle, Vehicle, "vehicle")
+    if _problem is None:
+        cycles = _guards.check_cycle_ids(cycles, exactly=2, what="the family of exact fits")
+        grade_pct = _guards.check_grade(grade_pct)
+        if base is not None:
+            _guards.check_type(base, PowertrainParams, "base")
+    for axis, values in (("marginal_efficiency", marginal_efficiency), ("regen_fraction", regen_fraction)):
+        if values is not None and not np.isfinite(np.asarray(values, dtype=float)).all():
+            raise ParameterError(f"the {axis} grid holds a value that is not a finite number")
     if len(cycles) != 2:
         raise FitError(f"the family of exact fits needs exactly 2 cycles, got {list(cycles)}")
     me = np.linspace(0.84, 1.00, 100) if marginal_efficiency is None else np.asarray(marginal_efficiency, dtype=float)

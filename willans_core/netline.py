@@ -8,11 +8,13 @@ define the line exactly; three or more are fitted by least squares with R².
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from . import guards as _guards
 from .cycles import load_cycle
 from .epa import battery_kw_cycle_avg, require_epa_dc_wh_per_mi
 from .errors import FitError
@@ -74,6 +76,7 @@ def fit_line(points: Sequence[NetPoint]) -> NetLine:
     """
     if len(points) < 2:
         raise FitError(f"a net Willans line needs at least 2 cycles, got {len(points)}")
+    _guards.check_finite_points(points)
     # A handful of points: plain floats are faster than numpy here (equal to rounding).
     x = [float(p.tractive_kw) for p in points]
     y = [float(p.battery_kw) for p in points]
@@ -88,6 +91,11 @@ def fit_line(points: Sequence[NetPoint]) -> NetLine:
     residual = [yi - (slope * xi + offset) for xi, yi in zip(x, y, strict=True)]
     ss_tot = sum(d * d for d in dy)
     r2 = 1.0 - sum(r * r for r in residual) / ss_tot if ss_tot > 0 else 1.0
+    if not (math.isfinite(slope) and math.isfinite(offset)) or slope == 0.0:
+        raise FitError(
+            f"the points give no usable line (slope {slope!r}, offset {offset!r} kW): battery power must change with "
+            "tractive power; choose cycles of different speeds with measured energies"
+        )
     return NetLine(points=tuple(points), slope=float(slope), offset_net_kw=float(offset), r2=r2)
 
 
@@ -139,6 +147,9 @@ def model_points(
 
 def epa_net_line(vehicle: Vehicle, cycles: Sequence[str] = CITY_HIGHWAY, *, grade_pct: float = 0.0) -> NetLine:
     """The EPA net Willans line of a vehicle."""
+    _guards.check_type(vehicle, Vehicle, "vehicle")
+    cycles = _guards.check_cycle_ids(cycles, what="a net Willans line")
+    grade_pct = _guards.check_grade(grade_pct)
     return fit_line(epa_points(vehicle, cycles, grade_pct=grade_pct))
 
 
@@ -150,4 +161,9 @@ def model_net_line(
     grade_pct: float = 0.0,
 ) -> NetLine:
     """The model net Willans line of a vehicle with the given parameters."""
+    _guards.check_type(vehicle, Vehicle, "vehicle")
+    cycles = _guards.check_cycle_ids(cycles, what="a net Willans line")
+    grade_pct = _guards.check_grade(grade_pct)
+    if params is not None:
+        _guards.check_type(params, PowertrainParams, "params")
     return fit_line(model_points(vehicle, params, cycles, grade_pct=grade_pct))

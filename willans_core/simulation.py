@@ -22,6 +22,7 @@ from functools import cached_property
 
 import numpy as np
 
+from . import guards as _guards
 from .cycles import Cycle
 from .powertrain import PowertrainParams, battery_power_w
 from .roadload import ROTATING_INERTIA_FACTOR, grade_force_n, phases, tractive_coefficients, tractive_power_w
@@ -395,6 +396,7 @@ def simulate(
     grade_pct: float = 0.0,
 ) -> SimulationResult:
     """Simulate one vehicle on one cycle (parameters default to its preset)."""
+    _guards.check_simulation_args(vehicle, cycle, params, grade_pct)
     params = vehicle.preset if params is None else params
     a_n, b, c = vehicle.road_load_si
     energies = simulate_arrays(
