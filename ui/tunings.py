@@ -43,6 +43,7 @@ CREATE TABLE IF NOT EXISTS tunings (
     params_json TEXT NOT NULL,
     created_at REAL NOT NULL,
     deleted_at REAL,
+    deleted_name TEXT,
     UNIQUE (vehicle_id, name)
 )
 """
@@ -139,8 +140,9 @@ class TuningStore:
                 raise sqlite3.DatabaseError(f"integrity check says {ok!r}")
             con.execute(_SCHEMA)
             columns = {row[1] for row in con.execute("PRAGMA table_info(tunings)")}
-            if "deleted_at" not in columns:  # a file from before undo existed
-                con.execute("ALTER TABLE tunings ADD COLUMN deleted_at REAL")
+            for column in ("deleted_at REAL", "deleted_name TEXT"):  # a file from before undo existed
+                if column.split()[0] not in columns:
+                    con.execute(f"ALTER TABLE tunings ADD COLUMN {column}")
             con.execute("SELECT id, vehicle_id, name, params_json, created_at, deleted_at FROM tunings LIMIT 1")
             try:
                 con.execute("DELETE FROM tunings WHERE deleted_at < ?", (time.time() - UNDO_DAYS * 86400.0,))
@@ -191,7 +193,8 @@ class TuningStore:
             try:
                 sql_steps(con)
             except BaseException:
-                con.execute("ROLLBACK")
+                if con.in_transaction:  # SQLite rolls back by itself after some errors (a full disk)
+                    con.execute("ROLLBACK")
                 raise
             con.execute("COMMIT")
         except sqlite3.Error as exc:
@@ -239,9 +242,11 @@ class TuningStore:
         payload = _dump(params)
 
         def steps(con):
-            row = con.execute("SELECT deleted_at FROM tunings WHERE vehicle_id = ? AND name = ?", (vehicle_id, name))
-            existing = row.fetchone()
-            live = existing is not None and existing[0] is None
+            # A deleted row gives up its name (it holds it in deleted_name), so only live rows conflict.
+            live = (
+                con.execute("SELECT 1 FROM tunings WHERE vehicle_id = ? AND name = ?", (vehicle_id, name)).fetchone()
+                is not None
+            )
             if live and not overwrite:
                 raise NameTakenError(f"a tuning named {name!r} exists for this vehicle")
             count = con.execute(
@@ -250,9 +255,9 @@ class TuningStore:
             if count >= MAX_TUNINGS_PER_VEHICLE and not live:
                 raise ParameterError(f"at most {MAX_TUNINGS_PER_VEHICLE} saved tunings per vehicle; delete one first")
             con.execute(
-                "INSERT INTO tunings (vehicle_id, name, params_json, created_at, deleted_at) VALUES (?, ?, ?, ?, NULL) "
+                "INSERT INTO tunings (vehicle_id, name, params_json, created_at) VALUES (?, ?, ?, ?) "
                 "ON CONFLICT (vehicle_id, name) DO UPDATE SET params_json = excluded.params_json, "
-                "created_at = excluded.created_at, deleted_at = NULL",
+                "created_at = excluded.created_at",
                 (vehicle_id, name, payload, time.time()),
             )
 
@@ -279,10 +284,16 @@ class TuningStore:
         return out
 
     def delete(self, tuning_id: int) -> None:
-        """Mark a tuning deleted (``undo_delete`` restores it for UNDO_DAYS days)."""
+        """Mark a tuning deleted (``undo_delete`` restores it for UNDO_DAYS days); its name is free at once.
+
+        The row keeps its name in ``deleted_name``; ``name`` becomes a NUL-prefixed placeholder, which no
+        valid name can equal (``check_name`` refuses control characters).
+        """
         self._write(
             lambda con: con.execute(
-                "UPDATE tunings SET deleted_at = ? WHERE id = ? AND deleted_at IS NULL", (time.time(), int(tuning_id))
+                "UPDATE tunings SET deleted_at = ?, deleted_name = name, name = char(0) || id "
+                "WHERE id = ? AND deleted_at IS NULL",
+                (time.time(), int(tuning_id)),
             )
         )
 
@@ -292,7 +303,8 @@ class TuningStore:
 
         def steps(con):
             row = con.execute(
-                "SELECT vehicle_id, name FROM tunings WHERE id = ? AND deleted_at IS NOT NULL", (int(tuning_id),)
+                "SELECT vehicle_id, deleted_name FROM tunings WHERE id = ? AND deleted_at IS NOT NULL",
+                (int(tuning_id),),
             ).fetchone()
             if row is None:
                 return
@@ -307,7 +319,10 @@ class TuningStore:
             while new_name in taken:
                 suffix = f" ({k})"
                 new_name, k = name[: MAX_NAME_LENGTH - len(suffix)].rstrip() + suffix, k + 1
-            con.execute("UPDATE tunings SET deleted_at = NULL, name = ? WHERE id = ?", (new_name, int(tuning_id)))
+            con.execute(
+                "UPDATE tunings SET deleted_at = NULL, deleted_name = NULL, name = ? WHERE id = ?",
+                (new_name, int(tuning_id)),
+            )
             restored.append(new_name)
 
         self._write(steps)
