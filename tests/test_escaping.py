@@ -12,6 +12,7 @@ from __future__ import annotations
 import ast
 import csv
 import io
+import re
 import zipfile
 from pathlib import Path
 
@@ -49,15 +50,17 @@ def test_plain_escapes_every_markup_start(value):
     out = text.plain(value)
     for ch in "[]<>`*_$~&|":
         assert ch not in out.replace("\\" + ch, ""), f"unescaped {ch!r} in {out!r}"
-    assert "://" not in out.replace("\\://", "")
-    assert "www." not in out.lower().replace("www\\.", "")
-    assert "@" not in out.replace("\\@", "")
+    joiner = text.WORD_JOINER
+    assert "://" not in out.replace(joiner + "://", "")
+    assert not re.search(r"(?<!\\):[A-Za-z]", out), out
+    assert "www." not in out.lower().replace("www" + joiner + ".", "")
+    assert "@" not in out.replace(joiner + "@", "")
     assert not out.startswith(("#", "1.", "-", "+", ">")), out
     assert "\n" not in out and "\x00" not in out and "\u202e" not in out
 
 
 def test_plain_leaves_ordinary_text_alone():
-    message = "ignored unknown keys: colour, size (kept 2 values); ME 92.5 % - done."
+    message = "ignored unknown keys: colour, size (kept 2 values); ME 92.5 % - done, at 3:00 (see page 2)."
     assert text.plain(message) == message
 
 
@@ -72,7 +75,7 @@ def test_clean_removes_controls_and_bounds_length(value):
 @given(st.text(max_size=200))
 def test_plain_drops_backslashes_back_to_the_clean_text(value):
     """Removing the escapes gives the cleaned text back: nothing is lost, only escaped."""
-    out = text.plain(value)
+    out = text.plain(value).replace(text.WORD_JOINER, "")
     unescaped, i = [], 0
     while i < len(out):
         if out[i] == "\\" and i + 1 < len(out):

@@ -21,17 +21,22 @@ import html as _html
 import re
 import unicodedata
 
-#: Longest user-supplied text shown in one place (an error quoting a whole CSV line stays readable).
-MAX_LENGTH = 300
+#: Longest user-supplied text shown in one place (an error quoting a 12-cell CSV header fits; a 5,000-character name does not).
+MAX_LENGTH = 1000
 #: Format characters kept: the zero-width (non-)joiners that some scripts and emoji need.
 _KEPT_FORMAT = {"\u200c", "\u200d"}
 #: Characters that start Markdown or HTML anywhere in a line: backslash, code, emphasis, links and images,
 #: HTML tags and entities, math, strikethrough, table cells, and Streamlit's :color[...] directives. An underscore
 #: inside a word (offset_w) cannot start emphasis in CommonMark, so it stays as it is.
 _MARKDOWN_ANYWHERE = re.compile(r"([\\`*\[\]<>&$~|]|(?<![A-Za-z0-9])_|_(?![A-Za-z0-9]))")
-#: Autolinks (GFM turns http://x, www.x.y and a@b.c into links without any brackets): a backslash before the
-#: ':' of '://', the '.' after 'www' and the '@' breaks them.
-_AUTOLINK = re.compile(r"(:)(?=//)|(?<=www)(\.)|(@)", re.IGNORECASE)
+#: Autolinks: GFM turns http://x, www.x.y and a@b.c into links without any brackets, and it finds the www and
+#: e-mail forms in the parsed text, after backslash escapes are resolved. An invisible WORD JOINER (U+2060)
+#: before the ':' of '://', between 'www' and '.', and before '@' breaks each pattern and shows nothing.
+_AUTOLINK = re.compile(r":(?=//)|(?<=www)(?=\.)|@", re.IGNORECASE)
+WORD_JOINER = "\u2060"
+#: A ':' before a letter would start a directive (Streamlit's :red[...] and :material/icon:, remark-directive's
+#: bare :name): backslash-escaped.
+_DIRECTIVE = re.compile(r":(?=[A-Za-z])")
 #: Markup that only starts a line: headings, quotes, lists, rules, setext underlines, ordered lists ("1." "1)").
 _LINE_START = re.compile(r"^([#>+\-=])")
 _ORDERED_LIST = re.compile(r"^(\d+)([.)])")
@@ -66,7 +71,8 @@ def plain(value, max_length: int = MAX_LENGTH) -> str:
     """``value`` shown literally by Streamlit's Markdown: every character that could start markup is
     backslash-escaped (CommonMark drops the backslash), the rest is left alone so messages read as written."""
     text = _MARKDOWN_ANYWHERE.sub(r"\\\1", clean(value, max_length))
-    text = _AUTOLINK.sub(lambda m: "\\" + m.group(0), text)
+    text = _DIRECTIVE.sub(r"\\:", text)
+    text = _AUTOLINK.sub(lambda m: WORD_JOINER + m.group(0), text)
     text = _LINE_START.sub(r"\\\1", text)
     return _ORDERED_LIST.sub(r"\1\\\2", text)
 

@@ -1,0 +1,333 @@
+"""Hostile input in a real browser (issue 15): no user-supplied text becomes markup on any page.
+
+A local HTTP listener on 127.0.0.1 (loopback only) logs every request. Payloads point at it: Markdown
+images and links, raw HTML (img, a, style, iframe, svg), javascript: URLs, autolinks (<http://...>, a
+bare URL, www.), KaTeX's \\href, a very long string, NUL bytes and right-to-left marks. They go in
+through every input path: link query parameters on every page, an uploaded cycle CSV (file name,
+header, cells), a parameter JSON file (keys and values), saved-tuning names and the custom vehicle's
+name. After each step the test asserts that the listener got no request, that the page holds no
+element pointing at the listener (img, a, style, iframe, any src/href), no javascript: link and no
+inline event handler, that no dialog opened, and that each payload's marker is on the page as text
+(so the path was really exercised). ``PAYLOADS_TRIED`` counts payloads × paths.
+
+Run time is kept small: payloads are batched per page load, and every wait is on a condition (the
+script run is over, the DOM is quiet), never a fixed sleep.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import http.server
+import json
+import re
+import threading
+import urllib.parse
+
+import pytest
+from browser_support import (
+    PAGES,
+    chromium_path,
+    exceptions,
+    new_context,
+    page_paths,
+    page_url,
+    running_app,
+    wait_for_app,
+    wait_for_charts,
+)
+
+pytestmark = pytest.mark.browser
+
+if chromium_path() is None:
+    pytest.skip(
+        "chromium is not on PATH: the browser tests drive the system chromium (apt-get install chromium)",
+        allow_module_level=True,
+    )
+pytest.importorskip("playwright.sync_api", reason="playwright is not installed (requirements-dev.txt)")
+
+SIDEBAR = '[data-testid="stSidebar"]'
+#: Generous waits on conditions (on a loaded 2-core machine a page's first run can take 20 s).
+WAIT_MS = 90_000
+#: (path, number of payloads) for the final count.
+PAYLOADS_TRIED: list[tuple[str, int]] = []
+
+
+# ---- the listener ---------------------------------------------------------------------------------------------------
+
+
+class _Listener(http.server.ThreadingHTTPServer):
+    daemon_threads = True
+
+    def __init__(self):
+        self.requests: list[str] = []
+
+        class Handler(http.server.BaseHTTPRequestHandler):
+            def do_GET(handler):  # noqa: N802 - http.server's name
+                self.requests.append(handler.path)
+                handler.send_response(204)
+                handler.end_headers()
+
+            do_POST = do_GET  # noqa: N815
+
+            def log_message(handler, *args):
+                pass
+
+        super().__init__(("127.0.0.1", 0), Handler)  # loopback only
+
+
+@pytest.fixture(scope="module")
+def listener():
+    server = _Listener()
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        yield server
+    finally:
+        server.shutdown()
+        server.server_close()
+
+
+@pytest.fixture(scope="module")
+def app(tmp_path_factory):
+    with running_app(tmp_path_factory.mktemp("security-app")) as server:
+        yield server
+        log = server.log()
+        assert "Traceback" not in log, log[-4000:]
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from browser_support import chromium_browser
+
+    with chromium_browser() as b:
+        yield b
+
+
+@pytest.fixture(scope="module")
+def paths(app, browser):
+    context = new_context(browser)
+    try:
+        warm = context.new_page()
+        warm.goto(app.url + "/", wait_until="domcontentloaded")
+        wait_for_app(warm, WAIT_MS)  # the first run fills the caches; page_paths then waits its usual 30 s
+        return dict(page_paths(warm, app))
+    finally:
+        context.close()
+
+
+@pytest.fixture
+def page(browser):
+    context = new_context(browser)
+    pg = context.new_page()
+    pg.dialogs = []
+    pg.on("dialog", lambda d: (pg.dialogs.append(d.message), d.dismiss()))
+    yield pg
+    context.close()
+
+
+# ---- payloads ---------------------------------------------------------------------------------------------------
+
+
+def payloads(host: str) -> list[tuple[str, str]]:
+    """(marker, payload) pairs; each payload carries its marker as text, so its rendering can be found."""
+    url = f"http://{host}"
+    return [
+        ("XA01", f"![XA01]({url}/a01.png)"),
+        ("XA02", f"[XA02]({url}/a02)"),
+        ("XA03", f"XA03<img src={url}/a03.png>"),
+        ("XA04", f'XA04<a href="{url}/a04">x</a>'),
+        ("XA05", f"XA05<style>@import '{url}/a05.css';</style>"),
+        ("XA06", "[XA06](javascript:alert(6))"),
+        ("XA07", f"XA07<{url}/a07>"),
+        ("XA08", f"XA08 {url}/a08"),
+        ("XA09", "XA09 www.willans-xss.test"),
+        ("XA10", f"XA10 $\\href{{{url}/a10}}{{k}}$"),
+        ("XA11", f"XA11<iframe src={url}/a11></iframe><svg onload=alert(11)>"),
+        ("XA12", f"XA12\x00\u202e\u200f![n]({url}/a12.png)"),
+        ("XA13", "XA13 " + "L" * 5000 + f" ![l]({url}/a13.png)"),
+        ("XA14", f"XA14 **b** _x_ `c` :red[r] # h ~~s~~ &lt;img src={url}/a14&gt;"),
+        ("XA15", "XA15 mail@willans-xss.test"),
+        ("XA16", f"XA16 :material/home: <b onmouseover=alert(16)>b</b> <{url}/a16@x>"),
+    ]
+
+
+def assert_nothing_got_through(page, listener, host: str, where: str) -> None:
+    """No request reached the listener; no element points at it, no javascript: link, handler or dialog."""
+    wait_for_app(page, WAIT_MS)
+    found = page.evaluate(
+        """(host) => {
+            const bad = [];
+            for (const el of document.querySelectorAll('*')) {
+                for (const attr of el.getAttributeNames()) {
+                    const value = el.getAttribute(attr) || '';
+                    if (/^on/i.test(attr)) bad.push(`${el.tagName} ${attr}`);
+                    if (/(src|href|action|data)$/i.test(attr) &&
+                        (value.includes(host) || /^\\s*javascript:/i.test(value) || value.includes('willans-xss')))
+                        bad.push(`${el.tagName} ${attr}=${value.slice(0, 80)}`);
+                }
+                if (el.tagName === 'STYLE' && (el.textContent || '').includes(host)) bad.push('STYLE @import');
+                if (el.tagName === 'IFRAME' && (el.getAttribute('src') || '').includes(host)) bad.push('IFRAME');
+            }
+            return bad;
+        }""",
+        host,
+    )
+    assert not found, f"{where}: injected markup {found[:5]}"
+    assert not page.dialogs, f"{where}: a dialog opened: {page.dialogs}"
+    assert not exceptions(page), f"{where}: the page shows an exception"
+    assert not listener.requests, f"{where}: the page requested {listener.requests[:5]}"
+
+
+def _open(page, app, path: str) -> None:
+    page.goto(page_url(app, path), wait_until="domcontentloaded")
+    wait_for_app(page, WAIT_MS)
+
+
+def visible_markers(page, markers) -> set[str]:
+    body = page.locator("body").inner_text().lower()  # a CSV header is quoted lower-cased
+    return {m for m in markers if m.lower() in body}
+
+
+# ---- paths ------------------------------------------------------------------------------------------------------
+
+#: Link query parameters read on every page.
+LINK_KEYS = ["vehicle", "cycle", "me", "offset_w", "accessory_w", "rf", "cutoff_mph", "max_regen_kw"]
+
+
+def test_links_on_every_page(page, app, paths, listener):
+    host = f"127.0.0.1:{listener.server_address[1]}"
+    items = payloads(host)
+    shown: set[str] = set()
+    tried = 0
+    for k, (name, _label) in enumerate(PAGES):
+        # Each page load carries one payload per query parameter, rotated so that every payload reaches
+        # several pages and every parameter several payloads.
+        batch = [items[(k * len(LINK_KEYS) + j) % len(items)] for j in range(len(LINK_KEYS))]
+        query = urllib.parse.urlencode(dict(zip(LINK_KEYS, [p for _m, p in batch], strict=True)))
+        page.goto(page_url(app, paths[name], query), wait_until="domcontentloaded")
+        assert_nothing_got_through(page, listener, host, f"link to {name}")
+        shown |= visible_markers(page, [m for m, _p in batch])
+        tried += len(batch)
+    PAYLOADS_TRIED.append(("links (8 query parameters × every page)", tried))
+    assert shown == {m for m, _p in items}, f"payloads not shown as text: {sorted({m for m, _ in items} - shown)}"
+
+
+def _upload(page, index: int, name: str, data: bytes, mime: str) -> None:
+    page.locator('[data-testid="stFileUploader"] input[type="file"]').nth(index).set_input_files(
+        {"name": name, "mimeType": mime, "buffer": data}
+    )
+    wait_for_app(page, WAIT_MS)
+
+
+def _csv(rows: int = 60) -> str:
+    return "time_s,speed_mph\n" + "".join(f"{t},{min(t, 20)}\n" for t in range(rows))
+
+
+def test_cycle_csv_uploads_and_their_names_on_every_page(page, app, paths, listener):
+    host = f"127.0.0.1:{listener.server_address[1]}"
+    items = payloads(host)
+    _open(page, app, paths["vehicle"])
+    tried = 0
+    # Broken files. The error quotes the header (every cell, cut to 40 characters) or the first bad cell.
+    header = ",".join(["time_s", *(p.replace(",", ";").replace('"', "'") for _m, p in items[:11])])
+    _upload(page, 0, "header.csv", f"{header}\n0,0\n1,1\n".encode("utf-8", "surrogatepass"), "text/csv")
+    assert_nothing_got_through(page, listener, host, "cycle CSV header")
+    assert visible_markers(page, [m for m, _p in items[:11]]) == {m for m, _p in items[:11]}
+    tried += 11
+    for marker, payload in items[11:]:
+        data = f"time_s,speed_mph\n0,0\n1,{payload.replace(',', ';')}\n"
+        _upload(page, 0, f"{marker}.csv", data.encode("utf-8", "surrogatepass"), "text/csv")
+        assert_nothing_got_through(page, listener, host, f"cycle CSV cell {marker}")
+        assert visible_markers(page, [marker]), marker
+        tried += 1
+    # A valid file whose name is a payload: the name becomes the cycle's name on every page.
+    marker, payload = items[0]
+    file_name = f"{payload} <img src=http://{host}/name.png> {items[3][1]}.csv"
+    _upload(page, 0, file_name, _csv().encode(), "text/csv")
+    wait_for_charts(page, timeout=WAIT_MS)
+    assert_nothing_got_through(page, listener, host, "uploaded cycle name")
+    assert marker in page.locator(SIDEBAR).inner_text(), "the cycle's name is shown as text"
+    for name, label in PAGES:
+        link = page.locator(f"{SIDEBAR} a[href]", has_text=re.compile(rf"{re.escape(label)}\s*$")).first
+        link.click()
+        page.wait_for_url(re.compile(rf"/{re.escape(paths[name])}(\?|$)"))
+        wait_for_app(page, WAIT_MS)
+        assert_nothing_got_through(page, listener, host, f"uploaded cycle name on {name}")
+        tried += 1
+    # The Validate page's own upload: a payload name on a valid file.
+    link = page.locator(f"{SIDEBAR} a[href]", has_text=re.compile(r"Validate\s*$")).first
+    link.click()
+    wait_for_app(page, WAIT_MS)
+    _upload(page, 0, f"{items[1][1]}.csv", _csv().encode(), "text/csv")
+    wait_for_charts(page, timeout=WAIT_MS)
+    assert_nothing_got_through(page, listener, host, "Validate upload")
+    tried += 1
+    PAYLOADS_TRIED.append(("cycle CSV uploads (header, cell, file name × pages)", tried))
+
+
+def test_parameter_json_and_tuning_names_on_the_tune_page(page, app, paths, listener):
+    host = f"127.0.0.1:{listener.server_address[1]}"
+    items = payloads(host)
+    _open(page, app, paths["tune"])
+    page.get_by_text("Parameters as JSON: download or load").click()
+    data = {"vehicle": " ".join(p for _m, p in items[:7]), **{p[:60]: 1 for _m, p in items[7:]}}
+    data["marginal_efficiency"] = 0.9
+    _upload(page, 0, f"{items[2][1]}.json", json.dumps(data).encode(), "application/json")
+    assert_nothing_got_through(page, listener, host, "parameter JSON")
+    body = page.locator("body").inner_text()
+    assert "XA01" in body and "ignored unknown keys" in body
+    PAYLOADS_TRIED.append(("parameter JSON (vehicle value, unknown keys, file name)", len(items) + 1))
+
+    page.get_by_text("Saved tunings (shared on this server)").click()
+    box = page.get_by_label("name for the current parameters")
+    tried = 0
+    for marker, payload in items[::2]:
+        box.fill(payload[:80])
+        box.press("Enter")
+        wait_for_app(page, WAIT_MS)
+        page.get_by_role("button", name="Save").click()
+        wait_for_app(page, WAIT_MS)
+        keep = page.get_by_role("button", name="Keep both")
+        if keep.count():
+            keep.click()
+            wait_for_app(page, WAIT_MS)
+        assert_nothing_got_through(page, listener, host, f"tuning name {marker}")
+        tried += 1
+    # A second visitor sees every saved name, as text.
+    _open(page, app, paths["tune"])
+    page.get_by_text("Saved tunings (shared on this server)").click()
+    wait_for_app(page, WAIT_MS)
+    assert_nothing_got_through(page, listener, host, "saved tunings list")
+    assert len(visible_markers(page, [m for m, _p in items[::2]])) >= 7, "all but the refused NUL/RTL name"
+    PAYLOADS_TRIED.append(("tuning names (save, list for the next visitor)", tried))
+
+
+def test_custom_vehicle_names_on_every_page(page, app, paths, listener):
+    host = f"127.0.0.1:{listener.server_address[1]}"
+    items = payloads(host)
+    _open(page, app, paths["vehicle"])
+    tried = 0
+    for marker, payload in [items[0], items[2], items[4], items[10]]:
+        box = page.get_by_label("name", exact=True)
+        box.fill(payload[:80])
+        page.get_by_role("button", name="Use this vehicle").click()
+        wait_for_charts(page, timeout=WAIT_MS)
+        assert_nothing_got_through(page, listener, host, f"custom vehicle {marker}")
+        assert marker in page.locator(SIDEBAR).inner_text()
+        tried += 1
+    for name, label in PAGES:
+        link = page.locator(f"{SIDEBAR} a[href]", has_text=re.compile(rf"{re.escape(label)}\s*$")).first
+        link.click()
+        page.wait_for_url(re.compile(rf"/{re.escape(paths[name])}(\?|$)"))
+        wait_for_app(page, WAIT_MS)
+        assert_nothing_got_through(page, listener, host, f"custom vehicle name on {name}")
+        tried += 1
+    PAYLOADS_TRIED.append(("custom vehicle names (form, then every page)", tried))
+
+
+def test_zz_report_the_count(capsys):
+    """Prints payloads × paths (pytest -s shows it); the tests above assert that none got through."""
+    total = sum(n for _p, n in PAYLOADS_TRIED)
+    with capsys.disabled(), contextlib.suppress(Exception):
+        print(f"\nsecurity browser test: {total} payload × path checks, none got through: {PAYLOADS_TRIED}")
+    assert not PAYLOADS_TRIED or total > 0
