@@ -194,3 +194,89 @@ def test_usable_energy_unknown_gives_none():
 
 def test_cap_factor_constant():
     assert CAP_FACTOR == pytest.approx(0.7, abs=1e-15)
+
+
+# ---- against fueleconomy.gov's label values ---------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def checked():
+    from willans_core.label_check import label_check
+
+    return label_check()
+
+
+def test_matching_finds_the_documented_fueleconomy_ids(checked):
+    """assets/vehicles/PROVENANCE.md §2: the i3, Bolt, Taycan Turbo and Model X LR rows agree exactly with
+    fueleconomy.gov ids 38001, 42191, 42383 and 41514."""
+    ids = {r.vehicle_id: r.fueleconomy_gov_id for r in checked}
+    assert ids["epa-2017-bmx-v547803-0"] == "38001"
+    assert ids["epa-2020-gmx-0050n002ea-0"] == "42191"
+    assert ids["epa-2020-prx-fe-y1at-20-0"] == "42383"
+    assert ids["epa-2019-tsl-xd219-126944-0"] == "41514"
+    assert len(checked) >= 150  # 186 of the 310 catalogue vehicles match (docs/METHOD.md)
+
+
+def test_matching_needs_the_base_model_words():
+    """A Model X must not match a Model S row even when the unadjusted values agree (rule 3)."""
+    from dataclasses import replace
+
+    from willans_core.label_check import fueleconomy_rows, match_fueleconomy
+
+    model_s = next(r for r in fueleconomy_rows() if r["year"] == 2020 and r["model"] == "Model S Long Range")
+    fake = replace(
+        load_vehicle("epa-2020-tsl-xd220-234408-0"),
+        epa_mpge=(("udds", model_s["ucity_unadj_mpge"]), ("hwfet", model_s["uhighway_unadj_mpge"])),
+    )
+    match = match_fueleconomy(fake, "Model X Long Range Plus")
+    assert match is None or "Model X" in match["model"]
+
+
+def test_label_error_where_the_label_is_the_07_cap(checked):
+    """Where fueleconomy.gov's label is 0.7 × unadjusted (both cycles within 0.01), the model must agree.
+
+    Tolerance from the data: EPA prints whole MPGe (±0.5 MPGe, ±0.2-0.7 % at 70-250 MPGe) and the warm fit
+    hits City and Highway within 0.01 % where it is exact (a few vehicles have no exact fit). So the median
+    combined error must be within ±0.5 % and the 90th percentile of |error| within 1 %.
+    """
+    from willans_core.label_check import error_summary
+
+    cap = [r for r in checked if r.fueleconomy_method == "0.7 cap"]
+    assert len(cap) >= 60
+    s = error_summary(cap, "combined_mpge")
+    assert abs(s["median_pct"]) <= 0.5, s
+    assert s["p90_abs_pct"] <= 1.0, s
+    for key in ("city_mpge", "highway_mpge"):
+        assert abs(error_summary(cap, key)["median_pct"]) <= 0.5
+
+
+def test_label_error_over_every_match(checked):
+    """Over all matches the median stays small; makers' 5-cycle labels (factor up to 0.80, MODEL.md §10) make the
+    model read up to 0.7/0.8 - 1 = -12.5 % low, and voluntarily lowered labels (factor down to 0.665) up to
+    0.7/0.665 - 1 = +5.3 % high; each bound widened by 1 % for rounding and fit residuals."""
+    from willans_core.label_check import error_summary
+
+    s = error_summary(checked, "combined_mpge")
+    assert abs(s["median_pct"]) <= 1.0, s
+    assert s["p90_abs_pct"] <= 9.0, s
+    errors = [r.error_pct["combined_mpge"] for r in checked]
+    assert min(errors) >= -13.5 and max(errors) <= 6.3
+    worst = min(checked, key=lambda r: r.error_pct["combined_mpge"])
+    assert worst.fueleconomy_method.startswith("above 0.7") and worst.name.split()[1] == "Tesla"
+
+
+def test_model_range_of_thesis_vehicles_against_fueleconomy_gov(checked):
+    """Range needs the usable energy, known for the eight thesis vehicles only (Table 4.1). Their fueleconomy.gov
+    range should sit in the same -7.5 % to +2.5 % band as Table 4.1 (same label, same rule)."""
+    from willans_core.catalogue import thesis_vehicle_ids_in_catalogue
+
+    by_id = {r.vehicle_id: r for r in checked}
+    low, high = MODEL_BAND_PCT
+    seen = 0
+    for thesis_id, catalogue_id in thesis_vehicle_ids_in_catalogue().items():
+        if catalogue_id not in by_id:
+            continue
+        seen += 1
+        err = 100.0 * (vehicle_label(load_vehicle(thesis_id)).range_mi / by_id[catalogue_id].label_range_mi - 1.0)
+        assert low <= err <= high, (thesis_id, err)
+    assert seen >= 4
