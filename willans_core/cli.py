@@ -16,10 +16,12 @@ import sys
 from dataclasses import replace
 
 from .catalogue import FLEET_COLUMNS, catalogue_facets, catalogue_ids, fleet_results, search_rows
+from .cold import cold_fit, cold_tests
 from .cycles import BUILT_IN_CYCLES, load_cycle, load_cycle_or_file
 from .epa import epa_dc_wh_per_mi
 from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
 from .fitting import autofit
+from .label import METHODS, vehicle_label
 from .netline import epa_points, fit_line, model_points
 from .powertrain import HARD_LIMITS, TUNED_PARAMETERS, PowertrainParams
 from .roadload import GRADE_LIMITS_PCT
@@ -28,6 +30,7 @@ from .simulation import params_to_public, simulate
 from .units import MPS_PER_MPH
 from .validation import predict
 from .vehicles import DEFAULT_CHARGE_EFFICIENCY, all_vehicles, load_vehicle
+from .whatif import WhatIf, whatif_label
 
 
 class UsageError(Exception):
@@ -393,6 +396,118 @@ def cmd_predict(args):
     return out, text
 
 
+def _usable_kwh(args) -> float | None:
+    value = getattr(args, "usable_kwh", None)
+    if value is not None and not 0.0 < value <= 1000.0:
+        raise UsageError(f"--usable-kwh {value:g} is out of range; allowed above 0 up to 1000 kWh")
+    return value
+
+
+#: label what-if flags: flag dest -> WhatIf field
+_WHATIF_FLAGS = {
+    "mass_delta_kg": ("--mass-delta-kg", "added test mass [kg] (negative removes mass; A scales with it)"),
+    "scale_a": ("--scale-a", "factor on road-load A"),
+    "scale_b": ("--scale-b", "factor on road-load B"),
+    "scale_c": ("--scale-c", "factor on road-load C"),
+    "cda_delta_m2": ("--cda-delta-m2", "change of drag area Cd·A [m²]"),
+    "extra_load_w": ("--extra-load-w", "what-if heating or cooling load on top of the accessory load [W]"),
+}
+
+
+def _label_text(name: str, result: dict) -> list[str]:
+    lines = [f"{'':<10}{'unadj MPGe':>12}{'label MPGe':>12}{'kWh/100mi':>11}{'range mi':>10}"]
+    for part in ("city", "highway", "combined"):
+        r = result[part]
+        rng = "" if r["range_mi"] is None else f"{r['range_mi']:.1f}"
+        lines.append(
+            f"{part:<10}{r['unadjusted_mpge']:>12.1f}{r['label_mpge']:>12.1f}{r['label_kwh_per_100mi']:>11.2f}{rng:>10}"
+        )
+    return lines
+
+
+def cmd_label(args):
+    vehicle = load_vehicle(args.vehicle)
+    params = _params_from(args, vehicle)
+    usable = _usable_kwh(args)
+    changes = {dest: getattr(args, dest) for dest in _WHATIF_FLAGS if getattr(args, dest) is not None}
+    base = vehicle_label(vehicle, params, usable_kwh=usable, method=args.method)
+    out = {"vehicle": vehicle.vehicle_id, "params": params_to_public(params), **base.to_dict()}
+    lines = [f"{vehicle.name}: label values ({base.method})"]
+    if not changes:
+        lines += _label_text(vehicle.name, out)
+    else:
+        try:
+            whatif = WhatIf(**changes)
+        except ParameterError as exc:
+            message = str(exc)
+            for dest, (flag, _) in _WHATIF_FLAGS.items():
+                message = message.replace(f"{dest} =", f"{flag}")
+            raise UsageError(message) from None
+        result = whatif_label(vehicle, params, whatif, usable_kwh=usable, method=args.method)
+        out = {
+            "vehicle": vehicle.vehicle_id,
+            "params": params_to_public(params),
+            **result.changed.to_dict(),
+            "what_if": {k: v for k, v in changes.items()},
+            "what_if_note": "a what-if on the model, not a measurement",
+            "baseline": result.baseline.to_dict(),
+            "delta": result.deltas(),
+        }
+        lines[0] = f"{vehicle.name}: label values with the what-if " + ", ".join(
+            f"{_WHATIF_FLAGS[k][0]} {v:g}" for k, v in changes.items()
+        )
+        lines += _label_text(vehicle.name, out)
+        d = out["delta"]["combined"]
+        rng = "" if d["range_mi"] is None else f", range {d['range_mi']:+.1f} mi"
+        lines.append(
+            f"combined change: {d['label_mpge']:+.2f} MPGe, {d['label_kwh_per_100mi']:+.3f} kWh/100 mi{rng} "
+            f"({d['range_pct']:+.2f} % range); a what-if, not a measurement"
+        )
+    if out["range_mi"] is None:
+        lines.append("range: unknown usable battery energy; give --usable-kwh")
+    return out, "\n".join(lines)
+
+
+def cmd_cold(args):
+    if args.vehicle is None:
+        if args.usable_kwh is not None:
+            raise UsageError("--usable-kwh applies to one vehicle; use --vehicle ID --usable-kwh X")
+        rows = [t.to_dict() for t in cold_tests()]
+        table = [
+            {
+                "id": r["catalogue_id"] or "",
+                "name": r["name"],
+                "printed": r["printed_value"],
+                "reading": r["reading"] or "",
+                "cold_kwh_per_100mi": r["cold_kwh_per_100mi"],
+                "used": "yes" if r["used"] else "no",
+                "reason": r["reason"],
+            }
+            for r in rows
+        ]
+        used = sum(1 for r in rows if r["used"])
+        text = _table(table, ["id", "name", "printed", "reading", "cold_kwh_per_100mi", "used", "reason"])
+        return rows, text + f"\n{used} of {len(rows)} 20 °F FTP tests used; fit one with `cold --vehicle ID`"
+    fit = cold_fit(args.vehicle, usable_kwh=_usable_kwh(args))
+    out = fit.to_dict()
+    rng = (
+        "range: unknown usable battery energy; give --usable-kwh"
+        if fit.cold_range_mi is None
+        else f"range (FTP-75, unadjusted): cold {fit.cold_range_mi:.0f} mi, warm model {fit.warm_ftp_range_mi:.0f} mi"
+    )
+    text = "\n".join(
+        [
+            f"{fit.name}: 20 °F FTP {fit.test.printed_value:g} printed ({fit.test.printed_unit}), {fit.test.reason}",
+            f"cold {fit.cold_kwh_per_100mi:.2f} kWh/100 mi against the warm model's {fit.warm_ftp_kwh_per_100mi:.2f} "
+            f"on FTP-75 ({fit.increase_pct:+.1f} %)",
+            f"fitted heating load {fit.heating_w:.0f} W, keeping the warm tuning (ME {fit.params.marginal_efficiency:.4f}, "
+            f"offset {fit.params.offset_w:.0f} W, accessory {fit.params.accessory_w:.0f} W, RF {fit.params.regen_fraction:.3f})",
+            rng,
+        ]
+    )
+    return out, text
+
+
 def _table(rows: list[dict], columns: list[str]) -> str:
     def fmt(value):
         if isinstance(value, float):
@@ -459,6 +574,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vehicle", required=True)
     p.add_argument("--cycle", required=True, help="cycle id or path of a CSV file")
     _add_param_flags(p)
+    p = add("label", cmd_label, "EPA label values (MPGe, kWh/100 mi) and range, with design what-ifs")
+    p.add_argument("--vehicle", required=True, help="vehicle id (see 'vehicles')")
+    p.add_argument("--usable-kwh", dest="usable_kwh", type=_float_arg, help="usable battery energy [kWh] for the range")
+    p.add_argument("--method", default="auto", choices=METHODS, help="label formula (default auto: EPA's rule)")
+    _add_param_flags(p, grade=False)
+    group = p.add_argument_group("what-ifs (a what-if on the model, not a measurement)")
+    for dest, (flag, help_text) in _WHATIF_FLAGS.items():
+        group.add_argument(flag, dest=dest, type=_float_arg, help=help_text)
+    p = add("cold", cmd_cold, "20 °F FTP results and the heating load the model needs; lists them without --vehicle")
+    p.add_argument("--vehicle", help="vehicle id with a 20 °F result (see 'cold')")
+    p.add_argument("--usable-kwh", dest="usable_kwh", type=_float_arg, help="usable battery energy [kWh] for the range")
     return parser
 
 

@@ -1,0 +1,107 @@
+"""CLI tests of ``label`` and ``cold``: JSON layout, what-ifs, and one-line exit-2 errors.
+
+Reference: MODEL.md §10, the 2017 BMW i3 label 129 / 106 City / Highway, 118 combined (Table 4.6 parameters give
+the thesis's City/Highway energy within 1 %, so the rounded label agrees); Table 4.1 label range 114 mi.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from willans_core.cli import main
+
+BMW = "bmw-i3-2017"
+
+
+def run(capsys, *argv):
+    status = main(list(argv))
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def run_json(capsys, *argv):
+    status, out, err = run(capsys, *argv, "--json")
+    assert status == 0, err
+    assert err == ""
+    return json.loads(out)
+
+
+def test_label_json_layout_and_values(capsys):
+    out = run_json(capsys, "label", "--vehicle", BMW)
+    for part in ("city", "highway", "combined"):
+        assert {"unadjusted_mpge", "label_mpge", "label_kwh_per_100mi"} <= set(out[part])
+    assert round(out["city"]["label_mpge"]) == 129
+    assert round(out["highway"]["label_mpge"]) == 106
+    assert round(out["combined"]["label_mpge"]) == 118
+    assert out["method"] == "0.7 cap"
+    assert out["range_mi"] == pytest.approx(114.0, rel=0.03)  # Table 4.1, within the band of tests/test_label.py
+
+
+def test_label_range_null_without_usable_energy_and_given_with_it(capsys):
+    vid = "epa-2019-tsl-xd219-126944-0"
+    out = run_json(capsys, "label", "--vehicle", vid)
+    assert out["range_mi"] is None and out["combined"]["range_mi"] is None
+    given = run_json(capsys, "label", "--vehicle", vid, "--usable-kwh", "98")
+    assert given["range_mi"] == pytest.approx(98_000.0 / given["combined"]["adjusted_dc_wh_per_mi"], rel=1e-12)
+
+
+def test_label_parameter_flags_and_mass_what_if(capsys):
+    base = run_json(capsys, "label", "--vehicle", BMW)
+    better = run_json(capsys, "label", "--vehicle", BMW, "--offset-w", "0")
+    assert better["combined"]["label_mpge"] > base["combined"]["label_mpge"]
+    heavier = run_json(capsys, "label", "--vehicle", BMW, "--mass-delta-kg", "100")
+    assert heavier["range_mi"] < base["range_mi"]
+    assert heavier["baseline"]["range_mi"] == pytest.approx(base["range_mi"], rel=1e-12)
+    assert heavier["delta"]["combined"]["range_mi"] == pytest.approx(heavier["range_mi"] - base["range_mi"], rel=1e-9)
+    assert "what-if" in heavier["what_if_note"]
+
+
+def test_label_table_text(capsys):
+    status, out, err = run(capsys, "label", "--vehicle", BMW, "--extra-load-w", "1000")
+    assert status == 0 and err == ""
+    assert "what-if" in out and "combined" in out
+
+
+def test_cold_lists_vehicles_without_id(capsys):
+    rows = run_json(capsys, "cold")
+    assert len(rows) == 23
+    assert sum(r["used"] for r in rows) == 20
+    status, out, _ = run(capsys, "cold")
+    assert status == 0 and "epa-2019-tsl-xd219-126944-0" in out and "20 of 23" in out
+
+
+def test_cold_one_vehicle(capsys):
+    out = run_json(capsys, "cold", "--vehicle", "tesla-model-x-lr-2019")
+    assert out["cold_kwh_per_100mi"] == pytest.approx(30.8)
+    assert 0 < out["heating_w"] < 3000
+    assert out["cold_range_mi"] == pytest.approx(98_000.0 / out["cold_dc_wh_per_mi"])
+    cat = run_json(capsys, "cold", "--vehicle", "epa-2021-tsl-yr121-033006-0")
+    assert cat["cold_range_mi"] is None and math.isfinite(cat["heating_w"])
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ("label", "--vehicle", "nope"),
+        ("label",),
+        ("label", "--vehicle", BMW, "--usable-kwh", "-3"),
+        ("label", "--vehicle", BMW, "--usable-kwh", "nan"),
+        ("label", "--vehicle", BMW, "--scale-a", "0"),
+        ("label", "--vehicle", BMW, "--mass-delta-kg", "-1400"),
+        ("label", "--vehicle", BMW, "--marginal-efficiency", "92"),
+        ("label", "--vehicle", BMW, "--method", "magic"),
+        ("label", "--vehicle", BMW, "--extra-load-w", "-5"),
+        ("cold", "--vehicle", BMW),
+        ("cold", "--vehicle", "epa-2023-hyx-ce1u467ea114r-1"),
+        ("cold", "--usable-kwh", "50"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(capsys, argv):
+    status, out, err = run(capsys, *argv)
+    assert status == 2
+    assert out == ""
+    assert err.count("\n") == 1 and err.startswith("error: ")
+    assert "Traceback" not in err
