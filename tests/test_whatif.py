@@ -165,3 +165,13 @@ def test_whatif_outside_the_params_hard_limits(bmw):
         whatif_label(bmw, whatif=WhatIf(marginal_efficiency=1.2))
     with pytest.raises(ParameterError, match="allowed 300 to 10,000 kg"):
         whatif_label(bmw, whatif=WhatIf(mass_delta_kg=-1400.0))
+
+
+def test_whatif_from_changes_adds_to_the_current_values(bmw):
+    from willans_core.whatif import whatif_from_changes
+
+    p = bmw.preset
+    w = whatif_from_changes(p, offset_delta_w=-43.0, marginal_efficiency_delta=0.01, cutoff_delta_mph=1.0)
+    assert w.offset_w == pytest.approx(100.0) and w.marginal_efficiency == pytest.approx(0.93)
+    assert w.cutoff_mph == pytest.approx(6.0) and w.accessory_w is None and w.regen_fraction is None
+    assert whatif_from_changes(p) == WhatIf()

@@ -54,6 +54,7 @@ NAVIGATION = (
     ("pages/4_Validate.py", "Validate", ":material/fact_check:"),
     ("pages/5_Compare.py", "Compare", ":material/compare:"),
     ("pages/7_Fleet.py", "Fleet", ":material/scatter_plot:"),
+    ("pages/8_Label_and_range.py", "Label & range", ":material/ev_station:"),
     ("pages/6_Report.py", "Report", ":material/description:"),
 )
 

@@ -396,3 +396,50 @@ def accessory_curve(
         per_100w_mi=per_mi if usable_kwh is not None else None,
         per_100w_pct=per_pct,
     )
+
+
+def whatif_from_changes(
+    params: PowertrainParams,
+    *,
+    mass_delta_kg: float = 0.0,
+    scale_a: float = 1.0,
+    scale_b: float = 1.0,
+    scale_c: float = 1.0,
+    cda_delta_m2: float = 0.0,
+    marginal_efficiency_delta: float = 0.0,
+    offset_delta_w: float = 0.0,
+    accessory_delta_w: float = 0.0,
+    regen_fraction_delta: float = 0.0,
+    cutoff_delta_mph: float = 0.0,
+    max_regen_kw: float | None = None,
+    extra_load_w: float = 0.0,
+    rolling_with_mass: bool = True,
+) -> WhatIf:
+    """A :class:`WhatIf` from changes relative to ``params`` (what the dashboard's controls give).
+
+    Parameter changes are added to the current values (ME and RF as fractions: +0.01 is one
+    percentage point); a zero change leaves the parameter as it is. ``max_regen_kw`` None keeps
+    the current limit.
+    """
+    new = {}
+    for name, delta in (
+        ("marginal_efficiency", marginal_efficiency_delta),
+        ("offset_w", offset_delta_w),
+        ("accessory_w", accessory_delta_w),
+        ("regen_fraction", regen_fraction_delta),
+    ):
+        if _number(name, delta) != 0.0:
+            new[name] = getattr(params, name) + float(delta)
+    if _number("cutoff_mph", cutoff_delta_mph) != 0.0:
+        new["cutoff_mph"] = params.cutoff_mph + float(cutoff_delta_mph)
+    return WhatIf(
+        mass_delta_kg=mass_delta_kg,
+        scale_a=scale_a,
+        scale_b=scale_b,
+        scale_c=scale_c,
+        cda_delta_m2=cda_delta_m2,
+        max_regen_kw=max_regen_kw,
+        extra_load_w=extra_load_w,
+        rolling_with_mass=bool(rolling_with_mass),
+        **new,
+    )

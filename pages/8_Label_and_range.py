@@ -1,0 +1,216 @@
+"""Label & range: the window sticker from the model, design what-ifs in miles, and cold weather."""
+
+import math
+
+import streamlit as st
+
+from ui import components, label_figures, label_view
+from willans_core import ParameterError
+from willans_core.cold import COLD_RATIO_BAND, cold_fit
+from willans_core.label import vehicle_label
+from willans_core.label_check import error_summary, label_check
+from willans_core.whatif import TORNADO_FRACTION, accessory_curve, tornado, whatif_from_changes, whatif_label
+
+vehicle, cycle, params = components.page("Label & range")
+st.title("Label & range")
+st.caption(
+    "What EPA prints on the window sticker, from the model's City (UDDS) and Highway (HWFET) energy with the current "
+    "parameters: label = 0.7 × unadjusted (the 30 % cap of the derived 5-cycle method, which binds for every EV "
+    "above 65.6 MPGe City), combined 55 % City / 45 % Highway on energy per mile, kWh/100 mi at the wall plug "
+    "(DC energy over the charging efficiency), range = usable energy over the adjusted combined DC energy per mile. "
+    "The label always uses City and Highway, whatever the current cycle."
+)
+
+# ---- usable energy ------------------------------------------------------------------------------------------------
+
+known = vehicle.usable_kwh if math.isfinite(vehicle.usable_kwh) else None
+usable_in = st.number_input(
+    "usable battery energy [kWh] (0 = unknown: no range in miles)",
+    min_value=0.0,
+    max_value=1000.0,
+    value=float(known or 0.0),
+    step=0.5,
+    key=f"w_label_usable_{vehicle.vehicle_id}",
+)
+usable = usable_in if usable_in > 0 else None
+if known is not None:
+    st.caption(f"{known:g} kWh is the thesis's Table 4.1 value for this vehicle.")
+else:
+    implied = label_view.implied_usable(vehicle)
+    if implied is not None:
+        st.caption(
+            f"The EPA gives no usable energy for this vehicle. Its fueleconomy.gov label implies about "
+            f"{implied:.1f} kWh (label range × kWh/100 mi × charging efficiency): an estimate you may enter, "
+            "not a measurement."
+        )
+    else:
+        st.caption("The EPA gives no usable energy for this vehicle; enter one to see the range in miles.")
+
+base = vehicle_label(vehicle, params, usable_kwh=usable)
+m = st.columns(5)
+m[0].metric("City label", f"{base.city.label_mpge:.0f} MPGe")
+m[1].metric("Highway label", f"{base.highway.label_mpge:.0f} MPGe")
+m[2].metric("Combined label", f"{base.combined.label_mpge:.0f} MPGe")
+m[3].metric("Combined, wall plug", f"{base.combined.label_kwh_per_100mi:.1f} kWh/100 mi")
+m[4].metric("Range", "unknown" if base.range_mi is None else f"{base.range_mi:.0f} mi")
+st.caption(f"Method used: **{base.method}**; charging efficiency {base.charge_efficiency:.3f}.")
+components.table(label_view.label_table(base), "label_values", decimals=2, no_data=("range [mi]",))
+printed = label_view.printed_label(vehicle)
+if printed is not None:
+    st.caption(
+        f"fueleconomy.gov prints for {printed['year']} {printed['make']} {printed['model']} "
+        f"(id {printed['fueleconomy_gov_id']}): {printed['city_label_mpge']:.0f} / {printed['highway_label_mpge']:.0f} / "
+        f"{printed['comb_label_mpge']:.0f} MPGe, {printed['comb_kwh_per_100mi']:.0f} kWh/100 mi, "
+        f"{printed['range_mi']:.0f} mi, from {printed['ucity_unadj_mpge']:.1f} / {printed['uhighway_unadj_mpge']:.1f} "
+        f"unadjusted (label factor {printed['city_label_mpge'] / printed['ucity_unadj_mpge']:.3f} City)."
+    )
+
+# ---- what-ifs -----------------------------------------------------------------------------------------------------
+
+st.subheader("Design what-ifs")
+st.caption(
+    "Changes on top of the current vehicle and parameters; every Δ is what-if minus baseline. "
+    "Mass moves the test mass (and A with it, unless unticked); Cd·A moves C by ½·ρ·Δ(Cd·A)."
+)
+c1, c2, c3 = st.columns(3)
+with c1:
+    mass_delta = st.number_input("mass change [kg]", -1000.0, 2000.0, 0.0, 10.0, key="w_wi_mass")
+    rolling = st.checkbox("A scales with the mass (rolling resistance)", True, key="w_wi_rolling")
+    scale_a = st.number_input("road load A [% of now]", 10.0, 300.0, 100.0, 1.0, key="w_wi_a")
+    scale_b = st.number_input("road load B [% of now]", 10.0, 300.0, 100.0, 1.0, key="w_wi_b")
+    scale_c = st.number_input("road load C [% of now]", 10.0, 300.0, 100.0, 1.0, key="w_wi_c")
+    cda_delta = st.number_input("Cd·A change [m²]", -2.0, 2.0, 0.0, 0.01, format="%.3f", key="w_wi_cda")
+with c2:
+    me_delta = st.number_input("marginal efficiency change [percentage points]", -40.0, 40.0, 0.0, 0.5, key="w_wi_me")
+    offset_delta = st.number_input("offset change [W]", -2000.0, 2000.0, 0.0, 10.0, key="w_wi_off")
+    acc_delta = st.number_input("accessory load change [W]", -3000.0, 3000.0, 0.0, 10.0, key="w_wi_acc")
+    rf_delta = st.number_input("regen fraction change [percentage points]", -100.0, 100.0, 0.0, 1.0, key="w_wi_rf")
+with c3:
+    cutoff_delta = st.number_input("regen cutoff change [mph]", -30.0, 30.0, 0.0, 0.5, key="w_wi_cut")
+    limit_kw = st.number_input("regen power limit [kW] (0 = keep)", 0.0, 2000.0, 0.0, 10.0, key="w_wi_limit")
+    extra = st.number_input(
+        "heating or cooling load [W] (what-if, not a measurement)", 0.0, 8000.0, 0.0, 50.0, key="w_wi_extra"
+    )
+
+result = None
+try:
+    whatif = whatif_from_changes(
+        params,
+        mass_delta_kg=mass_delta,
+        scale_a=scale_a / 100.0,
+        scale_b=scale_b / 100.0,
+        scale_c=scale_c / 100.0,
+        cda_delta_m2=cda_delta,
+        marginal_efficiency_delta=me_delta / 100.0,
+        offset_delta_w=offset_delta,
+        accessory_delta_w=acc_delta,
+        regen_fraction_delta=rf_delta / 100.0,
+        cutoff_delta_mph=cutoff_delta,
+        max_regen_kw=limit_kw if limit_kw > 0 else None,
+        extra_load_w=extra,
+        rolling_with_mass=rolling,
+    )
+    result = whatif_label(vehicle, params, whatif, usable_kwh=usable)
+except ParameterError as exc:
+    st.error(f"This what-if cannot be computed: {exc}")
+
+if result is not None:
+    d = result.deltas()["combined"]
+    new = result.changed.combined
+    w = st.columns(4)
+    w[0].metric("what-if combined label", f"{new.label_mpge:.1f} MPGe", f"{d['label_mpge']:+.2f} MPGe")
+    w[1].metric(
+        "what-if wall plug",
+        f"{new.label_kwh_per_100mi:.2f} kWh/100 mi",
+        f"{d['label_kwh_per_100mi']:+.3f} kWh/100 mi",
+        delta_color="inverse",
+    )
+    if d["range_mi"] is None:
+        w[2].metric("what-if range", "unknown", components.signed_pct(d["range_pct"]))
+    else:
+        w[2].metric("what-if range", f"{new.range_mi:.1f} mi", f"{d['range_mi']:+.1f} mi")
+    w[3].metric("range change", components.signed_pct(d["range_pct"]))
+    if extra > 0:
+        st.info(f"The {extra:.0f} W heating or cooling load is a what-if on the model, not a measurement.")
+    table = label_view.whatif_table(result)
+    components.table(
+        table,
+        "whatif",
+        decimals=2,
+        no_data=("baseline range [mi]", "what-if range [mi]", "Δ range [mi]"),
+    )
+    fig, df = label_figures.label_compare(table, f"Label MPGe, baseline and what-if: {vehicle.name}")
+    components.chart(fig, df, "whatif_label")
+
+in_miles = usable is not None
+st.subheader(f"Tornado: ±{100 * TORNADO_FRACTION:.0f} % of each input → Δ range")
+st.caption(
+    "Each input at 0.9× and 1.1× its current value, the others held; Δ of the combined label range"
+    + (" in miles." if in_miles else " in percent (no usable energy given).")
+    + " Mass here moves inertia only (A has its own bar); ME and RF cannot pass 100 % (clipped)."
+)
+rows = tornado(vehicle, params, usable_kwh=usable)
+fig, df = label_figures.tornado(
+    label_view.tornado_table(rows), in_miles, TORNADO_FRACTION, f"What ±10 % of each input is worth: {vehicle.name}"
+)
+components.chart(fig, df, "tornado")
+
+st.subheader("Range per 100 W of accessory load")
+curve = accessory_curve(vehicle, params, usable_kwh=usable)
+per = curve.per_100w_mi if in_miles else curve.per_100w_pct
+unit = "mi" if in_miles else "%"
+st.caption(
+    f"+100 W of always-on load costs {per['city']:+.2f} {unit} City, {per['highway']:+.2f} {unit} Highway and "
+    f"{per['combined']:+.2f} {unit} combined: the slower the cycle, the longer each mile draws it."
+)
+fig, df = label_figures.accessory_range(curve, in_miles, f"Label range against accessory load: {vehicle.name}")
+components.chart(fig, df, "accessory_range")
+
+# ---- cold weather -------------------------------------------------------------------------------------------------
+
+st.subheader("Cold weather: the EPA's 20 °F FTP tests")
+low, high = COLD_RATIO_BAND
+st.caption(
+    "The Test Car List's Charge Depleting 20 °F FTP results, each row's unit confirmed against the same "
+    f"configuration's warm City test (cold energy {low:g}–{high:g}× warm under exactly one reading). The heating "
+    "load is the constant extra load the model needs on FTP-75 to match the cold result, keeping the warm tuning "
+    "(the auto-fit to City and Highway): the load the model needs, not a measured heater power."
+)
+if label_view.has_cold_result(vehicle):
+    fit = cold_fit(vehicle, usable_kwh=usable)
+    k = st.columns(4)
+    k[0].metric("cold (20 °F FTP)", f"{fit.cold_kwh_per_100mi:.1f} kWh/100 mi")
+    k[1].metric("warm model, FTP-75", f"{fit.warm_ftp_kwh_per_100mi:.1f} kWh/100 mi", f"{fit.increase_pct:+.1f} % cold")
+    k[2].metric("fitted heating load", f"{fit.heating_w:.0f} W")
+    k[3].metric(
+        "cold range (FTP-75, unadjusted)", "unknown" if fit.cold_range_mi is None else f"{fit.cold_range_mi:.0f} mi"
+    )
+    st.caption(f"Printed {fit.test.printed_value:g} ({fit.test.printed_unit}): {fit.test.reason}.")
+else:
+    st.info(
+        f"{vehicle.name} has no confirmed 20 °F result. Try a heating load on it in the what-ifs above "
+        "(a what-if, not a measurement), or pick one of the vehicles below."
+    )
+fits = label_view.cold_fits_table()
+current = label_view.catalogue_id_of(vehicle)
+fig, df = label_figures.heating_bars(fits, current, "Fitted heating load at 20 °F, every vehicle with a result")
+components.chart(fig, df, "heating")
+with st.expander("Unit check of every 20 °F FTP test (used and excluded)"):
+    components.table(label_view.cold_tests_table(), "cold_tests", decimals=2, no_data=("cold kWh/100 mi",))
+
+# ---- how good is the label arithmetic ------------------------------------------------------------------------------
+
+st.subheader("The model's label against fueleconomy.gov")
+check = label_view.label_check_table()
+summary_cap = error_summary([r for r in label_check() if r.fueleconomy_method == "0.7 cap"])
+summary_all = error_summary()
+st.caption(
+    f"{len(check)} catalogue vehicles match a fueleconomy.gov row (same year, make, base model and unadjusted values "
+    f"within 1 %), each with its auto-fitted parameters. Where the printed label is 0.7 × unadjusted "
+    f"({summary_cap['count']}), the combined error has median {summary_cap['median_pct']:+.2f} % and p90 "
+    f"{summary_cap['p90_abs_pct']:.2f} % (EPA prints whole MPGe). Over all, median {summary_all['median_pct']:+.2f} %, "
+    f"p90 {summary_all['p90_abs_pct']:.1f} %, worst {summary_all['worst']['error_pct']:+.1f} % "
+    f"({summary_all['worst']['name']}): makers that ran the full 5-cycle tests (many Teslas) print more than 0.7×."
+)
+fig, df = label_figures.label_check_scatter(check, current, "Combined label: model against fueleconomy.gov")
+components.chart(fig, df, "label_check")

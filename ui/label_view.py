@@ -1,0 +1,142 @@
+"""What the Label & range page shows, computed by ``willans_core`` and shaped into tables.
+
+No physics here: label values, what-ifs, the tornado, the accessory curve and the cold fits
+all come from ``willans_core.label``, ``whatif``, ``label_check`` and ``cold``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+import streamlit as st
+
+from willans_core.catalogue import catalogue_row, thesis_vehicle_ids_in_catalogue
+from willans_core.cold import cold_fits, cold_test_for, cold_tests
+from willans_core.label import LabelResult
+from willans_core.label_check import implied_usable_kwh, label_check, match_fueleconomy
+
+PARTS = (("city", "City"), ("highway", "Highway"), ("combined", "Combined"))
+
+
+def label_table(result: LabelResult) -> pd.DataFrame:
+    """City / Highway / Combined rows: unadjusted and label MPGe, label kWh/100 mi, range."""
+    rows = []
+    for key, name in PARTS:
+        part = getattr(result, key)
+        rows.append(
+            {
+                "": name,
+                "unadjusted MPGe": part.unadjusted_mpge,
+                "label MPGe": part.label_mpge,
+                "label kWh/100 mi (wall plug)": part.label_kwh_per_100mi,
+                "range [mi]": math.nan if part.range_mi is None else part.range_mi,
+                "method": part.method,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def whatif_table(result) -> pd.DataFrame:
+    """Baseline, what-if and change for each part: label MPGe, kWh/100 mi, range [mi] and range [%]."""
+    deltas = result.deltas()
+    rows = []
+    for key, name in PARTS:
+        base, new, d = getattr(result.baseline, key), getattr(result.changed, key), deltas[key]
+        rows.append(
+            {
+                "": name,
+                "baseline label MPGe": base.label_mpge,
+                "what-if label MPGe": new.label_mpge,
+                "Δ label MPGe": d["label_mpge"],
+                "baseline kWh/100 mi": base.label_kwh_per_100mi,
+                "what-if kWh/100 mi": new.label_kwh_per_100mi,
+                "Δ kWh/100 mi": d["label_kwh_per_100mi"],
+                "baseline range [mi]": math.nan if base.range_mi is None else base.range_mi,
+                "what-if range [mi]": math.nan if new.range_mi is None else new.range_mi,
+                "Δ range [mi]": math.nan if d["range_mi"] is None else d["range_mi"],
+                "Δ range [%]": d["range_pct"],
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def catalogue_id_of(vehicle) -> str | None:
+    """The vehicle's catalogue id (itself, or a thesis vehicle's EPA row), or None (custom vehicles)."""
+    if vehicle.vehicle_id.startswith("epa-"):
+        return vehicle.vehicle_id
+    return thesis_vehicle_ids_in_catalogue().get(vehicle.vehicle_id)
+
+
+def printed_label(vehicle) -> dict | None:
+    """fueleconomy.gov's row for the vehicle (by ``willans_core.label_check``'s rules), or None."""
+    catalogue_id = catalogue_id_of(vehicle)
+    if catalogue_id is None:
+        return None
+    from willans_core import load_vehicle
+
+    row = catalogue_row(catalogue_id)
+    return match_fueleconomy(load_vehicle(catalogue_id), row.get("epa_model", ""))
+
+
+def implied_usable(vehicle) -> float | None:
+    """Usable energy implied by the printed label (range × kWh/100 mi × η), or None."""
+    row = printed_label(vehicle)
+    return None if row is None else implied_usable_kwh(vehicle, row)
+
+
+@st.cache_data(show_spinner="Checking the label of every matching catalogue vehicle…")
+def label_check_table() -> pd.DataFrame:
+    """The model's label against fueleconomy.gov's for the 186 matching catalogue vehicles."""
+    return pd.DataFrame([r.to_dict() for r in label_check()])
+
+
+def tornado_table(rows) -> pd.DataFrame:
+    return pd.DataFrame([r.to_dict() for r in rows])
+
+
+def cold_tests_table() -> pd.DataFrame:
+    """Every 20 °F FTP test with its unit check (used or excluded, and why)."""
+    out = []
+    for t in cold_tests():
+        out.append(
+            {
+                "vehicle": t.name,
+                "id": t.catalogue_id or "",
+                "printed value": t.printed_value,
+                "read as": t.reading or "",
+                "cold kWh/100 mi": math.nan if t.cold_kwh_per_100mi is None else t.cold_kwh_per_100mi,
+                "used": t.used,
+                "why": t.reason,
+            }
+        )
+    return pd.DataFrame(out)
+
+
+@st.cache_data(show_spinner="Fitting the heating load of every vehicle with a 20 °F result…")
+def cold_fits_table() -> pd.DataFrame:
+    """Heating fits (auto-fitted warm tuning) of every vehicle with a confirmed 20 °F result."""
+    return pd.DataFrame(
+        [
+            {
+                "vehicle": f.name,
+                "id": f.vehicle_id,
+                "warm FTP model kWh/100 mi": f.warm_ftp_kwh_per_100mi,
+                "cold kWh/100 mi": f.cold_kwh_per_100mi,
+                "cold vs warm [%]": f.increase_pct,
+                "heating [W]": f.heating_w,
+            }
+            for f in cold_fits()
+        ]
+    )
+
+
+def has_cold_result(vehicle) -> bool:
+    catalogue_id = catalogue_id_of(vehicle)
+    if catalogue_id is None:
+        return False
+    try:
+        cold_test_for(catalogue_id)
+    except ValueError:
+        return False
+    return True
