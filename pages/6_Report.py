@@ -22,6 +22,7 @@ def _html() -> bytes:
         ("Energy by phase (Table 4.4 layout)", [tabs["energy_table"]]),
         ("Transfer function and derivatives", [tabs["transfer_function"]]),
     ]
+    sections.append(("Label values and range", report.label_items(vehicle, params)))
     sections += [(name.replace("_", " "), [fig]) for name, (fig, _df) in figs.items()]
     return export.html_report(f"Willans EV Lab report: {vehicle.name} on {cycle.name}", sections).encode("utf-8")
 

@@ -94,3 +94,18 @@ def test_a_catalogue_vehicle_with_a_cold_result_without_usable_energy():
     assert (
         metric(at, "Range").value.endswith(" mi") and metric(at, "cold range (FTP-75, unadjusted)").value != "unknown"
     )
+
+
+@pytest.mark.parametrize("vehicle_id", ["bmw-i3-2017", "tesla-model-x-lr-2019", "epa-2021-tsl-yr121-033006-0"])
+def test_the_html_report_has_a_label_section(vehicle_id):
+    from ui import export, report
+    from willans_core import load_cycle, load_vehicle
+
+    vehicle = load_vehicle(vehicle_id)
+    items = report.label_items(vehicle, vehicle.preset)
+    html = export.html_report("t", [("Label values and range", items)])
+    assert "<h2>Label values and range</h2>" in html and "label MPGe" in html
+    assert ("20 °F FTP" in html) == (vehicle_id != "bmw-i3-2017")  # the BMW has no cold result
+    figs = report.all_figures(vehicle, load_cycle("udds"), vehicle.preset)
+    assert {"label_tornado", "label_accessory_range"} <= set(figs)
+    assert "label_values" in report.tables(vehicle, load_cycle("udds"), vehicle.preset)

@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import math
+
 import pandas as pd
 
-from ui import figures, model
+from ui import figures, label_figures, label_view, model
 from willans_core import TUNED_PARAMETERS, load_cycle
+from willans_core.cold import cold_fit
+from willans_core.label import vehicle_label
 from willans_core.units import MPS_PER_MPH
+from willans_core.whatif import TORNADO_FRACTION, accessory_curve, tornado
 
 
 def all_figures(vehicle, cycle, params) -> dict:
@@ -32,7 +37,53 @@ def all_figures(vehicle, cycle, params) -> dict:
     for name in TUNED_PARAMETERS:
         label, unit, factor = model.DISPLAY[name]
         out[f"sensitivity_{name}"] = figures.sensitivity(sweeps[name], getattr(params, name), label, factor, unit)
+    out.update(label_report_figures(vehicle, params))
     return out
+
+
+def _usable(vehicle):
+    return vehicle.usable_kwh if math.isfinite(vehicle.usable_kwh) else None
+
+
+def label_report_figures(vehicle, params) -> dict:
+    """The Label & range page's tornado and range-per-accessory figures (the vehicle's own usable energy)."""
+    usable = _usable(vehicle)
+    rows = tornado(vehicle, params, usable_kwh=usable)
+    curve = accessory_curve(vehicle, params, usable_kwh=usable)
+    return {
+        "label_tornado": label_figures.tornado(
+            label_view.tornado_table(rows),
+            usable is not None,
+            TORNADO_FRACTION,
+            f"±10 % of each input → Δ range: {vehicle.name}",
+        ),
+        "label_accessory_range": label_figures.accessory_range(
+            curve, usable is not None, f"Label range against accessory load: {vehicle.name}"
+        ),
+    }
+
+
+def label_items(vehicle, params) -> list:
+    """The HTML report's "Label values and range" section: method, label table, cold-weather result."""
+    result = vehicle_label(vehicle, params, usable_kwh=_usable(vehicle))
+    items = [
+        f"EPA label from the model's City and Highway energy ({result.method}; combined 55/45 on energy per mile; "
+        f"kWh/100 mi at the wall plug with charging efficiency {result.charge_efficiency:.3f}). "
+        + (
+            "Range uses the thesis's usable energy."
+            if result.range_mi is not None
+            else "Usable energy unknown: no range."
+        ),
+        label_view.label_table(result),
+    ]
+    if label_view.has_cold_result(vehicle):
+        fit = cold_fit(vehicle)
+        items.append(
+            f"20 °F FTP: {fit.cold_kwh_per_100mi:.1f} kWh/100 mi against the warm model's "
+            f"{fit.warm_ftp_kwh_per_100mi:.1f} on FTP-75 ({fit.increase_pct:+.1f} %); fitted heating load "
+            f"{fit.heating_w:.0f} W with the auto-fitted warm tuning ({fit.test.reason})."
+        )
+    return items
 
 
 def tables(vehicle, cycle, params) -> dict:
@@ -58,4 +109,5 @@ def tables(vehicle, cycle, params) -> dict:
         "parameters": param_df,
         "energy_table": model.energy_table(results),
         "transfer_function": model.transfer_table(vehicle, params),
+        "label_values": label_view.label_table(vehicle_label(vehicle, params, usable_kwh=_usable(vehicle))),
     }
