@@ -4,12 +4,19 @@ import math
 
 import streamlit as st
 
-from ui import components, label_figures, label_view
+from ui import components, label_figures, label_view, model
 from willans_core import ParameterError
 from willans_core.cold import COLD_RATIO_BAND, cold_fit
 from willans_core.label import vehicle_label
 from willans_core.label_check import error_summary, label_check
-from willans_core.whatif import TORNADO_FRACTION, accessory_curve, tornado, whatif_from_changes, whatif_label
+from willans_core.whatif import (
+    TORNADO_FRACTION,
+    WhatIf,
+    accessory_curve,
+    tornado,
+    whatif_from_changes,
+    whatif_label,
+)
 
 vehicle, cycle, params = components.page("Label & range")
 st.title("Label & range")
@@ -47,11 +54,20 @@ else:
         st.caption("The EPA gives no usable energy for this vehicle; enter one to see the range in miles.")
 
 base = vehicle_label(vehicle, params, usable_kwh=usable)
+residuals = model.residuals_pct(vehicle, params)
+if max(abs(r) for r in residuals.values()) > 1.0:
+    measured = label_view.measured_label(vehicle, usable)
+    st.warning(
+        f"The current parameters miss EPA's City and Highway energy by {components.signed_pct(residuals['udds'])} and "
+        f"{components.signed_pct(residuals['hwfet'])}, so this label is the model's, not EPA's: Auto-fit on the Tune "
+        f"page first. EPA's own unadjusted values give {measured.city.label_mpge:.0f} / "
+        f"{measured.highway.label_mpge:.0f} / {measured.combined.label_mpge:.0f} MPGe."
+    )
 m = st.columns(5)
 m[0].metric("City label", f"{base.city.label_mpge:.0f} MPGe")
 m[1].metric("Highway label", f"{base.highway.label_mpge:.0f} MPGe")
 m[2].metric("Combined label", f"{base.combined.label_mpge:.0f} MPGe")
-m[3].metric("Combined, wall plug", f"{base.combined.label_kwh_per_100mi:.1f} kWh/100 mi")
+m[3].metric("Combined [kWh/100 mi]", f"{base.combined.label_kwh_per_100mi:.1f}")
 m[4].metric("Range", "unknown" if base.range_mi is None else f"{base.range_mi:.0f} mi")
 st.caption(f"Method used: **{base.method}**; charging efficiency {base.charge_efficiency:.3f}.")
 components.table(label_view.label_table(base), "label_values", decimals=2, no_data=("range [mi]",))
@@ -117,28 +133,28 @@ except ParameterError as exc:
 if result is not None:
     d = result.deltas()["combined"]
     new = result.changed.combined
+    changed = whatif != WhatIf()
     w = st.columns(4)
-    w[0].metric("what-if combined label", f"{new.label_mpge:.1f} MPGe", f"{d['label_mpge']:+.2f} MPGe")
+    w[0].metric(
+        "what-if combined label", f"{new.label_mpge:.1f} MPGe", f"{d['label_mpge']:+.2f} MPGe" if changed else None
+    )
     w[1].metric(
-        "what-if wall plug",
-        f"{new.label_kwh_per_100mi:.2f} kWh/100 mi",
-        f"{d['label_kwh_per_100mi']:+.3f} kWh/100 mi",
+        "what-if combined [kWh/100 mi]",
+        f"{new.label_kwh_per_100mi:.2f}",
+        f"{d['label_kwh_per_100mi']:+.3f}" if changed else None,
         delta_color="inverse",
     )
     if d["range_mi"] is None:
-        w[2].metric("what-if range", "unknown", components.signed_pct(d["range_pct"]))
+        w[2].metric("what-if range", "unknown", components.signed_pct(d["range_pct"]) if changed else None)
     else:
-        w[2].metric("what-if range", f"{new.range_mi:.1f} mi", f"{d['range_mi']:+.1f} mi")
+        w[2].metric("what-if range", f"{new.range_mi:.1f} mi", f"{d['range_mi']:+.1f} mi" if changed else None)
     w[3].metric("range change", components.signed_pct(d["range_pct"]))
+    if not changed:
+        st.caption("No change yet: set one of the inputs above.")
     if extra > 0:
         st.info(f"The {extra:.0f} W heating or cooling load is a what-if on the model, not a measurement.")
     table = label_view.whatif_table(result)
-    components.table(
-        table,
-        "whatif",
-        decimals=2,
-        no_data=("baseline range [mi]", "what-if range [mi]", "Δ range [mi]"),
-    )
+    components.table(table, "whatif", decimals=3, no_data=("baseline", "what-if", "Δ"))
     fig, df = label_figures.label_compare(table, f"Label MPGe, baseline and what-if: {vehicle.name}")
     components.chart(fig, df, "whatif_label")
 
@@ -179,13 +195,23 @@ st.caption(
 if label_view.has_cold_result(vehicle):
     fit = cold_fit(vehicle, usable_kwh=usable)
     k = st.columns(4)
-    k[0].metric("cold (20 °F FTP)", f"{fit.cold_kwh_per_100mi:.1f} kWh/100 mi")
-    k[1].metric("warm model, FTP-75", f"{fit.warm_ftp_kwh_per_100mi:.1f} kWh/100 mi", f"{fit.increase_pct:+.1f} % cold")
+    k[0].metric("cold, 20 °F FTP [kWh/100 mi]", f"{fit.cold_kwh_per_100mi:.1f}")
+    k[1].metric(
+        "warm model, FTP-75 [kWh/100 mi]",
+        f"{fit.warm_ftp_kwh_per_100mi:.1f}",
+        f"{fit.increase_pct:+.1f} % cold",
+        delta_color="off",
+    )
     k[2].metric("fitted heating load", f"{fit.heating_w:.0f} W")
     k[3].metric(
         "cold range (FTP-75, unadjusted)", "unknown" if fit.cold_range_mi is None else f"{fit.cold_range_mi:.0f} mi"
     )
     st.caption(f"Printed {fit.test.printed_value:g} ({fit.test.printed_unit}): {fit.test.reason}.")
+    if fit.test.catalogue_id != vehicle.vehicle_id:
+        st.caption(
+            "This thesis vehicle keeps its own charging efficiency and usable energy here; the chart below uses "
+            "every vehicle's catalogue row (charging efficiency 0.88), so its bar differs a little."
+        )
 else:
     st.info(
         f"{vehicle.name} has no confirmed 20 °F result. Try a heating load on it in the what-ifs above "

@@ -109,3 +109,11 @@ def test_the_html_report_has_a_label_section(vehicle_id):
     figs = report.all_figures(vehicle, load_cycle("udds"), vehicle.preset)
     assert {"label_tornado", "label_accessory_range"} <= set(figs)
     assert "label_values" in report.tables(vehicle, load_cycle("udds"), vehicle.preset)
+
+
+def test_an_untuned_catalogue_preset_warns_and_gives_epas_own_label():
+    at = run("epa-2022-kmx-cv-267ea035r-0")  # catalogue preset: not fitted to this vehicle
+    texts = [w.value for w in at.warning]
+    assert any("Auto-fit on the Tune page first" in t for t in texts), texts
+    # EPA's own unadjusted 197.4 / 148.2 (CATALOGUE.md converted row 197.076 / 148.458) × 0.7 = 138 / 104
+    assert any("138 / 104 /" in t for t in texts), texts

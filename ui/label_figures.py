@@ -25,6 +25,8 @@ COLORS = {
     "above": "#D62728",
     "below": "#9467BD",
     "current": "#D62728",
+    "input_low": "#9ECAE1",
+    "input_high": "#08519C",
     "other": "#7F7F7F",
 }
 PART_NAMES = {"city": "City", "highway": "Highway", "combined": "Combined"}
@@ -42,17 +44,14 @@ def _style(fig: go.Figure, title: str, x_title: str | None, y_title: str | None,
 
 def label_compare(table: pd.DataFrame, title: str):
     """Baseline against what-if label MPGe, City / Highway / Combined (``ui.label_view.whatif_table``)."""
-    df = table[["", "baseline label MPGe", "what-if label MPGe", "Δ label MPGe"]].rename(columns={"": "part"})
+    df = table[table.quantity == "label MPGe"][["part", "baseline", "what-if", "Δ"]].reset_index(drop=True)
     fig = go.Figure()
-    for column, key, name in (
-        ("baseline label MPGe", "baseline", "baseline"),
-        ("what-if label MPGe", "whatif", "what-if"),
-    ):
+    for column, key in (("baseline", "baseline"), ("what-if", "whatif")):
         fig.add_trace(
             go.Bar(
                 x=df.part,
                 y=df[column],
-                name=name,
+                name=column,
                 marker_color=COLORS[key],
                 text=df[column].round(1),
                 textposition="outside",
@@ -77,10 +76,8 @@ def tornado(table: pd.DataFrame, in_miles: bool, fraction: float, title: str):
     labels = [f"{row.label}{' (clipped)' if row.clipped else ''}" for row in df.itertuples()]
     pct = round(100 * fraction)
     fig = go.Figure()
-    for col, name, color in (
-        (low_col, f"input −{pct} %", COLORS["less"]),
-        (high_col, f"input +{pct} %", COLORS["more"]),
-    ):
+    sides = ((low_col, f"input −{pct} %", COLORS["input_low"]), (high_col, f"input +{pct} %", COLORS["input_high"]))
+    for col, name, color in sides:
         values = df[col].astype(float)
         fig.add_trace(
             go.Bar(
@@ -98,7 +95,9 @@ def tornado(table: pd.DataFrame, in_miles: bool, fraction: float, title: str):
                 + "<extra></extra>",
             )
         )
-    fig.update_layout(barmode="overlay", bargap=0.35, margin={"l": 190, "r": 60})
+    reach = float(np.nanmax(np.abs(df[[low_col, high_col]].to_numpy(dtype=float)))) or 1.0
+    fig.update_layout(barmode="overlay", bargap=0.35, margin={"l": 200, "r": 40})
+    fig.update_xaxes(range=[-1.3 * reach, 1.3 * reach])  # room for the value labels outside the bars
     fig.add_vline(x=0.0, line={"color": "#444", "width": 1})
     x_title = f"Δ combined label range [{unit}]"
     out = table[
@@ -171,7 +170,8 @@ def heating_bars(table: pd.DataFrame, current_id: str | None, title: str):
             hovertemplate="%{y}<br>heating %{x:.0f} W<extra></extra>",
         )
     )
-    fig.update_layout(margin={"l": 300, "r": 110}, showlegend=False)
+    fig.update_layout(margin={"l": 300, "r": 40}, showlegend=False)
+    fig.update_xaxes(range=[min(0.0, float(df["heating [W]"].min()) * 1.3), float(df["heating [W]"].max()) * 1.3])
     height = max(420, 26 * len(df) + 140)
     return _style(fig, title, "fitted extra load at 20 °F on FTP-75 [W]", None, height=height), df
 

@@ -13,7 +13,7 @@ import streamlit as st
 
 from willans_core.catalogue import catalogue_row, thesis_vehicle_ids_in_catalogue
 from willans_core.cold import cold_fits, cold_test_for, cold_tests
-from willans_core.label import LabelResult
+from willans_core.label import LabelResult, label_from_unadjusted
 from willans_core.label_check import implied_usable_kwh, label_check, match_fueleconomy
 
 PARTS = (("city", "City"), ("highway", "Highway"), ("combined", "Combined"))
@@ -38,27 +38,50 @@ def label_table(result: LabelResult) -> pd.DataFrame:
 
 
 def whatif_table(result) -> pd.DataFrame:
-    """Baseline, what-if and change for each part: label MPGe, kWh/100 mi, range [mi] and range [%]."""
+    """Long form: one row per part and quantity (label MPGe, kWh/100 mi, range), baseline / what-if / Δ / Δ [%].
+
+    Δ [%] of the range is the core's ``range_pct``, given even when the usable energy (and so the
+    range in miles) is unknown.
+    """
     deltas = result.deltas()
     rows = []
     for key, name in PARTS:
         base, new, d = getattr(result.baseline, key), getattr(result.changed, key), deltas[key]
-        rows.append(
-            {
-                "": name,
-                "baseline label MPGe": base.label_mpge,
-                "what-if label MPGe": new.label_mpge,
-                "Δ label MPGe": d["label_mpge"],
-                "baseline kWh/100 mi": base.label_kwh_per_100mi,
-                "what-if kWh/100 mi": new.label_kwh_per_100mi,
-                "Δ kWh/100 mi": d["label_kwh_per_100mi"],
-                "baseline range [mi]": math.nan if base.range_mi is None else base.range_mi,
-                "what-if range [mi]": math.nan if new.range_mi is None else new.range_mi,
-                "Δ range [mi]": math.nan if d["range_mi"] is None else d["range_mi"],
-                "Δ range [%]": d["range_pct"],
-            }
-        )
+        no_range = base.range_mi is None
+        for quantity, b, n, delta, delta_pct in (
+            (
+                "label MPGe",
+                base.label_mpge,
+                new.label_mpge,
+                d["label_mpge"],
+                100.0 * d["label_mpge"] / base.label_mpge,
+            ),
+            (
+                "label kWh/100 mi",
+                base.label_kwh_per_100mi,
+                new.label_kwh_per_100mi,
+                d["label_kwh_per_100mi"],
+                100.0 * d["label_kwh_per_100mi"] / base.label_kwh_per_100mi,
+            ),
+            (
+                "range [mi]",
+                math.nan if no_range else base.range_mi,
+                math.nan if no_range else new.range_mi,
+                math.nan if no_range else d["range_mi"],
+                d["range_pct"],
+            ),
+        ):
+            rows.append(
+                {"part": name, "quantity": quantity, "baseline": b, "what-if": n, "Δ": delta, "Δ [%]": delta_pct}
+            )
     return pd.DataFrame(rows)
+
+
+def measured_label(vehicle, usable_kwh=None) -> LabelResult:
+    """The label from EPA's own unadjusted City and Highway MPGe (no model), for comparison."""
+    return label_from_unadjusted(
+        vehicle.mpge("udds"), vehicle.mpge("hwfet"), charge_efficiency=vehicle.charge_efficiency, usable_kwh=usable_kwh
+    )
 
 
 def catalogue_id_of(vehicle) -> str | None:
