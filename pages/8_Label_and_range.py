@@ -221,8 +221,8 @@ fits = label_view.cold_fits_table()
 current = label_view.catalogue_id_of(vehicle)
 fig, df = label_figures.heating_bars(fits, current, "Fitted heating load at 20 °F, every vehicle with a result")
 components.chart(fig, df, "heating")
-with st.expander("Unit check of every 20 °F FTP test (used and excluded)"):
-    components.table(label_view.cold_tests_table(), "cold_tests", decimals=2, no_data=("cold kWh/100 mi",))
+st.markdown("**Unit check of every 20 °F FTP test** (used and excluded, with the reason)")
+components.table(label_view.cold_tests_table(), "cold_tests", decimals=2, no_data=("cold kWh/100 mi",))
 
 # ---- how good is the label arithmetic ------------------------------------------------------------------------------
 
