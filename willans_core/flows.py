@@ -35,26 +35,24 @@ def energy_flows(result: SimulationResult) -> tuple[list[tuple[str, str, float]]
     is undefined there).
     """
     e = result.energies
-    p = result.params
     moved = e.distance_m > 0.0
     per_mi = 1.0 / (J_PER_WH * e.distance_mi) if moved else 1.0 / J_PER_WH
-    me, off, acc = p.marginal_efficiency, p.offset_w, p.accessory_w
     propel = float(e.tractive_propel_j)
     brake = -float(e.tractive_brake_j)
     regen = -float(e.tractive_regen_j)
-    t_propel, t_brake = float(e.propel_s), float(e.brake_s)
+    propel_loss, regen_loss = float(e.propel_loss_j), float(e.regen_loss_j)
     flows = [
-        (BATTERY_OUT, MOTOR, propel / me + off * t_propel),
-        (BATTERY_OUT, ACCESSORIES, acc * e.duration_s),
-        (BATTERY_OUT, LOSSES, off * t_brake),
+        (BATTERY_OUT, MOTOR, propel + propel_loss),
+        (BATTERY_OUT, ACCESSORIES, float(e.accessory_j)),
+        (BATTERY_OUT, LOSSES, float(e.brake_offset_j)),
         (MOTOR, WHEELS, propel),
-        (MOTOR, LOSSES, propel * (1.0 / me - 1.0) + off * t_propel),
+        (MOTOR, LOSSES, propel_loss),
         (WHEELS, ROAD, propel - brake),
         (WHEELS, BRAKING, brake),
         (BRAKING, FRICTION, brake - regen),
         (BRAKING, REGEN, regen),
-        (REGEN, BATTERY_IN, regen * me),
-        (REGEN, LOSSES, regen * (1.0 - me)),
+        (REGEN, BATTERY_IN, regen - regen_loss),
+        (REGEN, LOSSES, regen_loss),
     ]
     return [(s, t, v * per_mi) for s, t, v in flows if v * per_mi > 1e-9], "Wh/mi" if moved else "Wh"
 

@@ -1,9 +1,12 @@
 """Simulation: the one place that chains cycle, road load and powertrain.
 
-``simulate`` runs one vehicle on one cycle and keeps the 1 Hz traces;
-``simulate_batch`` runs many vehicles or parameter sets at once along array
-axis 0; ``CycleSums`` reduces a vehicle's cycle to the few sums that the
-cycle energy depends on, for fits and sweeps of thousands of parameter sets.
+One energy engine: :class:`CycleSums` reduces a vehicle's cycle to the few
+sums the cycle energies depend on, and every energy in the product comes from
+them: ``simulate`` (one vehicle, one cycle, with the 1 Hz traces on demand),
+``simulate_batch``/``simulate_arrays`` (vehicles or parameter sets along array
+axis 0), sweeps, fits and energy flows. The per-step kernel
+:func:`~willans_core.powertrain.battery_power_w` is the documented reference
+that produces the traces; tests check the engine against it.
 
 Per-phase energies (Eq. 3.18-3.20) are sums over the counted steps; with the
 phase of every step fixed by the tractive power, the battery energy is
@@ -17,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from functools import cached_property
 
 import numpy as np
@@ -31,7 +34,7 @@ from .vehicles import Vehicle
 _EPS_J = 1e-9
 
 
-@dataclass(frozen=True, kw_only=True)
+@dataclass(frozen=True, kw_only=True, eq=False)
 class Energies:
     """Per-phase energies of one run (Table 4.4 layout), scalar or batched.
 
@@ -51,6 +54,10 @@ class Energies:
     battery_propel_j: np.ndarray
     battery_brake_j: np.ndarray
     battery_idle_j: np.ndarray
+    propel_loss_j: np.ndarray  # E_TR+·(1/ME - 1) + offset·t_propel: motor and inverter losses while propelling
+    brake_offset_j: np.ndarray  # offset·t_brake: the offset drawn while braking
+    accessory_j: np.ndarray  # P_accy·t_cyc
+    regen_loss_j: np.ndarray  # |E_regen|·(1 - ME): losses on the way back to the battery
     regen_fraction: np.ndarray
 
     def __post_init__(self):
@@ -150,12 +157,295 @@ class Energies:
         }
 
 
+def _readonly(arr: np.ndarray) -> np.ndarray:
+    arr.setflags(write=False)
+    return arr
+
+
 def _plain(value):
     """Plain float(s) for JSON; NaN (a per-mile value of a cycle with no distance) becomes None."""
     arr = np.asarray(value, dtype=float)
     if arr.ndim == 0:
         return float(arr) if np.isfinite(arr) else None
     return [float(x) if np.isfinite(x) else None for x in arr]
+
+
+#: Elements per block of a vehicle batch: the (rows, N) work array stays in cache.
+_BLOCK_ELEMENTS = 1 << 16
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class CycleSums:
+    """The energy engine: the sums a cycle's energies depend on (sufficient statistics).
+
+    For a fixed vehicle, cycle, grade and cutoff the phase of every step is
+    fixed by its tractive power, so the per-step Eq. (3.12)-(3.17) summed over
+    the counted steps regroup exactly into
+
+        E_bat = E_TR+/ME + ME·E_regen(RF, P_max) + offset·t_moving + P_accy·t_cyc
+
+    with ``E_regen = Σ max(RF·P_TR, -P_max)·Δt`` over the braking steps above
+    the cutoff, Eq. (3.14). Without a binding limit ``E_regen = RF·E_TR,active``
+    (linear in RF). When ``RF·P_peak < -P_max`` somewhere, the regen-active
+    braking steps, kept sorted with their prefix sums (built on first need),
+    give the clipped sum exactly. ``simulate``, batches, sweeps, fits and
+    energy flows all evaluate these sums; :func:`~willans_core.powertrain.battery_power_w`
+    is the per-step reference that produces traces.
+
+    Vehicles may be batched along axis 0 (shape ``S``); ``cutoff_mps`` is a
+    scalar or has shape ``S``.
+    """
+
+    duration_s: float
+    distance_m: float
+    idle_s: float
+    cutoff_mps: float | np.ndarray
+    brake_s: np.ndarray  # S: time braking [s]
+    tractive_propel_j: np.ndarray  # S: E_TR+ [J]
+    tractive_brake_j: np.ndarray  # S: E_TR- [J] (negative)
+    regen_active_brake_j: np.ndarray  # S: Σ P_TR·Δt over regen-active braking steps [J]
+    cycle: Cycle = field(repr=False)
+    coefficients: np.ndarray = field(repr=False)  # S + (4,): P_TR = coefficients @ cycle.kinematic_basis
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Batch shape ``S`` (``()`` for one vehicle)."""
+        return np.shape(self.tractive_propel_j)
+
+    @property
+    def moving_s(self) -> float:
+        """Time moving in the counted steps [s]."""
+        return self.duration_s - self.idle_s
+
+    @property
+    def propel_s(self):
+        """Time propelling [s]."""
+        return self.moving_s - self.brake_s
+
+    @property
+    def beta(self) -> float:
+        """Share of time moving, Eq. (4.5)."""
+        return self.moving_s / self.duration_s
+
+    @property
+    def tractive_kw(self):
+        """Cycle-average net tractive power [kW], Eq. (3.25)."""
+        return (self.tractive_propel_j + self.tractive_brake_j) / (self.duration_s * 1000.0)
+
+    def _active_brake_power_w(self) -> np.ndarray:
+        """``P_TR`` of the regen-active braking steps, 0 elsewhere, shape S + (N,)."""
+        cycle = self.cycle
+        p = np.minimum(self.coefficients @ cycle.kinematic_basis, 0.0)
+        cutoff = np.asarray(self.cutoff_mps, dtype=float)[..., None]
+        active = (cycle.step_speed_mps > cutoff) & (cycle.step_weight_s > 0)
+        return np.where(active, p, 0.0)
+
+    @cached_property
+    def regen_peak_w(self) -> np.ndarray:
+        """Most negative regen-active braking power [W] (0 with none): a limit binds where ``RF·P_peak < -P_max``."""
+        return _readonly(self._active_brake_power_w().min(axis=-1))
+
+    @cached_property
+    def _sorted(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        p_active = self._active_brake_power_w()
+        order = np.argsort(p_active, axis=-1, kind="stable")
+        p_sorted = np.take_along_axis(p_active, order, axis=-1)
+        w = np.broadcast_to(self.cycle.step_weight_s, p_active.shape)
+        w_sorted = np.take_along_axis(w, order, axis=-1) * (p_sorted < 0)
+        zeros = np.zeros(p_sorted.shape[:-1] + (1,))
+        cum_pw = np.concatenate([zeros, np.cumsum(p_sorted * w_sorted, axis=-1)], axis=-1)
+        cum_w = np.concatenate([zeros, np.cumsum(w_sorted, axis=-1)], axis=-1)
+        return tuple(_readonly(x) for x in (p_sorted, w_sorted, cum_pw, cum_w))  # type: ignore[return-value]
+
+    @property
+    def regen_power_w(self) -> np.ndarray:
+        """S + (N,): ``P_TR`` of the regen-active braking steps, ascending (most negative first; zeros pad)."""
+        return self._sorted[0]
+
+    @property
+    def regen_weight_s(self) -> np.ndarray:
+        """S + (N,): the matching Δt (0 for padding)."""
+        return self._sorted[1]
+
+    @property
+    def regen_cum_pw(self) -> np.ndarray:
+        """S + (N+1,): cumulative ``Σ P·Δt`` from the most negative step [J]."""
+        return self._sorted[2]
+
+    @property
+    def regen_cum_w(self) -> np.ndarray:
+        """S + (N+1,): cumulative ``Σ Δt`` from the most negative step [s]."""
+        return self._sorted[3]
+
+    def regen_j(self, regen_fraction, max_regen_w=math.inf):
+        """``E_regen`` [J] (zero or negative), Eq. (3.14), exact with a power limit.
+
+        ``regen_fraction`` and ``max_regen_w`` broadcast against the batch shape
+        ``S`` by NumPy's rules (trailing axes), so a grid of RF values for one
+        vehicle is any shape, and for a batch of vehicles it ends in ``S``.
+        """
+        rf = np.asarray(regen_fraction, dtype=float)
+        pmax = np.asarray(max_regen_w, dtype=float)
+        total = self.regen_active_brake_j
+        linear = rf * total
+        if np.all(np.isinf(pmax)):
+            return linear
+        binds = rf * self.regen_peak_w < -pmax
+        if not np.any(binds):
+            return linear
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+            threshold = np.where(rf > 0, -pmax / np.where(rf > 0, rf, 1.0), -np.inf)  # steps below are clipped
+        shape = np.broadcast_shapes(rf.shape, pmax.shape, np.shape(total))
+        threshold = np.broadcast_to(threshold, shape)
+        p, _, cum_pw_all, cum_w_all = self._sorted
+        if p.ndim == 1:
+            k = np.searchsorted(p, threshold, side="right")
+            cum_pw, cum_w = cum_pw_all[k], cum_w_all[k]
+        else:  # a vehicle batch along the trailing axes: one sorted row per vehicle
+            n_s = int(np.prod(self.shape))
+            thr = threshold.reshape(-1, n_s)
+            k = np.empty(thr.shape, dtype=np.intp)
+            flat_p = p.reshape(n_s, -1)
+            for j in range(n_s):
+                k[:, j] = np.searchsorted(flat_p[j], thr[:, j], side="right")
+            rows = np.broadcast_to(np.arange(n_s), thr.shape)
+            cum_pw = cum_pw_all.reshape(n_s, -1)[rows, k].reshape(shape)
+            cum_w = cum_w_all.reshape(n_s, -1)[rows, k].reshape(shape)
+        clipped = rf * (total - cum_pw) - np.where(np.isinf(pmax), 0.0, pmax) * cum_w
+        return np.where(binds, clipped, linear)
+
+    def battery_j(self, marginal_efficiency, offset_w, accessory_w, regen_fraction, max_regen_w=math.inf):
+        """Net battery energy [J] for arrays of parameters, Eq. (3.20) (exact, see the class doc)."""
+        me = np.asarray(marginal_efficiency, dtype=float)
+        return (
+            self.tractive_propel_j / me
+            + me * self.regen_j(regen_fraction, max_regen_w)
+            + np.asarray(offset_w, dtype=float) * self.moving_s
+            + np.asarray(accessory_w, dtype=float) * self.duration_s
+        )
+
+    def battery_kw(self, marginal_efficiency, offset_w, accessory_w, regen_fraction, max_regen_w=math.inf):
+        """Cycle-average net battery power [kW], Eq. (3.24)."""
+        return self.battery_j(marginal_efficiency, offset_w, accessory_w, regen_fraction, max_regen_w) / (
+            self.duration_s * 1000.0
+        )
+
+    def energies(
+        self, *, marginal_efficiency, offset_w, accessory_w, regen_fraction, max_regen_w=math.inf, **_ignored
+    ) -> Energies:
+        """Per-phase energies (Table 4.4 layout) for parameters given as scalars or arrays.
+
+        ``cutoff_mps`` (in ``_ignored``, from ``PowertrainParams.as_dict()``) is the
+        one these sums were built with.
+        """
+        me = np.asarray(marginal_efficiency, dtype=float)
+        off = np.asarray(offset_w, dtype=float)
+        acc = np.asarray(accessory_w, dtype=float)
+        rf = np.asarray(regen_fraction, dtype=float)
+        e_pos, e_neg = self.tractive_propel_j, self.tractive_brake_j
+        e_regen = self.regen_j(rf, max_regen_w)
+        t_brake = self.brake_s
+        t_propel = self.moving_s - t_brake
+        fields_ = {
+            "propel_s": t_propel,
+            "brake_s": t_brake,
+            "tractive_propel_j": e_pos,
+            "tractive_brake_j": e_neg,
+            "tractive_regen_j": e_regen,
+            "battery_propel_j": e_pos / me + (off + acc) * t_propel,  # Eq. (3.12)-(3.13)
+            "battery_brake_j": e_regen * me + (off + acc) * t_brake,  # Eq. (3.15)-(3.16)
+            "battery_idle_j": acc * self.idle_s,  # Eq. (3.17)
+            "propel_loss_j": e_pos * (1.0 / me - 1.0) + off * t_propel,
+            "brake_offset_j": off * t_brake,
+            "accessory_j": acc * self.duration_s,
+            "regen_loss_j": -e_regen * (1.0 - me),
+            "regen_fraction": rf,
+        }
+        if all(np.ndim(v) == 0 for v in fields_.values()):
+            fields_ = {k: float(v) for k, v in fields_.items()}
+        else:  # a batch: every field on the common shape, as read-only views
+            shape = np.broadcast_shapes(*(np.shape(v) for v in fields_.values()))
+            fields_ = {k: np.broadcast_to(v, shape) for k, v in fields_.items()}
+        return Energies(distance_m=self.distance_m, duration_s=self.duration_s, idle_s=self.idle_s, **fields_)
+
+
+def cycle_sums(
+    cycle: Cycle,
+    *,
+    mass_kg,
+    a_n,
+    b_n_per_mps,
+    c_n_per_mps2,
+    cutoff_mps,
+    grade_pct=0.0,
+) -> CycleSums:
+    """Reduce a cycle to :class:`CycleSums` for one vehicle or a batch (axis 0).
+
+    Inputs broadcast together to the batch shape ``S``; ``cutoff_mps`` is a
+    scalar or has that shape. A batch is reduced block by block, so the
+    (rows, N) tractive power stays in cache.
+    """
+    coeffs = tractive_coefficients(mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct)
+    cutoff = np.asarray(cutoff_mps, dtype=float)
+    if coeffs.ndim == 1 and cutoff.ndim == 0:
+        p = coeffs @ cycle.kinematic_basis
+        sums = [float(x) for x in _step_sums(cycle, p, float(cutoff))]
+    else:
+        shape = np.broadcast_shapes(coeffs.shape[:-1], cutoff.shape)
+        coeffs = np.broadcast_to(coeffs, shape + (4,))
+        if cutoff.ndim:
+            cutoff = np.broadcast_to(cutoff, shape)
+        sums = [x.reshape(shape) for x in _blocked_step_sums(cycle, coeffs.reshape(-1, 4), cutoff.reshape(-1))]
+    e_net, e_neg, t_brake, e_active = sums
+    return CycleSums(
+        duration_s=cycle.duration_s,
+        distance_m=cycle.distance_m,
+        idle_s=cycle.idle_s,
+        cutoff_mps=float(cutoff) if cutoff.ndim == 0 else _readonly(np.array(cutoff)),
+        brake_s=t_brake,
+        tractive_propel_j=e_net - e_neg,
+        tractive_brake_j=e_neg,
+        regen_active_brake_j=e_active,
+        cycle=cycle,
+        coefficients=_readonly(np.array(coeffs)),
+    )
+
+
+def _step_sums(cycle: Cycle, p: np.ndarray, cutoff_mps):
+    """``E_TR,net, E_TR-, t_brake, E_TR,active`` from tractive power ``p`` (shape R + (N,), overwritten).
+
+    ``cutoff_mps`` is a float or has shape R.
+    """
+    weight = cycle.step_weight_s
+    e_net = p @ weight
+    np.minimum(p, 0.0, out=p)  # p is now the braking part P_TR- (0 elsewhere)
+    e_neg = p @ weight
+    cutoff = np.asarray(cutoff_mps, dtype=float)
+    if cutoff.ndim == 0 or np.all(cutoff == cutoff.flat[0]):  # one cutoff for all: a matrix-vector sum
+        e_active = p @ cycle.cutoff_weights(float(cutoff.flat[0]))
+    else:
+        e_active = (p * (cycle.step_speed_mps > cutoff[..., None])) @ weight
+    if cycle.unit_weights and cycle.step_mask.all():
+        t_brake = np.add.reduce(p < 0.0, axis=-1, dtype=np.int64).astype(float)
+    else:
+        t_brake = (p < 0.0) @ weight
+    return e_net, e_neg, t_brake, e_active
+
+
+def _blocked_step_sums(cycle: Cycle, coeffs: np.ndarray, cutoff: np.ndarray):
+    """:func:`_step_sums` of a vehicle batch (coeffs (R, 4)), a block of rows at a time."""
+    basis = cycle.kinematic_basis
+    total, n = coeffs.shape[0], basis.shape[1]
+    rows = max(1, min(total, _BLOCK_ELEMENTS // max(n, 1)))
+    out = [np.empty(total) for _ in range(4)]
+    work = np.empty((rows, n))
+    for i in range(0, total, rows):
+        j = min(total, i + rows)
+        p = np.matmul(coeffs[i:j], basis, out=work[: j - i])
+        block_cutoff = cutoff if cutoff.ndim == 0 or cutoff.size == 1 else cutoff[i:j]
+        for dest, value in zip(out, _step_sums(cycle, p, block_cutoff), strict=True):
+            dest[i:j] = value
+    return out
 
 
 def simulate_arrays(
@@ -173,107 +463,29 @@ def simulate_arrays(
     max_regen_w,
     grade_pct=0.0,
 ) -> Energies:
-    """Per-phase energies for vehicles and parameters given as arrays.
+    """Per-phase energies for vehicles and parameters given as arrays (through :class:`CycleSums`).
 
-    All inputs broadcast together to a shape ``S`` (scalars give scalars); a
-    batch of vehicles or parameter sets is axis 0. Units as in
-    :func:`~willans_core.roadload.tractive_power_w` and
+    Vehicle inputs and ``cutoff_mps`` broadcast to the batch shape ``S`` (axis 0
+    is the batch); the other parameters broadcast against it by NumPy's rules.
+    Units as in :func:`~willans_core.roadload.tractive_power_w` and
     :class:`~willans_core.powertrain.PowertrainParams`.
     """
-    coeffs = tractive_coefficients(mass_kg, a_n, b_n_per_mps, c_n_per_mps2, grade_pct)
-    me = np.asarray(marginal_efficiency, dtype=float)
-    off = np.asarray(offset_w, dtype=float)
-    acc = np.asarray(accessory_w, dtype=float)
-    rf = np.asarray(regen_fraction, dtype=float)
-    pmax = np.asarray(max_regen_w, dtype=float)
-    if coeffs.ndim == 1:  # one vehicle: one (N,) trace, parameters possibly batched
-        p = coeffs @ cycle.kinematic_basis
-        e_net, e_neg, t_brake, e_regen = _step_sums(cycle, p, cutoff_mps, rf, pmax)
-    else:  # a vehicle batch: block by block, so the (rows, N) work array stays in cache
-        e_net, e_neg, t_brake, e_regen = _blocked_step_sums(cycle, coeffs, cutoff_mps, rf, pmax)
-    e_pos = e_net - e_neg
-    t_propel = (cycle.duration_s - cycle.idle_s) - t_brake
-    fields_ = {
-        "propel_s": t_propel,
-        "brake_s": t_brake,
-        "tractive_propel_j": e_pos,
-        "tractive_brake_j": e_neg,
-        "tractive_regen_j": e_regen,
-        "battery_propel_j": e_pos / me + (off + acc) * t_propel,
-        "battery_brake_j": e_regen * me + (off + acc) * t_brake,
-        "battery_idle_j": acc * cycle.idle_s,
-        "regen_fraction": rf,
-    }
-    shape = () if coeffs.ndim == 1 and all(np.ndim(v) == 0 for v in fields_.values()) else None
-    if shape is None:  # a batch: every field on the common shape, as read-only views
-        shape = np.broadcast_shapes(*(np.shape(v) for v in fields_.values()))
-        fields_ = {k: np.broadcast_to(v, shape) for k, v in fields_.items()}
-    else:
-        fields_ = {k: float(v) for k, v in fields_.items()}
-    return Energies(distance_m=cycle.distance_m, duration_s=cycle.duration_s, idle_s=cycle.idle_s, **fields_)
-
-
-def _step_sums(cycle: Cycle, p: np.ndarray, cutoff_mps, rf, pmax):
-    """``E_TR,net, E_TR-, t_brake, E_regen`` from tractive power ``p`` (shape S + (N,), overwritten)."""
-    weight = cycle.step_weight_s
-    e_net = p @ weight
-    np.minimum(p, 0.0, out=p)  # p is now the braking part P_TR- (0 elsewhere)
-    cutoff = np.asarray(cutoff_mps, dtype=float)
-    if cutoff.ndim == 0 or np.all(cutoff == cutoff.flat[0]):  # one cutoff for all: two matrix-vector sums
-        cutoff_mps = float(cutoff.flat[0])
-        active = None
-        e_neg = p @ weight
-        e_active = p @ cycle.cutoff_weights(cutoff_mps)
-    else:
-        active = cycle.step_speed_mps > np.asarray(cutoff_mps, dtype=float)[..., None]
-        e_neg = p @ weight
-        e_active = (p * active) @ weight
-    if cycle.unit_weights and cycle.step_mask.all():
-        t_brake = np.add.reduce(p < 0.0, axis=-1, dtype=np.int64).astype(float)
-    else:
-        t_brake = (p < 0.0) @ weight
-    # E_regen = Σ max(RF·P_TR, -P_max)·Δt over regen-active braking steps, Eq. (3.14): linear in RF
-    # unless the limit binds somewhere; only then is the clipped sum computed step by step.
-    e_regen = rf * e_active
-    if not (math.isinf(pmax) if pmax.ndim == 0 else np.all(np.isinf(pmax))):
-        binds = rf * p.min(axis=-1) < -pmax  # the most negative braking step decides
-        if np.any(binds):
-            if active is None:
-                active = cycle.step_speed_mps > float(cutoff_mps)
-            rf_b = np.broadcast_to(rf, binds.shape)[..., None]
-            pmax_b = np.broadcast_to(pmax, binds.shape)[..., None]
-            clipped = (np.maximum(rf_b * p, -pmax_b) * active) @ weight
-            e_regen = np.where(binds, clipped, e_regen)
-    return e_net, e_neg, t_brake, e_regen
-
-
-#: Elements per block of a vehicle batch: the (rows, N) work array stays in cache.
-_BLOCK_ELEMENTS = 1 << 16
-
-
-def _blocked_step_sums(cycle: Cycle, coeffs: np.ndarray, cutoff_mps, rf, pmax):
-    """:func:`_step_sums` of a vehicle batch, a block of rows at a time.
-
-    Same sums as one pass over the whole (S, N) array, but the tractive power
-    is computed into one reused (rows, N) array, so the batch runs from cache
-    instead of streaming several (S, N) temporaries through memory.
-    """
-    shape = np.broadcast_shapes(coeffs.shape[:-1], np.shape(cutoff_mps), rf.shape, pmax.shape)
-    coeffs = np.broadcast_to(coeffs, shape + (4,)).reshape(-1, 4)
-    cutoff = None if np.ndim(cutoff_mps) == 0 else np.broadcast_to(cutoff_mps, shape).reshape(-1)
-    rf, pmax = (np.broadcast_to(x, shape).reshape(-1) for x in (rf, pmax))
-    basis = cycle.kinematic_basis
-    total, n = coeffs.shape[0], basis.shape[1]
-    rows = max(1, min(total, _BLOCK_ELEMENTS // max(n, 1)))
-    out = [np.empty(total) for _ in range(4)]
-    work = np.empty((rows, n))
-    for i in range(0, total, rows):
-        j = min(total, i + rows)
-        p = np.matmul(coeffs[i:j], basis, out=work[: j - i])
-        block_cutoff = cutoff_mps if cutoff is None else cutoff[i:j]
-        for dest, value in zip(out, _step_sums(cycle, p, block_cutoff, rf[i:j], pmax[i:j]), strict=True):
-            dest[i:j] = value
-    return tuple(x.reshape(shape) for x in out)
+    sums = cycle_sums(
+        cycle,
+        mass_kg=mass_kg,
+        a_n=a_n,
+        b_n_per_mps=b_n_per_mps,
+        c_n_per_mps2=c_n_per_mps2,
+        cutoff_mps=cutoff_mps,
+        grade_pct=grade_pct,
+    )
+    return sums.energies(
+        marginal_efficiency=marginal_efficiency,
+        offset_w=offset_w,
+        accessory_w=accessory_w,
+        regen_fraction=regen_fraction,
+        max_regen_w=max_regen_w,
+    )
 
 
 def vehicle_arrays(vehicles: Sequence[Vehicle]) -> dict[str, np.ndarray]:
@@ -315,7 +527,7 @@ def simulate_batch(
     return simulate_arrays(cycle, **vehicle_arrays(vehicles), **params_arrays(params), grade_pct=grade_pct)
 
 
-@dataclass(frozen=True, kw_only=True)
+@dataclass(frozen=True, kw_only=True, eq=False)
 class SimulationResult:
     """One vehicle on one cycle: energies, and the 1 Hz traces on demand."""
 
@@ -396,142 +608,9 @@ def simulate(
 ) -> SimulationResult:
     """Simulate one vehicle on one cycle (parameters default to its preset)."""
     params = vehicle.preset if params is None else params
-    a_n, b, c = vehicle.road_load_si
-    energies = simulate_arrays(
-        cycle,
-        mass_kg=vehicle.test_mass_kg,
-        a_n=a_n,
-        b_n_per_mps=b,
-        c_n_per_mps2=c,
-        grade_pct=grade_pct,
-        **params.as_dict(),
-    )
+    sums = vehicle_cycle_sums(vehicle, cycle, cutoff_mps=params.cutoff_mps, grade_pct=grade_pct)
+    energies = sums.energies(**params.as_dict())
     return SimulationResult(vehicle=vehicle, cycle=cycle, params=params, grade_pct=grade_pct, energies=energies)
-
-
-@dataclass(frozen=True, kw_only=True)
-class CycleSums:
-    """The sums a cycle's battery energy depends on, for fast fits and sweeps.
-
-    For fixed vehicle, cycle, grade and cutoff the phase of every step is
-    fixed, so the battery energy is exactly
-
-        E_bat = E_TR+/ME + ME·E_regen(RF, P_max) + offset·t_moving + P_accy·t_cyc
-
-    with ``E_regen = Σ max(RF·P_TR, -P_max)·Δt`` over the braking steps above
-    the cutoff. Those steps' ``P_TR·Δt`` are kept sorted, so the power limit
-    is applied exactly. Vehicles may be batched along axis 0 (ragged
-    braking sets are padded with zeros, which add nothing).
-    """
-
-    duration_s: float
-    distance_m: float
-    idle_s: float
-    tractive_propel_j: np.ndarray
-    tractive_brake_j: np.ndarray
-    regen_power_w: np.ndarray  # shape S + (M,): P_TR of regen-active steps, ascending (most negative first)
-    regen_weight_s: np.ndarray  # matching Δt
-    regen_cum_pw: np.ndarray  # S + (M+1,): cumulative Σ P·Δt, from the most negative
-    regen_cum_w: np.ndarray  # S + (M+1,): cumulative Σ Δt
-
-    @property
-    def moving_s(self) -> float:
-        """Time moving in the counted steps [s]."""
-        return self.duration_s - self.idle_s
-
-    @property
-    def beta(self) -> float:
-        """Share of time moving, Eq. (4.5)."""
-        return self.moving_s / self.duration_s
-
-    @property
-    def regen_active_brake_j(self) -> np.ndarray:
-        """``Σ P_TR·Δt`` over the regen-active braking steps [J] (no RF, no limit)."""
-        return self.regen_cum_pw[..., -1]
-
-    def regen_j(self, regen_fraction, max_regen_w=math.inf):
-        """``E_regen`` [J] for arrays of RF and P_max (broadcast against axis S)."""
-        rf = np.asarray(regen_fraction, dtype=float)
-        pmax = np.asarray(max_regen_w, dtype=float)
-        total = self.regen_active_brake_j
-        if np.all(np.isinf(pmax)):
-            return rf * total
-        with np.errstate(divide="ignore", over="ignore"):
-            threshold = np.where(rf > 0, -pmax / np.where(rf > 0, rf, 1.0), -np.inf)
-        p = self.regen_power_w
-        if p.ndim == 1:
-            k = np.searchsorted(p, threshold, side="right")
-            cum_pw = self.regen_cum_pw[k]
-            cum_w = self.regen_cum_w[k]
-        else:
-            threshold = np.broadcast_to(threshold, p.shape[:-1])
-            k = (p <= threshold[..., None]).sum(axis=-1)
-            cum_pw = np.take_along_axis(self.regen_cum_pw, k[..., None], axis=-1)[..., 0]
-            cum_w = np.take_along_axis(self.regen_cum_w, k[..., None], axis=-1)[..., 0]
-        return rf * (total - cum_pw) - np.where(np.isinf(pmax), 0.0, pmax) * cum_w
-
-    def battery_j(self, marginal_efficiency, offset_w, accessory_w, regen_fraction, max_regen_w=math.inf):
-        """Net battery energy [J] for arrays of parameters (exact, see class doc)."""
-        me = np.asarray(marginal_efficiency, dtype=float)
-        return (
-            self.tractive_propel_j / me
-            + me * self.regen_j(regen_fraction, max_regen_w)
-            + np.asarray(offset_w, dtype=float) * self.moving_s
-            + np.asarray(accessory_w, dtype=float) * self.duration_s
-        )
-
-    def battery_kw(self, marginal_efficiency, offset_w, accessory_w, regen_fraction, max_regen_w=math.inf):
-        """Cycle-average net battery power [kW]."""
-        return self.battery_j(marginal_efficiency, offset_w, accessory_w, regen_fraction, max_regen_w) / (
-            self.duration_s * 1000.0
-        )
-
-    @property
-    def tractive_kw(self):
-        """Cycle-average net tractive power [kW]."""
-        return (self.tractive_propel_j + self.tractive_brake_j) / (self.duration_s * 1000.0)
-
-
-def cycle_sums(
-    cycle: Cycle,
-    *,
-    mass_kg,
-    a_n,
-    b_n_per_mps,
-    c_n_per_mps2,
-    cutoff_mps,
-    grade_pct=0.0,
-) -> CycleSums:
-    """Reduce a cycle to :class:`CycleSums` for one vehicle or a batch (axis 0).
-
-    ``cutoff_mps`` is a scalar: the regen-active set depends on it.
-    """
-    weight = cycle.step_weight_s
-    p_tr = tractive_power_w(
-        cycle, mass_kg=mass_kg, a_n=a_n, b_n_per_mps=b_n_per_mps, c_n_per_mps2=c_n_per_mps2, grade_pct=grade_pct
-    )
-    brake = p_tr < 0.0
-    p_neg = np.where(brake, p_tr, 0.0)
-    e_neg = p_neg @ weight
-    e_pos = p_tr @ weight - e_neg
-    active = (cycle.step_speed_mps > float(cutoff_mps)) & (weight > 0)
-    p_active = np.where(active, p_neg, 0.0)
-    order = np.argsort(p_active, axis=-1, kind="stable")
-    p_sorted = np.take_along_axis(p_active, order, axis=-1)
-    w_sorted = np.broadcast_to(weight, p_active.shape)
-    w_sorted = np.take_along_axis(w_sorted, order, axis=-1) * (p_sorted < 0)
-    zeros = np.zeros(p_sorted.shape[:-1] + (1,))
-    return CycleSums(
-        duration_s=cycle.duration_s,
-        distance_m=cycle.distance_m,
-        idle_s=cycle.idle_s,
-        tractive_propel_j=e_pos,
-        tractive_brake_j=e_neg,
-        regen_power_w=p_sorted,
-        regen_weight_s=w_sorted,
-        regen_cum_pw=np.concatenate([zeros, np.cumsum(p_sorted * w_sorted, axis=-1)], axis=-1),
-        regen_cum_w=np.concatenate([zeros, np.cumsum(w_sorted, axis=-1)], axis=-1),
-    )
 
 
 def vehicle_cycle_sums(vehicle: Vehicle, cycle: Cycle, *, cutoff_mps: float, grade_pct: float = 0.0) -> CycleSums:
