@@ -56,7 +56,7 @@ def _autofit() -> None:
     residuals = ", ".join(f"{c} {components.signed_pct(r, 3)}" for c, r in result.residual_pct.items())
     kind = "success" if result.exact and result.plausible else "warning"
     text = f"Auto-fit: {result.message}. Residuals: {residuals}."
-    bounds = "; ".join(result.binding_bounds)
+    bounds = "; ".join(map(str, result.binding_bounds))
     if bounds and bounds not in result.message:
         text += f" Bounds: {bounds}."
     for name, label in components.LOCK_LABELS.items():  # the core names parameters as the CLI does

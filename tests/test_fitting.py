@@ -147,7 +147,7 @@ def test_autofit_tesla_reports_why_it_is_not_plausible(tesla):
     assert not result.plausible
     assert result.family.count == 0
     assert result.binding_bounds
-    text = "; ".join(result.binding_bounds)
+    text = "; ".join(map(str, result.binding_bounds))
     assert "marginal_efficiency above its plausible range" in text
     assert "regen_fraction below its plausible range" in text
     assert result.params.marginal_efficiency > PLAUSIBLE_RANGES["marginal_efficiency"][1]
@@ -181,7 +181,7 @@ def test_locked_values_are_unchanged(bmw, locks):
     assert result.exact
     assert all(abs(r) < EXACT_TOLERANCE_PCT for r in result.residual_pct.values())
     # A locked parameter is never reported as a binding bound.
-    assert not any(b.startswith(tuple(locks)) for b in result.binding_bounds)
+    assert not any(b.parameter in locks for b in result.binding_bounds)
 
 
 def test_lock_outside_the_plausible_range(bmw):
@@ -192,21 +192,23 @@ def test_lock_outside_the_plausible_range(bmw):
     assert not result.exact
     assert not result.plausible
     assert result.binding_bounds
-    assert not any(b.startswith("marginal_efficiency") for b in result.binding_bounds)
+    assert not any(b.parameter == "marginal_efficiency" for b in result.binding_bounds)
     assert "no exact fit" in result.message
     family = exact_fit_family(bmw, marginal_efficiency=[0.7], regen_fraction=np.linspace(0.0, 1.0, 11))
     assert np.all(family.offset_w < 0.0)
 
 
-def test_all_four_locked_is_a_simulation(bmw):
+def test_all_four_locked_is_refused(bmw):
+    # Nothing is left to fit: the library says so (issue 15: degenerate fits get a FitError saying what to change).
     p = bmw.preset
     locks = {n: getattr(p, n) for n in TUNED_PARAMETERS}
-    result = autofit(bmw, locks=locks)
-    assert result.params == p
-    for cycle_id in CITY_HWY:
-        epa = bmw.dc_wh_per_mi(cycle_id)
-        expected = (model_dc_wh_per_mi(bmw, p, cycle_id) - epa) / epa * 100.0
-        assert result.residual_pct[cycle_id] == pytest.approx(expected, abs=1e-9)
+    with pytest.raises(FitError, match="unlock at least one"):
+        autofit(bmw, locks=locks)
+
+
+def test_repeated_cycles_are_refused(bmw):
+    with pytest.raises(FitError, match="each cycle may appear once"):
+        autofit(bmw, cycles=("udds", "udds"))
 
 
 @pytest.mark.parametrize(
@@ -377,17 +379,25 @@ def test_family_needs_exactly_two_cycles(tesla):
         exact_fit_family(tesla, cycles=("udds", "hwfet", "us06"))
 
 
-def test_as_dict_layout(bmw):
-    d = autofit(bmw).as_dict()
+def test_to_dict_layout(bmw, tesla):
+    d = autofit(bmw).to_dict()
     assert set(d) == {
         "params",
         "cycles",
         "residual_pct",
         "plausible",
         "exact",
+        "status",
         "binding_bounds",
         "locked",
         "family",
         "message",
     }
     assert set(d["family"]) == {"plausible_count", "grid_points", *TUNED_PARAMETERS}
+    assert d["status"] == "exact"
+    # Diagnostics are records, not sentences: the Tesla's fit names its parameters, kinds and limits.
+    bounds = autofit(tesla).to_dict()["binding_bounds"]
+    assert {(b["parameter"], b["kind"], b["limit"]) for b in bounds} == {
+        ("marginal_efficiency", "above-plausible", PLAUSIBLE_RANGES["marginal_efficiency"][1]),
+        ("regen_fraction", "below-plausible", PLAUSIBLE_RANGES["regen_fraction"][0]),
+    }

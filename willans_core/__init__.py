@@ -7,7 +7,7 @@ at import time. See MODEL.md (the method) and the README (the glossary).
 from .catalogue import FleetResults, catalogue_vehicles, fleet_results, search_vehicles
 from .cycles import Cycle, CycleStats, cycle_from_csv, cycle_ids, load_cycle, load_cycle_or_file
 from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
-from .fitting import FitFamily, FitResult, autofit, exact_fit_family
+from .fitting import BoundHit, FitFamily, FitProblem, FitResult, autofit, exact_fit_family, fit_vehicles
 from .netline import NetLine, NetPoint, epa_net_line, fit_line, model_net_line
 from .powertrain import HARD_LIMITS, PLAUSIBLE_RANGES, SWEEP_RANGES, TUNED_PARAMETERS, PowertrainParams
 from .simulation import CycleSums, Energies, SimulationResult, simulate, simulate_batch
@@ -21,6 +21,7 @@ __all__ = [
     "SWEEP_RANGES",
     "TUNED_PARAMETERS",
     "AssetError",
+    "BoundHit",
     "Cycle",
     "CycleDataError",
     "CycleStats",
@@ -28,6 +29,7 @@ __all__ = [
     "Energies",
     "FitError",
     "FitFamily",
+    "FitProblem",
     "FitResult",
     "FleetResults",
     "NetLine",
@@ -46,6 +48,7 @@ __all__ = [
     "epa_net_line",
     "exact_fit_family",
     "fit_line",
+    "fit_vehicles",
     "fleet_results",
     "load_cycle",
     "load_cycle_or_file",

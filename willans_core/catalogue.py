@@ -33,7 +33,7 @@ import numpy as np
 from .cycles import load_cycle
 from .epa import battery_kw_cycle_avg
 from .errors import AssetError, ParameterError, UnknownIdError
-from .fitting import _ME_STEP, _RF_STEP, EXACT_TOLERANCE_PCT, PREFERRED_REGEN_FRACTION
+from .fitting import EXACT_TOLERANCE_PCT, ME_STEP, PREFERRED_REGEN_FRACTION, RF_STEP
 from .netline import CITY_HIGHWAY, line_through
 from .powertrain import HARD_LIMITS, PLAUSIBLE_RANGES, PowertrainParams
 from .simulation import cycle_sums, simulate_arrays, vehicle_arrays
@@ -875,8 +875,8 @@ def _search(batch: _Batch, rows: np.ndarray, boxes: dict, *, coarse: int = 1, pl
     grid column(s) nearest the preferred RF are tried alone, and only vehicles with no exact fit
     there are searched over the whole grid (the same pick, found sooner).
     """
-    me0 = _grid(boxes["marginal_efficiency"], _ME_STEP * coarse)
-    rf0 = _grid(boxes["regen_fraction"], _RF_STEP * coarse)
+    me0 = _grid(boxes["marginal_efficiency"], ME_STEP * coarse)
+    rf0 = _grid(boxes["regen_fraction"], RF_STEP * coarse)
     n = len(rows)
     found = None
     if plausible_box:
@@ -903,7 +903,7 @@ def _search(batch: _Batch, rows: np.ndarray, boxes: dict, *, coarse: int = 1, pl
         else:
             for key in found:
                 found[key][todo] = rest[key]
-    steps = {"marginal_efficiency": _ME_STEP * coarse, "regen_fraction": _RF_STEP * coarse}
+    steps = {"marginal_efficiency": ME_STEP * coarse, "regen_fraction": RF_STEP * coarse}
     t = np.linspace(0.0, 1.0, 21)
     for k in range(1, 6):
         done = found["worst_pct"] < 1e-8

@@ -345,7 +345,7 @@ def cmd_fit(args):
     if result.locked:
         lines.append("locked: " + ", ".join(result.locked))
     if result.binding_bounds:
-        lines.append("bounds: " + "; ".join(result.binding_bounds))
+        lines.append("bounds: " + "; ".join(map(str, result.binding_bounds)))
     if result.family is not None:
         fam = result.family
         lines.append(f"plausible exact fits on a 100×100 (ME, RF) grid: {fam.count}")

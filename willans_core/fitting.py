@@ -1,4 +1,4 @@
-"""Tuning the four powertrain parameters to EPA data (MODEL.md §5).
+"""Tuning the four powertrain parameters to EPA data (docs/METHOD.md §5).
 
 For fixed ME and RF, cycle-average battery power is linear in offset and
 accessory load, so every (ME, RF) has exactly one (offset, accessory) that
@@ -6,7 +6,7 @@ hits both EPA points: a 2×2 solve. The set of exact fits is a surface over
 (ME, RF) (:func:`exact_fit_family`); :func:`autofit` picks one of them by a
 stated rule, or the best least-squares fit where no exact one exists.
 
-Selection rule of :func:`autofit` (the thesis's convention made explicit):
+Selection rule (the thesis's convention made explicit):
 
 1. Search the plausible ranges (ME 86-98 %, offset 0-1000 W, accessory
    300-850 W, RF 75-95 %). Among exact fits (every residual below
@@ -20,6 +20,13 @@ Selection rule of :func:`autofit` (the thesis's convention made explicit):
    ranges, falling back to the hard limits when that is far better.
 
 Any of the four parameters can be locked; the others are fitted.
+
+One fit engine: :class:`FitProblem` holds the cycle sums and EPA targets of
+R vehicles (axis 0) on C ≥ 2 cycles (last axis), and :func:`fit_problem`
+searches all of them at once: a (ME, RF) grid per vehicle, at every grid
+point the bounded least-squares (offset, accessory) in closed form, then
+five zooms around the pick. :func:`autofit` is that engine on one vehicle;
+the fleet fit (:func:`fit_vehicles`) is the same engine on many.
 """
 
 from __future__ import annotations
@@ -35,16 +42,50 @@ from .epa import battery_kw_cycle_avg, require_epa_dc_wh_per_mi
 from .errors import FitError, ParameterError
 from .netline import CITY_HIGHWAY
 from .powertrain import HARD_LIMITS, PLAUSIBLE_RANGES, TUNED_PARAMETERS, PowertrainParams
-from .simulation import CycleSums, vehicle_cycle_sums
+from .simulation import CycleSums, cycle_sums, params_to_public, vehicle_arrays
 from .vehicles import Vehicle
 
 #: Residual below which a fit counts as exact [%].
 EXACT_TOLERANCE_PCT = 0.01
 #: Regen fraction the thesis uses unless the data need less (Table 4.6).
 PREFERRED_REGEN_FRACTION = 0.94
-#: Grid steps of the search.
-_ME_STEP = 0.0005
-_RF_STEP = 0.005
+#: Grid steps of the search (ME and RF, fractions); the hard-limit search is WIDE_COARSENING× coarser.
+ME_STEP = 0.0005
+RF_STEP = 0.005
+WIDE_COARSENING = 4
+#: Zoom rounds after the first grid (each 5× finer, 21 points across ±2 steps).
+ZOOMS = 5
+#: Grid points × cycles per block of vehicles (keeps the work arrays in cache).
+_BLOCK_POINTS = 1 << 17
+_LINEAR = ("offset_w", "accessory_w")
+
+
+@dataclass(frozen=True, kw_only=True)
+class BoundHit:
+    """A fitted parameter at or beyond one of its bounds (a structured fit diagnostic).
+
+    ``kind`` is one of ``"hard-lower"``, ``"hard-upper"`` (at a hard limit),
+    ``"below-plausible"``, ``"above-plausible"`` (outside the plausible range)
+    or ``"plausible-bound"`` (on the edge of the plausible range).
+    """
+
+    parameter: str
+    kind: str
+    value: float
+    limit: float
+
+    def __str__(self) -> str:
+        name, v, lim = self.parameter, self.value, self.limit
+        return {
+            "hard-lower": f"{name} at its hard lower limit {lim:g}",
+            "hard-upper": f"{name} at its hard upper limit {lim:g}",
+            "below-plausible": f"{name} below its plausible range ({v:.4g} < {lim:g})",
+            "above-plausible": f"{name} above its plausible range ({v:.4g} > {lim:g})",
+            "plausible-bound": f"{name} at its plausible bound {lim:g}",
+        }[self.kind]
+
+    def to_dict(self) -> dict:
+        return {"parameter": self.parameter, "kind": self.kind, "value": self.value, "limit": self.limit}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -55,41 +96,50 @@ class FamilyRanges:
     total: int
     ranges: dict
 
-    def as_dict(self) -> dict:
+    def to_dict(self) -> dict:
         return {"plausible_count": self.count, "grid_points": self.total, **self.ranges}
+
+    as_dict = to_dict
 
 
 @dataclass(frozen=True, kw_only=True)
 class FitResult:
-    """Outcome of :func:`autofit`."""
+    """Outcome of :func:`autofit`.
+
+    ``status`` is ``"exact"`` (exact and plausible), ``"exact-implausible"``,
+    ``"least-squares"`` (three or more cycles) or ``"no-exact-fit"``;
+    ``message`` says the same in words.
+    """
 
     params: PowertrainParams
     cycles: tuple[str, ...]
     residual_pct: dict
     plausible: bool
     exact: bool
-    binding_bounds: tuple[str, ...]
+    binding_bounds: tuple[BoundHit, ...]
     locked: tuple[str, ...]
     family: FamilyRanges | None
+    status: str
     message: str
 
-    def as_dict(self) -> dict:
-        from .simulation import params_to_public
-
+    def to_dict(self) -> dict:
         return {
             "params": params_to_public(self.params),
             "cycles": list(self.cycles),
             "residual_pct": self.residual_pct,
             "plausible": self.plausible,
             "exact": self.exact,
-            "binding_bounds": list(self.binding_bounds),
+            "status": self.status,
+            "binding_bounds": [b.to_dict() for b in self.binding_bounds],
             "locked": list(self.locked),
-            "family": None if self.family is None else self.family.as_dict(),
+            "family": None if self.family is None else self.family.to_dict(),
             "message": self.message,
         }
 
+    as_dict = to_dict
 
-@dataclass(frozen=True, kw_only=True)
+
+@dataclass(frozen=True, kw_only=True, eq=False)
 class FitFamily:
     """Exact fits over a (ME, RF) grid: axis 0 is ME, axis 1 is RF."""
 
@@ -120,193 +170,388 @@ class FitFamily:
         return FamilyRanges(count=int(mask.sum()), total=int(mask.size), ranges=ranges)
 
 
-class _Problem:
-    """Per-cycle sums and EPA targets of one vehicle."""
+class FitProblem:
+    """The fit engine's input: cycle sums and EPA targets of R vehicles on C ≥ 2 cycles.
 
-    def __init__(self, vehicle: Vehicle, cycles: Sequence[str], base: PowertrainParams, grade_pct: float):
-        if len(cycles) < 2:
+    Parameters
+    ----------
+    sums : sequence of CycleSums
+        One per cycle, each with batch shape (R,) (vehicles along axis 0).
+    target_j : array_like, shape (R, C)
+        EPA net battery energy per cycle [J].
+    max_regen_w : array_like, shape (R,) or scalar
+        Regen power limit of each vehicle [W] (``inf`` for none).
+    cycles : sequence of str
+        Cycle ids, for messages and results.
+    """
+
+    def __init__(self, sums: Sequence[CycleSums], target_j, max_regen_w, cycles: Sequence[str]):
+        target = np.atleast_2d(np.asarray(target_j, dtype=float))
+        n, c = target.shape
+        if c < 2 or len(sums) != c or len(cycles) != c:
             raise FitError(f"a fit needs at least 2 cycles with EPA data, got {list(cycles)}")
+        if not np.all(np.isfinite(target) & (target > 0.0)):
+            raise FitError("every EPA target energy must be a positive finite number")
         self.cycles = tuple(cycles)
-        self.base = base
-        sums: list[CycleSums] = []
-        targets = []
-        for cycle_id in cycles:
-            cycle = load_cycle(cycle_id)
-            wh = require_epa_dc_wh_per_mi(vehicle, cycle_id)
-            targets.append(battery_kw_cycle_avg(wh, cycle) * 1000.0 * cycle.duration_s)
-            sums.append(vehicle_cycle_sums(vehicle, cycle, cutoff_mps=base.cutoff_mps, grade_pct=grade_pct))
-        self.sums = sums
-        self.target_j = np.array(targets)
+        self.sums = tuple(sums)
+        self.target_j = target
+        self.max_regen_w = np.broadcast_to(np.asarray(max_regen_w, dtype=float), (n,))
         self.moving_s = np.array([s.moving_s for s in sums])
         self.duration_s = np.array([s.duration_s for s in sums])
-        self.propel_j = np.array([float(s.tractive_propel_j) for s in sums])
+        self.propel_j = np.stack([np.broadcast_to(s.tractive_propel_j, (n,)) for s in sums], axis=-1)
+        # Columns of the relative residuals of offset and accessory, and their normal matrix (per vehicle).
+        self.c1 = self.moving_s / target
+        self.c2 = self.duration_s / target
+        self.m11 = (self.c1 * self.c1).sum(-1)
+        self.m12 = (self.c1 * self.c2).sum(-1)
+        self.m22 = (self.c2 * self.c2).sum(-1)
 
-    def nonlinear_part_j(self, me, rf):
-        """``E_TR+/ME + ME·E_regen(RF)`` per cycle, shape broadcast(me, rf) + (n_cycles,)."""
-        me = np.asarray(me, dtype=float)[..., None]
-        regen = np.stack([s.regen_j(rf, self.base.max_regen_w) for s in self.sums], axis=-1)
-        return self.propel_j / me + me * regen
+    def __len__(self) -> int:
+        return len(self.target_j)
 
-    def residual_pct(self, me, off, acc, rf):
-        model = (
-            self.nonlinear_part_j(me, rf)
-            + np.asarray(off)[..., None] * self.moving_s
-            + np.asarray(acc)[..., None] * self.duration_s
-        )
+    @classmethod
+    def for_vehicles(
+        cls,
+        vehicles: Sequence[Vehicle],
+        cycles: Sequence[str] = CITY_HIGHWAY,
+        *,
+        base: PowertrainParams | None = None,
+        grade_pct: float = 0.0,
+        target_j=None,
+    ) -> FitProblem:
+        """A problem for vehicles (axis 0) on built-in cycles.
+
+        ``base`` (default: each vehicle's preset) supplies the cutoff and regen
+        limit; ``target_j`` (R, C) defaults to the vehicles' measured EPA energy.
+        """
+        cycles = tuple(cycles)
+        loaded = [load_cycle(c) for c in cycles]
+        presets = [v.preset if base is None else base for v in vehicles]
+        if target_j is None:
+            target_j = [
+                [
+                    battery_kw_cycle_avg(require_epa_dc_wh_per_mi(v, c), cyc) * 1000.0 * cyc.duration_s
+                    for c, cyc in zip(cycles, loaded, strict=True)
+                ]
+                for v in vehicles
+            ]
+        cutoff = np.array([p.cutoff_mps for p in presets])
+        if np.all(cutoff == cutoff[0]):
+            cutoff = cutoff[0] if len(cutoff) else 0.0
+        arrays = vehicle_arrays(vehicles)
+        sums = [cycle_sums(cyc, **arrays, cutoff_mps=cutoff, grade_pct=grade_pct) for cyc in loaded]
+        return cls(sums, np.reshape(target_j, (len(vehicles), len(cycles))), [p.max_regen_w for p in presets], cycles)
+
+    def take(self, rows: np.ndarray) -> FitProblem:
+        """The problem of a subset of the vehicles."""
+        rows = np.asarray(rows)
+        if rows.size == len(self) and np.array_equal(rows, np.arange(len(self))):
+            return self
+        return FitProblem([s.take(rows) for s in self.sums], self.target_j[rows], self.max_regen_w[rows], self.cycles)
+
+    def regen_j(self, regen_fraction: np.ndarray) -> np.ndarray:
+        """``E_regen`` [J] per vehicle, RF value and cycle: rf (R, B) gives (R, B, C)."""
+        rf_t = np.asarray(regen_fraction, dtype=float).T
+        return np.stack([s.regen_j(rf_t, self.max_regen_w).T for s in self.sums], axis=-1)
+
+    def nonlinear_j(self, me: np.ndarray, rf: np.ndarray) -> list[np.ndarray]:
+        """``E_TR+/ME + ME·E_regen(RF)`` per cycle: me (R, A), rf (R, B) give C arrays (R, A, B)."""
+        regen = self.regen_j(rf)
+        me3 = me[:, :, None]
+        inv = 1.0 / me3
+        return [self.propel_j[:, k, None, None] * inv + me3 * regen[:, None, :, k] for k in range(len(self.cycles))]
+
+    def residual_pct(self, me, off, acc, rf) -> np.ndarray:
+        """Model minus EPA over EPA [%] per vehicle and cycle for one parameter set per vehicle, shape (R, C)."""
+        col = lambda x: np.broadcast_to(np.asarray(x, dtype=float), (len(self),))[:, None]  # noqa: E731
+        nonlinear = np.stack(self.nonlinear_j(col(me), col(rf)), axis=-1)[:, 0, 0, :]
+        model = nonlinear + col(off) * self.moving_s + col(acc) * self.duration_s
         return (model - self.target_j) / self.target_j * 100.0
 
+    def exact_linear(self, me: np.ndarray, rf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The (offset, accessory) of the unbounded least-squares solve at each grid point, (R, A, B) each.
 
-def _grid(name: str, box: tuple[float, float], locks: Mapping[str, float], step: float) -> np.ndarray:
-    if name in locks:
-        return np.array([float(locks[name])])
-    low, high = box
-    n = int(round((high - low) / step)) + 1
-    return np.linspace(low, high, n)
+        With two cycles it hits both targets exactly (the 2×2 solve of MODEL §5).
+        """
+        r1, r2 = self._normal_rhs(self.nonlinear_j(me, rf))
+        det = self._det(require=True)[:, None, None]
+        m11, m12, m22 = (m[:, None, None] for m in (self.m11, self.m12, self.m22))
+        return (m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det
+
+    def _normal_rhs(self, nonlinear: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        r1 = r2 = None
+        for k, n_k in enumerate(nonlinear):
+            b_k = 1.0 - n_k / self.target_j[:, k, None, None]
+            t1 = b_k * self.c1[:, k, None, None]
+            t2 = b_k * self.c2[:, k, None, None]
+            r1 = t1 if r1 is None else r1 + t1
+            r2 = t2 if r2 is None else r2 + t2
+        return r1, r2  # type: ignore[return-value]
+
+    def _det(self, *, require: bool) -> np.ndarray:
+        det = self.m11 * self.m22 - self.m12 * self.m12
+        singular = det <= 1e-9 * self.m11 * self.m22
+        if require and np.any(singular):
+            raise FitError(
+                f"the cycles {', '.join(self.cycles)} cannot separate the offset from the accessory load "
+                "(they spend the same share of time moving); fit on cycles with different idle time, "
+                "such as udds and hwfet, or lock offset_w or accessory_w"
+            )
+        return np.where(singular, np.nan, det)
 
 
-def _solve_linear(problem: _Problem, rhs_j, locks: Mapping[str, float], boxes):
-    """Bounded least squares for (offset, accessory) on relative residuals.
+def _evaluate(problem: FitProblem, me: np.ndarray, rf: np.ndarray, boxes: Mapping) -> dict:
+    """Bounded least-squares (offset, accessory) at every (ME, RF) grid point, with the residuals.
 
-    ``rhs_j`` has shape G + (n_cycles,): target minus the nonlinear part.
-    Returns offset, accessory (shape G) inside their boxes. Works cycle-major
-    (one contiguous (G,) array per cycle), which is several times faster on
-    the search grids than reducing over a short last axis.
+    me (R, A), rf (R, B); every result (R, A, B). The relative residuals are
+    linear in (offset, accessory), so their squared sum is a convex quadratic:
+    its minimum in the box is the unbounded solution when that lies inside,
+    else on one of the four edges, each a 1-D least squares in closed form.
     """
-    w = 1.0 / problem.target_j  # relative residuals
-    cols = {"offset_w": problem.moving_s * w, "accessory_w": problem.duration_s * w}
-    scaled = rhs_j * w
-    b = [scaled[..., k] for k in range(scaled.shape[-1])]  # per cycle, shape G
-    grid_shape = scaled.shape[:-1]
-
-    def dot(rows, col):
-        out = rows[0] * col[0]
-        for row, c in zip(rows[1:], col[1:], strict=True):
-            out = out + row * c
-        return out
-
-    def minus(rows, x, col):
-        return [row - x * c for row, c in zip(rows, col, strict=True)]
-
-    free = [n for n in ("offset_w", "accessory_w") if n not in locks]
-    fixed = {n: np.full(grid_shape, float(locks[n])) for n in ("offset_w", "accessory_w") if n in locks}
-    for n, value in fixed.items():
-        b = minus(b, value, cols[n])
-    if not free:
-        return fixed["offset_w"], fixed["accessory_w"]
-
-    def solve_one(name, rows):
-        col = cols[name]
-        return np.clip(dot(rows, col) / (col @ col), *boxes[name])
-
-    if len(free) == 1:
-        out = {free[0]: solve_one(free[0], b), **fixed}
-        return out["offset_w"], out["accessory_w"]
-
-    # Both free: try the unconstrained solution and every active set; keep the best feasible.
-    c1, c2 = cols["offset_w"], cols["accessory_w"]
-    m = np.array([[c1 @ c1, c1 @ c2], [c1 @ c2, c2 @ c2]])
-    inv = np.linalg.inv(m)
-    r1, r2 = dot(b, c1), dot(b, c2)
-    candidates = [(r1 * inv[0, 0] + r2 * inv[0, 1], r1 * inv[1, 0] + r2 * inv[1, 1])]
-    for edge in boxes["offset_w"]:
-        off = np.full(grid_shape, edge)
-        candidates.append((off, solve_one("accessory_w", minus(b, off, c1))))
-    for edge in boxes["accessory_w"]:
-        acc = np.full(grid_shape, edge)
-        candidates.append((solve_one("offset_w", minus(b, acc, c2)), acc))
-    best_off = np.full(grid_shape, np.nan)
-    best_acc = np.full(grid_shape, np.nan)
-    best_err = np.full(grid_shape, np.inf)
+    nonlinear = problem.nonlinear_j(me, rf)
+    r1, r2 = problem._normal_rhs(nonlinear)
+    m11, m12, m22 = (m[:, None, None] for m in (problem.m11, problem.m12, problem.m22))
     lo_o, hi_o = boxes["offset_w"]
     lo_a, hi_a = boxes["accessory_w"]
-    for off, acc in candidates:
-        feasible = (off >= lo_o - 1e-9) & (off <= hi_o + 1e-9) & (acc >= lo_a - 1e-9) & (acc <= hi_a + 1e-9)
-        r = minus(minus(b, off, c1), acc, c2)
-        err = dot(r, r)
-        better = feasible & (err < best_err)
-        np.copyto(best_err, err, where=better)
-        np.copyto(best_off, off, where=better)
-        np.copyto(best_acc, acc, where=better)
-    return np.clip(best_off, lo_o, hi_o), np.clip(best_acc, lo_a, hi_a)
+    both_free = lo_o < hi_o and lo_a < hi_a
+    det = problem._det(require=both_free)[:, None, None]
+
+    def objective(o, a):  # Σ residual² less the constant Σ b²
+        return o * (m11 * o + 2.0 * m12 * a - 2.0 * r1) + a * (m22 * a - 2.0 * r2)
+
+    candidates = []
+    if both_free:
+        o = (m22 * r1 - m12 * r2) / det
+        a = (m11 * r2 - m12 * r1) / det
+        inside = (o >= lo_o) & (o <= hi_o) & (a >= lo_a) & (a <= hi_a)
+        candidates.append((o, a, np.where(inside, objective(o, a), np.inf)))
+    for edge in dict.fromkeys((lo_o, hi_o)):
+        a = np.clip((r2 - m12 * edge) / m22, lo_a, hi_a)
+        o = np.full_like(a, edge)
+        candidates.append((o, a, objective(o, a)))
+    for edge in dict.fromkeys((lo_a, hi_a)):
+        o = np.clip((r1 - m12 * edge) / m11, lo_o, hi_o)
+        a = np.full_like(o, edge)
+        candidates.append((o, a, objective(o, a)))
+    best_o, best_a, best_f = candidates[0]
+    best_o, best_a, best_f = best_o.copy(), best_a.copy(), best_f.copy()
+    for o, a, f in candidates[1:]:
+        better = f < best_f
+        np.copyto(best_o, o, where=better)
+        np.copyto(best_a, a, where=better)
+        np.copyto(best_f, f, where=better)
+    worst = sq = None
+    for k, n_k in enumerate(nonlinear):  # model minus EPA, over EPA [%]
+        y_k = problem.target_j[:, k, None, None]
+        res = (n_k + best_o * problem.moving_s[k] + best_a * problem.duration_s[k] - y_k) / y_k * 100.0
+        worst = np.abs(res) if worst is None else np.maximum(worst, np.abs(res))
+        sq = res * res if sq is None else sq + res * res
+    return {"offset_w": best_o, "accessory_w": best_a, "worst_pct": worst, "rms_pct": np.sqrt(sq / len(nonlinear))}
 
 
-def _search(problem: _Problem, locks: Mapping[str, float], boxes, preferred_rf: float, coarse: int = 1):
-    """Grid search in a box, then zoom in three times around the pick.
-
-    Returns (params dict, exact?). Among exact fits the pick has the least
-    violation of the plausible ranges, then the RF closest to
-    ``preferred_rf``, then is closest to the plausible middle; without an
-    exact fit, the smallest residual.
-    """
-    steps = {"marginal_efficiency": _ME_STEP * coarse, "regen_fraction": _RF_STEP * coarse}
-    grids = {n: _grid(n, boxes[n], locks, steps[n]) for n in steps}
-    found = _pick(problem, locks, boxes, preferred_rf, grids, EXACT_TOLERANCE_PCT)
-    for k in range(1, 6):
-        if np.abs(_residuals(problem, found)).max() < 1e-8:
-            break
-        for name in steps:
-            if name not in locks:
-                lo, hi = boxes[name]
-                grids[name] = np.linspace(
-                    max(lo, found[name] - 2 * steps[name]), min(hi, found[name] + 2 * steps[name]), 21
-                )
-                steps[name] /= 5.0
-        # A tighter tolerance each round drives the residual of the pick to zero.
-        found = _pick(problem, locks, boxes, preferred_rf, grids, EXACT_TOLERANCE_PCT * 10.0 ** (-2 * k))
-    exact = bool(np.abs(_residuals(problem, found)).max() < EXACT_TOLERANCE_PCT)
-    return found, exact
+def _normalised(name: str, value):
+    lo, hi = PLAUSIBLE_RANGES[name]
+    return (value - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
 
 
-def _pick(problem: _Problem, locks: Mapping[str, float], boxes, preferred_rf: float, grids, tolerance_pct: float):
-    me, rf = np.meshgrid(grids["marginal_efficiency"], grids["regen_fraction"], indexing="ij")
-    nonlinear = problem.nonlinear_part_j(me, rf)
-    off, acc = _solve_linear(problem, problem.target_j - nonlinear, locks, boxes)
-    res = problem.residual_pct(me, off, acc, rf)
-    worst = np.abs(res).max(axis=-1)
-    rms = np.sqrt((res * res).mean(axis=-1))
+def _pick(problem, me, rf, boxes, tolerance_pct: float, preferred_rf: float) -> dict:
+    """The selection rule (module doc) per vehicle on grids me (R, A), rf (R, B), in blocks of vehicles."""
+    n = len(problem)
+    per_block = max(1, _BLOCK_POINTS // (me.shape[1] * rf.shape[1] * len(problem.cycles)))
+    parts = []
+    for i in range(0, n, per_block):
+        rows = np.arange(i, min(n, i + per_block))
+        parts.append(_pick_block(problem.take(rows), me[rows], rf[rows], boxes, tolerance_pct, preferred_rf))
+    return {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
+
+
+def _pick_block(problem, me, rf, boxes, tolerance_pct, preferred_rf) -> dict:
+    ev = _evaluate(problem, me, rf, boxes)
+    off, acc, worst, rms = ev["offset_w"], ev["accessory_w"], ev["worst_pct"], ev["rms_pct"]
+    n = len(problem)
     exact = worst < tolerance_pct
-    normalised = {
-        name: (value - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
-        for name, value in (
-            ("marginal_efficiency", me),
-            ("offset_w", off),
-            ("accessory_w", acc),
-            ("regen_fraction", rf),
+    n_me = _normalised("marginal_efficiency", me)[:, :, None]
+    n_rf = _normalised("regen_fraction", rf)[:, None, :]
+    n_off, n_acc = _normalised("offset_w", off), _normalised("accessory_w", acc)
+    centre = n_me * n_me + n_off * n_off + n_acc * n_acc
+    violation = sum(np.maximum(np.abs(x) - 1.0, 0.0) ** 2 for x in (n_me, n_off, n_acc, n_rf))
+    flat = lambda x: x.reshape(n, -1)  # noqa: E731
+    any_exact = flat(exact).any(axis=1)
+    least = np.where(exact, violation, np.inf)
+    keep = least <= flat(least).min(axis=1)[:, None, None] + 1e-12
+    rf_gap = np.where(keep, np.abs(rf - preferred_rf)[:, None, :], np.inf)
+    rf_best = rf_gap <= flat(rf_gap).min(axis=1)[:, None, None] + 1e-12
+    near = rms <= (flat(rms).min(axis=1) * (1 + 1e-9) + 1e-12)[:, None, None]
+    score = np.where(np.where(any_exact[:, None, None], rf_best, near), centre, np.inf)
+    ia, ib = np.unravel_index(np.argmin(flat(score), axis=1), score.shape[1:])
+    r = np.arange(n)
+    return {
+        "marginal_efficiency": me[r, ia],
+        "offset_w": off[r, ia, ib],
+        "accessory_w": acc[r, ia, ib],
+        "regen_fraction": rf[r, ib],
+        "worst_pct": worst[r, ia, ib],
+        "rms_pct": rms[r, ia, ib],
+        "any_exact": any_exact,
+    }
+
+
+def _grid(box: tuple[float, float], step: float) -> np.ndarray:
+    low, high = box
+    if low == high:
+        return np.array([low])
+    return np.linspace(low, high, int(round((high - low) / step)) + 1)
+
+
+def _search(problem: FitProblem, boxes: Mapping, *, coarse: int, plausible_box: bool, preferred_rf: float) -> dict:
+    """A grid over the box, then :data:`ZOOMS` zooms around each vehicle's pick.
+
+    In the plausible box every exact fit violates nothing, so the RF rule
+    decides first: the grid column(s) nearest the preferred RF are tried
+    alone, and only vehicles with no exact fit there are searched over the
+    whole grid (the same pick, found sooner).
+    """
+    n = len(problem)
+    steps = {"marginal_efficiency": ME_STEP * coarse, "regen_fraction": RF_STEP * coarse}
+    me0 = _grid(boxes["marginal_efficiency"], steps["marginal_efficiency"])
+    rf0 = _grid(boxes["regen_fraction"], steps["regen_fraction"])
+    tile = lambda g, k: np.tile(g, (k, 1))  # noqa: E731
+    found = None
+    todo = np.arange(n)
+    if plausible_box and rf0.size > 1:
+        gap = np.abs(rf0 - preferred_rf)
+        cols = rf0[gap <= gap.min() + 1e-12]
+        found = _pick(problem, tile(me0, n), tile(cols, n), boxes, EXACT_TOLERANCE_PCT, preferred_rf)
+        todo = np.flatnonzero(~found["any_exact"])
+    if todo.size:
+        sub = problem.take(todo)
+        rest = _pick(sub, tile(me0, todo.size), tile(rf0, todo.size), boxes, EXACT_TOLERANCE_PCT, preferred_rf)
+        if found is None:
+            found = rest
+        else:
+            for key in found:
+                found[key][todo] = rest[key]
+    assert found is not None
+    t = np.linspace(0.0, 1.0, 21)
+    for k in range(1, ZOOMS + 1):
+        todo = np.flatnonzero(found["worst_pct"] >= 1e-8)
+        if not todo.size:
+            break
+        grids = {}
+        for name in steps:
+            lo, hi = boxes[name]
+            if lo == hi:
+                grids[name] = np.full((todo.size, 1), lo)
+                continue
+            low = np.maximum(lo, found[name][todo] - 2 * steps[name])
+            high = np.minimum(hi, found[name][todo] + 2 * steps[name])
+            grids[name] = low[:, None] + (high - low)[:, None] * t
+            steps[name] /= 5.0
+        # A tighter tolerance each round drives the residual of the pick to zero.
+        new = _pick(
+            problem.take(todo),
+            grids["marginal_efficiency"],
+            grids["regen_fraction"],
+            boxes,
+            EXACT_TOLERANCE_PCT * 10.0 ** (-2 * k),
+            preferred_rf,
         )
-        for lo, hi in [PLAUSIBLE_RANGES[name]]
-    }
-    centre = sum(normalised[n] ** 2 for n in ("marginal_efficiency", "offset_w", "accessory_w"))
-    violation = sum(np.maximum(np.abs(x) - 1.0, 0.0) ** 2 for x in normalised.values())
-    if exact.any():
-        least = np.where(exact, violation, np.inf)
-        keep = least <= least.min() + 1e-12
-        rf_gap = np.where(keep, np.abs(rf - preferred_rf), np.inf)
-        rf_best = rf_gap <= rf_gap.min() + 1e-12
-        score = np.where(rf_best, centre, np.inf)
-    else:
-        # Smallest residual; near-ties broken by closeness to the plausible middle.
-        score = np.where(rms <= rms.min() * (1 + 1e-9) + 1e-12, centre, np.inf)
-    i = np.unravel_index(int(np.argmin(score)), score.shape)
-    found = {
-        "marginal_efficiency": float(me[i]),
-        "offset_w": float(off[i]),
-        "accessory_w": float(acc[i]),
-        "regen_fraction": float(rf[i]),
-    }
+        for key in found:
+            found[key][todo] = new[key]
     return found
 
 
-def _check_locks(locks: Mapping[str, float]) -> dict:
+def check_locks(locks: Mapping[str, float]) -> dict[str, float]:
+    """Validated locks: tuned-parameter names with values inside the hard limits."""
     clean = {}
     for name, value in locks.items():
         if name not in TUNED_PARAMETERS:
             raise ParameterError(f"cannot lock {name!r}; lockable parameters: {', '.join(TUNED_PARAMETERS)}")
         low, high = HARD_LIMITS[name]
-        value = float(value)
+        try:
+            value = float(value)
+        except (TypeError, ValueError):
+            raise ParameterError(f"locked {name} must be a number, got {value!r}") from None
         if not (math.isfinite(value) and low <= value <= high):
             raise ParameterError(f"locked {name} = {value:g} is out of range; allowed {low:g} to {high:g}")
         clean[name] = value
+    if len(clean) == len(TUNED_PARAMETERS):
+        raise FitError("all four parameters are locked, so there is nothing to fit; unlock at least one")
     return clean
+
+
+def _boxes(limits: Mapping, locks: Mapping[str, float]) -> dict:
+    return {n: (locks[n], locks[n]) if n in locks else tuple(limits[n]) for n in TUNED_PARAMETERS}
+
+
+def fit_problem(
+    problem: FitProblem,
+    *,
+    locks: Mapping[str, float] | None = None,
+    preferred_regen_fraction: float = PREFERRED_REGEN_FRACTION,
+) -> dict:
+    """Run the fit engine on every vehicle of ``problem`` (the rule in the module doc).
+
+    Returns
+    -------
+    dict
+        Arrays of shape (R,): the four parameters, ``worst_pct`` and ``rms_pct``
+        (residuals at the pick [%]), ``exact``, ``plausible`` and
+        ``in_plausible_search`` (the pick comes from the plausible box).
+    """
+    locks = check_locks(locks or {})
+    two_points = len(problem.cycles) == 2
+    found = _search(
+        problem,
+        _boxes(PLAUSIBLE_RANGES, locks),
+        coarse=1,
+        plausible_box=True,
+        preferred_rf=preferred_regen_fraction,
+    )
+    in_plausible = np.ones(len(problem), dtype=bool)
+    redo = np.flatnonzero(found["worst_pct"] >= EXACT_TOLERANCE_PCT)
+    if redo.size:
+        wide = _search(
+            problem.take(redo),
+            _boxes(HARD_LIMITS, locks),
+            coarse=WIDE_COARSENING,
+            plausible_box=False,
+            preferred_rf=preferred_regen_fraction,
+        )
+        rms_p, rms_w = found["rms_pct"][redo], wide["rms_pct"]
+        # Two points: leave the plausible ranges for any better fit. Three or
+        # more: only when the fit is much better (a least-squares fit is never exact).
+        better = (rms_w < rms_p - 1e-9) & (two_points | (rms_w < 0.5 * rms_p))
+        take = redo[better]
+        for key in found:
+            found[key][take] = wide[key][better]
+        in_plausible[take] = False
+    plausible = np.ones(len(problem), dtype=bool)
+    for name in TUNED_PARAMETERS:
+        lo, hi = PLAUSIBLE_RANGES[name]
+        plausible &= (found[name] >= lo - 1e-9) & (found[name] <= hi + 1e-9)
+    out = {name: found[name] for name in TUNED_PARAMETERS}
+    out.update(
+        worst_pct=found["worst_pct"],
+        rms_pct=found["rms_pct"],
+        exact=found["worst_pct"] < EXACT_TOLERANCE_PCT,
+        plausible=plausible,
+        in_plausible_search=in_plausible,
+    )
+    return out
+
+
+def fit_vehicles(
+    vehicles: Sequence[Vehicle],
+    cycles: Sequence[str] = CITY_HIGHWAY,
+    *,
+    locks: Mapping[str, float] | None = None,
+    target_j=None,
+    preferred_regen_fraction: float = PREFERRED_REGEN_FRACTION,
+) -> dict:
+    """Auto-fit many vehicles at once (each with its preset's cutoff and regen limit); see :func:`fit_problem`."""
+    problem = FitProblem.for_vehicles(vehicles, cycles, target_j=target_j)
+    return fit_problem(problem, locks=locks, preferred_regen_fraction=preferred_regen_fraction)
 
 
 def autofit(
@@ -319,7 +564,7 @@ def autofit(
     preferred_regen_fraction: float = PREFERRED_REGEN_FRACTION,
     with_family: bool = True,
 ) -> FitResult:
-    """Fit ME, offset, accessory load and RF to the vehicle's EPA data.
+    """Fit ME, offset, accessory load and RF to the vehicle's EPA data (the fit engine on one vehicle).
 
     Parameters
     ----------
@@ -331,107 +576,87 @@ def autofit(
     locks : mapping, optional
         Parameters held at a value (names from ``TUNED_PARAMETERS``).
     base : PowertrainParams, optional
-        Supplies the cutoff speed and regen power limit (and locked values
-        not in ``locks``); defaults to the vehicle's preset.
+        Supplies the cutoff speed and regen power limit; defaults to the vehicle's preset.
 
     Returns
     -------
     FitResult
         Parameters, residual per cycle in percent (model minus EPA, over
-        EPA), whether the fit is plausible and exact, the parameters outside
-        their plausible range, and the plausible family's ranges.
+        EPA), whether the fit is plausible and exact, the parameters at or
+        outside their bounds, and the plausible family's ranges.
     """
-    locks = _check_locks(locks or {})
+    locks = check_locks(locks or {})
+    cycles = tuple(cycles)
+    if len(set(cycles)) != len(cycles):
+        raise FitError(f"each cycle may appear once in a fit, got {list(cycles)}")
     base = vehicle.preset if base is None else base
-    problem = _Problem(vehicle, cycles, base, grade_pct)
-    two_points = len(problem.cycles) == 2
-    plausible_boxes = {n: _box(PLAUSIBLE_RANGES[n], locks.get(n)) for n in TUNED_PARAMETERS}
-    hard_boxes = {n: _box(HARD_LIMITS[n], locks.get(n)) for n in TUNED_PARAMETERS}
-
-    found, exact = _search(problem, locks, plausible_boxes, preferred_regen_fraction)
-    in_plausible = True
-    if not exact:
-        wide, _ = _search(problem, locks, hard_boxes, preferred_regen_fraction, coarse=4)
-        rms_plausible, rms_wide = _rms(problem, found), _rms(problem, wide)
-        # Two points: leave the plausible ranges for any better fit. Three or
-        # more: only when the fit is much better (a least-squares fit is never exact).
-        if rms_wide < rms_plausible - 1e-9 and (two_points or rms_wide < 0.5 * rms_plausible):
-            found, in_plausible = wide, False
-            exact = bool(np.abs(_residuals(problem, found)).max() < EXACT_TOLERANCE_PCT)
-    params = replace(base, **found)
-    residuals = _residuals(problem, found)
-    binding = _binding(found, locks, in_plausible)
-    plausible = all(
-        PLAUSIBLE_RANGES[n][0] - 1e-9 <= found[n] <= PLAUSIBLE_RANGES[n][1] + 1e-9 for n in TUNED_PARAMETERS
-    )
+    problem = FitProblem.for_vehicles([vehicle], cycles, base=base, grade_pct=grade_pct)
+    fit = fit_problem(problem, locks=locks, preferred_regen_fraction=preferred_regen_fraction)
+    found = {name: float(fit[name][0]) for name in TUNED_PARAMETERS}
+    residuals = problem.residual_pct(*(found[n] for n in TUNED_PARAMETERS))[0]
+    exact, plausible = bool(np.abs(residuals).max() < EXACT_TOLERANCE_PCT), bool(fit["plausible"][0])
+    binding = binding_bounds(found, locks, in_plausible=bool(fit["in_plausible_search"][0]))
     family = None
+    two_points = len(cycles) == 2
     if with_family and two_points:
-        family = exact_fit_family(
-            vehicle, cycles=problem.cycles, base=base, grade_pct=grade_pct, _problem=problem
-        ).ranges()
-    message = _message(exact, plausible, binding, two_points, residuals)
+        family = _family(problem, None, None).ranges()
+    status = (
+        ("exact" if plausible else "exact-implausible")
+        if exact
+        else ("no-exact-fit" if two_points else "least-squares")
+    )
     return FitResult(
-        params=params,
-        cycles=problem.cycles,
-        residual_pct={c: float(r) for c, r in zip(problem.cycles, residuals, strict=False)},
+        params=replace(base, **found),
+        cycles=cycles,
+        residual_pct={c: float(r) for c, r in zip(cycles, residuals, strict=True)},
         plausible=plausible,
         exact=exact,
         binding_bounds=binding,
         locked=tuple(locks),
         family=family,
-        message=message,
+        status=status,
+        message=_message(status, binding, residuals),
     )
 
 
-def _box(limits, locked):
-    return (locked, locked) if locked is not None else limits
-
-
-def _residuals(problem: _Problem, p: dict) -> np.ndarray:
-    return problem.residual_pct(p["marginal_efficiency"], p["offset_w"], p["accessory_w"], p["regen_fraction"])
-
-
-def _rms(problem: _Problem, p: dict) -> float:
-    r = _residuals(problem, p)
-    return float(np.sqrt((r * r).mean()))
-
-
-def _binding(found: dict, locks: Mapping[str, float], in_plausible: bool) -> tuple[str, ...]:
+def binding_bounds(
+    found: Mapping[str, float], locks: Mapping[str, float], *, in_plausible: bool
+) -> tuple[BoundHit, ...]:
+    """The fitted (unlocked) parameters at a hard limit, outside their plausible range, or on its edge."""
     out = []
     for name in TUNED_PARAMETERS:
         if name in locks:
             continue
-        value = found[name]
+        value = float(found[name])
         lo, hi = PLAUSIBLE_RANGES[name]
         hard_lo, hard_hi = HARD_LIMITS[name]
         tol = 1e-6 * max(1.0, abs(hi))
         if value <= hard_lo + tol:
-            out.append(f"{name} at its hard lower limit {hard_lo:g}")
+            out.append(BoundHit(parameter=name, kind="hard-lower", value=value, limit=hard_lo))
         elif value >= hard_hi - tol:
-            out.append(f"{name} at its hard upper limit {hard_hi:g}")
+            out.append(BoundHit(parameter=name, kind="hard-upper", value=value, limit=hard_hi))
         elif value < lo - tol:
-            out.append(f"{name} below its plausible range ({value:.4g} < {lo:g})")
+            out.append(BoundHit(parameter=name, kind="below-plausible", value=value, limit=lo))
         elif value > hi + tol:
-            out.append(f"{name} above its plausible range ({value:.4g} > {hi:g})")
+            out.append(BoundHit(parameter=name, kind="above-plausible", value=value, limit=hi))
         elif in_plausible and (abs(value - lo) <= tol or abs(value - hi) <= tol):
             edge = lo if abs(value - lo) <= tol else hi
-            out.append(f"{name} at its plausible bound {edge:g}")
+            out.append(BoundHit(parameter=name, kind="plausible-bound", value=value, limit=edge))
     return tuple(out)
 
 
-def _message(exact: bool, plausible: bool, binding: tuple[str, ...], two_points: bool, residuals) -> str:
+def _message(status: str, binding: tuple[BoundHit, ...], residuals) -> str:
     worst = float(np.abs(residuals).max())
-    if exact and plausible:
+    bounds = "; ".join(str(b) for b in binding)
+    if status == "exact":
         return "exact fit inside the plausible ranges"
-    if exact:
-        return "exact fit, but outside the plausible ranges: " + "; ".join(binding)
-    if not two_points:
+    if status == "exact-implausible":
+        return "exact fit, but outside the plausible ranges: " + bounds
+    if status == "least-squares":
         return f"least-squares fit over {len(residuals)} cycles, largest residual {worst:.2f} %" + (
-            ("; bounds reached: " + "; ".join(binding)) if binding else ""
+            ("; bounds reached: " + bounds) if bounds else ""
         )
-    return f"no exact fit within the limits (largest residual {worst:.2f} %); bounds reached: " + (
-        "; ".join(binding) or "none"
-    )
+    return f"no exact fit within the limits (largest residual {worst:.2f} %); bounds reached: " + (bounds or "none")
 
 
 def exact_fit_family(
@@ -442,7 +667,6 @@ def exact_fit_family(
     cycles: Sequence[str] = CITY_HIGHWAY,
     base: PowertrainParams | None = None,
     grade_pct: float = 0.0,
-    _problem: _Problem | None = None,
 ) -> FitFamily:
     """The (offset, accessory) that hit both EPA points exactly, over a (ME, RF) grid.
 
@@ -458,16 +682,25 @@ def exact_fit_family(
         ``offset_w`` and ``accessory_w`` of shape (n_me, n_rf) from the 2×2
         solve, and whether all four parameters are in their plausible ranges.
     """
-    if len(cycles) != 2:
-        raise FitError(f"the family of exact fits needs exactly 2 cycles, got {list(cycles)}")
+    cycles = tuple(cycles)
+    if len(cycles) != 2 or cycles[0] == cycles[1]:
+        raise FitError(f"the family of exact fits needs exactly 2 different cycles, got {list(cycles)}")
+    problem = FitProblem.for_vehicles(
+        [vehicle], cycles, base=vehicle.preset if base is None else base, grade_pct=grade_pct
+    )
+    return _family(problem, marginal_efficiency, regen_fraction)
+
+
+def _family(problem: FitProblem, marginal_efficiency, regen_fraction) -> FitFamily:
     me = np.linspace(0.84, 1.00, 100) if marginal_efficiency is None else np.asarray(marginal_efficiency, dtype=float)
     rf = np.linspace(0.70, 1.00, 100) if regen_fraction is None else np.asarray(regen_fraction, dtype=float)
-    problem = _problem or _Problem(vehicle, cycles, vehicle.preset if base is None else base, grade_pct)
-    rhs = problem.target_j - problem.nonlinear_part_j(me[:, None], rf[None, :])
-    (t1, t2), (d1, d2) = problem.moving_s, problem.duration_s
-    det = t1 * d2 - t2 * d1
-    off = (rhs[..., 0] * d2 - rhs[..., 1] * d1) / det
-    acc = (t1 * rhs[..., 1] - t2 * rhs[..., 0]) / det
+    me, rf = np.atleast_1d(me).ravel(), np.atleast_1d(rf).ravel()
+    if not (np.all(np.isfinite(me)) and np.all((me > 0) & (me <= HARD_LIMITS["marginal_efficiency"][1]))):
+        raise ParameterError("family grid: marginal efficiency values must be fractions in (0, 1]")
+    if not (np.all(np.isfinite(rf)) and np.all((rf >= 0) & (rf <= 1))):
+        raise ParameterError("family grid: regen fraction values must be fractions in [0, 1]")
+    off, acc = problem.exact_linear(me[None, :], rf[None, :])
+    off, acc = off[0], acc[0]
     me_ok = _within(me, "marginal_efficiency")[:, None]
     rf_ok = _within(rf, "regen_fraction")[None, :]
     plausible = me_ok & rf_ok & _within(off, "offset_w") & _within(acc, "accessory_w")

@@ -232,6 +232,29 @@ class CycleSums:
         """Cycle-average net tractive power [kW], Eq. (3.25)."""
         return (self.tractive_propel_j + self.tractive_brake_j) / (self.duration_s * 1000.0)
 
+    def take(self, rows) -> CycleSums:
+        """The sums of a subset of a vehicle batch (indices along axis 0), keeping what is already built."""
+        rows = np.asarray(rows)
+        cut = self.cutoff_mps if np.ndim(self.cutoff_mps) == 0 else self.cutoff_mps[rows]
+        sub = CycleSums(
+            duration_s=self.duration_s,
+            distance_m=self.distance_m,
+            idle_s=self.idle_s,
+            cutoff_mps=cut,
+            brake_s=self.brake_s[rows],
+            tractive_propel_j=self.tractive_propel_j[rows],
+            tractive_brake_j=self.tractive_brake_j[rows],
+            regen_active_brake_j=self.regen_active_brake_j[rows],
+            cycle=self.cycle,
+            coefficients=self.coefficients[rows],
+        )
+        cache = self.__dict__
+        if "regen_peak_w" in cache:
+            sub.__dict__["regen_peak_w"] = cache["regen_peak_w"][rows]
+        if "_sorted" in cache:
+            sub.__dict__["_sorted"] = tuple(x[rows] for x in cache["_sorted"])
+        return sub
+
     def _active_brake_power_w(self) -> np.ndarray:
         """``P_TR`` of the regen-active braking steps, 0 elsewhere, shape S + (N,)."""
         cycle = self.cycle
