@@ -8,6 +8,7 @@ import streamlit as st
 from ui import components, export, figures, model, state, tunings
 from willans_core import HARD_LIMITS, TUNED_PARAMETERS, ParameterError, load_cycle, vehicle_ids
 from willans_core.epa import cycles_with_epa_data
+from willans_core.params import PARAMS
 from willans_core.units import MPS_PER_MPH
 
 vehicle, cycle, params = components.page("Tune")
@@ -18,8 +19,9 @@ st.caption(
     "Four unknowns and two data points: many parameter sets fit exactly (see the heat map)."
 )
 
-STEPS = {"marginal_efficiency": 0.1, "offset_w": 1.0, "accessory_w": 1.0, "regen_fraction": 0.1}
-FORMATS = {"marginal_efficiency": "%.2f", "offset_w": "%.0f", "accessory_w": "%.0f", "regen_fraction": "%.2f"}
+STEPS = {name: PARAMS[name].step for name in TUNED_PARAMETERS}
+FINE_STEPS = {name: PARAMS[name].fine_step for name in TUNED_PARAMETERS}
+FORMATS = {name: PARAMS[name].fmt for name in TUNED_PARAMETERS}
 
 
 def on_grid(value: float, low: float, high: float, step: float) -> float:
@@ -132,7 +134,7 @@ with controls:
             f"{label} exact [{unit}]",
             min_value=low,
             max_value=high,
-            step=STEPS[name] / 10,
+            step=FINE_STEPS[name],
             format=FORMATS[name],
             key=nkey,
             on_change=_set_from,

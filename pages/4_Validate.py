@@ -3,10 +3,8 @@
 import streamlit as st
 
 from ui import components, figures, model
-from willans_core import CycleDataError, ParameterError, cycle_ids, fit_line
+from willans_core import CycleDataError, ParameterError, cycle_ids
 from willans_core.cycles import cycle_from_csv
-from willans_core.epa import cycles_with_epa_data
-from willans_core.netline import epa_points, model_points
 
 vehicle, _cycle, params = components.page("Validate")
 
@@ -58,11 +56,8 @@ else:
     st.info(f"{vehicle.name} has no measured data beyond City and Highway; the table shows predictions only.")
 
 st.subheader("Three-point net Willans line (City, Highway, whole US06)")
-three = ["udds", "hwfet", "us06"]
-model_line = fit_line(model_points(vehicle, params, three))
-have = [c for c in three if c in cycles_with_epa_data(vehicle)]
-if len(have) == 3:
-    epa_line = fit_line(epa_points(vehicle, three))
+epa_line, model_line, full = model.three_point_lines(vehicle, params)
+if full:
     fig, df = figures.net_line(epa_line, model_line, "Three-point net Willans line (least squares)")
     components.chart(fig, df, "netline_3pt")
     c1, c2 = st.columns(2)
@@ -76,7 +71,6 @@ if len(have) == 3:
     )
     st.caption("The whole-US06 EPA point combines the measured US06 City and Highway parts by distance.")
 else:
-    epa_line = fit_line(epa_points(vehicle, ["udds", "hwfet"]))
     fig, df = figures.net_line(epa_line, model_line, "Model three-point line against the two-point EPA line")
     components.chart(fig, df, "netline_3pt")
     st.metric(

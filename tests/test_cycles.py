@@ -177,7 +177,7 @@ def test_every_built_in_cycle_loads(cycle_id):
     assert np.all(cycle.speed_mps <= MAX_PLAUSIBLE_SPEED_MPS)
     assert np.all(np.abs(cycle.step_accel_mps2) <= MAX_PLAUSIBLE_ACCEL_MPS2)
     stats = cycle.stats
-    assert all(math.isfinite(value) for value in stats.as_dict().values())
+    assert all(math.isfinite(value) for value in stats.to_dict().values())
     assert stats.duration_s == pytest.approx(stats.idle_s + stats.moving_s, abs=EXACT)
     assert stats.distance_mi * M_PER_MI == pytest.approx(
         stats.average_speed_mph * MPS_PER_MPH * stats.duration_s, rel=1e-12

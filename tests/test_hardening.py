@@ -105,7 +105,7 @@ def test_random_valid_inputs_give_finite_results(speeds, mass, a, b, c, me, off,
     )
     params = PowertrainParams(marginal_efficiency=me, offset_w=off, accessory_w=acc, regen_fraction=rf)
     result = simulate(vehicle, cycle, params, grade_pct=grade)
-    summary = result.summary()
+    summary = result.to_dict()
     flat = [summary["duration_s"], summary["battery_kw_cycle_avg"], summary["tractive_kw_cycle_avg"], summary["beta"]]
     flat += list(summary["battery_wh_per_mi"].values()) if cycle.distance_m > 0 else []
     assert all(math.isfinite(x) for x in flat)

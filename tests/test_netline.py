@@ -82,7 +82,7 @@ def test_same_tractive_power_is_a_fit_error():
 
 
 def test_as_dict_layout():
-    d = fit_line(pts((1.0, 2.0), (3.0, 5.0))).as_dict()
+    d = fit_line(pts((1.0, 2.0), (3.0, 5.0))).to_dict()
     assert set(d) == {"points", "slope", "marginal_efficiency_net", "offset_net_kw", "r2"}
     assert d["points"][0] == {"cycle": "c0", "tractive_kw": 1.0, "battery_kw": 2.0}
 

@@ -49,7 +49,7 @@ def test_transfer_function_equals_simulation_at_the_base(bmw, cycle_id):
         simulated, rel=1e-12
     )
     assert tf.propel_kw > 0.0 > tf.brake_kw
-    assert set(tf.as_dict()) == {"cycle", "propel_kw", "brake_kw", "alpha", "beta"}
+    assert set(tf.to_dict()) == {"cycle", "propel_kw", "brake_kw", "alpha", "beta"}
 
 
 @pytest.mark.parametrize("parameter", TUNED_PARAMETERS)

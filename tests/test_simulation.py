@@ -376,7 +376,7 @@ def test_standing_still_per_mile_is_undefined():
         warnings.simplefilter("error", RuntimeWarning)
         assert math.isnan(float(e.battery_net_wh_per_mi))
         assert all(math.isnan(float(v)) for v in e.tractive_wh_per_mi.values())
-        summary = e.summary()
+        summary = e.to_dict()
     assert summary["battery_wh_per_mi"]["net"] is None
     assert summary["battery_kw_cycle_avg"] == pytest.approx(0.315, rel=1e-12)  # the BMW's 315 W accessory load
 
@@ -544,7 +544,7 @@ PROPERTY = settings(max_examples=50, deadline=None, suppress_health_check=[Healt
 @given(vehicle=any_vehicle, cycle=built_in_cycle, params=params_strategy, grade_pct=grade)
 def test_valid_inputs_give_finite_consistent_output(vehicle, cycle, params, grade_pct):
     result = simulate(vehicle, cycle, params, grade_pct=grade_pct)
-    summary = result.energies.summary()
+    summary = result.energies.to_dict()
     flat = [summary[k] for k in ("distance_mi", "duration_s", "idle_s", "propel_s", "brake_s", "alpha", "beta")]
     flat += list(summary["tractive_wh_per_mi"].values()) + list(summary["battery_wh_per_mi"].values())
     flat += [summary["tractive_kw_cycle_avg"], summary["battery_kw_cycle_avg"]]

@@ -92,5 +92,5 @@ def test_cycle_without_distance_is_refused(tesla):
 
 
 def test_as_dict_layout(tesla):
-    d = predict(tesla, load_cycle("us06-city")).as_dict()
+    d = predict(tesla, load_cycle("us06-city")).to_dict()
     assert set(d) == {"vehicle", "cycle", "battery_wh_per_mi", "measured_wh_per_mi", "pct_diff"}

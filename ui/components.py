@@ -12,15 +12,11 @@ from streamlit.errors import StreamlitPageNotFoundError
 from ui import export, state
 from willans_core import AssetError, all_vehicles, cycle_ids, load_cycle
 from willans_core.catalogue import catalogue_ids
+from willans_core.params import REGISTRY
 
 _SAFE = re.compile(r"[^A-Za-z0-9._-]+")
 #: How the sidebar names locked parameters.
-LOCK_LABELS = {
-    "marginal_efficiency": "marginal efficiency",
-    "offset_w": "offset",
-    "accessory_w": "accessory load",
-    "regen_fraction": "regen fraction",
-}
+LOCK_LABELS = {p.name: p.label for p in REGISTRY if p.tuned}
 
 
 def page(title: str, icon: str = "🔋"):

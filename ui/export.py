@@ -5,7 +5,6 @@ from __future__ import annotations
 import html
 import io
 import json
-import math
 import shutil
 import tempfile
 import zipfile
@@ -16,19 +15,13 @@ import pandas as pd
 import plotly.graph_objects as go
 import plotly.io as pio
 
-from willans_core import HARD_LIMITS, ParameterError, PowertrainParams
+from willans_core import ParameterError, PowertrainParams
+from willans_core.params import REGISTRY, from_public
 
 #: Report resolution of exported images.
 IMAGE_WIDTH, IMAGE_HEIGHT, IMAGE_SCALE = 1200, 700, 3
-#: Fields of a parameter-set JSON file.
-PARAM_FIELDS = (
-    "marginal_efficiency",
-    "offset_w",
-    "accessory_w",
-    "regen_fraction",
-    "cutoff_mph",
-    "max_regen_kw",
-)
+#: Fields of a parameter-set JSON file: the registry's public names (fractions, W, mph, kW).
+PARAM_FIELDS = tuple(p.public_name for p in REGISTRY)
 MAX_JSON_BYTES = 20_000
 
 
@@ -88,17 +81,8 @@ def figures_zip(figures: dict[str, go.Figure], formats=("png", "svg")) -> bytes:
 
 
 def params_json(params: PowertrainParams, vehicle_id: str) -> str:
-    """The parameter set as JSON (fractions, W, mph, kW)."""
-    data = {
-        "vehicle": vehicle_id,
-        "marginal_efficiency": params.marginal_efficiency,
-        "offset_w": params.offset_w,
-        "accessory_w": params.accessory_w,
-        "regen_fraction": params.regen_fraction,
-        "cutoff_mph": params.cutoff_mph,
-        "max_regen_kw": None if math.isinf(params.max_regen_w) else params.max_regen_w / 1000.0,
-    }
-    return json.dumps(data, indent=2)
+    """The parameter set as JSON (the registry's public names and units)."""
+    return json.dumps({"vehicle": vehicle_id, **params.to_dict()}, indent=2)
 
 
 def params_from_json(data: bytes | str, base: PowertrainParams) -> tuple[PowertrainParams, list[str]]:
@@ -129,28 +113,7 @@ def params_from_json(data: bytes | str, base: PowertrainParams) -> tuple[Powertr
     missing = [f for f in PARAM_FIELDS if f not in obj]
     if missing:
         notes.append(f"kept current values for: {', '.join(missing)}")
-    changes = {}
-    for key in PARAM_FIELDS:
-        if key not in obj:
-            continue
-        value = obj[key]
-        if key == "max_regen_kw" and value is None:
-            changes["max_regen_w"] = math.inf
-            continue
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise ParameterError(f"{key} must be a finite number, got {value!r}")
-        if key == "cutoff_mph":
-            changes["cutoff_mps"] = value * 0.44704
-        elif key == "max_regen_kw":
-            if value <= 0:
-                raise ParameterError(f"max_regen_kw must be positive, got {value!r}")
-            changes["max_regen_w"] = value * 1000.0
-        else:
-            low, high = HARD_LIMITS[key]
-            if not low <= value <= high:
-                hint = " (fractions, not percent)" if key in ("marginal_efficiency", "regen_fraction") else ""
-                raise ParameterError(f"{key} = {value!r} is out of range; allowed {low:g} to {high:g}{hint}")
-            changes[key] = float(value)
+    changes = from_public({k: obj[k] for k in PARAM_FIELDS if k in obj}, text=False)
     if "vehicle" in obj:
         notes.append(f"file was saved for vehicle {str(obj['vehicle'])[:80]!r}")
     params = PowertrainParams(**{**base.as_dict(), **changes})

@@ -24,21 +24,17 @@ from willans_core import (
     vehicle_ids,
 )
 from willans_core.efficiency import efficiency_curves
-from willans_core.epa import epa_dc_wh_per_mi
+from willans_core.epa import cycles_with_epa_data, epa_dc_wh_per_mi
 from willans_core.flows import cumulative_wh, energy_flows
-from willans_core.netline import CITY_HIGHWAY
+from willans_core.netline import CITY_HIGHWAY, epa_points, fit_line, model_points
+from willans_core.params import REGISTRY
 from willans_core.powertrain import willans_lines_kw
 from willans_core.sensitivity import default_sweep_values, sweep, transfer_function
 from willans_core.units import MPS_PER_MPH
 from willans_core.validation import predict
 
-#: How each tuned parameter is shown: label, display unit, factor from SI to display.
-DISPLAY = {
-    "marginal_efficiency": ("marginal efficiency ME", "%", 100.0),
-    "offset_w": ("powertrain offset", "W", 1.0),
-    "accessory_w": ("accessory load", "W", 1.0),
-    "regen_fraction": ("regen fraction RF", "%", 100.0),
-}
+#: How each tuned parameter is shown: label, display unit, factor from SI to display (from the registry).
+DISPLAY = {p.name: (p.display_label, p.display_unit, p.display_factor) for p in REGISTRY if p.tuned}
 
 
 def run(vehicle, cycle, params):
@@ -183,6 +179,22 @@ def validation_rows(vehicle, params, cycle_ids_: list[str], extra_cycle=None) ->
             }
         )
     return rows
+
+
+THREE_POINTS = ("udds", "hwfet", "us06")
+
+
+def three_point_lines(vehicle, params):
+    """(EPA line, model line, EPA has all three points) over City, Highway and the whole US06.
+
+    The model line always has the three points; the EPA line has them where the vehicle has measured
+    US06 data (its two parts combined by distance), else only City and Highway.
+    """
+    model_line = fit_line(model_points(vehicle, params, THREE_POINTS))
+    have = [c for c in THREE_POINTS if c in cycles_with_epa_data(vehicle)]
+    full = len(have) == len(THREE_POINTS)
+    epa_line = fit_line(epa_points(vehicle, THREE_POINTS if full else CITY_HIGHWAY))
+    return epa_line, model_line, full
 
 
 @st.cache_data(show_spinner=False)

@@ -6,6 +6,7 @@ import pandas as pd
 
 from ui import figures, model
 from willans_core import TUNED_PARAMETERS, load_cycle
+from willans_core.params import REGISTRY
 from willans_core.units import MPS_PER_MPH
 
 
@@ -40,15 +41,9 @@ def tables(vehicle, cycle, params) -> dict:
     if cycle.cycle_id not in results:
         results[cycle.cycle_id] = model.run(vehicle, cycle, params)
     residuals = model.residuals_pct(vehicle, params)
-    p = params
     param_df = pd.DataFrame(
         [
-            ("marginal efficiency ME", f"{100 * p.marginal_efficiency:.3f} %"),
-            ("offset", f"{p.offset_w:.1f} W"),
-            ("accessory load", f"{p.accessory_w:.1f} W"),
-            ("regen fraction RF", f"{100 * p.regen_fraction:.2f} %"),
-            ("regen cutoff", f"{p.cutoff_mph:.2f} mph"),
-            ("regen power limit", "none" if p.max_regen_w == float("inf") else f"{p.max_regen_w / 1000:.1f} kW"),
+            *((spec.display_label, spec.format_display(getattr(params, spec.name))) for spec in REGISTRY),
             ("City residual", f"{residuals['udds']:+.3f} %"),
             ("Highway residual", f"{residuals['hwfet']:+.3f} %"),
         ],

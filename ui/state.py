@@ -15,7 +15,6 @@ from dataclasses import replace
 import streamlit as st
 
 from willans_core import (
-    HARD_LIMITS,
     TUNED_PARAMETERS,
     CycleDataError,
     ParameterError,
@@ -27,9 +26,9 @@ from willans_core import (
     load_cycle,
     load_vehicle,
 )
+from willans_core import params as params_registry
 from willans_core.catalogue import catalogue_vehicle
 from willans_core.cycles import BUILT_IN_CYCLES
-from willans_core.units import MPS_PER_MPH
 from willans_core.vehicles import CATALOGUE_ID_PREFIX, DEFAULT_CHARGE_EFFICIENCY
 
 #: Charging efficiencies a user may set for catalogue vehicles.
@@ -69,16 +68,7 @@ CUSTOM_DEFAULTS = {
 }
 
 #: URL value of ``max_regen_kw`` for "no regen power limit".
-NO_LIMIT = "none"
-#: URL query parameter -> (PowertrainParams field, factor from URL unit to SI).
-URL_PARAMS = {
-    "me": ("marginal_efficiency", 1.0),
-    "offset_w": ("offset_w", 1.0),
-    "accessory_w": ("accessory_w", 1.0),
-    "rf": ("regen_fraction", 1.0),
-    "cutoff_mph": ("cutoff_mps", MPS_PER_MPH),
-    "max_regen_kw": ("max_regen_w", 1000.0),
-}
+NO_LIMIT = params_registry.NO_LIMIT
 
 
 def init() -> None:
@@ -109,19 +99,17 @@ def init() -> None:
         if value is not None:
             ss[CHARGE] = value
     params = load_vehicle(vehicle_id).preset.as_dict()
-    for key, (name, factor) in URL_PARAMS.items():
-        if key not in query:
+    for spec in params_registry.REGISTRY:  # URL keys and units come from the parameter registry
+        if spec.url_key not in query:
             continue
-        text = query.get(key)
-        if name == "max_regen_w" and str(text).strip().lower() == NO_LIMIT:
-            params[name] = math.inf
-            continue
-        low, high = (limit / factor for limit in HARD_LIMITS[name])
-        positive = name == "max_regen_w"
-        allowed = f"a positive number or {NO_LIMIT!r}" if positive else None
-        value = _number_from_link(key, text, low, high, using="the preset value", allowed=allowed, positive=positive)
-        if value is not None:
-            params[name] = value * factor
+        text = query.get(spec.url_key)
+        try:
+            params[spec.name] = spec.from_public(text, source=f"link's {spec.url_key}")
+        except ParameterError:
+            ss[NOTICES].append(
+                f"The link's {spec.url_key}={str(text)[:40]!r} is not valid (allowed {spec.allowed_text}); "
+                "using the preset value."
+            )
     ss[PARAMS] = params
     ss[INITIALISED] = True
 
@@ -167,9 +155,9 @@ def sync_url() -> None:
     ss = st.session_state
     p = ss[PARAMS]
     wanted = {"vehicle": ss[VEHICLE], "cycle": ss[CYCLE]}
-    for key, (name, factor) in URL_PARAMS.items():
-        value = p[name] / factor
-        wanted[key] = f"{value:.6g}" if math.isfinite(value) else NO_LIMIT
+    for spec in params_registry.REGISTRY:
+        value = spec.to_public(p[spec.name])
+        wanted[spec.url_key] = NO_LIMIT if value is None else f"{value:.6g}"
     if is_catalogue(ss[VEHICLE]):
         wanted["charge_eff"] = f"{ss[CHARGE]:.6g}"
     current = {k: st.query_params.get(k) for k in wanted}

@@ -441,7 +441,7 @@ FLEET_COLUMNS = (
 )
 
 
-@dataclass(frozen=True, kw_only=True)
+@dataclass(frozen=True, kw_only=True, eq=False)
 class FleetResults:
     """EPA net lines and auto-fits of many vehicles; arrays along axis 0 follow ``vehicles``.
 

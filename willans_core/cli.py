@@ -21,11 +21,11 @@ from .epa import epa_dc_wh_per_mi
 from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
 from .fitting import autofit
 from .netline import epa_points, fit_line, model_points
-from .powertrain import HARD_LIMITS, TUNED_PARAMETERS, PowertrainParams
+from .params import NO_LIMIT, REGISTRY, from_public
+from .powertrain import TUNED_PARAMETERS, PowertrainParams
 from .roadload import GRADE_LIMITS_PCT
 from .sensitivity import sweep
 from .simulation import params_to_public, simulate
-from .units import MPS_PER_MPH
 from .validation import predict
 from .vehicles import DEFAULT_CHARGE_EFFICIENCY, all_vehicles, load_vehicle
 
@@ -66,48 +66,31 @@ def _year_arg(text: str) -> int:
         raise argparse.ArgumentTypeError(f"{text!r} is not a model year (a whole number such as 2021)") from None
 
 
-_PARAM_FLAGS = {
-    "marginal_efficiency": ("--marginal-efficiency", "marginal efficiency ME, a fraction (e.g. 0.92)"),
-    "offset_w": ("--offset-w", "powertrain offset [W]"),
-    "accessory_w": ("--accessory-w", "accessory load [W]"),
-    "regen_fraction": ("--regen-fraction", "regen fraction RF, a fraction (e.g. 0.94)"),
-    "cutoff_mph": ("--cutoff-mph", "regen low-speed cutoff [mph] (default 5)"),
-    "max_regen_kw": ("--max-regen-kw", "maximum regen power [kW] (default: motor power)"),
-}
-
-
 def _add_param_flags(parser: argparse.ArgumentParser, grade: bool = True) -> None:
+    """One flag per registry parameter (``willans_core.params``), in its public unit."""
     group = parser.add_argument_group("parameters (left out: the vehicle's preset)")
-    for dest, (flag, help_text) in _PARAM_FLAGS.items():
-        group.add_argument(flag, dest=dest, type=_float_arg, help=help_text)
+    for spec in REGISTRY:
+        unit = "a fraction" if spec.public_unit == "fraction" else f"[{spec.public_unit}]"
+        extra = f" or {NO_LIMIT!r}" if spec.none_is_inf else ""
+        group.add_argument(
+            spec.cli_flag,
+            dest=spec.public_name,
+            type=str if spec.none_is_inf else _float_arg,
+            help=f"{spec.label} ({spec.symbol}), {unit}{extra}: {spec.help}".replace("%", "%%"),
+        )
     if grade:
         group.add_argument("--grade-pct", dest="grade_pct", type=_float_arg, default=0.0, help="road grade [%%]")
 
 
-# flag dest -> (PowertrainParams field, factor from the flag's unit to SI)
-_FLAG_TO_FIELD = {
-    "marginal_efficiency": ("marginal_efficiency", 1.0),
-    "offset_w": ("offset_w", 1.0),
-    "accessory_w": ("accessory_w", 1.0),
-    "regen_fraction": ("regen_fraction", 1.0),
-    "cutoff_mph": ("cutoff_mps", MPS_PER_MPH),
-    "max_regen_kw": ("max_regen_w", 1000.0),
-}
-
-
 def _params_from(args, vehicle) -> PowertrainParams:
     """The vehicle's preset with the flags given on the command line."""
-    changes = {}
-    for dest, (name, factor) in _FLAG_TO_FIELD.items():
-        value = getattr(args, dest, None)
-        if value is None:
-            continue
-        low, high = (limit / factor for limit in HARD_LIMITS[name])
-        if not (low <= value <= high) or (name == "max_regen_w" and value <= 0):
-            hint = " (a fraction, not percent)" if dest in ("marginal_efficiency", "regen_fraction") else ""
-            allowed = "a positive number" if name == "max_regen_w" else f"{low:g} to {high:g}"
-            raise UsageError(f"{_PARAM_FLAGS[dest][0]} {value:g} is out of range; allowed {allowed}{hint}")
-        changes[name] = value * factor
+    given = {
+        s.public_name: getattr(args, s.public_name) for s in REGISTRY if getattr(args, s.public_name, None) is not None
+    }
+    try:
+        changes = from_public(given, sources={s.public_name: s.cli_flag for s in REGISTRY})
+    except ParameterError as exc:
+        raise UsageError(str(exc)) from None
     return replace(vehicle.preset, **changes)
 
 
@@ -261,7 +244,7 @@ def cmd_simulate(args):
     vehicle = load_vehicle(args.vehicle)
     cycle = load_cycle_or_file(args.cycle)
     result = simulate(vehicle, cycle, _params_from(args, vehicle), grade_pct=_grade(args))
-    out = result.summary()
+    out = result.to_dict()
     if cycle.notes:
         out["cycle_notes"] = list(cycle.notes)
     if cycle.distance_m <= 0:
@@ -303,7 +286,7 @@ def cmd_netline(args):
     missing = [c for c in cycles if c not in have]
     out = {"vehicle": vehicle.vehicle_id, "params": params_to_public(params, grade)}
     if len(have) >= 2:
-        out["epa"] = fit_line(epa_points(vehicle, have, grade_pct=grade)).as_dict()
+        out["epa"] = fit_line(epa_points(vehicle, have, grade_pct=grade)).to_dict()
     else:
         out["epa"] = None
     if missing:
@@ -312,7 +295,7 @@ def cmd_netline(args):
             f"{vehicle.name} has no measured EPA energy on {', '.join(missing)}; "
             f"the EPA line uses {', '.join(have) if have else 'no cycles'}"
         )
-    out["model"] = fit_line(model_points(vehicle, params, cycles, grade_pct=grade)).as_dict()
+    out["model"] = fit_line(model_points(vehicle, params, cycles, grade_pct=grade)).to_dict()
     lines = [f"{vehicle.name}: net Willans lines over {', '.join(cycles)}"]
     for key in ("epa", "model"):
         line = out[key]
@@ -334,7 +317,7 @@ def cmd_fit(args):
     base = _params_from(args, vehicle)
     cycles = _cycle_list(args.points)
     result = autofit(vehicle, cycles=cycles, locks=_locks(args.lock), base=base, grade_pct=_grade(args))
-    out = {"vehicle": vehicle.vehicle_id, **result.as_dict()}
+    out = {"vehicle": vehicle.vehicle_id, **result.to_dict()}
     p = out["params"]
     lines = [
         f"{vehicle.name}: {result.message}",
@@ -384,7 +367,7 @@ def cmd_predict(args):
     vehicle = load_vehicle(args.vehicle)
     cycle = load_cycle_or_file(args.cycle)
     result = predict(vehicle, cycle, _params_from(args, vehicle), grade_pct=_grade(args))
-    out = {**result.as_dict(), "params": params_to_public(_params_from(args, vehicle), _grade(args))}
+    out = {**result.to_dict(), "params": params_to_public(_params_from(args, vehicle), _grade(args))}
     text = f"{vehicle.name} on {cycle.name}: predicted {result.battery_wh_per_mi:.1f} Wh/mi"
     if result.measured_wh_per_mi is None:
         text += "; no measured data for this cycle"

@@ -68,12 +68,12 @@ class CycleStats:
     moving_s: float
     stops: int
 
-    def as_dict(self) -> dict:
+    def to_dict(self) -> dict:
         """Return the statistics as a plain dict."""
         return {name: getattr(self, name) for name in self.__dataclass_fields__}
 
 
-@dataclass(frozen=True, kw_only=True)
+@dataclass(frozen=True, kw_only=True, eq=False)
 class Cycle:
     """A 1 Hz speed trace.
 

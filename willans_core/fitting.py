@@ -99,7 +99,7 @@ class FamilyRanges:
     def to_dict(self) -> dict:
         return {"plausible_count": self.count, "grid_points": self.total, **self.ranges}
 
-    as_dict = to_dict
+
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -136,7 +136,7 @@ class FitResult:
             "message": self.message,
         }
 
-    as_dict = to_dict
+
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)

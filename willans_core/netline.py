@@ -51,7 +51,7 @@ class NetLine:
         """Battery power on the line at a tractive power [kW]."""
         return self.slope * np.asarray(tractive_kw, dtype=float) + self.offset_net_kw
 
-    def as_dict(self) -> dict:
+    def to_dict(self) -> dict:
         """JSON-ready form (the CLI's ``netline`` layout)."""
         return {
             "points": [

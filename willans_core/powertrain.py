@@ -15,46 +15,11 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from .errors import ParameterError
+from .params import HARD_LIMITS, PLAUSIBLE_RANGES, REGISTRY, SWEEP_RANGES, TUNED_PARAMETERS, to_public
 from .units import MPS_PER_MPH
 
 #: Regen low-speed cutoff used by the thesis for every vehicle [mph] (Table 4.6).
 DEFAULT_CUTOFF_MPH = 5.0
-
-#: Plausible ranges from MODEL.md §5 (the thesis's tuning ranges).
-PLAUSIBLE_RANGES = {
-    "marginal_efficiency": (0.86, 0.98),
-    "offset_w": (0.0, 1000.0),
-    "accessory_w": (300.0, 850.0),
-    "regen_fraction": (0.75, 0.95),
-}
-#: Hard limits: inputs outside these are refused. ME 60-100 % is MODEL.md §5;
-#: the others bound what a light-duty EV can plausibly draw.
-HARD_LIMITS = {
-    "marginal_efficiency": (0.60, 1.00),
-    "offset_w": (0.0, 2000.0),
-    "accessory_w": (0.0, 3000.0),
-    "regen_fraction": (0.0, 1.0),
-    "cutoff_mps": (0.0, 30.0 * MPS_PER_MPH),
-    "max_regen_w": (0.0, math.inf),
-}
-#: Sweep ranges of the sensitivity study, MODEL.md §7.
-SWEEP_RANGES = {
-    "marginal_efficiency": (0.60, 1.00),
-    "offset_w": (0.0, 1000.0),
-    "accessory_w": (0.0, 1500.0),
-    "regen_fraction": (0.75, 1.00),
-}
-#: The four tuned parameters, in the order used by fits and sweeps.
-TUNED_PARAMETERS = ("marginal_efficiency", "offset_w", "accessory_w", "regen_fraction")
-
-_UNITS = {
-    "marginal_efficiency": "(fraction)",
-    "offset_w": "W",
-    "accessory_w": "W",
-    "regen_fraction": "(fraction)",
-    "cutoff_mps": "m/s",
-    "max_regen_w": "W",
-}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -85,14 +50,15 @@ class PowertrainParams:
     max_regen_w: float = math.inf
 
     def __post_init__(self):
-        for name, (low, high) in HARD_LIMITS.items():
+        for spec in REGISTRY:
+            name, (low, high) = spec.name, spec.hard
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
                 raise ParameterError(f"{name} must be a number, got {value!r}")
             value = float(value)
             if math.isnan(value) or not (low <= value <= high):
-                raise ParameterError(f"{name} = {value:g} {_UNITS[name]} is out of range; allowed {low:g} to {high:g}")
-            if name != "max_regen_w" and math.isinf(value):
+                raise ParameterError(f"{name} = {value:g} (SI) is out of range; allowed {low:g} to {high:g}")
+            if not spec.none_is_inf and math.isinf(value):
                 raise ParameterError(f"{name} must be finite, got {value!r}")
             object.__setattr__(self, name, value)
 
@@ -105,8 +71,25 @@ class PowertrainParams:
         """Return the parameters as a plain dict (SI names)."""
         return {name: getattr(self, name) for name in _FIELDS}
 
+    def to_dict(self) -> dict:
+        """The parameters under their public names and units (fractions, W, mph, kW; None for no limit)."""
+        return to_public(self.as_dict())
+
 
 _FIELDS = tuple(f.name for f in fields(PowertrainParams))
+if set(_FIELDS) != {p.name for p in REGISTRY}:  # pragma: no cover - a registry entry without a field, or back
+    raise ImportError("PowertrainParams fields and the parameter registry (params.py) disagree")
+
+__all__ = [
+    "DEFAULT_CUTOFF_MPH",
+    "HARD_LIMITS",
+    "PLAUSIBLE_RANGES",
+    "SWEEP_RANGES",
+    "TUNED_PARAMETERS",
+    "PowertrainParams",
+    "battery_power_w",
+    "willans_lines_kw",
+]
 
 
 def battery_power_w(

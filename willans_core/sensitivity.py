@@ -60,7 +60,7 @@ class TransferFunction:
             "regen_fraction": self.alpha * self.brake_kw * me,
         }
 
-    def as_dict(self) -> dict:
+    def to_dict(self) -> dict:
         return {
             "cycle": self.cycle,
             "propel_kw": self.propel_kw,
@@ -97,7 +97,7 @@ def _check_parameter(parameter: str) -> None:
         raise ParameterError(f"unknown parameter {parameter!r}; allowed: {', '.join(TUNED_PARAMETERS)}")
 
 
-@dataclass(frozen=True, kw_only=True)
+@dataclass(frozen=True, kw_only=True, eq=False)
 class Sweep:
     """One parameter swept with the others held; per cycle arrays over ``values``."""
 

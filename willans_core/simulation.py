@@ -140,7 +140,7 @@ class Energies:
         """Share of the cycle spent moving ``(t_cyc - t_idle) / t_cyc``, Eq. (4.5)."""
         return (self.duration_s - self.idle_s) / self.duration_s
 
-    def summary(self) -> dict:
+    def to_dict(self) -> dict:
         """Plain-number summary (the CLI's ``simulate`` JSON, less ids and params)."""
         return {
             "distance_mi": _plain(self.distance_mi),
@@ -598,28 +598,20 @@ class SimulationResult:
             arr.setflags(write=False)
         return out
 
-    def summary(self) -> dict:
+    def to_dict(self) -> dict:
         """JSON-ready summary: ids, parameters and the energies."""
         p = self.params
         return {
             "vehicle": self.vehicle.vehicle_id,
             "cycle": self.cycle.cycle_id,
             "params": params_to_public(p, self.grade_pct),
-            **self.energies.summary(),
+            **self.energies.to_dict(),
         }
 
 
 def params_to_public(p: PowertrainParams, grade_pct: float = 0.0) -> dict:
-    """Parameters under their public (CLI/JSON) names and units."""
-    return {
-        "marginal_efficiency": p.marginal_efficiency,
-        "offset_w": p.offset_w,
-        "accessory_w": p.accessory_w,
-        "regen_fraction": p.regen_fraction,
-        "cutoff_mph": p.cutoff_mph,
-        "max_regen_kw": None if math.isinf(p.max_regen_w) else p.max_regen_w / 1000.0,
-        "grade_pct": grade_pct,
-    }
+    """Parameters under their public (CLI/JSON) names and units, with the grade."""
+    return {**p.to_dict(), "grade_pct": grade_pct}
 
 
 def simulate(

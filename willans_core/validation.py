@@ -28,7 +28,7 @@ class Prediction:
     measured_wh_per_mi: float | None
     pct_diff: float | None
 
-    def as_dict(self) -> dict:
+    def to_dict(self) -> dict:
         return {
             "vehicle": self.vehicle,
             "cycle": self.cycle,
