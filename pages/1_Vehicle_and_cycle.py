@@ -52,8 +52,9 @@ with left:
             key="w_charge_eff",
             on_change=lambda: state.set_charge_efficiency(st.session_state["w_charge_eff"]),
         )
-    with st.expander("Custom vehicle", expanded=state.vehicle_id() == state.CUSTOM_ID):
-        custom = st.session_state[state.CUSTOM]
+    custom_error = state.custom_error()
+    with st.expander("Custom vehicle", expanded=state.vehicle_id() == state.CUSTOM_ID or custom_error is not None):
+        custom = state.custom_inputs()
         # Stable keys, filled from the stored inputs only when missing: a correction after an invalid submit
         # is never lost (a widget's value= changing between runs would give it a new identity).
         for field_name, value in custom.items():
@@ -95,14 +96,16 @@ with left:
             c8.number_input("AC recharge [kWh]", min_value=0.0, max_value=600.0, key="w_custom_recharge_ac_kwh")
             submitted = st.form_submit_button("Use this vehicle", type="primary")
         if submitted:
+            # Invalid inputs change nothing in use; the form keeps every typed value (its widgets hold them).
             inputs = {field_name: st.session_state[f"w_custom_{field_name}"] for field_name in custom}
-            st.session_state[state.CUSTOM] = inputs  # kept even when invalid, so nothing typed is lost
-            vehicle, error = state.build_custom_vehicle(inputs)
-            if error:
-                st.error(f"Custom vehicle not used: {error}")
-            else:
-                state.set_vehicle(state.CUSTOM_ID)
+            if state.submit_custom(inputs) is None:
                 st.rerun()
+            custom_error = state.custom_error()
+        if custom_error is not None:
+            st.error(
+                f"Custom vehicle not used: {custom_error}. Still using {state.current_vehicle().name}; "
+                "correct the value above and press 'Use this vehicle' again."
+            )
 
 with right:
     st.subheader("Drive cycle")

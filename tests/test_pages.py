@@ -506,7 +506,8 @@ def test_a_custom_vehicle_with_invalid_input_shows_an_error_and_keeps_what_was_t
         assert form["A [lbf]"] == 45.5
         assert form["City (UDDS) [MPGe]"] == 0.0
         at.run()
-    assert at.session_state[state.CUSTOM]["a_lbf"] == 45.5
+    assert at.session_state["w_custom_a_lbf"] == 45.5
+    assert at.session_state[state.CUSTOM] == state.CUSTOM_DEFAULTS, "invalid inputs are never put in use"
 
 
 def test_a_custom_vehicle_from_energies_that_exceed_100_percent_is_refused():

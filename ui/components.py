@@ -28,6 +28,7 @@ def page(title: str, icon: str = "🔋"):
     try:
         check_assets()
         state.init()
+        state.repair()
         vehicle = state.current_vehicle()
         cycle = state.current_cycle()
         params = state.current_params()

@@ -9,6 +9,7 @@ view; a malformed value falls back to the default with a visible notice.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import replace
 
@@ -39,7 +40,8 @@ VEHICLE = "wl_vehicle_id"
 CYCLE = "wl_cycle_id"
 PARAMS = "wl_params"  # dict of PowertrainParams fields (SI)
 LOCKS = "wl_locks"  # set of locked parameter names
-CUSTOM = "wl_custom_vehicle"  # dict of custom-vehicle inputs
+CUSTOM = "wl_custom_vehicle"  # dict of the custom-vehicle inputs in use (always valid)
+CUSTOM_ERROR = "wl_custom_error"  # why the last submitted custom inputs were not used (None when they were)
 UPLOAD = "wl_uploaded_cycle"  # (file name, bytes) of the user's cycle
 NOTICES = "wl_notices"  # messages to show once (URL fallbacks)
 INITIALISED = "wl_initialised"
@@ -79,8 +81,22 @@ def init() -> None:
     ss[NOTICES] = []
     ss[LOCKS] = set()
     ss[CUSTOM] = dict(CUSTOM_DEFAULTS)
+    ss[CUSTOM_ERROR] = None
     query = st.query_params
-    vehicle_id = _id_from_link("vehicle", query.get("vehicle"), _is_vehicle, DEFAULT_VEHICLE)
+    link_params_apply = True
+    if query.get("vehicle") == CUSTOM_ID:
+        inputs, error = custom_from_link(query.get("custom"))
+        if error is None:
+            ss[CUSTOM] = inputs
+            vehicle_id = CUSTOM_ID
+        else:
+            ss[NOTICES].append(
+                f"The link names a custom vehicle, but {error}. Showing {DEFAULT_VEHICLE} with its own preset: none "
+                "of the link's parameters were applied to it. Define the vehicle on the Vehicle & cycle page."
+            )
+            vehicle_id, link_params_apply = DEFAULT_VEHICLE, False
+    else:
+        vehicle_id = _id_from_link("vehicle", query.get("vehicle"), _is_vehicle, DEFAULT_VEHICLE)
     if query.get("cycle") == UPLOAD_ID:
         ss[NOTICES].append(
             "The link was made with an uploaded cycle, which a link cannot carry: upload the file again on the "
@@ -98,9 +114,9 @@ def init() -> None:
         )
         if value is not None:
             ss[CHARGE] = value
-    params = load_vehicle(vehicle_id).preset.as_dict()
+    params = (_custom_vehicle(ss[CUSTOM]) if vehicle_id == CUSTOM_ID else load_vehicle(vehicle_id)).preset.as_dict()
     for spec in params_registry.REGISTRY:  # URL keys and units come from the parameter registry
-        if spec.url_key not in query:
+        if spec.url_key not in query or not link_params_apply:
             continue
         text = query.get(spec.url_key)
         try:
@@ -111,7 +127,65 @@ def init() -> None:
                 "using the preset value."
             )
     ss[PARAMS] = params
+    if "locks" in query and link_params_apply:
+        ss[LOCKS] = _locks_from_link(query.get("locks"))
     ss[INITIALISED] = True
+
+
+def custom_from_link(text) -> tuple[dict, str | None]:
+    """Custom-vehicle inputs from a link's ``custom`` value (JSON), or (defaults, why not)."""
+    if not text:
+        return dict(CUSTOM_DEFAULTS), "the link carries no vehicle data"
+    try:
+        data = json.loads(str(text)[:4000])
+    except ValueError:
+        return dict(CUSTOM_DEFAULTS), "its vehicle data are not readable"
+    if not isinstance(data, dict):
+        return dict(CUSTOM_DEFAULTS), "its vehicle data are not readable"
+    inputs = dict(CUSTOM_DEFAULTS)
+    for key, default in CUSTOM_DEFAULTS.items():
+        if (
+            key in data
+            and isinstance(data[key], type(default))
+            or (
+                key in data
+                and isinstance(default, float)
+                and isinstance(data[key], int)
+                and not isinstance(data[key], bool)
+            )
+        ):
+            inputs[key] = data[key]
+    _vehicle, error = build_custom_vehicle(inputs)
+    if error is not None:
+        return dict(CUSTOM_DEFAULTS), f"its vehicle data are not valid ({error})"
+    return inputs, None
+
+
+def custom_link_value(inputs: dict) -> str:
+    """The custom-vehicle inputs as a link value (compact JSON)."""
+    return json.dumps(inputs, separators=(",", ":"), sort_keys=True)
+
+
+def _locks_from_link(text) -> set:
+    by_url = params_registry.BY_URL
+    names = set()
+    bad = []
+    for part in str(text).split(","):
+        part = part.strip()
+        if not part:
+            continue
+        spec = by_url.get(part)
+        if spec is not None and spec.tuned:
+            names.add(spec.name)
+        else:
+            bad.append(part[:20])
+    if bad:
+        allowed = ", ".join(p.url_key for p in params_registry.REGISTRY if p.tuned)
+        st.session_state[NOTICES].append(
+            f"The link's locks name {', '.join(map(repr, bad))}, which cannot be locked (allowed: {allowed}); "
+            "the other locks were kept."
+        )
+    return names
 
 
 def _number_from_link(
@@ -160,6 +234,10 @@ def sync_url() -> None:
         wanted[spec.url_key] = NO_LIMIT if value is None else f"{value:.6g}"
     if is_catalogue(ss[VEHICLE]):
         wanted["charge_eff"] = f"{ss[CHARGE]:.6g}"
+    if ss[VEHICLE] == CUSTOM_ID:
+        wanted["custom"] = custom_link_value(ss[CUSTOM])
+    if ss[LOCKS]:
+        wanted["locks"] = ",".join(params_registry.PARAMS[n].url_key for n in TUNED_PARAMETERS if n in ss[LOCKS])
     current = {k: st.query_params.get(k) for k in wanted}
     if current != wanted or set(st.query_params.keys()) - set(wanted):
         st.query_params.from_dict(wanted)
@@ -190,13 +268,10 @@ def set_vehicle(new_id: str) -> None:
 
 
 def current_vehicle():
-    """The selected vehicle (a built-in one, or the custom one from its inputs)."""
+    """The selected vehicle (a built-in one, or the custom one in use). Reads state, never writes it."""
     ss = st.session_state
     if ss[VEHICLE] == CUSTOM_ID:
-        vehicle, _error = build_custom_vehicle(ss[CUSTOM])
-        if vehicle is not None:
-            return vehicle
-        ss[VEHICLE] = DEFAULT_VEHICLE
+        return _custom_vehicle(ss[CUSTOM])
     if is_catalogue(ss[VEHICLE]):
         return catalogue_vehicle(ss[VEHICLE], charge_efficiency=ss[CHARGE])
     return load_vehicle(ss[VEHICLE])
@@ -210,6 +285,41 @@ def is_catalogue(vehicle_id: str) -> bool:
 def set_charge_efficiency(value: float) -> None:
     """Charging efficiency for catalogue vehicles (the Test Car List gives none)."""
     st.session_state[CHARGE] = float(value)
+
+
+def _custom_vehicle(inputs: dict):
+    vehicle, error = build_custom_vehicle(inputs)
+    if vehicle is None:  # cannot happen: only valid inputs are put in use (submit_custom)
+        raise ParameterError(f"the custom vehicle in use is not valid: {error}")
+    return vehicle
+
+
+def submit_custom(inputs: dict) -> str | None:
+    """Use the custom vehicle the user submitted, or keep the current vehicle and return why not.
+
+    Invalid inputs change nothing in use: the vehicle, its parameters and the previous custom
+    vehicle stay; the form keeps every typed value (its widgets hold them) and shows the error.
+    """
+    vehicle, error = build_custom_vehicle(inputs)
+    ss = st.session_state
+    ss[CUSTOM_ERROR] = error
+    if error is not None:
+        return error
+    ss[CUSTOM] = dict(inputs)
+    ss[VEHICLE] = CUSTOM_ID
+    ss[PARAMS] = vehicle.preset.as_dict()
+    ss.pop(FIT_MESSAGE, None)
+    return None
+
+
+def custom_inputs() -> dict:
+    """The custom-vehicle inputs in use."""
+    return dict(st.session_state[CUSTOM])
+
+
+def custom_error() -> str | None:
+    """Why the last submitted custom vehicle was not used, if it was not."""
+    return st.session_state.get(CUSTOM_ERROR)
 
 
 def build_custom_vehicle(inputs: dict):
@@ -250,27 +360,34 @@ def set_cycle(new_id: str) -> None:
 
 
 def current_cycle():
-    """The selected cycle (built-in, or the uploaded one)."""
+    """The selected cycle (built-in, or the uploaded one). Reads state, never writes it."""
     ss = st.session_state
     if ss[CYCLE] == UPLOAD_ID and ss.get(UPLOAD):
         name, data = ss[UPLOAD]
         try:
             return cycle_from_csv(data, name=name)
         except CycleDataError:
-            ss[CYCLE] = DEFAULT_CYCLE
-    if ss[CYCLE] not in BUILT_IN_CYCLES:
+            pass  # stored uploads were checked when uploaded; repair() puts the default back
+    return load_cycle(ss[CYCLE] if ss[CYCLE] in BUILT_IN_CYCLES else DEFAULT_CYCLE)
+
+
+def repair() -> None:
+    """Bring stored selections back to valid ones (the single writer; getters only read)."""
+    ss = st.session_state
+    if ss[CYCLE] not in BUILT_IN_CYCLES and not (ss[CYCLE] == UPLOAD_ID and ss.get(UPLOAD)):
         ss[CYCLE] = DEFAULT_CYCLE
-    return load_cycle(ss[CYCLE])
+    try:
+        PowertrainParams(**ss[PARAMS])
+    except (ParameterError, TypeError):
+        ss[PARAMS] = current_vehicle().preset.as_dict()
 
 
 def current_params() -> PowertrainParams:
-    """The current parameter set (falls back to the preset if the stored one is invalid)."""
+    """The current parameter set (the preset if the stored one is invalid). Reads state, never writes it."""
     try:
         return PowertrainParams(**st.session_state[PARAMS])
     except (ParameterError, TypeError):
-        preset = current_vehicle().preset
-        st.session_state[PARAMS] = preset.as_dict()
-        return preset
+        return current_vehicle().preset
 
 
 def set_params(params: PowertrainParams) -> None:
