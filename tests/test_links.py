@@ -118,3 +118,16 @@ def test_an_invalid_edit_of_the_custom_vehicle_in_use_keeps_it(field, value, why
     assert at.selectbox[0].value == state.CUSTOM_ID
     assert by_label(at.number_input, field).value == value  # what was typed stays in the form
     assert not any("BMW" in m.value for m in at.markdown)
+
+
+def test_a_catalogue_vehicle_opens_auto_fitted():
+    # Issue 14, "defaults that start near the truth": the Ioniq 5 and Model 3 opened 24 % from EPA.
+    from willans_core.catalogue import search_rows
+
+    [row] = search_rows("ioniq 5 2022", limit=1)
+    at = run(TUNE, {"vehicle": row["id"]})
+    residuals = [float(m.value.rstrip(" %").replace("−", "-")) for m in at.metric if "residual" in m.label]
+    assert len(residuals) == 2 and all(abs(r) < 1.0 for r in residuals), residuals  # the preset was +23.7 %
+    [message] = [m.value for m in (*at.info, *at.warning)]
+    assert message.startswith(("Opened at Auto-fit", "Opened at the closest fit"))
+    assert "charging efficiency 88.0 %" in message

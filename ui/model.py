@@ -140,6 +140,13 @@ def fit(vehicle, params, locks: dict, cycles=CITY_HIGHWAY):
     return autofit(vehicle, cycles=cycles, locks=locks, base=params)
 
 
+@st.cache_resource(max_entries=512, show_spinner=False)
+def opening_fit(vehicle):
+    """Auto-fit with the vehicle's preset cutoff and limit, no locks (cached per vehicle): where a
+    catalogue vehicle opens, instead of the middle-of-the-ranges preset."""
+    return autofit(vehicle, with_family=False)
+
+
 def transfer_table(vehicle, params) -> pd.DataFrame:
     rows = []
     for cycle_id in CITY_HIGHWAY:

@@ -114,7 +114,11 @@ def init() -> None:
         )
         if value is not None:
             ss[CHARGE] = value
-    params = (_custom_vehicle(ss[CUSTOM]) if vehicle_id == CUSTOM_ID else load_vehicle(vehicle_id)).preset.as_dict()
+    if link_params_apply and any(spec.url_key in query for spec in params_registry.REGISTRY):
+        params = current_vehicle().preset.as_dict()  # the link says which parameters: no opening fit
+    else:
+        _open_params(current_vehicle())
+        params = dict(ss[PARAMS])
     for spec in params_registry.REGISTRY:  # URL keys and units come from the parameter registry
         if spec.url_key not in query or not link_params_apply:
             continue
@@ -258,13 +262,42 @@ def vehicle_id() -> str:
 
 
 def set_vehicle(new_id: str) -> None:
-    """Choose a vehicle; parameters go to its preset."""
+    """Choose a vehicle; parameters go to its preset, or for a catalogue vehicle to its Auto-fit.
+
+    Catalogue vehicles have no tuned values of their own, and their preset (the middle of the
+    plausible ranges) lands far from EPA (24 % for some), so they open at the Auto-fit result, with a
+    message saying so, or what to try when no exact fit exists.
+    """
     ss = st.session_state
     if new_id == ss[VEHICLE]:
         return
     ss[VEHICLE] = new_id
-    ss[PARAMS] = current_vehicle().preset.as_dict()
     ss.pop(FIT_MESSAGE, None)
+    _open_params(current_vehicle())
+
+
+def _open_params(vehicle) -> None:
+    ss = st.session_state
+    ss[PARAMS] = vehicle.preset.as_dict()
+    if not is_catalogue(vehicle.vehicle_id):
+        return
+    from ui import model  # the service module (imports this module's neighbours only)
+
+    result = model.opening_fit(vehicle)
+    eta = f"{100 * vehicle.charge_efficiency:.1f} %"
+    ss[PARAMS] = result.params.as_dict()  # exact or, failing that, the closest fit: far nearer EPA than the preset
+    if result.exact:
+        kind = "info" if result.plausible else "warning"
+        text = f"Opened at Auto-fit (charging efficiency {eta}): {result.message}."
+    else:
+        kind = "warning"
+        worst = max(abs(r) for r in result.residual_pct.values())
+        text = (
+            f"Opened at the closest fit: no exact fit exists at the assumed charging efficiency {eta} (the closest "
+            f"leaves {worst:.1f} %). The charging efficiency is the lever to try: it scales both EPA points "
+            "(Vehicle & cycle page)."
+        )
+    ss[FIT_MESSAGE] = (kind, text)
 
 
 def current_vehicle():
