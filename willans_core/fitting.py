@@ -100,8 +100,6 @@ class FamilyRanges:
         return {"plausible_count": self.count, "grid_points": self.total, **self.ranges}
 
 
-
-
 @dataclass(frozen=True, kw_only=True)
 class FitResult:
     """Outcome of :func:`autofit`.
@@ -135,8 +133,6 @@ class FitResult:
             "family": None if self.family is None else self.family.to_dict(),
             "message": self.message,
         }
-
-
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
