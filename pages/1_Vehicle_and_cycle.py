@@ -167,7 +167,9 @@ with c1:
     vdf = pd.DataFrame(rows, columns=["quantity", "value"])
     components.table(vdf, "vehicle", key="vehicle")
     if vehicle.charge_efficiency_suspect:
-        st.warning("The charging efficiency is outside 85–92 %, the range MODEL.md §4 calls plausible.")
+        st.warning(
+            "The charging efficiency is outside 85–92 %, the range the method calls plausible (docs/METHOD.md §4)."
+        )
 
 with c2:
     st.subheader(cycle.name)
@@ -190,7 +192,7 @@ with c2:
         st.caption(f"Note: {note}")
     if cycle.cycle_id in ("us06-city", "us06-highway"):
         st.caption(
-            "US06 parts count only their own steps of one run of the whole US06 (MODEL.md §1); the trace shows all of US06."
+            "US06 parts count only their own steps of one run of the whole US06 (docs/METHOD.md §1); the trace shows all of US06."
         )
 
 fig, df = figures.speed_trace(cycle, cycle.speed_mps / MPS_PER_MPH)

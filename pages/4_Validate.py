@@ -12,7 +12,7 @@ vehicle, _cycle, params = components.page("Validate")
 
 st.title("Validate")
 st.caption(
-    f"{vehicle.name}: parameters tuned on City and Highway predict other cycles (MODEL.md §8). "
+    f"{vehicle.name}: parameters tuned on City and Highway predict other cycles (docs/METHOD.md §8). "
     "Measured data exist for the 2019 Tesla Model X on US06 City and US06 Highway (thesis Table 4.7)."
 )
 

@@ -1,7 +1,7 @@
 """Tests for the EPA catalogue (willans_core.catalogue), its build script and the fleet CLI.
 
 Sources: assets/vehicles/CATALOGUE.md (the rules and counts), assets/vehicles/thesis_vehicles.csv
-(the thesis vehicles' EPA road load, copied from the Test Car List), MODEL.md Eq. (3.21)-(3.25).
+(the thesis vehicles' EPA road load, copied from the Test Car List), docs/METHOD.md §4, Eq. (3.21)-(3.25).
 The rebuild test needs the project's reference data at ../shared (CI has it beside the repository).
 """
 
@@ -329,7 +329,7 @@ def test_fleet_results_cover_every_vehicle_with_finite_values(fleet):
 
 
 def test_epa_net_line_and_powers_equal_the_single_vehicle_functions(fleet):
-    # MODEL.md §4 via willans_core.netline: the batch line equals the one-vehicle line.
+    # docs/METHOD.md §4 via willans_core.netline: the batch line equals the one-vehicle line.
     for i in range(0, KEPT, 23):
         v = fleet.vehicles[i]
         line = epa_net_line(v)

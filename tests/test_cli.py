@@ -4,7 +4,7 @@ Most tests call ``main(argv)`` in-process and read stdout/stderr with capsys; on
 real ``python -m willans_core`` in a subprocess. Bad arguments must exit 2 with exactly one
 line on stderr and no traceback.
 
-Sources: MODEL.md = /work/shared/docs/MODEL.md §9 (Tables 4.3/4.4 for the BMW i3's City values).
+Sources: docs/METHOD.md §9 (Tables 4.3/4.4 for the BMW i3's City values).
 """
 
 from __future__ import annotations
@@ -94,7 +94,7 @@ def test_simulate_bmw_udds_json(capsys):
     assert set(out["params"]) == PARAM_KEYS
     assert out["vehicle"] == BMW
     assert out["cycle"] == "udds"
-    # Thesis Tables 4.3/4.4 via MODEL.md §9: BMW i3 City net tractive 113, net battery 166 Wh/mi, within 1 %.
+    # Thesis Tables 4.3/4.4 (docs/METHOD.md §9): BMW i3 City net tractive 113, net battery 166 Wh/mi, within 1 %.
     assert out["tractive_wh_per_mi"]["net"] == pytest.approx(113, rel=0.01)
     assert out["battery_wh_per_mi"]["net"] == pytest.approx(166, rel=0.01)
     # Fractions, never percent.
@@ -116,7 +116,7 @@ def test_simulate_us06_city_refers_to_that_part(capsys, bmw):
     out = run_json(capsys, "simulate", "--vehicle", BMW, "--cycle", "us06-city")
     part = simulate(bmw, load_cycle("us06-city")).energies
     whole = simulate(bmw, load_cycle("us06")).energies
-    # MODEL.md §1: US06 City = bags 1 + 3, 1.772 mi; 130 s + 105 s.
+    # docs/METHOD.md §1: US06 City = bags 1 + 3, 1.772 mi; 130 s + 105 s.
     assert out["distance_mi"] == pytest.approx(1.772, abs=0.0005)
     assert out["duration_s"] == 235.0
     assert out["battery_wh_per_mi"]["net"] == pytest.approx(float(part.battery_net_wh_per_mi), rel=1e-12)
@@ -205,7 +205,7 @@ def test_resampled_user_csv_reports_notes(capsys, tmp_path):
 
 @pytest.mark.parametrize("command", ["simulate", "predict"])
 def test_standing_still_user_cycle(capsys, tmp_path, command):
-    # A user's trace that stands still (e.g. an accessory-draw log) is a valid cycle (MODEL.md §3 idle
+    # A user's trace that stands still (e.g. an accessory-draw log) is a valid cycle (docs/METHOD.md §3 idle
     # phase), but it covers no distance, so per-mile energy is undefined: either a clean usage error, or
     # valid JSON with the per-mile values null. Never a traceback (json.dumps refuses NaN).
     path = tmp_path / "parked.csv"
@@ -323,7 +323,7 @@ def test_sensitivity_json(capsys):
 def test_predict_json(capsys):
     out = run_json(capsys, "predict", "--vehicle", TESLA, "--cycle", "us06-city")
     assert {"vehicle", "cycle", "battery_wh_per_mi", "measured_wh_per_mi", "pct_diff", "params"} <= set(out)
-    # Thesis Table 4.7 via MODEL.md §9: measured 353 DC Wh/mi; prediction within 5 %.
+    # Thesis Table 4.7 (docs/METHOD.md §9): measured 353 DC Wh/mi; prediction within 5 %.
     assert out["battery_wh_per_mi"] == pytest.approx(353, rel=0.05)
     assert out["measured_wh_per_mi"] == pytest.approx(353, rel=0.01)
 
@@ -440,7 +440,7 @@ def test_subprocess_module_entry_point(tmp_path):
     )
     assert done.returncode == 0, done.stderr
     out = json.loads(done.stdout)
-    assert out["battery_wh_per_mi"]["net"] == pytest.approx(166, rel=0.01)  # Table 4.4 via MODEL.md §9
+    assert out["battery_wh_per_mi"]["net"] == pytest.approx(166, rel=0.01)  # Table 4.4 (docs/METHOD.md §9)
     bad = subprocess.run(
         [
             sys.executable,

@@ -5,7 +5,7 @@ and an explicit tolerance), hand-worked small cases, and invariants.
 
 Sources cited below:
 
-* MODEL.md = /work/shared/docs/MODEL.md, the restated thesis spec (Table 3.1 is in its §9).
+* docs/METHOD.md, the method with the thesis's equation and table numbers (Table 3.1 is in its §9).
 * PROVENANCE = assets/cycles/PROVENANCE.md, "Checks (computed from the written CSVs)" and
   "US06 'City' and 'Highway' split (bags)". Its figures are rounded to the digits shown,
   so the tolerance of each is half a unit in its last digit (see :func:`quoted`).
@@ -62,21 +62,21 @@ def csv_text(rows, header: str = "time_s,speed_mps", sep: str = ",") -> str:
 
 
 class TestTable31:
-    """Drive-cycle figures of the thesis's Table 3.1, as restated in MODEL.md §9."""
+    """Drive-cycle figures of the thesis's Table 3.1, as restated in docs/METHOD.md §9."""
 
     def test_udds(self):
         stats = load_cycle("udds").stats
-        # MODEL.md §9 (Table 3.1): UDDS average "19.5 mph (19.59 from the trace)". The thesis's
+        # Thesis Table 3.1 (docs/METHOD.md §9): UDDS average 19.5 mph, "19.59 from the trace". The thesis's
         # 19.5 is a truncation; the trace gives 19.592 (PROVENANCE), so test the 2-decimal figure.
         assert stats.average_speed_mph == quoted(19.59, 2)
-        # MODEL.md §9 (Table 3.1): UDDS max 56.7 mph.
+        # Thesis Table 3.1 (docs/METHOD.md §9): UDDS max 56.7 mph.
         assert stats.max_speed_mph == quoted(56.7, 1)
-        # MODEL.md §9 (Table 3.1): UDDS peak acceleration 1.48 m/s².
+        # Thesis Table 3.1 (docs/METHOD.md §9): UDDS peak acceleration 1.48 m/s².
         assert stats.peak_accel_mps2 == quoted(1.48, 2)
 
     def test_hwfet(self):
         stats = load_cycle("hwfet").stats
-        # MODEL.md §9 (Table 3.1): HWFET average 48.3 mph, max 59.9 mph, peak acceleration 1.43 m/s².
+        # Thesis Table 3.1 (docs/METHOD.md §9): HWFET average 48.3 mph, max 59.9 mph, peak acceleration 1.43 m/s².
         assert stats.average_speed_mph == quoted(48.3, 1)
         assert stats.max_speed_mph == quoted(59.9, 1)
         assert stats.peak_accel_mps2 == quoted(1.43, 2)
@@ -148,7 +148,7 @@ def test_provenance_us06_highway_average():
 
 
 def test_model_us06_part_distances():
-    # Source: MODEL.md §1: "the distances are 1.772 mi and 6.236 mi".
+    # Source: docs/METHOD.md §1: "the parts' distances, 1.772 mi and 6.236 mi".
     assert load_cycle("us06-city").distance_mi == quoted(1.772, 3)
     assert load_cycle("us06-highway").distance_mi == quoted(6.236, 3)
 
@@ -205,7 +205,7 @@ def test_description_matches_stats(cycle_id):
 
 
 def test_us06_parts_partition_us06():
-    # MODEL.md §1: US06 City = steps ending at t <= 130 s or t > 495 s; US06 Highway = the rest.
+    # docs/METHOD.md §1: US06 City = steps ending at t <= 130 s or t > 495 s; US06 Highway = the rest.
     whole, city, highway = load_cycle("us06"), load_cycle("us06-city"), load_cycle("us06-highway")
     # Same run of the whole cycle: identical samples, complementary step masks.
     np.testing.assert_array_equal(city.speed_mps, whole.speed_mps)
@@ -455,7 +455,7 @@ _speeds_mps = st.lists(st.floats(-5.0, 5.0, allow_nan=False), min_size=1, max_si
 @given(speeds=_speeds_mps, unit=st.sampled_from(["mps", "kmh", "mph"]))
 def test_round_trip_through_csv(speeds, unit):
     # Any plausible trace written in any unit reads back as the same speeds, with the
-    # trapezoid distance of MODEL.md §1.
+    # trapezoid distance of docs/METHOD.md §1.
     factor = {"mps": 1.0, "kmh": MPS_PER_KMH, "mph": MPS_PER_MPH}[unit]
     rows = [(t, float(v) / factor) for t, v in enumerate(speeds)]
     cycle = cycle_from_csv(csv_text(rows, header=f"time_s,speed_{unit}"))

@@ -1,6 +1,6 @@
 """Tests for willans_core.efficiency: efficiency of a Willans line, Eq. (4.1).
 
-Source: MODEL.md = /work/shared/docs/MODEL.md §6, including the thesis's generic example
+Source: docs/METHOD.md §6, including the thesis's generic example
 (its Figures 1.1 and 1.2): slope 2.5 and offset 1 kW, marginal efficiency 1/2.5 = 40 %.
 """
 
@@ -21,7 +21,7 @@ from willans_core.efficiency import (
 from willans_core.powertrain import PowertrainParams
 from willans_core.vehicles import all_vehicles
 
-#: MODEL.md §6 generic example: slope 2.5, offset 1 kW.
+#: docs/METHOD.md §6 generic example: slope 2.5, offset 1 kW.
 SLOPE, OFFSET_W = 2.5, 1000.0
 
 
@@ -37,8 +37,8 @@ def test_generic_example_efficiency_by_hand():
 
 
 def test_generic_example_approaches_40_percent_from_below():
-    # MODEL.md §6: "the efficiency P_out/P_in climbs from zero toward that 40 % as output grows;
-    # it can never exceed the marginal efficiency".
+    # docs/METHOD.md §6: the efficiency "starts at zero (all offset, no output), rises with load and approaches
+    # the marginal efficiency 1/slope from below without reaching it" (the thesis's Figures 1.1 and 1.2).
     p_out = np.geomspace(1.0, 1e9, 400)
     eta = willans_efficiency(p_out, SLOPE, OFFSET_W)
     assert np.all(np.diff(eta) > 0.0)
@@ -71,7 +71,7 @@ def test_propel_efficiency_rises_toward_me():
 
 
 def test_regen_efficiency_formula():
-    # MODEL.md §6: (P_in·ME − offset)/P_in. ME 0.9, offset 200 W: at 2 kW (1800 − 200)/2000 = 0.8;
+    # docs/METHOD.md §6: (P_in·ME − offset)/P_in. ME 0.9, offset 200 W: at 2 kW (1800 − 200)/2000 = 0.8;
     # zero at offset/ME = 222.2 W, negative below (the offset eats the regen), approaching ME above.
     assert float(regen_efficiency(2000.0, 0.9, 200.0)) == pytest.approx(0.8, rel=1e-15)
     assert float(regen_efficiency(200.0 / 0.9, 0.9, 200.0)) == pytest.approx(0.0, abs=1e-15)

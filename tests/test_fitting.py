@@ -1,6 +1,6 @@
 """Tests for willans_core.fitting: auto-fit of the four parameters and the family of exact fits (issue 3).
 
-Sources: MODEL.md = /work/shared/docs/MODEL.md §5 (tuning: four unknowns, two EPA points,
+Sources: docs/METHOD.md §5 (tuning: four unknowns, two EPA points,
 plausible ranges, the 2×2 solve for offset and accessory at fixed ME and RF) and §9
 (Table 4.2's EPA data).
 
@@ -91,7 +91,7 @@ def test_autofit_recovers_known_parameters(known, locked):
 
 @pytest.mark.parametrize("like", IDS)
 def test_autofit_recovers_offset_and_accessory_for_every_road_load(like):
-    # Lock ME and RF: offset and accessory are then the exact 2×2 solve of MODEL.md §5.
+    # Lock ME and RF: offset and accessory are then the exact 2×2 solve of docs/METHOD.md §5.
     vehicle, truth = synthetic_vehicle(KNOWN[0], like=like)
     result = autofit(
         vehicle, locks={"marginal_efficiency": truth.marginal_efficiency, "regen_fraction": truth.regen_fraction}
@@ -119,7 +119,7 @@ def test_autofit_thesis_vehicles(vehicle_id):
         epa = vehicle.dc_wh_per_mi(cycle_id)
         assert model == pytest.approx(epa, rel=0.001)
         assert (model - epa) / epa * 100.0 == pytest.approx(result.residual_pct[cycle_id], abs=1e-6)
-    # "plausible" means every parameter inside its MODEL.md §5 range.
+    # "plausible" means every parameter inside its docs/METHOD.md §5 range.
     inside = all(
         PLAUSIBLE_RANGES[n][0] - 1e-9 <= getattr(result.params, n) <= PLAUSIBLE_RANGES[n][1] + 1e-9
         for n in TUNED_PARAMETERS
@@ -231,7 +231,7 @@ def test_fit_needs_two_cycles_with_data(bmw):
 
 
 def test_three_point_fit_for_the_tesla(tesla):
-    # MODEL.md §8: re-fit with the whole US06 as a third point (least squares, no exact family).
+    # docs/METHOD.md §8: re-fit with the whole US06 as a third point (least squares, no exact family).
     result = autofit(tesla, cycles=("udds", "hwfet", "us06"))
     assert result.cycles == ("udds", "hwfet", "us06")
     assert result.family is None
@@ -357,7 +357,7 @@ def test_family_plausible_flags_follow_the_ranges(vehicle_id):
 
 
 def test_family_is_linear_in_offset_and_accessory(bmw):
-    # MODEL.md §5: at fixed (ME, RF) the two EPA points fix (offset, accessory) uniquely; a custom
+    # docs/METHOD.md §5: at fixed (ME, RF) the two EPA points fix (offset, accessory) uniquely; a custom
     # grid gives the same numbers as the default grid at shared nodes.
     family = exact_fit_family(bmw, marginal_efficiency=[0.9, 0.92], regen_fraction=[0.94])
     assert family.offset_w.shape == (2, 1)

@@ -1,6 +1,6 @@
 """Tests for willans_core.netline (and the EPA cycle-average powers of willans_core.epa it uses).
 
-Sources: MODEL.md = /work/shared/docs/MODEL.md §4 (the EPA and model net Willans lines,
+Sources: docs/METHOD.md §4 (the EPA and model net Willans lines,
 Eq. 3.21-3.25) and §9 (Table 4.7, the Tesla's measured US06 parts).
 """
 
@@ -63,7 +63,7 @@ def test_three_points_least_squares():
 
 
 def test_me_net_above_one_is_allowed():
-    # MODEL.md §4: "ME_net above 100 % happens ... and is not an error".
+    # docs/METHOD.md §4: "`ME_net` can exceed 100 % ... that is a property of the line and not an error".
     line = fit_line(pts((2.0, 3.0), (8.0, 8.0)))
     assert line.marginal_efficiency_net == pytest.approx(6.0 / 5.0, rel=1e-14)
 
@@ -179,7 +179,7 @@ def test_bmw_has_no_measured_us06(bmw):
 
 
 def test_tesla_three_point_epa_line(tesla):
-    # MODEL.md §8: the whole US06 is combined from its two measured parts by distance (Table 4.7).
+    # docs/METHOD.md §8: the whole US06 is combined from its two measured parts by distance (Table 4.7).
     city, hwy = load_cycle("us06-city"), load_cycle("us06-highway")
     combined = epa_dc_wh_per_mi(tesla, "us06")
     expected = (

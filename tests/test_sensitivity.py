@@ -1,6 +1,6 @@
 """Tests for willans_core.sensitivity: the transfer function (Eq. 4.3), its derivatives and sweeps.
 
-Sources: MODEL.md = /work/shared/docs/MODEL.md §7 (Eq. 4.3-4.8, the sweep ranges and the
+Sources: docs/METHOD.md §7 (Eq. 4.3-4.8, the sweep ranges and the
 thesis's BMW i3 sensitivity study).
 """
 
@@ -71,7 +71,7 @@ def test_derivatives_on_us06_and_its_parts(bmw, cycle_id, parameter):
 
 
 def test_accessory_derivative_is_exactly_one(bmw):
-    # MODEL.md §7: ∂P/∂P_accy = 1, i.e. exactly 0.001 kW per W; ∂P/∂offset = β exactly.
+    # docs/METHOD.md §7: ∂P/∂P_accy = 1, i.e. exactly 0.001 kW per W; ∂P/∂offset = β exactly.
     for cycle_id in ("udds", "hwfet", "us06"):
         tf = transfer_function(bmw, cycle_id)
         d = tf.derivatives(bmw.preset)
@@ -126,7 +126,7 @@ def bmw_sweeps():
 
 
 def test_default_sweep_ranges():
-    # MODEL.md §7: ME 60-100 %, offset 0-1000 W, accessory 0-1500 W, RF 75-100 %.
+    # docs/METHOD.md §7: ME 60-100 %, offset 0-1000 W, accessory 0-1500 W, RF 75-100 %.
     assert SWEEP_RANGES == {
         "marginal_efficiency": (0.60, 1.00),
         "offset_w": (0.0, 1000.0),
@@ -232,7 +232,7 @@ def test_sweep_moves_the_model_net_line(bmw, bmw_sweeps):
         moved = model_net_line(bmw, replace(bmw.preset, **{parameter: float(s.values[k])}))
         assert s.marginal_efficiency_net[k] == pytest.approx(moved.marginal_efficiency_net, rel=1e-12)
         assert s.offset_net_kw[k] == pytest.approx(moved.offset_net_kw, rel=1e-12, abs=1e-12)
-    # Accessory moves every cycle equally: it shifts the offset only (MODEL.md §5).
+    # Accessory moves every cycle equally: it shifts the offset only (docs/METHOD.md §5).
     acc = bmw_sweeps["accessory_w"]
     np.testing.assert_allclose(acc.marginal_efficiency_net, acc.base_marginal_efficiency_net, rtol=1e-10)
     np.testing.assert_allclose(np.diff(acc.offset_net_kw) / np.diff(acc.values) * 1000.0, 1.0, rtol=1e-9)

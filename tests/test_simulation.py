@@ -5,7 +5,7 @@ with an explicit tolerance; hand-worked small cases; invariants (energy balance,
 equals loop, the fast CycleSums path equals the step-by-step model), several as
 hypothesis property tests.
 
-Sources cited below: MODEL.md = /work/shared/docs/MODEL.md; its §9 restates the thesis's
+Sources cited below: docs/METHOD.md; its §9 restates the thesis's
 Tables 4.2, 4.3, 4.4, 4.6 and 4.11.
 """
 
@@ -43,7 +43,7 @@ from willans_core.vehicles import all_vehicles, custom_vehicle, load_vehicle
 #: Float-rounding tolerance for two computations of the same sum in a different order.
 REL_SAME = 1e-12
 
-# Thesis Tables 4.3/4.4 via MODEL.md §9: the 2017 BMW i3 with its Table 4.6 parameters, DC Wh/mi.
+# Thesis Tables 4.3/4.4 (docs/METHOD.md §9): the 2017 BMW i3 with its Table 4.6 parameters, DC Wh/mi.
 # quantity: (City, Highway)
 BMW_NET = {
     "tractive_net": (113, 173),
@@ -56,7 +56,7 @@ BMW_PHASES = {
     "battery_regen": (-65.2, -14.1),
     "battery_idle": (2.87, 0.03),
 }
-# Thesis Table 4.2 via MODEL.md §9: City / Highway DC Wh/mi.
+# Thesis Table 4.2 (docs/METHOD.md §9): City / Highway DC Wh/mi.
 TABLE_4_2_DC = {
     "bmw-i3-2017": (166, 201),
     "chevrolet-bolt-2020": (166, 197),
@@ -106,7 +106,7 @@ def step_battery_j(result: SimulationResult) -> float:
 @pytest.mark.parametrize("quantity", list(BMW_NET))
 @pytest.mark.parametrize("column", [0, 1], ids=CITY_HWY)
 def test_bmw_net_energies_table_4_4(bmw, quantity, column):
-    # Thesis Tables 4.3/4.4 via MODEL.md §9: BMW i3 net tractive 113/173, net battery 166/201 Wh/mi, within 1 %.
+    # Thesis Tables 4.3/4.4 (docs/METHOD.md §9): BMW i3 net tractive 113/173, net battery 166/201 Wh/mi, within 1 %.
     energies = simulate(bmw, load_cycle(CITY_HWY[column])).energies
     assert bmw_value(energies, quantity) == pytest.approx(BMW_NET[quantity][column], rel=0.01)
 
@@ -114,7 +114,7 @@ def test_bmw_net_energies_table_4_4(bmw, quantity, column):
 @pytest.mark.parametrize("quantity", list(BMW_PHASES))
 @pytest.mark.parametrize("column", [0, 1], ids=CITY_HWY)
 def test_bmw_phase_energies_table_4_4(bmw, quantity, column):
-    # Thesis Table 4.4 via MODEL.md §9: the BMW i3's phases within 2 %; the Highway idle 0.03 Wh/mi is
+    # Thesis Table 4.4 (docs/METHOD.md §9): the BMW i3's phases within 2 %; the Highway idle 0.03 Wh/mi is
     # too small for a relative tolerance (printed to 0.01), so it gets an absolute 0.01 Wh/mi.
     energies = simulate(bmw, load_cycle(CITY_HWY[column])).energies
     expected = BMW_PHASES[quantity][column]
@@ -125,21 +125,21 @@ def test_bmw_phase_energies_table_4_4(bmw, quantity, column):
 @pytest.mark.parametrize("vehicle_id", list(TABLE_4_2_DC))
 @pytest.mark.parametrize("column", [0, 1], ids=CITY_HWY)
 def test_preset_net_battery_matches_table_4_2(vehicle_id, column):
-    # Thesis Table 4.2 via MODEL.md §9 (City/Highway DC Wh/mi), with each vehicle's Table 4.6 preset,
-    # within 1 % (MODEL.md §9 "Tolerances").
+    # Thesis Table 4.2 (docs/METHOD.md §9; City/Highway DC Wh/mi), with each vehicle's Table 4.6 preset,
+    # within 1 % (docs/METHOD.md §9: a correct implementation "lands within about 1 %").
     vehicle = load_vehicle(vehicle_id)
     energies = simulate(vehicle, load_cycle(CITY_HWY[column])).energies
     assert float(energies.battery_net_wh_per_mi) == pytest.approx(TABLE_4_2_DC[vehicle_id][column], rel=0.01)
 
 
-# Thesis Table 4.11 via MODEL.md §9 (eight-vehicle averages): City α 0.972, β 0.822; Highway α 0.995, β 0.995.
+# Thesis Table 4.11 (docs/METHOD.md §9; eight-vehicle averages): City α 0.972, β 0.822; Highway α 0.995, β 0.995.
 TABLE_4_11 = {"udds": (0.972, 0.822), "hwfet": (0.995, 0.995)}
 
 
 @pytest.mark.parametrize("vehicle_id", list(TABLE_4_2_DC))
 @pytest.mark.parametrize("cycle_id", CITY_HWY)
 def test_alpha_beta_table_4_11(vehicle_id, cycle_id):
-    # Thesis Table 4.11 via MODEL.md §9: per-vehicle α and β within 0.005 of the averages.
+    # Thesis Table 4.11 (docs/METHOD.md §9): per-vehicle α and β within 0.005 of the averages.
     alpha, beta = TABLE_4_11[cycle_id]
     vehicle = load_vehicle(vehicle_id)
     energies = simulate(vehicle, load_cycle(cycle_id)).energies
@@ -152,7 +152,7 @@ def test_alpha_beta_table_4_11(vehicle_id, cycle_id):
 
 
 def test_alpha_beta_eight_vehicle_averages(vehicles):
-    # Thesis Table 4.11 via MODEL.md §9: the averages over the eight vehicles, within 0.005.
+    # Thesis Table 4.11 (docs/METHOD.md §9): the averages over the eight vehicles, within 0.005.
     for cycle_id, (alpha, beta) in TABLE_4_11.items():
         batch = simulate_batch(vehicles, load_cycle(cycle_id))
         assert float(np.mean(batch.alpha)) == pytest.approx(alpha, abs=0.005)
@@ -349,7 +349,7 @@ def test_vehicle_arrays_shape(vehicles):
 
 
 def test_standing_still_draws_only_accessory():
-    # MODEL.md §3 (Eq. 3.17): a step standing still draws P_accy and nothing else.
+    # docs/METHOD.md §3 (Eq. 3.17): a step standing still draws P_accy and nothing else.
     cycle = standing_cycle(60)
     params = PowertrainParams(marginal_efficiency=0.9, offset_w=250.0, accessory_w=420.0, regen_fraction=0.9)
     result = simulate(load_vehicle("bmw-i3-2017"), cycle, params)

@@ -1,6 +1,6 @@
-"""Tests for willans_core.validation: prediction beyond City and Highway (MODEL.md §8).
+"""Tests for willans_core.validation: prediction beyond City and Highway (docs/METHOD.md §8).
 
-Source: MODEL.md = /work/shared/docs/MODEL.md §9, Table 4.7 (measured US06 data of the
+Source: docs/METHOD.md §9, Table 4.7 (measured US06 data of the
 2019 Tesla Model X Long Range: US06 City 353 DC Wh/mi, US06 Highway 304 DC Wh/mi).
 """
 
@@ -15,13 +15,13 @@ from willans_core.powertrain import PowertrainParams
 from willans_core.simulation import simulate
 from willans_core.validation import Prediction, predict
 
-# Thesis Table 4.7 via MODEL.md §9: measured DC Wh/mi of the Tesla Model X LR.
+# Thesis Table 4.7 (docs/METHOD.md §9): measured DC Wh/mi of the Tesla Model X LR.
 TABLE_4_7 = {"us06-city": 353, "us06-highway": 304}
 
 
 @pytest.mark.parametrize("cycle_id", list(TABLE_4_7))
 def test_tesla_us06_prediction_table_4_7(tesla, cycle_id):
-    # Thesis Table 4.7 via MODEL.md §9: parameters tuned on City/Highway (Table 4.6 preset) predict the
+    # Thesis Table 4.7 (docs/METHOD.md §9): parameters tuned on City/Highway (Table 4.6 preset) predict the
     # measured US06 City 353 / US06 Highway 304 DC Wh/mi within 5 %.
     prediction = predict(tesla, load_cycle(cycle_id))
     assert isinstance(prediction, Prediction)
@@ -34,7 +34,7 @@ def test_tesla_us06_prediction_table_4_7(tesla, cycle_id):
 
 
 def test_tesla_whole_us06_prediction(tesla):
-    # MODEL.md §8: the whole US06 combined from its parts by distance; Table 4.7 by distance is 314.8 Wh/mi.
+    # docs/METHOD.md §8: the whole US06 combined from its parts by distance; Table 4.7 by distance is 314.8 Wh/mi.
     prediction = predict(tesla, load_cycle("us06"))
     assert prediction.measured_wh_per_mi == pytest.approx(epa_dc_wh_per_mi(tesla, "us06"), rel=1e-15)
     assert prediction.battery_wh_per_mi == pytest.approx((353 * 1.772 + 304 * 6.236) / 8.008, rel=0.05)

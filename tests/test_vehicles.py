@@ -2,10 +2,11 @@
 
 Sources cited below:
 
-* MODEL.md = /work/shared/docs/MODEL.md, the restated thesis spec; §9 holds the thesis's
+* docs/METHOD.md, the method with the thesis's equation and table numbers; §9 holds the thesis's
   Table 4.1 (vehicle inputs), Table 4.2 (EPA energy data) and Table 4.7 (measured US06).
-* assets/vehicles/seed_vehicles_roadload.csv, the EPA Test Car List road load (MODEL.md §9:
-  "Road-load coefficients are not in the thesis: they are in ... seed_vehicles_roadload.csv").
+* assets/vehicles/seed_vehicles_roadload.csv, the EPA Test Car List road load (docs/METHOD.md §9:
+  "The thesis does not print road-load coefficients; they come from the EPA Test Car List, in ...
+  seed_vehicles_roadload.csv").
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ from willans_core.vehicles import (
 SEED_FILE = ASSETS_DIR / "vehicles" / "seed_vehicles_roadload.csv"
 THESIS_FILE = ASSETS_DIR / "vehicles" / "thesis_vehicles.csv"
 
-# Thesis Table 4.1 and 4.2 via MODEL.md §9, typed here independently of the assets:
+# Thesis Table 4.1 and 4.2 (docs/METHOD.md §9), typed here independently of the assets:
 # id: (test mass kg, usable kWh, recharge AC kWh, η_chrg %, City MPGe, City DC Wh/mi, Hwy MPGe, Hwy DC Wh/mi)
 TABLE_4_1_4_2 = {
     "bmw-i3-2017": (1474, 29.3, 32.3, 90.7, 184, 166, 152, 201),
@@ -71,7 +72,7 @@ def read_csv(path):
 
 
 def test_eight_thesis_vehicles_in_table_order():
-    # MODEL.md §9 (Table 4.1) lists eight vehicles in this order.
+    # docs/METHOD.md §9 (Table 4.1) lists eight vehicles in this order.
     assert vehicle_ids() == IDS
     assert [v.vehicle_id for v in all_vehicles()] == IDS
 
@@ -109,7 +110,7 @@ def test_loaded_vehicles_carry_the_seed_road_load():
 
 @pytest.mark.parametrize("vehicle_id", IDS)
 def test_test_mass_matches_thesis(vehicle_id):
-    # Thesis Table 4.1 via MODEL.md §9: test mass in kg (= EPA ETW, printed to the kg), within 0.5 kg.
+    # Thesis Table 4.1 (docs/METHOD.md §9): test mass in kg (= EPA ETW, printed to the kg), within 0.5 kg.
     assert load_vehicle(vehicle_id).test_mass_kg == pytest.approx(TABLE_4_1_4_2[vehicle_id][0], abs=0.5)
 
 
@@ -122,7 +123,7 @@ def test_road_load_si_conversion(bmw):
 
 
 def test_presets_are_table_4_6(vehicles):
-    # Thesis Table 4.6 via MODEL.md §9: (ME, offset W, accessory W, RF), 5 mph cutoff for all.
+    # Thesis Table 4.6 (docs/METHOD.md §9): (ME, offset W, accessory W, RF), 5 mph cutoff for all.
     table_4_6 = {
         "bmw-i3-2017": (0.920, 143, 315, 0.94),
         "chevrolet-bolt-2020": (0.977, 160, 351, 0.80),
@@ -160,7 +161,7 @@ def test_vehicle_is_frozen(bmw):
     "vehicle_id", [pytest.param(v, marks=MACH_E_ER_XFAIL) if v == "ford-mach-e-er-2021" else v for v in IDS]
 )
 def test_charge_efficiency_matches_table_4_1(vehicle_id):
-    # Thesis Table 4.1 via MODEL.md §9: η_chrg = usable / recharge AC (Eq. 3.23) vs the η column,
+    # Thesis Table 4.1 (docs/METHOD.md §9): η_chrg = usable / recharge AC (Eq. 3.23) vs the η column,
     # within 0.3 percentage points.
     eta_pct = TABLE_4_1_4_2[vehicle_id][3]
     assert load_vehicle(vehicle_id).charge_efficiency * 100.0 == pytest.approx(eta_pct, abs=0.3)
@@ -187,14 +188,14 @@ def test_charge_efficiency_is_eq_3_23_of_the_table_energies(vehicle_id):
 
 
 def test_charge_efficiency_suspect_flag(vehicles):
-    # MODEL.md §4: values outside 85-92 % are suspect. Of the eight, only the Jaguar (84.2 %) is outside.
+    # docs/METHOD.md §4: values outside 85-92 % are suspect. Of the eight, only the Jaguar (84.2 %) is outside.
     suspect = {v.vehicle_id for v in vehicles if v.charge_efficiency_suspect}
     assert suspect == {"jaguar-i-pace-2019"}
 
 
 @pytest.mark.parametrize("vehicle_id", IDS)
 def test_epa_mpge_and_dc_energy_match_table_4_2(vehicle_id):
-    # Thesis Table 4.2 via MODEL.md §9: MPGe exact as printed; DC Wh/mi = 33,700/MPGe · η_chrg
+    # Thesis Table 4.2 (docs/METHOD.md §9): MPGe exact as printed; DC Wh/mi = 33,700/MPGe · η_chrg
     # (Eq. 3.21-3.22) within 1 % of the printed City and Highway DC Wh/mi.
     _, _, _, _, city_mpge, city_dc, hwy_mpge, hwy_dc = TABLE_4_1_4_2[vehicle_id]
     vehicle = load_vehicle(vehicle_id)
@@ -205,7 +206,7 @@ def test_epa_mpge_and_dc_energy_match_table_4_2(vehicle_id):
 
 
 def test_tesla_measured_us06_parts(tesla):
-    # Thesis Table 4.7 via MODEL.md §9: US06 City 81.6 MPGe / 353 DC Wh/mi, US06 Highway 94.6 / 304,
+    # Thesis Table 4.7 (docs/METHOD.md §9): US06 City 81.6 MPGe / 353 DC Wh/mi, US06 Highway 94.6 / 304,
     # DC within 1 % (the thesis's η 85.4 % vs Eq. 3.23's 85.2 %).
     assert tesla.measured_cycles == ("udds", "hwfet", "us06-city", "us06-highway")
     assert tesla.mpge("us06-city") == 81.6
@@ -262,7 +263,7 @@ def test_custom_vehicle_from_mpge():
     assert vehicle.mpge("udds") == 150.0
     assert vehicle.mpge("hwfet") == 120.0
     assert vehicle.dc_wh_per_mi("udds") == pytest.approx(33_700.0 / 150.0 * 0.9, rel=1e-14)
-    # The default preset sits inside the plausible ranges (MODEL.md §5).
+    # The default preset sits inside the plausible ranges (docs/METHOD.md §5).
     for name, (low, high) in PLAUSIBLE_RANGES.items():
         assert low <= getattr(vehicle.preset, name) <= high
 

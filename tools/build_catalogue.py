@@ -35,7 +35,7 @@ DEFAULT_FUELECONOMY = SHARED_VEHICLES / "fueleconomy_gov_ev_vehicles.csv"
 DEFAULT_OUT = REPO_ROOT / "assets" / "vehicles" / "epa_catalogue.csv"
 THESIS_FILE = REPO_ROOT / "assets" / "vehicles" / "thesis_vehicles.csv"
 
-#: EPA energy content of a gallon of gasoline equivalent [kWh/gal] (MODEL.md Eq. 3.21: 33,700 Wh/gal).
+#: EPA energy content of a gallon of gasoline equivalent [kWh/gal] (docs/METHOD.md §4, Eq. 3.21: 33,700 Wh/gal).
 KWH_PER_GALLON_EQUIVALENT = 33.7
 #: Fuel-economy values below this are not MPGe (PROVENANCE.md §4 ``fe_suspect``).
 MPGE_FLOOR = 50.0

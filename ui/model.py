@@ -132,7 +132,7 @@ def efficiency(vehicle, params):
 
 
 def sweeps(vehicle, params, points: int = 61) -> dict:
-    """A sweep of each tuned parameter over its MODEL.md §7 range."""
+    """A sweep of each tuned parameter over its docs/METHOD.md §7 range."""
     return {name: sweep(vehicle, name, default_sweep_values(name, points), params) for name in TUNED_PARAMETERS}
 
 

@@ -1,7 +1,7 @@
 """Willans EV Lab core: the bi-directional Willans line model on public EPA data.
 
 Pure numpy (scipy where it earns its place); no streamlit, no plotly, no I/O
-at import time. See MODEL.md (the method) and the README (the glossary).
+at import time. See docs/METHOD.md (the method) and the README (the glossary).
 """
 
 from .catalogue import FleetResults, catalogue_vehicles, fleet_results, search_vehicles

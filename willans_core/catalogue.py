@@ -8,7 +8,7 @@ every exclusion rule with its count.
 
 The Test Car List gives road load, ETW and City/Highway fuel economy but no charging efficiency:
 catalogue vehicles use :data:`~willans_core.vehicles.DEFAULT_CHARGE_EFFICIENCY` (0.88, inside the
-85-92 % band of MODEL.md §4) unless the caller gives another. Their preset is
+85-92 % band of docs/METHOD.md §4) unless the caller gives another. Their preset is
 :data:`CATALOGUE_PRESET` (the middle of the plausible ranges, RF 0.94, 5 mph cutoff, no regen power
 limit: the list gives no motor power). The eight thesis vehicles keep their own values and presets.
 

@@ -1,7 +1,7 @@
 """Drive cycles at 1 Hz: built-in EPA traces, user CSV files, statistics.
 
 A cycle is speeds ``v[0..N]`` at times ``t[0..N]``; work is done per step
-``n = 1..N`` (MODEL.md §1). A cycle may count only some of its steps: the EPA
+``n = 1..N`` (docs/METHOD.md §1). A cycle may count only some of its steps: the EPA
 reports US06 in two parts (US06 City = bags 1 + 3, US06 Highway = bag 2), and
 each part's energy per mile comes from the steps of one run of the whole
 cycle. ``Cycle.step_mask`` says which steps count.

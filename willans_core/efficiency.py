@@ -4,7 +4,7 @@
 ``η = P_out / (P_out/ME + offset)`` climbs with load toward ME and never
 exceeds it. Regen: for a regen power ``P_in`` at the wheel, the battery gets
 ``P_in·ME - offset``, an efficiency ``(P_in·ME - offset)/P_in``, negative
-below ``offset/ME``. MODEL.md §6's generic example: slope 2.5 and offset 1 kW
+below ``offset/ME``. docs/METHOD.md §6's generic example: slope 2.5 and offset 1 kW
 give a marginal efficiency of 40 %.
 """
 

@@ -1,4 +1,4 @@
-"""Tuning the four powertrain parameters to EPA data (MODEL.md §5).
+"""Tuning the four powertrain parameters to EPA data (docs/METHOD.md §5).
 
 For fixed ME and RF, cycle-average battery power is linear in offset and
 accessory load, so every (ME, RF) has exactly one (offset, accessory) that

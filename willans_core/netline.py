@@ -3,7 +3,7 @@
 Each cycle gives a point (P_TR,net, P_bat,cyc) (Eq. 3.24-3.25). Two points
 define the line exactly; three or more are fitted by least squares with R².
 ``slope = ΔP_bat/ΔP_TR``, ``ME_net = 1/slope``, ``offset_net = P_bat - slope·P_TR``
-(MODEL.md §4). ME_net above 100 % happens and is not an error.
+(docs/METHOD.md §4). ME_net above 100 % happens and is not an error.
 """
 
 from __future__ import annotations

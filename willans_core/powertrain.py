@@ -20,14 +20,14 @@ from .units import MPS_PER_MPH
 #: Regen low-speed cutoff used by the thesis for every vehicle [mph] (Table 4.6).
 DEFAULT_CUTOFF_MPH = 5.0
 
-#: Plausible ranges from MODEL.md §5 (the thesis's tuning ranges).
+#: Plausible ranges from docs/METHOD.md §5 (the thesis's tuning ranges).
 PLAUSIBLE_RANGES = {
     "marginal_efficiency": (0.86, 0.98),
     "offset_w": (0.0, 1000.0),
     "accessory_w": (300.0, 850.0),
     "regen_fraction": (0.75, 0.95),
 }
-#: Hard limits: inputs outside these are refused. ME 60-100 % is MODEL.md §5;
+#: Hard limits: inputs outside these are refused. ME 60-100 % is docs/METHOD.md §5;
 #: the others bound what a light-duty EV can plausibly draw.
 HARD_LIMITS = {
     "marginal_efficiency": (0.60, 1.00),
@@ -37,7 +37,7 @@ HARD_LIMITS = {
     "cutoff_mps": (0.0, 30.0 * MPS_PER_MPH),
     "max_regen_w": (0.0, math.inf),
 }
-#: Sweep ranges of the sensitivity study, MODEL.md §7.
+#: Sweep ranges of the sensitivity study, docs/METHOD.md §7.
 SWEEP_RANGES = {
     "marginal_efficiency": (0.60, 1.00),
     "offset_w": (0.0, 1000.0),

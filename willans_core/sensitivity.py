@@ -86,7 +86,7 @@ def transfer_function(
 
 
 def default_sweep_values(parameter: str, points: int = 41) -> np.ndarray:
-    """Evenly spaced values over the MODEL.md §7 sweep range of a parameter."""
+    """Evenly spaced values over the docs/METHOD.md §7 sweep range of a parameter."""
     _check_parameter(parameter)
     low, high = SWEEP_RANGES[parameter]
     return np.linspace(low, high, points)

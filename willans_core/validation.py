@@ -1,4 +1,4 @@
-"""Prediction beyond City and Highway (MODEL.md §8).
+"""Prediction beyond City and Highway (docs/METHOD.md §8).
 
 Parameters tuned on City and Highway predict any other cycle; where EPA or
 thesis measurements exist (the Tesla Model X on US06 City and Highway) the

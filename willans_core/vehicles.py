@@ -21,7 +21,7 @@ VEHICLES_DIR = ASSETS_DIR / "vehicles"
 THESIS_VEHICLES_FILE = VEHICLES_DIR / "thesis_vehicles.csv"
 MEASURED_CYCLES_FILE = VEHICLES_DIR / "measured_cycles.csv"
 
-#: Charging efficiencies outside this range are suspect, MODEL.md §4 (Eq. 3.23).
+#: Charging efficiencies outside this range are suspect, docs/METHOD.md §4 (Eq. 3.23).
 PLAUSIBLE_CHARGE_EFFICIENCY = (0.85, 0.92)
 #: Charging efficiency used when a source gives none (EPA Test Car List rows).
 DEFAULT_CHARGE_EFFICIENCY = 0.88
@@ -74,7 +74,7 @@ class Vehicle:
 
     @property
     def charge_efficiency_suspect(self) -> bool:
-        """True when the charging efficiency is outside 85-92 % (MODEL.md §4)."""
+        """True when the charging efficiency is outside 85-92 % (docs/METHOD.md §4)."""
         low, high = PLAUSIBLE_CHARGE_EFFICIENCY
         return not (low - 1e-9 <= self.charge_efficiency <= high + 1e-9)
 
