@@ -367,7 +367,7 @@ def filter_vehicles(vehicles: Sequence[Vehicle], *, year=None, make=None, drive=
     years = _as_list(year)
     if years is not None:
         have = sorted({v.model_year for v in vehicles})
-        wanted = set()
+        wanted: set[int] = set()
         for y in years:
             try:
                 y_int = int(y)
@@ -381,25 +381,25 @@ def filter_vehicles(vehicles: Sequence[Vehicle], *, year=None, make=None, drive=
         keep = [k and v.model_year in wanted for k, v in zip(keep, vehicles, strict=True)]
     makes = _as_list(make)
     if makes is not None:
-        have = sorted({v.make for v in vehicles}, key=str.casefold)
-        wanted = set()
+        have_makes = sorted({v.make for v in vehicles}, key=str.casefold)
+        wanted_makes: set[str] = set()
         for m in makes:
             needle = str(m).strip().casefold()
-            exact = {h for h in have if h.casefold() == needle}
-            hits = exact or {h for h in have if needle and needle in h.casefold()}
+            exact = {h for h in have_makes if h.casefold() == needle}
+            hits = exact or {h for h in have_makes if needle and needle in h.casefold()}
             if not hits:
-                raise UnknownIdError(f"no vehicle of make {m!r}; makes here: {', '.join(have)}")
-            wanted |= hits
-        keep = [k and v.make in wanted for k, v in zip(keep, vehicles, strict=True)]
+                raise UnknownIdError(f"no vehicle of make {m!r}; makes here: {', '.join(have_makes)}")
+            wanted_makes |= hits
+        keep = [k and v.make in wanted_makes for k, v in zip(keep, vehicles, strict=True)]
     drives = _as_list(drive)
     if drives is not None:
-        wanted = set()
+        wanted_drives: set[str] = set()
         for d in drives:
             label = str(d).strip().upper()
             if label not in DRIVES:
                 raise UnknownIdError(f"unknown drive {d!r}; allowed: {', '.join(DRIVES)}")
-            wanted.add(label)
-        keep = [k and v.drive.upper() in wanted for k, v in zip(keep, vehicles, strict=True)]
+            wanted_drives.add(label)
+        keep = [k and v.drive.upper() in wanted_drives for k, v in zip(keep, vehicles, strict=True)]
     return [v for k, v in zip(keep, vehicles, strict=True) if k]
 
 
@@ -878,7 +878,7 @@ def _search(batch: _Batch, rows: np.ndarray, boxes: dict, *, coarse: int = 1, pl
     me0 = _grid(boxes["marginal_efficiency"], ME_STEP * coarse)
     rf0 = _grid(boxes["regen_fraction"], RF_STEP * coarse)
     n = len(rows)
-    found = None
+    found: dict = {}  # filled by the first _pick below
     if plausible_box:
         gap = np.abs(rf0 - PREFERRED_REGEN_FRACTION)
         cols = rf0[gap <= gap.min() + 1e-12]
@@ -898,7 +898,7 @@ def _search(batch: _Batch, rows: np.ndarray, boxes: dict, *, coarse: int = 1, pl
             EXACT_TOLERANCE_PCT,
             plausible_box=plausible_box,
         )
-        if found is None:
+        if not found:
             found = rest
         else:
             for key in found:

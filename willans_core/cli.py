@@ -14,6 +14,7 @@ import json
 import math
 import sys
 from dataclasses import replace
+from typing import Any
 
 from .catalogue import FLEET_COLUMNS, catalogue_facets, catalogue_ids, fleet_results, search_rows
 from .cycles import BUILT_IN_CYCLES, load_cycle, load_cycle_or_file
@@ -301,7 +302,7 @@ def cmd_netline(args):
     cycles = _cycle_list(args.points)
     have = [c for c in cycles if epa_dc_wh_per_mi(vehicle, c) is not None]
     missing = [c for c in cycles if c not in have]
-    out = {"vehicle": vehicle.vehicle_id, "params": params_to_public(params, grade)}
+    out: dict[str, Any] = {"vehicle": vehicle.vehicle_id, "params": params_to_public(params, grade)}
     if len(have) >= 2:
         out["epa"] = fit_line(epa_points(vehicle, have, grade_pct=grade)).as_dict()
     else:

@@ -32,11 +32,11 @@ def epa_dc_wh_per_mi(vehicle: Vehicle, cycle_id: str) -> float | None:
     parts = COMBINED_FROM_PARTS.get(cycle_id)
     if parts is None:
         return None
-    values = [vehicle.dc_wh_per_mi(part) for part in parts]
-    if any(v is None for v in values):
+    values = [value for part in parts if (value := vehicle.dc_wh_per_mi(part)) is not None]
+    if len(values) < len(parts):
         return None
     distances = [load_cycle(part).distance_mi for part in parts]
-    return sum(v * d for v, d in zip(values, distances, strict=False)) / sum(distances)
+    return sum(v * d for v, d in zip(values, distances, strict=True)) / sum(distances)
 
 
 def cycles_with_epa_data(vehicle: Vehicle) -> list[str]:

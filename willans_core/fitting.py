@@ -235,9 +235,10 @@ class FitProblem:
                 ]
                 for v in vehicles
             ]
-        cutoff = np.array([p.cutoff_mps for p in presets])
-        if np.all(cutoff == cutoff[0]):
-            cutoff = cutoff[0] if len(cutoff) else 0.0
+        cutoffs = np.array([p.cutoff_mps for p in presets])
+        cutoff: float | np.ndarray = cutoffs
+        if np.all(cutoffs == cutoffs[0]):
+            cutoff = float(cutoffs[0]) if len(cutoffs) else 0.0
         arrays = vehicle_arrays(vehicles)
         sums = [cycle_sums(cyc, **arrays, cutoff_mps=cutoff, grade_pct=grade_pct) for cyc in loaded]
         return cls(sums, np.reshape(target_j, (len(vehicles), len(cycles))), [p.max_regen_w for p in presets], cycles)
@@ -340,12 +341,12 @@ def _evaluate(problem: FitProblem, me: np.ndarray, rf: np.ndarray, boxes: Mappin
         np.copyto(best_o, o, where=better)
         np.copyto(best_a, a, where=better)
         np.copyto(best_f, f, where=better)
-    worst = sq = None
+    worst = sq = np.zeros(())  # broadcast up to the residuals' shape on the first cycle
     for k, n_k in enumerate(nonlinear):  # model minus EPA, over EPA [%]
         y_k = problem.target_j[:, k, None, None]
         res = (n_k + best_o * problem.moving_s[k] + best_a * problem.duration_s[k] - y_k) / y_k * 100.0
-        worst = np.abs(res) if worst is None else np.maximum(worst, np.abs(res))
-        sq = res * res if sq is None else sq + res * res
+        worst = np.maximum(worst, np.abs(res))
+        sq = sq + res * res
     return {"offset_w": best_o, "accessory_w": best_a, "worst_pct": worst, "rms_pct": np.sqrt(sq / len(nonlinear))}
 
 

@@ -171,16 +171,19 @@ def sweep(
         tf = transfer_function(vehicle, cycle_id, base, grade_pct=grade_pct)
         linear[cycle_id] = np.broadcast_to(tf.battery_kw(**swept), values.shape).copy()
     x = np.array([tractive[c] for c in cycles])
+    # A net line needs two cycles of different tractive power: without them these stay None.
+    me_net: np.ndarray | None = None
+    offset: np.ndarray | None = None
+    base_me_net: float | None = None
+    base_offset: float | None = None
     if len(cycles) >= 2 and np.ptp(x) > 0:
         slope, offset = line_through(
             np.broadcast_to(x, values.shape + x.shape), np.stack([battery[c] for c in cycles], -1)
         )
-        base_slope, base_offset = line_through(x, np.array([base_kw[c] for c in cycles]))
-        me_net, base_me_net, base_offset = 1.0 / slope, float(1.0 / base_slope), float(base_offset)
+        base_slope, base_intercept = line_through(x, np.array([base_kw[c] for c in cycles]))
+        me_net, base_me_net, base_offset = 1.0 / slope, float(1.0 / base_slope), float(base_intercept)
         me_net.setflags(write=False)
         offset.setflags(write=False)
-    else:  # a net line needs two cycles of different tractive power: left out
-        me_net = offset = base_me_net = base_offset = None
     for arr in (*battery.values(), *linear.values(), values):
         arr.setflags(write=False)
     return Sweep(

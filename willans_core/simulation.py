@@ -200,10 +200,11 @@ class CycleSums:
     distance_m: float
     idle_s: float
     cutoff_mps: float | np.ndarray
-    brake_s: np.ndarray  # S: time braking [s]
-    tractive_propel_j: np.ndarray  # S: E_TR+ [J]
-    tractive_brake_j: np.ndarray  # S: E_TR- [J] (negative)
-    regen_active_brake_j: np.ndarray  # S: Σ P_TR·Δt over regen-active braking steps [J]
+    # Shape S for a batch; plain floats for one vehicle.
+    brake_s: np.ndarray | float  # time braking [s]
+    tractive_propel_j: np.ndarray | float  # E_TR+ [J]
+    tractive_brake_j: np.ndarray | float  # E_TR- [J] (negative)
+    regen_active_brake_j: np.ndarray | float  # Σ P_TR·Δt over regen-active braking steps [J]
     cycle: Cycle = field(repr=False)
     coefficients: np.ndarray = field(repr=False)  # S + (4,): P_TR = coefficients @ cycle.kinematic_basis
 
@@ -235,16 +236,16 @@ class CycleSums:
     def take(self, rows) -> CycleSums:
         """The sums of a subset of a vehicle batch (indices along axis 0), keeping what is already built."""
         rows = np.asarray(rows)
-        cut = self.cutoff_mps if np.ndim(self.cutoff_mps) == 0 else self.cutoff_mps[rows]
+        cut = self.cutoff_mps[rows] if isinstance(self.cutoff_mps, np.ndarray) else self.cutoff_mps
         sub = CycleSums(
             duration_s=self.duration_s,
             distance_m=self.distance_m,
             idle_s=self.idle_s,
             cutoff_mps=cut,
-            brake_s=self.brake_s[rows],
-            tractive_propel_j=self.tractive_propel_j[rows],
-            tractive_brake_j=self.tractive_brake_j[rows],
-            regen_active_brake_j=self.regen_active_brake_j[rows],
+            brake_s=np.asarray(self.brake_s)[rows],
+            tractive_propel_j=np.asarray(self.tractive_propel_j)[rows],
+            tractive_brake_j=np.asarray(self.tractive_brake_j)[rows],
+            regen_active_brake_j=np.asarray(self.regen_active_brake_j)[rows],
             cycle=self.cycle,
             coefficients=self.coefficients[rows],
         )
