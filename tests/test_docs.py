@@ -1,8 +1,9 @@
 """Every citation of the method document resolves: docs/METHOD.md exists and has each cited section.
 
-Docstrings, tests, page text and asset notes cite the method as ``docs/METHOD.md §N`` (or ``METHOD.md section N``);
-this test fails when a citation names a section the document does not have, or names a document that is not in the
-repository (the old ``MODEL.md``, which lived outside it).
+Docstrings, tests, page text and asset notes cite the method as ``docs/METHOD.md §N`` (or ``METHOD.md section N``),
+or by a section's heading in quotes (``docs/METHOD.md "Uncertainty"``). This test fails when a citation names a
+section the document does not have, or names a document that is not in the repository (the old ``MODEL.md``, which
+lived outside it).
 """
 
 from __future__ import annotations
@@ -14,16 +15,26 @@ ROOT = Path(__file__).resolve().parents[1]
 METHOD = ROOT / "docs" / "METHOD.md"
 SKIP_DIRS = {".git", "artifacts", "build", "dist", ".venv", "__pycache__", ".pytest_cache", ".hypothesis"}
 CITATION = re.compile(r"METHOD\.md(?:'s)?\s*(?:§|section )(\d+)")
+#: A heading cited by name: docs/METHOD.md "Heading", `docs/METHOD.md`, "Heading", (docs/METHOD.md, "Heading").
+NAMED = re.compile(r"METHOD\.md`?,?\s+\"([^\"\n]+)\"")
 
 
 def _text_files():
+    """The repository's text files, without this test (whose examples are not citations)."""
     for path in ROOT.rglob("*"):
         if path.suffix in {".py", ".md", ".csv", ".toml", ".sh"} and not SKIP_DIRS.intersection(path.parts):
-            yield path
+            if path != Path(__file__).resolve():
+                yield path
 
 
 def _sections() -> set[str]:
     return set(re.findall(r"^## (\d+)\. ", METHOD.read_text(encoding="utf-8"), flags=re.MULTILINE))
+
+
+def _headings() -> set[str]:
+    """Every heading's text, without its section number ("1. Drive cycle" -> "Drive cycle")."""
+    found = re.findall(r"^#+ (?:\d+\. )?(.+?)\s*$", METHOD.read_text(encoding="utf-8"), flags=re.MULTILINE)
+    return set(found)
 
 
 def test_method_document_has_numbered_sections():
@@ -33,7 +44,7 @@ def test_method_document_has_numbered_sections():
 
 
 def test_every_citation_names_an_existing_section():
-    sections = _sections()
+    sections, headings = _sections(), _headings()
     bad = []
     for path in _text_files():
         text = path.read_text(encoding="utf-8", errors="replace")
@@ -41,7 +52,10 @@ def test_every_citation_names_an_existing_section():
         for number in CITATION.findall(text):
             if number not in sections:
                 bad.append(f"{rel}: §{number}")
-        if "MODEL.md" in text and path != Path(__file__).resolve():
+        for name in NAMED.findall(text):
+            if name not in headings:
+                bad.append(f"{rel}: no heading {name!r}")
+        if "MODEL.md" in text:
             bad.append(f"{rel}: cites MODEL.md, which is not in the repository (use docs/METHOD.md)")
     assert not bad, bad
     assert any(CITATION.search(p.read_text(encoding="utf-8", errors="replace")) for p in _text_files())
