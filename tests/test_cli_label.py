@@ -1,6 +1,6 @@
 """CLI tests of ``label`` and ``cold``: JSON layout, what-ifs, and one-line exit-2 errors.
 
-Reference: MODEL.md §10, the 2017 BMW i3 label 129 / 106 City / Highway, 118 combined (Table 4.6 parameters give
+Reference: docs/METHOD.md "Label values and range", the 2017 BMW i3 label 129 / 106 City / Highway, 118 combined (Table 4.6 parameters give
 the thesis's City/Highway energy within 1 %, so the rounded label agrees); Table 4.1 label range 114 mi.
 """
 

@@ -1,6 +1,6 @@
 """Tests for willans_core.cold: the 20 °F FTP results, their unit check and the fitted heating load.
 
-Data: assets/vehicles/epa_cold_ftp_rows.csv (38 Test Car List rows, MODEL.md §10: 33 Tesla MY2019-2023,
+Data: assets/vehicles/epa_cold_ftp_rows.csv (38 Test Car List rows, docs/METHOD.md "Cold weather (20 °F FTP)": 33 Tesla MY2019-2023,
 2 Hyundai, 2 VinFast, 1 Fisker). The heating fit is checked on synthetic data with a known load.
 """
 
@@ -67,7 +67,7 @@ def test_unit_reading_by_hand():
 
 def test_cold_rows_counts_and_exclusions():
     tests = cold_tests()
-    assert sum(len(t.listings) for t in tests) == 38  # MODEL.md §10: 38 rows
+    assert sum(len(t.listings) for t in tests) == 38  # docs/METHOD.md "Cold weather (20 °F FTP)": 38 rows
     assert len(tests) == 23  # distinct test numbers; the rest are carry-over listings
     used = [t for t in tests if t.used]
     assert {t.make for t in used} == {"Tesla", "VinFast"}

@@ -1,9 +1,8 @@
 """Tests for willans_core.label: label MPGe, wall-plug kWh/100 mi and range.
 
-Sources cited below: MODEL.md = /work/shared/docs/MODEL.md. §10 gives the
-derived 5-cycle coefficients, the 0.7 cap, the 55/45 combination and the BMW i3
-worked example (184.4 / 151.8 unadjusted -> 129 / 106 label, 118 combined); §9
-restates the thesis's Table 4.1 (usable kWh, label range) and Table 4.2 (DC Wh/mi).
+Sources cited below: docs/METHOD.md "Label values and range" gives the derived 5-cycle coefficients, the 0.7 cap,
+the 55/45 combination and the BMW i3 worked example (184.4 / 151.8 unadjusted -> 129 / 106 label, 118 combined);
+docs/METHOD.md §9 restates the thesis's Table 4.1 (usable kWh, label range) and Table 4.2 (DC Wh/mi).
 """
 
 from __future__ import annotations
@@ -33,7 +32,7 @@ from willans_core.label import (
 
 
 def test_bmw_i3_worked_example():
-    """MODEL.md §10: 2017 BMW i3 94 Ah, 184.4 / 151.8 unadjusted -> 129 / 106 label, 118 combined (rounded)."""
+    """docs/METHOD.md "Label values and range": 2017 BMW i3 94 Ah, 184.4 / 151.8 unadjusted -> 129 / 106 label, 118 combined (rounded)."""
     result = label_from_unadjusted(184.4, 151.8, charge_efficiency=29.3 / 32.3)
     assert result.city.label_mpge == pytest.approx(0.7 * 184.4, abs=1e-9)  # 129.08, by hand
     assert result.highway.label_mpge == pytest.approx(0.7 * 151.8, abs=1e-9)  # 106.26
@@ -47,7 +46,7 @@ def test_bmw_i3_worked_example():
 
 
 def test_derived_formula_by_hand():
-    """1 / (a + b/FE) with MODEL.md §10's 2017+ coefficients, worked by hand at FE = 184.4 and 50."""
+    """1 / (a + b/FE) with the reference specification's 2017+ coefficients, worked by hand at FE = 184.4 and 50."""
     # City 184.4: 1 / (0.004091 + 1.1601/184.4) = 1 / 0.0103823 = 96.318
     assert derived_5cycle_mpge(184.4, "city") == pytest.approx(96.318, abs=0.001)
     # Highway 151.8: 1 / (0.003191 + 1.2945/151.8) = 1 / 0.0117187 = 85.334
@@ -124,10 +123,10 @@ def test_bad_input_names_the_value(kwargs):
 
 # ---- the eight thesis vehicles against Table 4.1 ----------------------------------------------------------------
 
-#: MODEL.md §10: with the thesis's own DC values and 0.7, the label range comes out within -6 % to +1 % of
+#: docs/METHOD.md "Label values and range": with the thesis's own DC values and 0.7, the label range comes out within -6 % to +1 % of
 #: Table 4.1 (rounded to whole percent, so the band below is -6.5 % to +1.5 %).
 THESIS_DC_BAND_PCT = (-6.5, 1.5)
-#: The model's City/Highway DC energy with the Table 4.6 parameters is within 1 % of the thesis values (MODEL.md §9
+#: The model's City/Highway DC energy with the Table 4.6 parameters is within 1 % of the thesis values (docs/METHOD.md §9
 #: tolerances), which moves the range by up to 1 % more.
 MODEL_BAND_PCT = (-7.5, 2.5)
 
@@ -147,7 +146,7 @@ def test_thesis_dc_values_give_table_4_1_range(vehicles):
         errors[v.vehicle_id] = 100.0 * (r.range_mi / v.label_range_mi - 1.0)
     low, high = THESIS_DC_BAND_PCT
     assert all(low <= e <= high for e in errors.values()), errors
-    # MODEL.md §10: the Model X is the worst (Tesla's label factor is above 0.7)
+    # docs/METHOD.md "Label values and range": the Model X is the worst (Tesla's label factor is above 0.7)
     assert min(errors, key=errors.get) == "tesla-model-x-lr-2019"
 
 
@@ -168,9 +167,11 @@ def test_model_label_uses_the_public_simulate(bmw, udds, hwfet):
     dc = model_dc_wh_per_mi(bmw)
     assert dc["city"] == pytest.approx(float(simulate(bmw, udds).energies.battery_net_wh_per_mi), rel=1e-12)
     assert dc["highway"] == pytest.approx(float(simulate(bmw, hwfet).energies.battery_net_wh_per_mi), rel=1e-12)
-    assert dc["city"] == pytest.approx(166.0, rel=0.01)  # MODEL.md §9, Table 4.4
+    assert dc["city"] == pytest.approx(166.0, rel=0.01)  # docs/METHOD.md §9, Table 4.4
     r = vehicle_label(bmw)
-    assert round(r.city.label_mpge) == 129 and round(r.highway.label_mpge) == 106  # MODEL.md §10 (within rounding)
+    assert (
+        round(r.city.label_mpge) == 129 and round(r.highway.label_mpge) == 106
+    )  # docs/METHOD.md "Label values and range" (within rounding)
 
 
 def test_extra_constant_load_adds_energy_linearly(bmw, udds):
@@ -251,7 +252,7 @@ def test_label_error_where_the_label_is_the_07_cap(checked):
 
 
 def test_label_error_over_every_match(checked):
-    """Over all matches the median stays small; makers' 5-cycle labels (factor up to 0.80, MODEL.md §10) make the
+    """Over all matches the median stays small; makers' 5-cycle labels (factor up to 0.80, docs/METHOD.md "Label values and range") make the
     model read up to 0.7/0.8 - 1 = -12.5 % low, and voluntarily lowered labels (factor down to 0.665) up to
     0.7/0.665 - 1 = +5.3 % high; each bound widened by 1 % for rounding and fit residuals."""
     from willans_core.label_check import error_summary

@@ -1,7 +1,7 @@
 """The Label & range page under Streamlit's AppTest: it runs clean for thesis, catalogue and cold-weather
 vehicles, shows the label and range, and its what-if controls move the numbers the way physics says.
 
-Reference: MODEL.md §10, the 2017 BMW i3's label 129 / 106 City / Highway and 118 combined.
+Reference: docs/METHOD.md "Label values and range", the 2017 BMW i3's label 129 / 106 City / Highway and 118 combined.
 """
 
 from __future__ import annotations
@@ -111,9 +111,18 @@ def test_the_html_report_has_a_label_section(vehicle_id):
     assert "label_values" in report.tables(vehicle, load_cycle("udds"), vehicle.preset)
 
 
-def test_an_untuned_catalogue_preset_warns_and_gives_epas_own_label():
-    at = run("epa-2022-kmx-cv-267ea035r-0")  # catalogue preset: not fitted to this vehicle
+def test_parameters_that_miss_epa_warn_and_give_epas_own_label():
+    at = AppTest.from_file(str(ROOT / PAGE), default_timeout=TIMEOUT)
+    at.query_params["vehicle"] = "bmw-i3-2017"
+    at.query_params["me"] = "0.8"  # far from the Table 4.6 value 0.92: the model misses EPA by several %
+    at.run()
+    assert_clean(at)
     texts = [w.value for w in at.warning]
     assert any("Auto-fit on the Tune page first" in t for t in texts), texts
-    # EPA's own unadjusted 197.4 / 148.2 (CATALOGUE.md converted row 197.076 / 148.458) × 0.7 = 138 / 104
-    assert any("138 / 104 /" in t for t in texts), texts
+    # EPA's own unadjusted 184.4 / 151.8 × 0.7 = 129 / 106, combined 118 (docs/METHOD.md "Label values and range")
+    assert any("129 / 106 / 118 MPGe" in t for t in texts), texts
+    assert not [w for w in warnings_of(run("bmw-i3-2017")) if "Auto-fit" in w]  # the thesis values hit EPA
+
+
+def warnings_of(at: AppTest) -> list[str]:
+    return [w.value for w in at.warning]

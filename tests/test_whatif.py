@@ -1,7 +1,7 @@
 """Tests for willans_core.whatif: design what-ifs in label MPGe, kWh/100 mi and range.
 
 Invariants the physics fixes (more mass or more load -> less range; less offset -> more range), hand-worked
-conversions, and the identities the model's linearity gives (MODEL.md §7, Eq. 4.3: dP/dP_accy = 1).
+conversions, and the identities the model's linearity gives (docs/METHOD.md §7, Eq. 4.3: dP/dP_accy = 1).
 """
 
 from __future__ import annotations
@@ -122,7 +122,7 @@ def test_tornado_signs_order_and_clipping(bmw):
     # ME 0.92 × 1.1 = 1.012 is past the hard limit 1.0: clipped and said so
     assert by["marginal_efficiency"].clipped and by["marginal_efficiency"].high_value == 1.0
     assert by["mass"].high_value == pytest.approx(1.1 * bmw.test_mass_kg)
-    # ME dominates the BMW's range (the transfer function's largest derivative, MODEL.md §7)
+    # ME dominates the BMW's range (the transfer function's largest derivative, docs/METHOD.md §7)
     assert rows[0].name == "marginal_efficiency"
 
 

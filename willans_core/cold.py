@@ -147,7 +147,7 @@ def cold_tests() -> tuple[ColdTest, ...]:
         vehicle = catalogue.get(key)
         warm = None if vehicle is None else vehicle.mpge("udds")
         ratio_kwh = ratio_mpge = reading = None
-        if vehicle is None:
+        if vehicle is None or warm is None:
             reason = (
                 "no catalogue configuration with this test vehicle, configuration and ETW: its warm tests' unit "
                 "is not confirmed (CATALOGUE.md rules 6-7), so the cold value's cannot be"
@@ -198,7 +198,7 @@ def cold_tests() -> tuple[ColdTest, ...]:
 
 def cold_vehicle_ids() -> list[str]:
     """Catalogue ids of the vehicles with a confirmed 20 °F FTP result."""
-    return [t.catalogue_id for t in cold_tests() if t.used]
+    return [t.catalogue_id for t in cold_tests() if t.used and t.catalogue_id is not None]
 
 
 def cold_test_for(vehicle_id: str) -> ColdTest:
@@ -323,6 +323,8 @@ def cold_fit(
         raise ParameterError(f"usable energy {usable_kwh!r} kWh must be a positive number")
     cycle = load_cycle(COLD_CYCLE)
     warm = float(simulate(vehicle, cycle, params).energies.battery_net_wh_per_mi)
+    if test.cold_ac_wh_per_mi is None:  # cold_test_for returns used tests only, which have a reading
+        raise UnknownIdError(f"the 20 °F FTP result of {vehicle.vehicle_id!r} has no confirmed unit")
     cold_dc = test.cold_ac_wh_per_mi * vehicle.charge_efficiency
     return ColdFit(
         vehicle_id=vehicle.vehicle_id,

@@ -1,7 +1,7 @@
 """From dynamometer results to the window sticker: label MPGe, kWh/100 mi and range.
 
 EPA's label ("adjusted") values come from the unadjusted City (UDDS) and
-Highway (HWFET) results (MODEL.md §10):
+Highway (HWFET) results (docs/METHOD.md "Label values and range"):
 
 - the derived 5-cycle formula ``label = 1 / (a + b / unadjusted)`` (FE in
   MPG or MPGe; the 2017+ coefficients :data:`DERIVED_5CYCLE`), but the
@@ -39,9 +39,9 @@ from .units import WH_PER_GALLON_EQUIVALENT
 from .vehicles import Vehicle
 
 #: Derived 5-cycle coefficients for 2017+ labels, ``label = 1 / (a + b / FE)``: cycle -> (a [gal/mi], b [-]).
-#: MODEL.md §10, from FASTSim ``resources/longparams.json``; 40 CFR 600.210-12.
+#: docs/METHOD.md "Label values and range"; FASTSim ``resources/longparams.json``; 40 CFR 600.210-12.
 DERIVED_5CYCLE = {"city": (0.004091, 1.1601), "highway": (0.003191, 1.2945)}
-#: The 2008-2016 set of the same formula (for reference; MODEL.md §10).
+#: The 2008-2016 set of the same formula (for reference; docs/METHOD.md "Label values and range").
 DERIVED_5CYCLE_2008 = {"city": (0.003259, 1.1805), "highway": (0.001376, 1.3466)}
 #: Largest allowed downward adjustment (FASTSim ``max_epa_adj``): the label is at least 70 % of the unadjusted value.
 MAX_ADJUSTMENT = 0.3

@@ -235,7 +235,12 @@ def _tornado_whatif(vehicle: Vehicle, params: PowertrainParams, name: str, facto
         return WhatIf(mass_delta_kg=value - vehicle.test_mass_kg, rolling_with_mass=False), value, False
     if name in ("a", "b", "c"):
         base = {"a": vehicle.a_lbf, "b": vehicle.b_lbf_per_mph, "c": vehicle.c_lbf_per_mph2}[name]
-        return WhatIf(**{f"scale_{name}": factor}), base * factor, False
+        w = WhatIf(
+            scale_a=factor if name == "a" else 1.0,
+            scale_b=factor if name == "b" else 1.0,
+            scale_c=factor if name == "c" else 1.0,
+        )
+        return w, base * factor, False
     if name == "cutoff_mph":
         value = params.cutoff_mph * factor
         high = HARD_LIMITS["cutoff_mps"][1] / MPS_PER_MPH
