@@ -105,3 +105,20 @@ def test_bad_input_exits_2_with_one_line(capsys, argv):
     assert out == ""
     assert err.count("\n") == 1 and err.startswith("error: ")
     assert "Traceback" not in err
+
+
+def test_label_tornado_and_per_100w(capsys):
+    out = run_json(capsys, "label", "--vehicle", BMW, "--tornado")
+    names = [r["name"] for r in out["tornado"]]
+    assert names[0] == "marginal_efficiency" and len(names) == 9
+    assert out["accessory_per_100w"]["range_mi"]["combined"] < 0
+    status, text, _ = run(capsys, "label", "--vehicle", BMW, "--tornado")
+    assert status == 0 and "+100 W of accessory load" in text
+
+
+def test_label_notes_parameters_that_miss_epa(capsys):
+    """The catalogue preset is not fitted: the output says so and gives EPA's own label (0.7 × unadjusted)."""
+    out = run_json(capsys, "label", "--vehicle", "epa-2021-tsl-yr121-033006-0")
+    assert "fit them first" in out["note"]
+    assert out["epa_measured_label_mpge"]["city"] == pytest.approx(0.7 * 190.8, rel=1e-9)  # CATALOGUE row: 190.8
+    assert "note" not in run_json(capsys, "label", "--vehicle", BMW)  # Table 4.6 values hit EPA within 1 %

@@ -22,7 +22,7 @@ from .cycles import BUILT_IN_CYCLES, load_cycle, load_cycle_or_file
 from .epa import epa_dc_wh_per_mi
 from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
 from .fitting import autofit
-from .label import METHODS, vehicle_label
+from .label import METHODS, label_from_unadjusted, vehicle_label
 from .netline import epa_points, fit_line, model_points
 from .params import NO_LIMIT, REGISTRY, from_public
 from .powertrain import TUNED_PARAMETERS, PowertrainParams
@@ -31,7 +31,7 @@ from .sensitivity import sweep
 from .simulation import params_to_public, simulate
 from .validation import predict
 from .vehicles import DEFAULT_CHARGE_EFFICIENCY, all_vehicles, load_vehicle
-from .whatif import WhatIf, whatif_label
+from .whatif import TORNADO_FRACTION, WhatIf, accessory_curve, tornado, whatif_label
 
 
 class UsageError(Exception):
@@ -449,6 +449,46 @@ def cmd_label(args):
         )
     if out["range_mi"] is None:
         lines.append("range: unknown usable battery energy; give --usable-kwh")
+    measured = label_from_unadjusted(
+        vehicle.mpge("udds"), vehicle.mpge("hwfet"), charge_efficiency=vehicle.charge_efficiency, method=args.method
+    )
+    out["epa_measured_label_mpge"] = {p: getattr(measured, p).label_mpge for p in ("city", "highway", "combined")}
+    miss = {
+        p: 100.0 * (getattr(base, p).dc_wh_per_mi / getattr(measured, p).dc_wh_per_mi - 1.0)
+        for p in ("city", "highway")
+    }
+    if max(abs(v) for v in miss.values()) > 1.0:
+        out["note"] = (
+            f"the parameters miss EPA's City and Highway energy by {miss['city']:+.1f} % and {miss['highway']:+.1f} %; "
+            "fit them first (`fit --vehicle ID`) and pass the fitted values as flags"
+        )
+        lines.append(
+            f"note: {out['note']}. EPA's own unadjusted values give "
+            + " / ".join(f"{v:.0f}" for v in out["epa_measured_label_mpge"].values())
+            + " MPGe."
+        )
+    if args.tornado:
+        rows = tornado(vehicle, params, usable_kwh=usable)
+        curve = accessory_curve(vehicle, params, usable_kwh=usable)
+        out["tornado"] = [r.to_dict() for r in rows]
+        out["accessory_per_100w"] = {"range_mi": curve.per_100w_mi, "range_pct": curve.per_100w_pct}
+        in_mi = usable is not None or math.isfinite(vehicle.usable_kwh)
+        unit = "mi" if in_mi else "%"
+        pct = 100 * TORNADO_FRACTION
+        lines.append(f"tornado: Δ combined range [{unit}] at −{pct:.0f} % / +{pct:.0f} % of each input")
+        for r in rows:
+            low, high = (
+                (r.delta_range_mi_low, r.delta_range_mi_high)
+                if in_mi
+                else (r.delta_range_pct_low, r.delta_range_pct_high)
+            )
+            clipped = " (clipped at its limit)" if r.clipped else ""
+            lines.append(f"  {r.label:<22}{low:+9.2f}{high:+9.2f}{clipped}")
+        per = curve.per_100w_mi if in_mi else curve.per_100w_pct
+        lines.append(
+            f"+100 W of accessory load: {per['city']:+.2f} {unit} City, {per['highway']:+.2f} {unit} Highway, "
+            f"{per['combined']:+.2f} {unit} combined"
+        )
     return out, "\n".join(lines)
 
 
@@ -562,6 +602,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vehicle", required=True, help="vehicle id (see 'vehicles')")
     p.add_argument("--usable-kwh", dest="usable_kwh", type=_float_arg, help="usable battery energy [kWh] for the range")
     p.add_argument("--method", default="auto", choices=METHODS, help="label formula (default auto: EPA's rule)")
+    p.add_argument(
+        "--tornado", action="store_true", help="add the ±10 %% tornado and the range per 100 W of accessory load"
+    )
     _add_param_flags(p, grade=False)
     group = p.add_argument_group("what-ifs (a what-if on the model, not a measurement)")
     for dest, (flag, help_text) in _WHATIF_FLAGS.items():
