@@ -220,7 +220,20 @@ else:
 fits = label_view.cold_fits_table()
 current = label_view.catalogue_id_of(vehicle)
 fig, df = label_figures.heating_bars(fits, current, "Fitted heating load at 20 °F, every vehicle with a result")
-components.chart(fig, df, "heating")
+components.chart(
+    fig, df, "heating", missing_ok=("usable kWh (label-implied)", "warm FTP range [mi]", "cold FTP range [mi]")
+)
+st.caption(
+    "Cold and warm ranges on FTP-75 (dynamometer, unadjusted) use the usable energy each vehicle's fueleconomy.gov "
+    "label implies (label range × kWh/100 mi × charging efficiency): an estimate, within 3 % of Table 4.1 for the "
+    "thesis vehicles."
+)
+components.table(
+    fits,
+    "cold_fits",
+    decimals=1,
+    no_data=("usable kWh (label-implied)", "warm FTP range [mi]", "cold FTP range [mi]"),
+)
 st.markdown("**Unit check of every 20 °F FTP test** (used and excluded, with the reason)")
 components.table(label_view.cold_tests_table(), "cold_tests", decimals=2, no_data=("cold kWh/100 mi",))
 

@@ -78,8 +78,15 @@ def test_cold_one_vehicle(capsys):
     assert out["cold_kwh_per_100mi"] == pytest.approx(30.8)
     assert 0 < out["heating_w"] < 3000
     assert out["cold_range_mi"] == pytest.approx(98_000.0 / out["cold_dc_wh_per_mi"])
-    cat = run_json(capsys, "cold", "--vehicle", "epa-2021-tsl-yr121-033006-0")
-    assert cat["cold_range_mi"] is None and math.isfinite(cat["heating_w"])
+    cat = run_json(capsys, "cold", "--vehicle", "epa-2021-tsl-yr121-033006-0")  # usable energy from its label
+    assert cat["usable_source"] == "implied by the fueleconomy.gov label" and cat["cold_range_mi"] > 0
+    vinfast = run_json(capsys, "cold", "--vehicle", "epa-2023-vtp-c-03-0")  # no fueleconomy.gov match
+    assert vinfast["cold_range_mi"] is None and math.isfinite(vinfast["heating_w"])
+    given = run_json(capsys, "cold", "--vehicle", "epa-2023-vtp-c-03-0", "--usable-kwh", "82")
+    assert (
+        given["cold_range_mi"] == pytest.approx(82_000.0 / given["cold_dc_wh_per_mi"])
+        and given["usable_source"] == "given"
+    )
 
 
 @pytest.mark.parametrize(

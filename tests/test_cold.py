@@ -115,3 +115,15 @@ def test_no_or_excluded_cold_result_is_a_clear_error():
         cold_test_for("bmw-i3-2017")
     with pytest.raises(UnknownIdError, match="excluded"):
         cold_test_for("epa-2023-hyx-ce1u467ea114r-1")
+
+
+def test_cold_range_with_the_label_implied_usable_energy():
+    """Where fueleconomy.gov's label implies a usable energy, the cold fits carry a cold range, shorter than the
+    warm model's on the same cycle (cold uses 15-37 % more energy per mile: 13-27 % less range)."""
+    fits = cold_fits()
+    with_range = [f for f in fits if f.cold_range_mi is not None]
+    assert len(with_range) >= 15
+    for f in with_range:
+        assert f.usable_source == "implied by the fueleconomy.gov label"
+        loss = 1.0 - f.cold_range_mi / f.warm_ftp_range_mi
+        assert 0.10 < loss < 0.30, (f.name, loss)

@@ -281,3 +281,23 @@ def test_model_range_of_thesis_vehicles_against_fueleconomy_gov(checked):
         err = 100.0 * (vehicle_label(load_vehicle(thesis_id)).range_mi / by_id[catalogue_id].label_range_mi - 1.0)
         assert low <= err <= high, (thesis_id, err)
     assert seen >= 4
+
+
+def test_label_implied_usable_energy_against_table_4_1():
+    """range × kWh/100 mi / 100 × η_chrg from the printed label, against Table 4.1's usable energy (docs/METHOD.md §9).
+
+    fueleconomy.gov rounds range to 1 mi and kWh/100 mi to 1 (up to ±2 % at 25-30 kWh/100 mi), so the estimate
+    must land within 3 %; measured −1.0 % to +2.4 % for the six thesis vehicles with a match.
+    """
+    from willans_core.catalogue import catalogue_row, thesis_vehicle_ids_in_catalogue
+    from willans_core.label_check import implied_usable_kwh, match_fueleconomy
+
+    seen = 0
+    for thesis_id, catalogue_id in thesis_vehicle_ids_in_catalogue().items():
+        row = match_fueleconomy(load_vehicle(catalogue_id), catalogue_row(catalogue_id).get("epa_model", ""))
+        if row is None:
+            continue
+        seen += 1
+        v = load_vehicle(thesis_id)
+        assert implied_usable_kwh(v, row) == pytest.approx(v.usable_kwh, rel=0.03), thesis_id
+    assert seen >= 6

@@ -148,6 +148,9 @@ def cold_fits_table() -> pd.DataFrame:
                 "cold kWh/100 mi": f.cold_kwh_per_100mi,
                 "cold vs warm [%]": f.increase_pct,
                 "heating [W]": f.heating_w,
+                "usable kWh (label-implied)": math.nan if f.usable_kwh is None else f.usable_kwh,
+                "warm FTP range [mi]": math.nan if f.warm_ftp_range_mi is None else f.warm_ftp_range_mi,
+                "cold FTP range [mi]": math.nan if f.cold_range_mi is None else f.cold_range_mi,
             }
             for f in cold_fits()
         ]

@@ -17,7 +17,7 @@ from dataclasses import replace
 from typing import Any
 
 from .catalogue import FLEET_COLUMNS, catalogue_facets, catalogue_ids, fleet_results, search_rows
-from .cold import cold_fit, cold_tests
+from .cold import LABEL_IMPLIED, cold_fit, cold_tests, label_implied_usable_kwh
 from .cycles import BUILT_IN_CYCLES, load_cycle, load_cycle_or_file
 from .epa import epa_dc_wh_per_mi
 from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
@@ -449,42 +449,41 @@ def cmd_label(args):
         )
     if out["range_mi"] is None:
         lines.append("range: unknown usable battery energy; give --usable-kwh")
-    measured = label_from_unadjusted(
-        vehicle.mpge("udds"), vehicle.mpge("hwfet"), charge_efficiency=vehicle.charge_efficiency, method=args.method
-    )
-    out["epa_measured_label_mpge"] = {p: getattr(measured, p).label_mpge for p in ("city", "highway", "combined")}
-    miss = {
-        p: 100.0 * (getattr(base, p).dc_wh_per_mi / getattr(measured, p).dc_wh_per_mi - 1.0)
-        for p in ("city", "highway")
-    }
-    if max(abs(v) for v in miss.values()) > 1.0:
-        out["note"] = (
-            f"the parameters miss EPA's City and Highway energy by {miss['city']:+.1f} % and {miss['highway']:+.1f} %; "
-            "fit them first (`fit --vehicle ID`) and pass the fitted values as flags"
+    city_mpge, highway_mpge = vehicle.mpge("udds"), vehicle.mpge("hwfet")
+    if city_mpge is not None and highway_mpge is not None:
+        measured = label_from_unadjusted(
+            city_mpge, highway_mpge, charge_efficiency=vehicle.charge_efficiency, method=args.method
         )
-        lines.append(
-            f"note: {out['note']}. EPA's own unadjusted values give "
-            + " / ".join(f"{v:.0f}" for v in out["epa_measured_label_mpge"].values())
-            + " MPGe."
-        )
+        out["epa_measured_label_mpge"] = {p: getattr(measured, p).label_mpge for p in ("city", "highway", "combined")}
+        miss = {
+            p: 100.0 * (getattr(base, p).dc_wh_per_mi / getattr(measured, p).dc_wh_per_mi - 1.0)
+            for p in ("city", "highway")
+        }
+        if max(abs(v) for v in miss.values()) > 1.0:
+            out["note"] = (
+                f"the parameters miss EPA's City and Highway energy by {miss['city']:+.1f} % and "
+                f"{miss['highway']:+.1f} %; fit them first (`fit --vehicle ID`) and pass the fitted values as flags"
+            )
+            lines.append(
+                f"note: {out['note']}. EPA's own unadjusted values give "
+                + " / ".join(f"{v:.0f}" for v in out["epa_measured_label_mpge"].values())
+                + " MPGe."
+            )
     if args.tornado:
         rows = tornado(vehicle, params, usable_kwh=usable)
         curve = accessory_curve(vehicle, params, usable_kwh=usable)
         out["tornado"] = [r.to_dict() for r in rows]
         out["accessory_per_100w"] = {"range_mi": curve.per_100w_mi, "range_pct": curve.per_100w_pct}
-        in_mi = usable is not None or math.isfinite(vehicle.usable_kwh)
+        per = curve.per_100w_mi if curve.per_100w_mi is not None else curve.per_100w_pct
+        in_mi = curve.per_100w_mi is not None
         unit = "mi" if in_mi else "%"
         pct = 100 * TORNADO_FRACTION
         lines.append(f"tornado: Δ combined range [{unit}] at −{pct:.0f} % / +{pct:.0f} % of each input")
         for r in rows:
-            low, high = (
-                (r.delta_range_mi_low, r.delta_range_mi_high)
-                if in_mi
-                else (r.delta_range_pct_low, r.delta_range_pct_high)
-            )
+            low = r.delta_range_mi_low if in_mi and r.delta_range_mi_low is not None else r.delta_range_pct_low
+            high = r.delta_range_mi_high if in_mi and r.delta_range_mi_high is not None else r.delta_range_pct_high
             clipped = " (clipped at its limit)" if r.clipped else ""
             lines.append(f"  {r.label:<22}{low:+9.2f}{high:+9.2f}{clipped}")
-        per = curve.per_100w_mi if in_mi else curve.per_100w_pct
         lines.append(
             f"+100 W of accessory load: {per['city']:+.2f} {unit} City, {per['highway']:+.2f} {unit} Highway, "
             f"{per['combined']:+.2f} {unit} combined"
@@ -512,12 +511,18 @@ def cmd_cold(args):
         used = sum(1 for r in rows if r["used"])
         text = _table(table, ["id", "name", "printed", "reading", "cold_kwh_per_100mi", "used", "reason"])
         return rows, text + f"\n{used} of {len(rows)} 20 °F FTP tests used; fit one with `cold --vehicle ID`"
-    fit = cold_fit(args.vehicle, usable_kwh=_usable_kwh(args))
+    vehicle = load_vehicle(args.vehicle)
+    usable, source = _usable_kwh(args), None
+    if usable is None and not math.isfinite(vehicle.usable_kwh):
+        usable = label_implied_usable_kwh(vehicle)
+        source = LABEL_IMPLIED if usable is not None else None
+    fit = cold_fit(vehicle, usable_kwh=usable, usable_source=source)
     out = fit.to_dict()
     rng = (
         "range: unknown usable battery energy; give --usable-kwh"
         if fit.cold_range_mi is None
-        else f"range (FTP-75, unadjusted): cold {fit.cold_range_mi:.0f} mi, warm model {fit.warm_ftp_range_mi:.0f} mi"
+        else f"range (FTP-75, unadjusted): cold {fit.cold_range_mi:.0f} mi, warm model {fit.warm_ftp_range_mi:.0f} mi "
+        f"(usable {fit.usable_kwh:.1f} kWh, {fit.usable_source})"
     )
     text = "\n".join(
         [

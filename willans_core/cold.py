@@ -247,6 +247,7 @@ class ColdFit:
     cold_dc_wh_per_mi: float
     heating_w: float
     usable_kwh: float | None
+    usable_source: str = ""
 
     @property
     def cold_kwh_per_100mi(self) -> float:
@@ -288,6 +289,7 @@ class ColdFit:
             "increase_pct": self.increase_pct,
             "heating_w": self.heating_w,
             "usable_kwh": self.usable_kwh,
+            "usable_source": self.usable_source,
             "cold_range_mi": self.cold_range_mi,
             "warm_ftp_range_mi": self.warm_ftp_range_mi,
         }
@@ -298,6 +300,7 @@ def cold_fit(
     params: PowertrainParams | None = None,
     *,
     usable_kwh: float | None = None,
+    usable_source: str | None = None,
 ) -> ColdFit:
     """Fit the heating load of one vehicle with a confirmed 20 °F FTP result.
 
@@ -311,14 +314,18 @@ def cold_fit(
         (:func:`~willans_core.catalogue.fleet_results`, the rule of :func:`~willans_core.fitting.autofit`).
     usable_kwh : float, optional
         Usable battery energy [kWh] for the cold range; defaults to the vehicle's own (thesis vehicles).
+    usable_source : str, optional
+        Where ``usable_kwh`` comes from, for the result (default: "given", or "thesis Table 4.1").
     """
     if isinstance(vehicle, str):
         vehicle = load_vehicle(vehicle)
     test = cold_test_for(vehicle.vehicle_id)
     if params is None:
         params = fleet_results([vehicle]).fit_params(0)
+    if usable_source is None:
+        usable_source = "" if usable_kwh is None else "given"
     if usable_kwh is None and math.isfinite(vehicle.usable_kwh):
-        usable_kwh = vehicle.usable_kwh
+        usable_kwh, usable_source = vehicle.usable_kwh, "thesis Table 4.1"
     if usable_kwh is not None and not (math.isfinite(float(usable_kwh)) and float(usable_kwh) > 0):
         raise ParameterError(f"usable energy {usable_kwh!r} kWh must be a positive number")
     cycle = load_cycle(COLD_CYCLE)
@@ -336,6 +343,7 @@ def cold_fit(
         cold_dc_wh_per_mi=cold_dc,
         heating_w=heating_load_w(vehicle, params, cold_dc, cycle),
         usable_kwh=None if usable_kwh is None else float(usable_kwh),
+        usable_source=usable_source,
     )
 
 
@@ -343,11 +351,35 @@ def cold_fit(
 def cold_fits() -> tuple[ColdFit, ...]:
     """The heating fit of every vehicle with a confirmed cold result (catalogue vehicles, auto-fitted warm tuning).
 
-    The 2019 Tesla Model X LR's EPA row is a thesis vehicle; its catalogue row is used here (0.88 charging
-    efficiency, no usable energy), as for every other vehicle; ``cold_fit("tesla-model-x-lr-2019")`` gives the
-    thesis vehicle's own.
+    The cold range uses the usable energy the vehicle's fueleconomy.gov label implies
+    (:func:`~willans_core.label_check.implied_usable_kwh`: label range × kWh/100 mi × η_chrg), an
+    estimate, where the vehicle has a match; else it is None. The 2019 Tesla Model X LR's EPA row is a
+    thesis vehicle; its catalogue row is used here (0.88 charging efficiency), as for every other vehicle;
+    ``cold_fit("tesla-model-x-lr-2019")`` gives the thesis vehicle's own (Table 4.1 usable energy).
     """
     ids = cold_vehicle_ids()
     vehicles = [load_vehicle(i) for i in ids]
     fleet = fleet_results(vehicles)
-    return tuple(cold_fit(v, fleet.fit_params(k)) for k, v in enumerate(vehicles))
+    out = []
+    for k, v in enumerate(vehicles):
+        usable = label_implied_usable_kwh(v)
+        source = "" if usable is None else LABEL_IMPLIED
+        out.append(cold_fit(v, fleet.fit_params(k), usable_kwh=usable, usable_source=source))
+    return tuple(out)
+
+
+#: How a usable energy estimated from the printed label is named in results.
+LABEL_IMPLIED = "implied by the fueleconomy.gov label"
+
+
+def label_implied_usable_kwh(vehicle: Vehicle) -> float | None:
+    """Usable energy [kWh] the vehicle's fueleconomy.gov label implies (catalogue vehicles with a match), or None.
+
+    See :func:`~willans_core.label_check.implied_usable_kwh`; an estimate, not a measurement.
+    """
+    from .label_check import implied_usable_kwh, match_fueleconomy
+
+    if not vehicle.vehicle_id.startswith("epa-"):
+        return None
+    row = match_fueleconomy(vehicle, catalogue_row(vehicle.vehicle_id).get("epa_model", ""))
+    return None if row is None else implied_usable_kwh(vehicle, row)
