@@ -32,7 +32,7 @@ from .powertrain import HARD_LIMITS, PowertrainParams
 from .units import MPS_PER_MPH, N_PER_LBF
 from .vehicles import Vehicle
 
-#: Density of dry air at 20 °C and 101.325 kPa [kg/m³] (the SAE J2263 coast-down reference conditions).
+#: Density of dry air at 20 °C and 101.325 kPa [kg/m³]: p / (R_air·T) = 101,325 / (287.05 × 293.15).
 AIR_DENSITY_KG_PER_M3 = 1.204
 #: Allowed range of a road-load scale factor (a fraction of the vehicle's own A, B or C).
 SCALE_LIMITS = (0.1, 3.0)
