@@ -7,6 +7,7 @@ import streamlit as st
 from ui import components, export, figures, model, state, text, tunings_panel
 from willans_core import HARD_LIMITS, TUNED_PARAMETERS, ParameterError, load_cycle, vehicle_ids
 from willans_core.epa import cycles_with_epa_data
+from willans_core.params import PARAMS
 from willans_core.units import MPS_PER_MPH
 
 vehicle, cycle, params = components.page("Tune")
@@ -17,8 +18,9 @@ st.caption(
     "Four unknowns and two data points: many parameter sets fit exactly (see the heat map)."
 )
 
-STEPS = {"marginal_efficiency": 0.1, "offset_w": 1.0, "accessory_w": 1.0, "regen_fraction": 0.1}
-FORMATS = {"marginal_efficiency": "%.2f", "offset_w": "%.0f", "accessory_w": "%.0f", "regen_fraction": "%.2f"}
+STEPS = {name: PARAMS[name].step for name in TUNED_PARAMETERS}
+FINE_STEPS = {name: PARAMS[name].fine_step for name in TUNED_PARAMETERS}
+FORMATS = {name: PARAMS[name].fmt for name in TUNED_PARAMETERS}
 
 
 def on_grid(value: float, low: float, high: float, step: float) -> float:
@@ -55,7 +57,7 @@ def _autofit() -> None:
     residuals = ", ".join(f"{c} {components.signed_pct(r, 3)}" for c, r in result.residual_pct.items())
     kind = "success" if result.exact and result.plausible else "warning"
     text = f"Auto-fit: {result.message}. Residuals: {residuals}."
-    bounds = "; ".join(result.binding_bounds)
+    bounds = "; ".join(map(str, result.binding_bounds))
     if bounds and bounds not in result.message:
         text += f" Bounds: {bounds}."
     for name, label in components.LOCK_LABELS.items():  # the core names parameters as the CLI does
@@ -131,7 +133,7 @@ with controls:
             f"{label} exact [{unit}]",
             min_value=low,
             max_value=high,
-            step=STEPS[name] / 10,
+            step=FINE_STEPS[name],
             format=FORMATS[name],
             key=nkey,
             on_change=_set_from,

@@ -119,9 +119,9 @@ def test_no_measured_epa_energy_is_a_missing_data_error():
 @pytest.mark.parametrize(
     ("call", "error", "match"),
     [
-        (lambda: autofit(BMW, cycles=("udds", "udds")), ParameterError, "'udds' is given twice; give each cycle once"),
-        (lambda: exact_fit_family(BMW, cycles=("hwfet", "hwfet")), ParameterError, "given twice"),
-        (lambda: epa_net_line(BMW, ("udds", "udds")), ParameterError, "given twice"),
+        (lambda: autofit(BMW, cycles=("udds", "udds")), FitError, "each cycle may appear once.*'udds' is given twice"),
+        (lambda: exact_fit_family(BMW, cycles=("hwfet", "hwfet")), FitError, "given twice"),
+        (lambda: epa_net_line(BMW, ("udds", "udds")), FitError, "given twice"),
         (lambda: autofit(BMW, cycles=("udds",)), FitError, "at least 2 different cycles"),
         (lambda: exact_fit_family(BMW, cycles=("udds", "hwfet", "us06")), FitError, "exactly 2 different cycles"),
         (

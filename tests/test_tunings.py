@@ -306,5 +306,5 @@ def test_the_panel_shows_a_hostile_name_as_text(tmp_path, monkeypatch):
     at = _tune(tmp_path, monkeypatch)
     _save(at, "![x](http://127.0.0.1:9/x.png) <img src=x>")
     shown = [m.value for m in at.markdown if "127" in m.value] + [s.value for s in at.success]
-    unescaped = re.compile(r"(?<!\\)(!\[|<img|://)")
+    unescaped = re.compile(r"(?<![\\\u2060])(!\[|<img|://)")  # a backslash or a word joiner escapes
     assert shown and not any(unescaped.search(v) for v in shown), shown

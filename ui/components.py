@@ -16,6 +16,7 @@ from ui import export, state, text
 from willans_core import AssetError, all_vehicles, cycle_ids, load_cycle
 from willans_core.assets import ASSETS_DIR
 from willans_core.catalogue import catalogue_ids
+from willans_core.params import REGISTRY
 
 #: How the sidebar names locked parameters.
 _LOG = logging.getLogger("willans_ev_lab")
@@ -25,12 +26,7 @@ if not _LOG.handlers:  # the server's stderr is its log
     _LOG.addHandler(_handler)
     _LOG.setLevel(logging.INFO)
 
-LOCK_LABELS = {
-    "marginal_efficiency": "marginal efficiency",
-    "offset_w": "offset",
-    "accessory_w": "accessory load",
-    "regen_fraction": "regen fraction",
-}
+LOCK_LABELS = {p.name: p.label for p in REGISTRY if p.tuned}
 
 
 def page(title: str, icon: str = "🔋"):
@@ -43,6 +39,7 @@ def page(title: str, icon: str = "🔋"):
     try:
         check_assets()
         state.init()
+        state.repair()
         vehicle = state.current_vehicle()
         cycle = state.current_cycle()
         params = state.current_params()
@@ -90,6 +87,7 @@ NAVIGATION = (
     ("pages/4_Validate.py", "Validate", ":material/fact_check:"),
     ("pages/5_Compare.py", "Compare", ":material/compare:"),
     ("pages/7_Fleet.py", "Fleet", ":material/scatter_plot:"),
+    ("pages/8_Label_and_range.py", "Label & range", ":material/ev_station:"),
     ("pages/6_Report.py", "Report", ":material/description:"),
 )
 

@@ -1,7 +1,7 @@
 """Willans EV Lab core: the bi-directional Willans line model on public EPA data.
 
 Pure numpy (scipy where it earns its place); no streamlit, no plotly, no I/O
-at import time. See MODEL.md (the method) and the README (the glossary).
+at import time. See docs/METHOD.md (the method) and the README (the glossary).
 """
 
 from .catalogue import FleetResults, catalogue_vehicles, fleet_results, search_vehicles
@@ -15,7 +15,7 @@ from .errors import (
     UnknownIdError,
     WillansError,
 )
-from .fitting import FitFamily, FitResult, autofit, exact_fit_family
+from .fitting import BoundHit, FitFamily, FitProblem, FitResult, autofit, exact_fit_family, fit_vehicles
 from .netline import NetLine, NetPoint, epa_net_line, fit_line, model_net_line
 from .powertrain import HARD_LIMITS, PLAUSIBLE_RANGES, SWEEP_RANGES, TUNED_PARAMETERS, PowertrainParams
 from .simulation import CycleSums, Energies, SimulationResult, simulate, simulate_batch
@@ -29,6 +29,7 @@ __all__ = [
     "SWEEP_RANGES",
     "TUNED_PARAMETERS",
     "AssetError",
+    "BoundHit",
     "Cycle",
     "CycleDataError",
     "CycleStats",
@@ -36,6 +37,7 @@ __all__ = [
     "Energies",
     "FitError",
     "FitFamily",
+    "FitProblem",
     "FitResult",
     "FleetResults",
     "MissingDataError",
@@ -56,6 +58,7 @@ __all__ = [
     "epa_net_line",
     "exact_fit_family",
     "fit_line",
+    "fit_vehicles",
     "fleet_results",
     "load_cycle",
     "load_cycle_or_file",

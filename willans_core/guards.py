@@ -44,8 +44,8 @@ def check_grade(grade_pct) -> float:
 def check_cycle_ids(cycles, *, minimum: int = 2, exactly: int | None = None, what: str = "a fit") -> tuple[str, ...]:
     """Cycle ids for a net line or a fit: a sequence of distinct strings, enough of them, each covering distance.
 
-    Raises TypeError for a bare string or non-string ids, ParameterError for a repeated id, FitError
-    for too few cycles or a cycle that covers no distance; unknown ids raise UnknownIdError (from
+    Raises TypeError for a bare string or non-string ids, FitError for a repeated id, too few cycles
+    or a cycle that covers no distance; unknown ids raise UnknownIdError (from
     ``load_cycle``).
     """
     if isinstance(cycles, str) or not isinstance(cycles, Iterable):
@@ -57,8 +57,9 @@ def check_cycle_ids(cycles, *, minimum: int = 2, exactly: int | None = None, wha
     seen = set()
     for cycle_id in ids:
         if cycle_id in seen:
-            raise ParameterError(
-                f"cycle {cycle_id!r} is given twice; give each cycle once (two different cycles, e.g. udds,hwfet)"
+            raise FitError(
+                f"each cycle may appear once in {what}: cycle {cycle_id!r} is given twice; give different cycles, "
+                "e.g. udds,hwfet"
             )
         seen.add(cycle_id)
     if exactly is not None and len(ids) != exactly:

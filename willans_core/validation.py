@@ -1,4 +1,4 @@
-"""Prediction beyond City and Highway (MODEL.md §8).
+"""Prediction beyond City and Highway (docs/METHOD.md §8).
 
 Parameters tuned on City and Highway predict any other cycle; where EPA or
 thesis measurements exist (the Tesla Model X on US06 City and Highway) the
@@ -28,7 +28,7 @@ class Prediction:
     measured_wh_per_mi: float | None
     pct_diff: float | None
 
-    def as_dict(self) -> dict:
+    def to_dict(self) -> dict:
         return {
             "vehicle": self.vehicle,
             "cycle": self.cycle,
