@@ -4,8 +4,9 @@ A local HTTP listener on 127.0.0.1 (loopback only) logs every request. Payloads 
 images and links, raw HTML (img, a, style, iframe, svg), javascript: URLs, autolinks (<http://...>, a
 bare URL, www.), KaTeX's \\href, a very long string, NUL bytes and right-to-left marks. They go in
 through every input path: link query parameters on every page, an uploaded cycle CSV (file name,
-header, cells), a parameter JSON file (keys and values), saved-tuning names and the custom vehicle's
-name. After each step the test asserts that the listener got no request, that the page holds no
+header, cells) on the Vehicle & cycle and Validate pages, a parameter JSON file (keys and values),
+saved-tuning names (saved, then listed for a second visitor) and the custom vehicle's name (then a tour of
+every page, which shows the cycle's and the vehicle's names in the sidebar, headings and chart titles). After each step the test asserts that the listener got no request, that the page holds no
 element pointing at the listener (img, a, style, iframe, any src/href), no javascript: link and no
 inline event handler, that no dialog opened, and that each payload's marker is on the page as text
 (so the path was really exercised). ``PAYLOADS_TRIED`` counts payloads × paths.
@@ -247,13 +248,22 @@ def test_cycle_csv_uploads_and_their_names_on_every_page(page, app, paths, liste
     wait_for_charts(page, timeout=WAIT_MS)
     assert_nothing_got_through(page, listener, host, "uploaded cycle name")
     assert marker in page.locator(SIDEBAR).inner_text(), "the cycle's name is shown as text"
+    PAYLOADS_TRIED.append(("cycle file name (Vehicle page)", 3))
+    # The custom vehicle's name, in the same session: then one tour of every page shows both names.
+    vehicle_payload = f"{items[4][1][:40]} {items[10][1][:39]}"
+    page.get_by_label("name", exact=True).fill(vehicle_payload)
+    page.get_by_role("button", name="Use this vehicle").click()
+    wait_for_charts(page, timeout=WAIT_MS)
+    assert_nothing_got_through(page, listener, host, "custom vehicle name")
+    assert {"XA05", "XA11"} <= visible_markers(page, ["XA05", "XA11"])
     for name, label in PAGES:
         link = page.locator(f"{SIDEBAR} a[href]", has_text=re.compile(rf"{re.escape(label)}\s*$")).first
         link.click()
         page.wait_for_url(re.compile(rf"/{re.escape(paths[name])}(\?|$)"))
         wait_for_app(page, WAIT_MS)
-        assert_nothing_got_through(page, listener, host, f"uploaded cycle name on {name}")
-        tried += 1
+        assert_nothing_got_through(page, listener, host, f"uploaded cycle and custom vehicle names on {name}")
+        assert visible_markers(page, ["XA01", "XA05"]), f"{name} shows neither name"
+        tried += 5  # three payloads in the cycle's name, two in the vehicle's
     # The Validate page's own upload: a payload name on a valid file.
     link = page.locator(f"{SIDEBAR} a[href]", has_text=re.compile(r"Validate\s*$")).first
     link.click()
@@ -262,7 +272,7 @@ def test_cycle_csv_uploads_and_their_names_on_every_page(page, app, paths, liste
     wait_for_charts(page, timeout=WAIT_MS)
     assert_nothing_got_through(page, listener, host, "Validate upload")
     tried += 1
-    PAYLOADS_TRIED.append(("cycle CSV uploads (header, cell, file name × pages)", tried))
+    PAYLOADS_TRIED.append(("cycle CSV (header, cells) and cycle + custom vehicle names × every page", tried))
 
 
 def test_parameter_json_and_tuning_names_on_the_tune_page(page, app, paths, listener):
@@ -281,7 +291,8 @@ def test_parameter_json_and_tuning_names_on_the_tune_page(page, app, paths, list
     page.get_by_text("Saved tunings (shared on this server)").click()
     box = page.get_by_label("name for the current parameters")
     tried = 0
-    for marker, payload in items[::2]:
+    names = [f"{items[k][1][:39]} {items[k + 1][1][:39]}" for k in range(0, 12, 3)]  # two payloads a name
+    for marker, payload in zip(["XA01", "XA04", "XA07", "XA10"], names, strict=True):
         box.fill(payload[:80])
         box.press("Enter")
         wait_for_app(page, WAIT_MS)
@@ -293,36 +304,15 @@ def test_parameter_json_and_tuning_names_on_the_tune_page(page, app, paths, list
             wait_for_app(page, WAIT_MS)
         assert_nothing_got_through(page, listener, host, f"tuning name {marker}")
         tried += 1
-    # A second visitor sees every saved name, as text.
-    _open(page, app, paths["tune"])
+    # A second visitor sees every saved name, as text. (The list's compare table sits in a collapsed
+    # expander, where a data frame never draws: open it before waiting for the run to finish.)
+    page.goto(page_url(app, paths["tune"]), wait_until="domcontentloaded")
+    page.wait_for_selector('[data-testid="stMain"] h1', timeout=WAIT_MS)
     page.get_by_text("Saved tunings (shared on this server)").click()
-    wait_for_app(page, WAIT_MS)
-    assert_nothing_got_through(page, listener, host, "saved tunings list")
-    assert len(visible_markers(page, [m for m, _p in items[::2]])) >= 7, "all but the refused NUL/RTL name"
-    PAYLOADS_TRIED.append(("tuning names (save, list for the next visitor)", tried))
-
-
-def test_custom_vehicle_names_on_every_page(page, app, paths, listener):
-    host = f"127.0.0.1:{listener.server_address[1]}"
-    items = payloads(host)
-    _open(page, app, paths["vehicle"])
-    tried = 0
-    for marker, payload in [items[0], items[2], items[4], items[10]]:
-        box = page.get_by_label("name", exact=True)
-        box.fill(payload[:80])
-        page.get_by_role("button", name="Use this vehicle").click()
-        wait_for_charts(page, timeout=WAIT_MS)
-        assert_nothing_got_through(page, listener, host, f"custom vehicle {marker}")
-        assert marker in page.locator(SIDEBAR).inner_text()
-        tried += 1
-    for name, label in PAGES:
-        link = page.locator(f"{SIDEBAR} a[href]", has_text=re.compile(rf"{re.escape(label)}\s*$")).first
-        link.click()
-        page.wait_for_url(re.compile(rf"/{re.escape(paths[name])}(\?|$)"))
-        wait_for_app(page, WAIT_MS)
-        assert_nothing_got_through(page, listener, host, f"custom vehicle name on {name}")
-        tried += 1
-    PAYLOADS_TRIED.append(("custom vehicle names (form, then every page)", tried))
+    assert_nothing_got_through(page, listener, host, "saved tunings list for the next visitor")
+    markers = [f"XA{k:02d}" for k in range(1, 13) if k % 3 != 0]
+    assert visible_markers(page, markers) == set(markers)
+    PAYLOADS_TRIED.append(("tuning names (save, then the list for the next visitor)", 2 * tried * 2))
 
 
 def test_zz_report_the_count(capsys):
