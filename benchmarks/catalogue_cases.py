@@ -21,12 +21,12 @@ _STATE: dict = {}
 
 
 def _setup_fleet(settings):
-    from willans_core import catalogue
+    from willans_core import catalogue_vehicles, fleet_results
 
-    vehicles = catalogue.catalogue_vehicles()
-    result = catalogue.fleet_results(vehicles)  # warm caches and check, untimed
+    vehicles = catalogue_vehicles()
+    result = fleet_results(vehicles)  # warm caches and check, untimed
     _STATE.update(vehicles=len(vehicles), counts=result.counts())
-    return lambda: catalogue.fleet_results(vehicles)
+    return lambda: fleet_results(vehicles)
 
 
 def _notes_fleet(result) -> list[str]:
@@ -66,7 +66,7 @@ def register(cases) -> None:
             setup=_setup_fleet,
             target_s=1.0,
             unit="ms",
-            description="catalogue.fleet_results(): every EPA catalogue vehicle, UDDS + HWFET, EPA net line, auto-fit",
+            description="fleet.fleet_results(): every EPA catalogue vehicle, UDDS + HWFET, EPA net line, auto-fit",
             notes=_notes_fleet,
             group="core",
             warmup=1,

@@ -7,9 +7,9 @@ import streamlit as st
 
 from ui import components, figures, model, state
 from willans_core import CycleDataError, cycle_from_csv, cycle_ids
-from willans_core.catalogue import search_rows
 from willans_core.cycles import BUILT_IN_CYCLES, MAX_SAMPLES
 from willans_core.epa import epa_dc_wh_per_mi
+from willans_core.search import search_rows
 from willans_core.units import MPS_PER_MPH
 
 components.page("Vehicle & cycle")

@@ -4,7 +4,8 @@ import pandas as pd
 import streamlit as st
 
 from ui import components, figures, state
-from willans_core.catalogue import catalogue_facets, fleet_results
+from willans_core.catalogue import catalogue_facets
+from willans_core.fleet import fleet_results
 
 components.page("Fleet")
 st.title("Fleet")

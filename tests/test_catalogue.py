@@ -19,6 +19,8 @@ import numpy as np
 import pytest
 
 from willans_core import catalogue as cat
+from willans_core import fleet as fl
+from willans_core import search
 from willans_core.cli import main
 from willans_core.cycles import load_cycle
 from willans_core.errors import AssetError, ParameterError, UnknownIdError
@@ -61,7 +63,7 @@ def rows():
 
 @pytest.fixture(scope="module")
 def fleet():
-    return cat.fleet_results()
+    return fl.fleet_results()
 
 
 def run(capsys, *argv):
@@ -237,24 +239,24 @@ def test_load_vehicle_resolves_catalogue_ids_and_keeps_thesis_ids():
     ],
 )
 def test_search_finds_vehicles_by_part_of_their_name(text, expected_first):
-    found = cat.search_vehicles(text, limit=None)
+    found = search.search_vehicles(text, limit=None)
     assert found and found[0].vehicle_id == expected_first
 
 
 def test_search_rules():
     # Thesis vehicles first, then the catalogue; every word must match.
-    bolt = [v.vehicle_id for v in cat.search_vehicles("bolt", limit=None)]
+    bolt = [v.vehicle_id for v in search.search_vehicles("bolt", limit=None)]
     assert bolt[0] == "chevrolet-bolt-2020" and all(v.startswith("epa-") for v in bolt[1:]) and len(bolt) > 3
-    assert all(v.model_year == 2022 for v in cat.search_vehicles("bolt 2022", limit=None))
+    assert all(v.model_year == 2022 for v in search.search_vehicles("bolt 2022", limit=None))
     # A one-character word must begin a word: "3" does not match every 2013 vehicle.
-    assert all("3" in v.model.split() or "3" in v.name.split() for v in cat.search_vehicles("tesla 3", limit=None))
-    assert cat.search_vehicles("no such car zzz") == []
-    assert len(cat.search_vehicles("", limit=None)) == 8 + KEPT
-    assert len(cat.search_vehicles("tesla", limit=5)) == 5
+    assert all("3" in v.model.split() or "3" in v.name.split() for v in search.search_vehicles("tesla 3", limit=None))
+    assert search.search_vehicles("no such car zzz") == []
+    assert len(search.search_vehicles("", limit=None)) == 8 + KEPT
+    assert len(search.search_vehicles("tesla", limit=5)) == 5
     for bad in (0, -1, 2.5, True):
         with pytest.raises(ParameterError, match="limit"):
-            cat.search_vehicles("tesla", limit=bad)
-    rows = cat.search_rows("model x 2019", limit=3)
+            search.search_vehicles("tesla", limit=bad)
+    rows = search.search_rows("model x 2019", limit=3)
     assert [r["source"] for r in rows] == ["thesis", "catalogue", "catalogue"]
     assert set(rows[0]) == {
         "id",
@@ -269,7 +271,7 @@ def test_search_rules():
         "city_mpge",
         "highway_mpge",
     }
-    labels = [r["label"] for r in cat.search_rows("", limit=None)]
+    labels = [r["label"] for r in search.search_rows("", limit=None)]
     assert len(set(labels)) == len(labels)  # unique, for a select box
 
 
@@ -277,7 +279,7 @@ def test_every_catalogue_vehicle_is_found_by_its_name():
     """Done means: a user finds any battery-electric vehicle by typing part of its name."""
     for v in cat.catalogue_vehicles():
         for text in (v.name, f"{v.make} {v.model.split()[0]}", v.vehicle_id):
-            assert v in cat.search_vehicles(text, limit=None), (v.vehicle_id, text)
+            assert v in search.search_vehicles(text, limit=None), (v.vehicle_id, text)
 
 
 def test_facets_and_filters():
@@ -286,21 +288,21 @@ def test_facets_and_filters():
     assert "Tesla" in facets["makes"] and "Lucid" in facets["makes"] and "2022" not in facets["makes"]
     assert facets["drives"] == ["AWD", "4WD", "FWD", "RWD"]
     vehicles = cat.catalogue_vehicles()
-    teslas = cat.filter_vehicles(vehicles, make="tesla")
+    teslas = search.filter_vehicles(vehicles, make="tesla")
     assert teslas and all(v.make == "Tesla" for v in teslas)
-    assert cat.filter_vehicles(vehicles, make="mercedes") == cat.filter_vehicles(vehicles, make="Mercedes-Benz")
-    both = cat.filter_vehicles(vehicles, year=[2021, 2022], drive="rwd")
+    assert search.filter_vehicles(vehicles, make="mercedes") == search.filter_vehicles(vehicles, make="Mercedes-Benz")
+    both = search.filter_vehicles(vehicles, year=[2021, 2022], drive="rwd")
     assert both and all(v.model_year in (2021, 2022) and v.drive == "RWD" for v in both)
-    assert cat.filter_vehicles(vehicles, year="2020") == cat.filter_vehicles(vehicles, year=2020)
-    assert cat.filter_vehicles(vehicles, year=2011, make="tesla") == []  # valid values, no vehicle
+    assert search.filter_vehicles(vehicles, year="2020") == search.filter_vehicles(vehicles, year=2020)
+    assert search.filter_vehicles(vehicles, year=2011, make="tesla") == []  # valid values, no vehicle
     with pytest.raises(UnknownIdError, match="years here: 2011-2023"):
-        cat.filter_vehicles(vehicles, year=1999)
+        search.filter_vehicles(vehicles, year=1999)
     with pytest.raises(ParameterError, match="whole number"):
-        cat.filter_vehicles(vehicles, year=2020.5)
+        search.filter_vehicles(vehicles, year=2020.5)
     with pytest.raises(UnknownIdError, match="makes here: Audi"):
-        cat.filter_vehicles(vehicles, make="zonda")
+        search.filter_vehicles(vehicles, make="zonda")
     with pytest.raises(UnknownIdError, match="allowed: AWD, 4WD, FWD, RWD"):
-        cat.filter_vehicles(vehicles, drive="2WD")
+        search.filter_vehicles(vehicles, drive="2WD")
 
 
 # --------------------------------------------------------------------------------------
@@ -311,7 +313,7 @@ def test_facets_and_filters():
 def test_fleet_results_cover_every_vehicle_with_finite_values(fleet):
     assert len(fleet) == KEPT and fleet.vehicle_ids == cat.catalogue_ids()
     cols = fleet.columns()
-    assert list(cols) == list(cat.FLEET_COLUMNS)
+    assert list(cols) == list(fl.FLEET_COLUMNS)
     for key, values in cols.items():
         assert len(values) == KEPT, key
         if key not in ("vehicle_id", "name", "make", "model", "drive", "fit_status"):
@@ -324,7 +326,7 @@ def test_fleet_results_cover_every_vehicle_with_finite_values(fleet):
     assert np.abs(fleet.residual_pct[fleet.exact]).max() < 0.01
     assert not fleet.marginal_efficiency.flags.writeable
     rows = fleet.rows()
-    assert set(rows[0]) == set(cat.FLEET_COLUMNS)
+    assert set(rows[0]) == set(fl.FLEET_COLUMNS)
     json.dumps(rows, allow_nan=False)
 
 
@@ -373,7 +375,7 @@ def test_batch_autofit_equals_autofit_on_a_sample(fleet):
 
 def test_batch_autofit_equals_autofit_for_the_thesis_vehicles():
     # Their presets carry a regen power limit (the motor power), applied exactly in both.
-    result = cat.fleet_results(all_vehicles())
+    result = fl.fleet_results(all_vehicles())
     assert result.vehicle_ids == vehicle_ids()
     for v in result.vehicles:
         p = autofit(v, with_family=False).params
@@ -390,15 +392,15 @@ def test_batch_autofit_equals_autofit_for_the_thesis_vehicles():
 
 
 def test_fleet_filters_and_charge_efficiency(fleet):
-    teslas = cat.fleet_results(make="tesla", year=2021)
+    teslas = fl.fleet_results(make="tesla", year=2021)
     assert teslas.vehicle_ids == [v.vehicle_id for v in fleet.vehicles if v.make == "Tesla" and v.model_year == 2021]
-    assert len(cat.fleet_results(year=2011, make="tesla")) == 0
+    assert len(fl.fleet_results(year=2011, make="tesla")) == 0
     # EPA battery power scales with the charging efficiency, Eq. (3.22).
-    lower = cat.fleet_results(make="kia", charge_efficiency=0.85)
+    lower = fl.fleet_results(make="kia", charge_efficiency=0.85)
     kia = [i for i, v in enumerate(fleet.vehicles) if v.make == "Kia"]
     assert lower.battery_kw == pytest.approx(fleet.battery_kw[kia] * 0.85 / 0.88, rel=1e-12)
     with pytest.raises(UnknownIdError, match="no vehicle of make"):
-        cat.fleet_results(make="zonda")
+        fl.fleet_results(make="zonda")
 
 
 # --------------------------------------------------------------------------------------
@@ -411,7 +413,7 @@ def test_cli_fleet_json_lists_every_vehicle(capsys):
     assert status == 0
     rows = json.loads(out)  # allow_nan=False in the CLI: every value is finite
     assert [r["vehicle_id"] for r in rows] == cat.catalogue_ids()
-    assert set(rows[0]) == set(cat.FLEET_COLUMNS)
+    assert set(rows[0]) == set(fl.FLEET_COLUMNS)
 
 
 def test_cli_fleet_csv_table_and_filters(capsys):
@@ -419,7 +421,7 @@ def test_cli_fleet_csv_table_and_filters(capsys):
     assert status == 0
     rows = list(csv.DictReader(io.StringIO(out)))
     assert rows and all(r["make"] == "Porsche" and r["model_year"] == "2020" for r in rows)
-    assert list(rows[0]) == list(cat.FLEET_COLUMNS)
+    assert list(rows[0]) == list(fl.FLEET_COLUMNS)
     status, out, _ = run(capsys, "fleet", "--drive", "fwd", "--year", "2013")
     assert status == 0 and "ME_net" in out and re.search(r"\d+ vehicles: \d+ with a plausible exact fit", out)
     status, out, _ = run(capsys, "fleet", "--json", "--make", "kia", "--charge-efficiency", "0.9")

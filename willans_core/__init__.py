@@ -4,12 +4,14 @@ Pure numpy (scipy where it earns its place); no streamlit, no plotly, no I/O
 at import time. See MODEL.md (the method) and the README (the glossary).
 """
 
-from .catalogue import FleetResults, catalogue_vehicles, fleet_results, search_vehicles
+from .catalogue import catalogue_vehicles
 from .cycles import Cycle, CycleStats, cycle_from_csv, cycle_ids, load_cycle, load_cycle_or_file
 from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
 from .fitting import FitFamily, FitResult, autofit, exact_fit_family
+from .fleet import FleetResults, fleet_results
 from .netline import NetLine, NetPoint, epa_net_line, fit_line, model_net_line
 from .powertrain import HARD_LIMITS, PLAUSIBLE_RANGES, SWEEP_RANGES, TUNED_PARAMETERS, PowertrainParams
+from .search import search_vehicles
 from .simulation import CycleSums, Energies, SimulationResult, simulate, simulate_batch
 from .vehicles import Vehicle, all_vehicles, custom_vehicle, load_vehicle, vehicle_ids
 

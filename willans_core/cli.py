@@ -15,14 +15,16 @@ import math
 import sys
 from dataclasses import replace
 
-from .catalogue import FLEET_COLUMNS, catalogue_facets, catalogue_ids, fleet_results, search_rows
+from .catalogue import catalogue_facets, catalogue_ids
 from .cycles import BUILT_IN_CYCLES, load_cycle, load_cycle_or_file
 from .epa import epa_dc_wh_per_mi
 from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
 from .fitting import autofit
+from .fleet import FLEET_COLUMNS, fleet_results
 from .netline import epa_points, fit_line, model_points
 from .powertrain import HARD_LIMITS, TUNED_PARAMETERS, PowertrainParams
 from .roadload import GRADE_LIMITS_PCT
+from .search import search_rows
 from .sensitivity import sweep
 from .simulation import params_to_public, simulate
 from .units import MPS_PER_MPH

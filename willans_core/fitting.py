@@ -43,8 +43,8 @@ EXACT_TOLERANCE_PCT = 0.01
 #: Regen fraction the thesis uses unless the data need less (Table 4.6).
 PREFERRED_REGEN_FRACTION = 0.94
 #: Grid steps of the search.
-_ME_STEP = 0.0005
-_RF_STEP = 0.005
+ME_STEP = 0.0005
+RF_STEP = 0.005
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -238,7 +238,7 @@ def _search(problem: _Problem, locks: Mapping[str, float], boxes, preferred_rf: 
     ``preferred_rf``, then is closest to the plausible middle; without an
     exact fit, the smallest residual.
     """
-    steps = {"marginal_efficiency": _ME_STEP * coarse, "regen_fraction": _RF_STEP * coarse}
+    steps = {"marginal_efficiency": ME_STEP * coarse, "regen_fraction": RF_STEP * coarse}
     grids = {n: _grid(n, boxes[n], locks, steps[n]) for n in steps}
     found = _pick(problem, locks, boxes, preferred_rf, grids, EXACT_TOLERANCE_PCT)
     for k in range(1, 6):

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -191,29 +192,64 @@ def vehicle_ids() -> list[str]:
 
 #: Prefix of the EPA catalogue's ids (``willans_core.catalogue``), e.g. ``epa-2019-tsl-xd219-126944-0``.
 CATALOGUE_ID_PREFIX = "epa-"
+#: Id of the user's own vehicle (built from its inputs by :func:`custom_vehicle`, never stored).
+CUSTOM_VEHICLE_ID = "custom"
+
+
+@dataclass(frozen=True)
+class VehicleSource:
+    """One source of vehicles for :func:`load_vehicle`: which ids it owns and how it loads one."""
+
+    name: str
+    owns: Callable[[str], bool]
+    load: Callable[[str], Vehicle]
+    ids: Callable[[], list[str]]
+
+
+_SOURCES: list[VehicleSource] = []
+
+
+def register_vehicle_source(source: VehicleSource) -> None:
+    """Add (or replace, by name) a source of :func:`load_vehicle`; sources are asked in the order added."""
+    for i, known in enumerate(_SOURCES):
+        if known.name == source.name:
+            _SOURCES[i] = source
+            return
+    _SOURCES.append(source)
+
+
+def vehicle_sources() -> tuple[VehicleSource, ...]:
+    """The registered sources, in the order :func:`load_vehicle` asks them."""
+    return tuple(_SOURCES)
 
 
 def load_vehicle(vehicle_id: str) -> Vehicle:
-    """Load a built-in vehicle by id: a thesis vehicle, or an EPA catalogue vehicle (``epa-...``).
+    """Load a built-in vehicle by id, through the registered sources.
 
-    Catalogue vehicles come with the default charging efficiency 0.88 and the catalogue preset
-    (see :mod:`willans_core.catalogue`).
+    The sources are the thesis vehicles (this module), the EPA catalogue (``epa-...`` ids and the
+    ids of their carry-over listings, :mod:`willans_core.catalogue`, registered when the package is
+    imported) and the custom vehicle (``"custom"``: built from its inputs, so never loaded by id).
+    Catalogue vehicles come with the default charging efficiency 0.88 and the catalogue preset.
 
     Raises
     ------
     UnknownIdError
-        If ``vehicle_id`` is neither; the message lists the thesis ids and how to find catalogue ids.
+        If no source owns ``vehicle_id``; the message lists the thesis ids and how to find catalogue ids.
     """
-    vehicles = _thesis_vehicles()
-    if vehicle_id in vehicles:
-        return vehicles[vehicle_id]
-    if isinstance(vehicle_id, str) and vehicle_id.startswith(CATALOGUE_ID_PREFIX):
-        from .catalogue import catalogue_vehicle  # lazy: the catalogue module imports this one
-
-        return catalogue_vehicle(vehicle_id)
+    if isinstance(vehicle_id, str):
+        for source in _SOURCES:
+            if source.owns(vehicle_id):
+                return source.load(vehicle_id)
     raise UnknownIdError(
-        f"unknown vehicle {vehicle_id!r}; allowed: {', '.join(vehicles)}, or an EPA catalogue id such as "
+        f"unknown vehicle {vehicle_id!r}; allowed: {', '.join(_thesis_vehicles())}, or an EPA catalogue id such as "
         "epa-2019-tsl-xd219-126944-0 (find one with `python -m willans_core vehicles --search TEXT`)"
+    )
+
+
+def _custom_by_id(vehicle_id: str) -> Vehicle:
+    raise UnknownIdError(
+        f"the {vehicle_id!r} vehicle has no stored data: build it from its inputs with "
+        "willans_core.custom_vehicle(name=..., test_mass_kg=..., a_lbf=..., ...)"
     )
 
 
@@ -290,3 +326,18 @@ def _float(row: dict, key: str, path) -> float:
         return float(row[key])
     except (KeyError, TypeError, ValueError):
         raise AssetError(f"vehicle asset {path} is corrupt: column {key!r} is {row.get(key)!r}") from None
+
+
+register_vehicle_source(
+    VehicleSource(
+        name="thesis",
+        owns=lambda vehicle_id: vehicle_id in _thesis_vehicles(),
+        load=lambda vid: _thesis_vehicles()[vid],
+        ids=vehicle_ids,
+    )
+)
+register_vehicle_source(
+    VehicleSource(
+        name="custom", owns=lambda vehicle_id: vehicle_id == CUSTOM_VEHICLE_ID, load=_custom_by_id, ids=lambda: []
+    )
+)
