@@ -37,7 +37,7 @@ SOURCE = SHARED_VEHICLES / "epa_test_car_ev_configs.csv"
 CATALOGUE_MD = REPO_ROOT / "assets" / "vehicles" / "CATALOGUE.md"
 THESIS_FILE = REPO_ROOT / "assets" / "vehicles" / "thesis_vehicles.csv"
 #: Kept rows, CATALOGUE.md "Exclusion rules and counts".
-KEPT = 310
+KEPT = 314
 ID_PATTERN = re.compile(r"^epa-(\d{4})-([a-z0-9]+(?:-[a-z0-9]+)*)-(\d)$")
 #: Words that name a plug-in hybrid or range extender (none may remain).
 PHEV_WORDS = re.compile(r"phev|plug-in|\brex\b|energi|e-hybrid|hybrid|\bt8\b|a3 e-tron|volt\b|prius", re.I)
@@ -110,7 +110,7 @@ def test_every_kept_row_is_a_valid_battery_electric_vehicle(rows, build):
 def test_flagged_fuel_economy_is_derived_as_documented(rows):
     converted = [r for r in rows if "fe_converted_from_kwh_per_100mi" in r["flags"]]
     repeats = [r for r in rows if "fe_mean_of_repeats" in r["flags"]]
-    assert len(converted) == 29 and len(repeats) == 17  # CATALOGUE.md flag table
+    assert len(converted) == 34 and len(repeats) == 18  # CATALOGUE.md flag table
     for r in converted:
         # MPGe = 33.7 kWh/gal × 100 / (mean kWh/100 mi), Eq. (3.21); confirmed by a fueleconomy.gov id.
         for printed, used in ((r["cd_udds_as_printed"], r["city_mpge"]), (r["cd_hwy_as_printed"], r["highway_mpge"])):
@@ -157,6 +157,7 @@ def test_rebuild_gives_the_same_bytes(tmp_path, build, capsys):
     assert build.main(["--source", str(SOURCE), "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert out.read_bytes() == cat.CATALOGUE_FILE.read_bytes()
+    assert (tmp_path / "epa_excluded.csv").read_bytes() == cat.EXCLUDED_FILE.read_bytes()
     # CATALOGUE.md's counts table is the one the build prints.
     doc = CATALOGUE_MD.read_text(encoding="utf-8")
     for line in printed.splitlines():
@@ -247,7 +248,8 @@ def test_search_rules():
     # Thesis vehicles first, then the catalogue; every word must match.
     bolt = [v.vehicle_id for v in search.search_vehicles("bolt", limit=None)]
     assert bolt[0] == "chevrolet-bolt-2020" and all(v.startswith("epa-") for v in bolt[1:]) and len(bolt) > 3
-    assert all(v.model_year == 2022 for v in search.search_vehicles("bolt 2022", limit=None))
+    # A year matches any model year the test is listed under (carry-overs included).
+    assert all(2022 in v.model_years for v in search.search_vehicles("bolt 2022", limit=None))
     # A one-character word must begin a word: "3" does not match every 2013 vehicle.
     assert all("3" in v.model.split() or "3" in v.name.split() for v in search.search_vehicles("tesla 3", limit=None))
     assert search.search_vehicles("no such car zzz") == []
@@ -266,6 +268,7 @@ def test_search_rules():
         "make",
         "model",
         "model_year",
+        "model_years",
         "drive",
         "test_mass_kg",
         "city_mpge",
@@ -292,7 +295,7 @@ def test_facets_and_filters():
     assert teslas and all(v.make == "Tesla" for v in teslas)
     assert search.filter_vehicles(vehicles, make="mercedes") == search.filter_vehicles(vehicles, make="Mercedes-Benz")
     both = search.filter_vehicles(vehicles, year=[2021, 2022], drive="rwd")
-    assert both and all(v.model_year in (2021, 2022) and v.drive == "RWD" for v in both)
+    assert both and all({2021, 2022} & set(v.model_years) and v.drive == "RWD" for v in both)
     assert search.filter_vehicles(vehicles, year="2020") == search.filter_vehicles(vehicles, year=2020)
     assert search.filter_vehicles(vehicles, year=2011, make="tesla") == []  # valid values, no vehicle
     with pytest.raises(UnknownIdError, match="years here: 2011-2023"):

@@ -61,6 +61,8 @@ REQUIRED_COLUMNS = (
     "make",
     "model",
     "model_year",
+    "model_years",
+    "aliases",
     "drive",
     "etw_lb",
     "target_a_lbf",
@@ -70,6 +72,7 @@ REQUIRED_COLUMNS = (
     "highway_mpge",
     "flags",
     "thesis_vehicle_id",
+    "epa_name",
     "test_vehicle_id",
     "config",
     "source_file_year",
@@ -139,6 +142,24 @@ def _load(path: Path) -> tuple[dict, ...]:
                 raise AssetError(f"vehicle catalogue {path} is corrupt: line {line} ({vid}) column {key!r} is {value}")
             out[key] = value
         out["model_year"] = int(out["model_year"])
+        try:
+            out["model_years"] = tuple(int(y) for y in (row["model_years"] or "").split(";") if y)
+        except ValueError:
+            raise AssetError(
+                f"vehicle catalogue {path} is corrupt: line {line} ({vid}) column 'model_years' is {row['model_years']!r}"
+            ) from None
+        if out["model_year"] not in out["model_years"]:
+            raise AssetError(
+                f"vehicle catalogue {path} is corrupt: line {line} ({vid}) model_years "
+                f"{row['model_years']!r} lacks its model_year {out['model_year']}"
+            )
+        out["aliases"] = tuple(a for a in (row["aliases"] or "").split(";") if a)
+        for alias in out["aliases"]:
+            if alias in seen:
+                raise AssetError(
+                    f"vehicle catalogue {path} is corrupt: line {line} ({vid}) has a repeated alias id {alias!r}"
+                )
+            seen.add(alias)
         out["flags"] = tuple(f for f in (row["flags"] or "").split(";") if f)
         out["line"] = line
         rows.append(out)
@@ -180,6 +201,7 @@ def _vehicle(row: dict, charge_efficiency: float) -> Vehicle:
         make=row["make"],
         model=row["model"],
         model_year=row["model_year"],
+        model_years=row["model_years"],
         drive=row["drive"],
         test_mass_kg=row["etw_lb"] * KG_PER_LB,
         a_lbf=row["target_a_lbf"],
@@ -191,6 +213,11 @@ def _vehicle(row: dict, charge_efficiency: float) -> Vehicle:
         source=(
             f"EPA Test Car List MY{row['source_file_year']} {row['test_vehicle_id']} cfg {row['config']} "
             f"(csv rows {row['csv_rows']}); assets/vehicles/epa_catalogue.csv"
+            + (
+                f"; also listed for MY{', '.join(str(y) for y in row['model_years'] if y != row['model_year'])}"
+                if len(row["model_years"]) > 1
+                else ""
+            )
         ),
     )
 
@@ -209,7 +236,7 @@ def catalogue_row(vehicle_id: str) -> dict:
 
 
 def catalogue_vehicle(vehicle_id: str, charge_efficiency: float = DEFAULT_CHARGE_EFFICIENCY) -> Vehicle:
-    """One catalogue vehicle by id.
+    """One catalogue vehicle by id or alias id (the id of a carry-over listing of its test).
 
     Raises
     ------
@@ -224,7 +251,32 @@ def catalogue_vehicle(vehicle_id: str, charge_efficiency: float = DEFAULT_CHARGE
 
 @lru_cache(maxsize=1)
 def _index() -> dict[str, int]:
-    return {row["vehicle_id"]: i for i, row in enumerate(load_catalogue())}
+    """Id or alias id (a carry-over listing's own id) -> row position."""
+    index = {}
+    for i, row in enumerate(load_catalogue()):
+        index[row["vehicle_id"]] = i
+        for alias in row["aliases"]:
+            index[alias] = i
+    return index
+
+
+def canonical_id(vehicle_id: str) -> str:
+    """The row id for an id or an alias id (``epa-2012-nsx-klc221-0`` -> ``epa-2011-nsx-klc221-0``).
+
+    Raises
+    ------
+    UnknownIdError
+        If it is neither.
+    """
+    index = _index()
+    if vehicle_id not in index:
+        raise _unknown(vehicle_id)
+    return load_catalogue()[index[vehicle_id]]["vehicle_id"]
+
+
+def catalogue_aliases() -> dict[str, str]:
+    """Alias id (a carry-over listing of a row's test) -> the row's id."""
+    return {alias: row["vehicle_id"] for row in load_catalogue() for alias in row["aliases"]}
 
 
 def _unknown(vehicle_id) -> UnknownIdError:
@@ -242,13 +294,67 @@ def thesis_vehicle_ids_in_catalogue() -> dict[str, str]:
 
 
 def catalogue_facets() -> dict[str, list]:
-    """Values for the Fleet page's filters: ``years`` (ascending), ``makes`` and ``drives`` (sorted)."""
+    """Values for the Fleet page's filters: ``years`` (every listed year, ascending), ``makes`` and ``drives`` (sorted)."""
     rows = load_catalogue()
     return {
-        "years": sorted({r["model_year"] for r in rows}),
+        "years": sorted({y for r in rows for y in r["model_years"]}),
         "makes": sorted({r["make"] for r in rows}, key=str.casefold),
         "drives": [d for d in DRIVES if any(r["drive"] == d for r in rows)],
     }
+
+
+#: Tests the catalogue leaves out (written by the build beside the catalogue), one row per test.
+EXCLUDED_FILE = VEHICLES_DIR / "epa_excluded.csv"
+#: Exclusion rule -> plain words (CATALOGUE.md "Exclusion rules and counts").
+EXCLUSION_RULES = {
+    "not_bev": "rule 1: a plug-in hybrid or range extender",
+    "engine_in_test_group": "rule 2: an engine in the EPA test group (a plug-in hybrid)",
+    "road_load_missing": "rule 4: road load missing",
+    "fe_missing": "rule 5: City or Highway fuel economy missing or zero",
+    "fe_mixed_units": "rule 6: City and Highway fuel economy in different units",
+    "fe_unverified": "rule 7: fuel economy printed in kWh/100 mi that fueleconomy.gov does not confirm",
+    "fe_implausibly_high": "rule 8: fuel economy above 250 MPGe (a unit or entry error)",
+    "out_of_model_range": "rule 9: outside the model's input ranges",
+}
+
+
+def excluded_tests(path: str | Path | None = None) -> tuple[dict, ...]:
+    """The tests the catalogue excludes: ``vehicle_id``, ``make``, ``model``, ``model_years`` (ints),
+    ``aliases``, ``rule`` (a key of :data:`EXCLUSION_RULES`), ``reason`` (its words), ``epa_name``.
+
+    Raises
+    ------
+    AssetError
+        If the file is missing, unreadable or names an unknown rule.
+    """
+    return _excluded(Path(path) if path is not None else EXCLUDED_FILE)
+
+
+@lru_cache(maxsize=2)
+def _excluded(path: Path) -> tuple[dict, ...]:
+    try:
+        with open(path, newline="", encoding="utf-8") as handle:
+            raw = list(csv.DictReader(handle))
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise AssetError(f"excluded-tests list {path} cannot be read: {exc}") from exc
+    out = []
+    for line, row in enumerate(raw, start=2):
+        rule = row.get("rule") or ""
+        if rule not in EXCLUSION_RULES:
+            raise AssetError(f"excluded-tests list {path} is corrupt: line {line} has an unknown rule {rule!r}")
+        try:
+            years = tuple(int(y) for y in (row.get("model_years") or "").split(";") if y)
+        except ValueError:
+            raise AssetError(f"excluded-tests list {path} is corrupt: line {line} model_years") from None
+        out.append(
+            {
+                **row,
+                "model_years": years,
+                "aliases": tuple(a for a in (row.get("aliases") or "").split(";") if a),
+                "reason": EXCLUSION_RULES[rule],
+            }
+        )
+    return tuple(out)
 
 
 register_vehicle_source(
@@ -264,12 +370,17 @@ __all__ = [
     "CATALOGUE_FILE",
     "CATALOGUE_PRESET",
     "DRIVES",
+    "EXCLUDED_FILE",
+    "EXCLUSION_RULES",
     "REQUIRED_COLUMNS",
+    "canonical_id",
+    "catalogue_aliases",
     "catalogue_facets",
     "catalogue_ids",
     "catalogue_row",
     "catalogue_vehicle",
     "catalogue_vehicles",
+    "excluded_tests",
     "load_catalogue",
     "thesis_vehicle_ids_in_catalogue",
 ]

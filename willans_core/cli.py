@@ -24,7 +24,7 @@ from .fleet import FLEET_COLUMNS, fleet_results
 from .netline import epa_points, fit_line, model_points
 from .powertrain import HARD_LIMITS, TUNED_PARAMETERS, PowertrainParams
 from .roadload import GRADE_LIMITS_PCT
-from .search import search_rows
+from .search import search, vehicle_row
 from .sensitivity import sweep
 from .simulation import params_to_public, simulate
 from .units import MPS_PER_MPH
@@ -169,11 +169,15 @@ def cmd_vehicles(args):
     if args.search is not None:
         if not any(ch.isalnum() for ch in args.search):
             raise UsageError("--search needs some text, e.g. --search 'model 3' or --search leaf")
-        rows = search_rows(args.search, limit=args.limit)
-        text = _table(rows, ["id", "name", "drive", "test_mass_kg", "city_mpge", "highway_mpge", "source"])
+        found = search(args.search, limit=args.limit)
+        rows = [vehicle_row(v) for v in found.vehicles]
+        shown = [{**row, "model_years": ";".join(str(y) for y in row["model_years"])} for row in rows]
+        columns = ["id", "name", "model_years", "drive", "test_mass_kg", "city_mpge", "highway_mpge", "source"]
+        text = _table(shown, columns)
         if not rows:
             text = f"no vehicle matches {args.search!r}; try part of a make, model, year or id (e.g. 'tesla 2019')"
-        return rows, text
+        notes = found.notes(args.search)
+        return rows, "\n".join([*notes, text] if rows else [text, *notes])
     if args.limit is not None:
         raise UsageError("--limit applies to --search; use --search TEXT --limit N")
     rows = [

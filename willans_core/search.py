@@ -2,28 +2,105 @@
 
 from __future__ import annotations
 
+import difflib
 import re
+import unicodedata
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
-from .catalogue import DRIVES, catalogue_ids, catalogue_vehicles, load_catalogue
+from .catalogue import DRIVES, catalogue_ids, catalogue_vehicles, excluded_tests, load_catalogue
 from .errors import ParameterError, UnknownIdError
 from .units import KG_PER_LB
 from .vehicles import Vehicle, all_vehicles
 
 # ---- search ----------------------------------------------------------------------------------------------------------
 
+#: Other names people type for a make (all matched as the make itself).
+MAKE_ALIASES = {
+    "chevrolet": ("chevy",),
+    "volkswagen": ("vw",),
+    "mercedes-benz": ("mercedes", "benz", "merc"),
+    "mini": ("cooper",),
+}
+#: Words that stand for each other in model names (EPA writes both "Electric" and "EV").
+WORD_ALIASES = (("electric", "ev"),)
+#: Close-match cut-off of the "did you mean" fallback (difflib ratio; "porche" -> "porsche" is 0.92).
+CLOSE_MATCH_CUTOFF = 0.8
 
-def search_vehicles(text: str, limit: int | None = 20) -> list[Vehicle]:
-    """Thesis and catalogue vehicles whose id, name, make, model, year or drive match ``text``.
 
-    Case-insensitive. ``text`` is split into words at spaces and punctuation; every word must
-    begin a word of the vehicle's text (a one- or two-digit number must equal one), or, from
-    three characters on, occur anywhere in it. So ``"model 3 2019"``, ``"mach-e"``, ``"xd219"``
-    and ``"aycan"`` all work, while ``"3"`` does not match every 2013 vehicle. The thesis vehicles come first, then the catalogue in its
-    order (make, model, year). An empty ``text`` matches every vehicle.
+@dataclass(frozen=True)
+class SearchResult:
+    """What a search found and how: ``vehicles``; ``query_used`` (the corrected query when nothing
+    matched the typed one and a close spelling did, else None); ``excluded`` (tests the catalogue
+    leaves out that match the query, each with ``name`` and ``reason``)."""
+
+    vehicles: tuple[Vehicle, ...]
+    query_used: str | None
+    excluded: tuple[dict, ...]
+
+    def notes(self, text: str) -> list[str]:
+        """Plain sentences for the user: the correction made, and the excluded tests that match (by rule)."""
+        out = []
+        if self.query_used is not None:
+            out.append(f"nothing matches {text!r}; showing results for {self.query_used!r}")
+        by_reason: dict[str, dict[str, int]] = {}
+        for row in self.excluded:
+            names = by_reason.setdefault(row["reason"], {})
+            names[row["name"]] = names.get(row["name"], 0) + 1
+        for reason, names in by_reason.items():
+            shown = [f"{n} ({k} tests)" if k > 1 else n for n, k in list(names.items())[:6]]
+            more = f" and {len(names) - 6} more" if len(names) > 6 else ""
+            out.append(f"not in the catalogue, excluded by {reason}: {', '.join(shown)}{more}")
+        return out
+
+
+def search(text: str, limit: int | None = 20, vehicles: Sequence[Vehicle] | None = None) -> SearchResult:
+    """Search vehicles, with a close-spelling fallback and the excluded tests that match.
+
+    Matching is that of :func:`search_vehicles`. When nothing matches, each word that is not a
+    known word is replaced by its closest known word (``porche`` -> ``porsche``) and the search
+    is run again. Excluded tests (``assets/vehicles/epa_excluded.csv``) that match the query
+    are listed with the rule that excluded them (only for the default vehicle list).
+    """
+    _check_limit(limit)
+    stacks = _haystacks() if vehicles is None else _build_haystacks(vehicles)
+    query = _words(str(text or ""))
+    found = _find(query, stacks, limit)
+    used = None
+    if not found and query:
+        vocabulary = _vocabulary(stacks)
+        corrected = tuple(_closest(q, vocabulary) for q in query)
+        if corrected != query and all(corrected):
+            found = _find(corrected, stacks, limit)
+            if found:
+                used = " ".join(corrected)
+    excluded = ()
+    if vehicles is None and any(len(q) >= 3 and not q.isdigit() for q in query):
+        words = corrected if used else query
+        excluded = tuple(
+            {"name": name, "reason": row["reason"], "vehicle_id": row["vehicle_id"], "rule": row["rule"]}
+            for row, name, stack in _excluded_haystacks()
+            if _all_match(words, stack)
+        )
+    return SearchResult(vehicles=tuple(found), query_used=used, excluded=excluded)
+
+
+def search_vehicles(text: str, limit: int | None = 20, vehicles: Sequence[Vehicle] | None = None) -> list[Vehicle]:
+    """Vehicles whose id, name, make, model, listed years or drive match ``text``.
+
+    Forgiving: case, spaces and punctuation do not matter (``ioniq5``, ``f150``, ``etron``,
+    ``ipace``, ``modelx``, ``ev 6``, ``id4``); makes answer to their usual other names
+    (:data:`MAKE_ALIASES`: ``chevy``, ``vw``), ``EV`` and ``Electric`` stand for each other,
+    Mach-E rows answer to ``Mustang``, and a catalogue row answers to every model year EPA
+    listed its test under and to its alias ids. Every word of ``text`` must begin a word of the
+    vehicle's text (a number of one or two digits must equal one), or, from three characters on,
+    occur in it with spaces and punctuation removed; adjacent words may also match together
+    (``ev 6`` as ``ev6``). So ``"3"`` does not match every 2013 vehicle. When nothing matches,
+    the closest spelling is used (see :func:`search`). The thesis vehicles come first, then the
+    catalogue in its order (make, model, year). An empty ``text`` matches every vehicle.
 
     Parameters
     ----------
@@ -31,37 +108,129 @@ def search_vehicles(text: str, limit: int | None = 20) -> list[Vehicle]:
         What the user typed.
     limit : int or None
         Largest number of vehicles returned (None for all).
+    vehicles : sequence of Vehicle, optional
+        The vehicles to search (default: the thesis vehicles and the catalogue).
     """
+    return list(search(text, limit, vehicles).vehicles)
+
+
+def _check_limit(limit) -> None:
     if limit is not None and (isinstance(limit, bool) or not isinstance(limit, int) or limit < 1):
         raise ParameterError(f"limit must be a positive whole number or None, got {limit!r}")
-    query = _words(str(text or ""))
+
+
+def _find(query: tuple[str, ...], stacks, limit) -> list[Vehicle]:
     found = []
-    for vehicle, words, joined in _haystacks():
-        if all(_matches(q, words, joined) for q in query):
+    for vehicle, stack in stacks:
+        if _all_match(query, stack):
             found.append(vehicle)
             if limit is not None and len(found) >= limit:
                 break
     return found
 
 
-def _matches(word: str, words: tuple[str, ...], joined: str) -> bool:
-    if len(word) >= 3 and word in joined:
+def _all_match(query: tuple[str, ...], stack: tuple[tuple[str, ...], tuple[str, ...]]) -> bool:
+    """Every query word matches, alone or joined with the words after it (``ev`` ``6`` as ``ev6``)."""
+    words, fields = stack
+    i = 0
+    while i < len(query):
+        for j in range(len(query), i, -1):
+            piece = "".join(query[i:j])
+            if _matches(piece, words, fields, joined=j - i > 1):
+                i = j
+                break
+        else:
+            return False
+    return True
+
+
+def _matches(piece: str, words: tuple[str, ...], fields: tuple[str, ...], *, joined: bool = False) -> bool:
+    if piece.isdigit() and len(piece) <= 2 and not joined:  # "3" is Model 3, not every id or year holding a 3
+        return piece in words
+    if piece.isdigit():
+        return piece in words or (joined and any(piece in f for f in fields))
+    if len(piece) >= 3 and any(piece in f for f in fields):
         return True
-    if word.isdigit():  # "3" is Model 3, not every id or year holding a 3
-        return word in words
-    return any(w.startswith(word) for w in words)
+    return any(w.startswith(piece) for w in words)
 
 
 def _words(text: str) -> tuple[str, ...]:
-    return tuple(re.findall(r"[0-9a-z]+", text.casefold()))
+    return tuple(re.findall(r"[0-9a-z]+", unicodedata.normalize("NFKD", text).casefold()))
+
+
+def _compact(text: str) -> str:
+    return "".join(_words(text))
+
+
+def _closest(word: str, vocabulary: tuple[str, ...]) -> str | None:
+    if word.isdigit() or word in vocabulary or any(v.startswith(word) for v in vocabulary):
+        return word
+    close = difflib.get_close_matches(word, vocabulary, n=1, cutoff=CLOSE_MATCH_CUTOFF)
+    return close[0] if close else None
+
+
+def _vocabulary(stacks) -> tuple[str, ...]:
+    return tuple(sorted({w for _, (words, _) in stacks for w in words if len(w) >= 3 and not w.isdigit()}))
+
+
+def _texts(make: str, model: str, extra: str = "") -> list[str]:
+    """The fields a vehicle answers to, with make aliases and EV/Electric."""
+    texts = [f"{make} {model}", model, extra]
+    low = f"{make} {model}".casefold()
+    for canonical, aliases in MAKE_ALIASES.items():
+        if make.casefold() == canonical:
+            texts += [f"{alias} {model}" for alias in aliases]
+    for a, b in WORD_ALIASES:
+        for x, y in ((a, b), (b, a)):
+            if re.search(rf"\b{x}\b", low):
+                texts.append(re.sub(rf"\b{x}\b", y, model, flags=re.I))
+    if "mach-e" in low and "mustang" not in low:
+        texts.append(f"Mustang {model}")
+    return texts
+
+
+def _stack(fields: list[str]) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    words = tuple(dict.fromkeys(w for f in fields for w in _words(f)))
+    return words, tuple(c for c in dict.fromkeys(_compact(f) for f in fields) if c)
+
+
+def _vehicle_fields(v: Vehicle, row: dict | None) -> list[str]:
+    years = " ".join(str(y) for y in (v.model_years or (v.model_year,)))
+    fields = [v.vehicle_id, v.name, years, v.drive, *_texts(v.make, v.model)]
+    if row is not None:
+        fields += [row["test_vehicle_id"], row.get("epa_name", ""), *row["aliases"]]
+        fields += _texts(v.make, row.get("epa_model", ""))
+    return fields
+
+
+@lru_cache(maxsize=1)
+def _haystacks():
+    return _build_haystacks(all_vehicles() + list(catalogue_vehicles()))
+
+
+def _build_haystacks(vehicles: Sequence[Vehicle]):
+    rows = {row["vehicle_id"]: row for row in load_catalogue()}
+    return tuple((v, _stack(_vehicle_fields(v, rows.get(v.vehicle_id)))) for v in vehicles)
+
+
+@lru_cache(maxsize=1)
+def _excluded_haystacks():
+    out = []
+    for row in excluded_tests():
+        years = row["model_years"]
+        span = f"{years[0]}" if len(years) == 1 else f"{years[0]}-{years[-1]}"
+        name = f"{span} {row['make']} {row['model']}"
+        fields = [row["vehicle_id"], " ".join(map(str, years)), row["epa_name"], *row["aliases"]]
+        out.append((row, name, _stack(fields + _texts(row["make"], row["model"]))))
+    return tuple(out)
 
 
 def search_rows(text: str, limit: int | None = 20) -> list[dict]:
     """:func:`search_vehicles` as JSON-ready rows (the search box's options).
 
     Keys: ``id``, ``name``, ``label`` (name, drive, ETW and id: unique, for a select box),
-    ``source`` (``"thesis"`` or ``"catalogue"``), ``make``, ``model``, ``model_year``, ``drive``,
-    ``test_mass_kg``, ``city_mpge``, ``highway_mpge``.
+    ``source`` (``"thesis"`` or ``"catalogue"``), ``make``, ``model``, ``model_year``,
+    ``model_years`` (every listed year), ``drive``, ``test_mass_kg``, ``city_mpge``, ``highway_mpge``.
     """
     return [vehicle_row(v) for v in search_vehicles(text, limit)]
 
@@ -70,14 +239,17 @@ def vehicle_row(vehicle: Vehicle) -> dict:
     """One vehicle as a search row (see :func:`search_rows`)."""
     source = "catalogue" if vehicle.vehicle_id in _catalogue_id_set() else "thesis"
     mass_lb = vehicle.test_mass_kg / KG_PER_LB
+    years = vehicle.model_years or (vehicle.model_year,)
+    listed = f" · listed MY{years[0]}-{years[-1]}" if len(years) > 1 else ""
     return {
         "id": vehicle.vehicle_id,
         "name": vehicle.name,
-        "label": f"{vehicle.name} · {vehicle.drive or '?'} · {mass_lb:.0f} lb · {vehicle.vehicle_id}",
+        "label": f"{vehicle.name} · {vehicle.drive or '?'} · {mass_lb:.0f} lb{listed} · {vehicle.vehicle_id}",
         "source": source,
         "make": vehicle.make,
         "model": vehicle.model,
         "model_year": vehicle.model_year,
+        "model_years": list(years),
         "drive": vehicle.drive,
         "test_mass_kg": round(vehicle.test_mass_kg, 1),
         "city_mpge": vehicle.mpge("udds"),
@@ -88,15 +260,6 @@ def vehicle_row(vehicle: Vehicle) -> dict:
 @lru_cache(maxsize=1)
 def _catalogue_id_set() -> frozenset[str]:
     return frozenset(catalogue_ids())
-
-
-@lru_cache(maxsize=1)
-def _haystacks() -> tuple[tuple[Vehicle, tuple[str, ...], str], ...]:
-    texts = [(v, f"{v.vehicle_id} {v.name} {v.make} {v.model} {v.model_year} {v.drive}") for v in all_vehicles()]
-    for v, row in zip(catalogue_vehicles(), load_catalogue(), strict=True):
-        extra = f"{row['test_vehicle_id']} {row.get('epa_make', '')} {row.get('epa_model', '')}"
-        texts.append((v, f"{v.vehicle_id} {v.name} {v.drive} {extra}"))
-    return tuple((v, _words(text), " ".join(_words(text))) for v, text in texts)
 
 
 # ---- filters ---------------------------------------------------------------------------------------------------------
@@ -116,7 +279,8 @@ def filter_vehicles(vehicles: Sequence[Vehicle], *, year=None, make=None, drive=
     """Keep the vehicles matching every filter given (in their order).
 
     Each filter is one value or several (any of them matches). ``year`` is a model year;
-    ``make`` matches case-insensitively, as the whole make or part of it (``"mercedes"``);
+    ``year`` matches any model year the vehicle is listed under (a catalogue row's test may be
+    listed for several); ``make`` matches case-insensitively, as the whole make, part of it (``"mercedes"``) or a usual other name (``"chevy"``);
     ``drive`` is one of AWD, 4WD, FWD, RWD (any case). Each value is checked against all of
     ``vehicles``, so valid filters whose combination matches nothing give an empty list.
 
@@ -131,7 +295,7 @@ def filter_vehicles(vehicles: Sequence[Vehicle], *, year=None, make=None, drive=
     keep = [True] * len(vehicles)
     years = _as_list(year)
     if years is not None:
-        have = sorted({v.model_year for v in vehicles})
+        have = sorted({y for v in vehicles for y in _years(v)})
         wanted = set()
         for y in years:
             try:
@@ -143,13 +307,14 @@ def filter_vehicles(vehicles: Sequence[Vehicle], *, year=None, make=None, drive=
             if y_int not in have:
                 raise UnknownIdError(f"no vehicle of model year {y_int}; years here: {_span(have)}")
             wanted.add(y_int)
-        keep = [k and v.model_year in wanted for k, v in zip(keep, vehicles, strict=True)]
+        keep = [k and not wanted.isdisjoint(_years(v)) for k, v in zip(keep, vehicles, strict=True)]
     makes = _as_list(make)
     if makes is not None:
         have = sorted({v.make for v in vehicles}, key=str.casefold)
         wanted = set()
         for m in makes:
             needle = str(m).strip().casefold()
+            needle = next((c for c, names in MAKE_ALIASES.items() if needle in names), needle)  # chevy, vw
             exact = {h for h in have if h.casefold() == needle}
             hits = exact or {h for h in have if needle and needle in h.casefold()}
             if not hits:
@@ -168,8 +333,20 @@ def filter_vehicles(vehicles: Sequence[Vehicle], *, year=None, make=None, drive=
     return [v for k, v in zip(keep, vehicles, strict=True) if k]
 
 
+def _years(vehicle: Vehicle) -> tuple[int, ...]:
+    return vehicle.model_years or (vehicle.model_year,)
+
+
 def _span(years: list[int]) -> str:
     return f"{years[0]}-{years[-1]}" if years else "none"
 
 
-__all__ = ["filter_vehicles", "search_rows", "search_vehicles", "vehicle_row"]
+__all__ = [
+    "MAKE_ALIASES",
+    "SearchResult",
+    "filter_vehicles",
+    "search",
+    "search_rows",
+    "search_vehicles",
+    "vehicle_row",
+]

@@ -57,6 +57,8 @@ class Vehicle:
     label_range_mi: float = math.nan
     source: str = ""
     thesis_values: tuple[tuple[str, float], ...] = field(default=())
+    #: Every model year EPA listed this test under (catalogue rows: carry-over listings included).
+    model_years: tuple[int, ...] = field(default=())
 
     def __post_init__(self):
         _check("test_mass_kg", self.test_mass_kg, 300.0, 10_000.0, "kg")
@@ -67,6 +69,8 @@ class Vehicle:
         for cycle_id, mpge in self.epa_mpge:
             _check(f"MPGe on {cycle_id}", mpge, 10.0, 500.0, "MPGe")
         object.__setattr__(self, "epa_mpge", tuple((str(k), float(v)) for k, v in self.epa_mpge))
+        years = tuple(sorted({int(y) for y in self.model_years} | ({self.model_year} if self.model_year else set())))
+        object.__setattr__(self, "model_years", years)
 
     @property
     def road_load_si(self) -> tuple[float, float, float]:
