@@ -319,7 +319,11 @@ def test_fleet_results_cover_every_vehicle_with_finite_values(fleet):
     assert list(cols) == list(fl.FLEET_COLUMNS)
     for key, values in cols.items():
         assert len(values) == KEPT, key
-        if key not in ("vehicle_id", "name", "make", "model", "drive", "fit_status"):
+        text = ("vehicle_id", "name", "make", "model", "drive", "fit_status", "fit_class", "fit_class_text")
+        lists_or_text = ("model_years", "data_flags", "eta_window", "eta_window_low_limit", "eta_window_high_limit")
+        if key in ("eta_window_min", "eta_window_max"):  # None where there is no window
+            assert all(v is None or math.isfinite(v) for v in values), key
+        elif key not in text + lists_or_text + ("binding_bound",):
             assert np.all(np.isfinite(np.asarray(values, dtype=float))), key
     counts = fleet.counts()
     assert counts["vehicles"] == KEPT

@@ -20,7 +20,7 @@ from .cycles import BUILT_IN_CYCLES, load_cycle, load_cycle_or_file
 from .epa import epa_dc_wh_per_mi
 from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
 from .fitting import autofit
-from .fleet import FLEET_COLUMNS, fleet_results
+from .fleet import FIT_CLASSES, FLEET_COLUMNS, fleet_results
 from .netline import epa_points, fit_line, model_points
 from .powertrain import HARD_LIMITS, TUNED_PARAMETERS, PowertrainParams
 from .roadload import GRADE_LIMITS_PCT
@@ -212,6 +212,8 @@ _FLEET_TABLE = [
     ("fit_accessory_w", "fit_acc_w"),
     ("fit_regen_fraction", "fit_RF"),
     ("fit_status", "fit"),
+    ("eta_window", "eta_window"),
+    ("fit_class", "class"),
 ]
 
 
@@ -227,7 +229,10 @@ def cmd_fleet(args):
         buffer = io.StringIO()
         writer = csv.DictWriter(buffer, fieldnames=list(FLEET_COLUMNS), lineterminator="\n")
         writer.writeheader()
-        writer.writerows(rows)
+        writer.writerows(
+            {k: ";".join(map(str, v)) if isinstance(v, list) else "" if v is None else v for k, v in row.items()}
+            for row in rows
+        )
         return rows, buffer.getvalue().rstrip("\n")
     table_rows = []
     for row in rows:
@@ -241,7 +246,8 @@ def cmd_fleet(args):
     summary = (
         f"{counts['vehicles']} vehicles: {counts['plausible_exact']} with a plausible exact fit, "
         f"{counts['without_plausible_exact']} without; charging efficiency {eta_text}; "
-        "--json or --csv for every column"
+        "--json or --csv for every column\nclasses: "
+        + ", ".join(f"{FIT_CLASSES[k]} {n}" for k, n in counts["classes"].items())
     )
     return rows, _table(table_rows, [label for _, label in _FLEET_TABLE]) + "\n" + summary
 

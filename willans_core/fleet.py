@@ -13,7 +13,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from .catalogue import catalogue_vehicles
+from .catalogue import catalogue_vehicles, load_catalogue
 from .cycles import load_cycle
 from .epa import battery_kw_cycle_avg
 from .errors import UnknownIdError
@@ -56,7 +56,33 @@ FLEET_COLUMNS = (
     "fit_exact",
     "fit_plausible",
     "fit_status",
+    "model_years",
+    "city_highway_ratio",
+    "model_ratio_min",
+    "model_ratio_max",
+    "eta_window_min",
+    "eta_window_max",
+    "eta_window",
+    "eta_window_low_limit",
+    "eta_window_high_limit",
+    "binding_bound",
+    "fit_class",
+    "fit_class_text",
+    "data_flags",
 )
+
+#: Fit classes (key -> plain words), in the order the Fleet page lists them. A vehicle with a
+#: plausible exact fit at its η_chrg "fits"; otherwise suspect data come first (a row more than
+#: 5 % from its own model's label, flag ``fe_far_from_label``), then the η window decides.
+FIT_CLASSES = {
+    "fits": "fits at the default η",
+    "needs_lower_eta": "needs a lower η",
+    "needs_higher_eta": "needs a higher η",
+    "beyond_model": "beyond the model at any η",
+    "suspect_data": "suspect data",
+}
+#: Catalogue flags that make a row's data suspect.
+SUSPECT_FLAGS = ("fe_far_from_label",)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -84,6 +110,17 @@ class FleetResults:
     residual_pct: np.ndarray
     exact: np.ndarray
     plausible: np.ndarray
+    #: Lowest and highest η_chrg in :data:`ETA_SEARCH_RANGE` with a plausible exact fit (NaN: none).
+    eta_min: np.ndarray
+    eta_max: np.ndarray
+    #: The bound that closes the window at its low and high end (empty when there is no window).
+    eta_low_limit: tuple[str, ...]
+    eta_high_limit: tuple[str, ...]
+    #: Lowest and highest City/Highway MPGe ratio the model reaches with plausible parameters (η cannot move it).
+    ratio_min: np.ndarray
+    ratio_max: np.ndarray
+    #: Catalogue flags per vehicle (empty for thesis and custom vehicles).
+    data_flags: tuple[tuple[str, ...], ...]
 
     def __post_init__(self):
         for f in fields(self):
@@ -108,9 +145,70 @@ class FleetResults:
         ]
 
     def counts(self) -> dict:
-        """``vehicles``, ``plausible_exact`` (exact and plausible) and ``without_plausible_exact``."""
+        """``vehicles``, ``plausible_exact`` (exact and plausible), ``without_plausible_exact`` and
+        ``classes`` (vehicles per :data:`FIT_CLASSES` key)."""
         good = int(np.count_nonzero(self.exact & self.plausible))
-        return {"vehicles": len(self), "plausible_exact": good, "without_plausible_exact": len(self) - good}
+        classes = self.fit_class
+        return {
+            "vehicles": len(self),
+            "plausible_exact": good,
+            "without_plausible_exact": len(self) - good,
+            "classes": {key: classes.count(key) for key in FIT_CLASSES},
+        }
+
+    @property
+    def city_highway_ratio(self) -> np.ndarray:
+        """City over Highway MPGe. η_chrg scales both cycles' energy alike, so it cannot change this ratio."""
+        return self.dc_wh_per_mi[:, 1] / self.dc_wh_per_mi[:, 0]
+
+    @property
+    def binding_bounds(self) -> list[str]:
+        """Per vehicle, at its η_chrg: the plausible bounds the auto-fit had to leave ("" when it fits)."""
+        out = []
+        for i in range(len(self)):
+            if self.exact[i] and self.plausible[i]:
+                out.append("")
+                continue
+            words = []
+            for name, value in (
+                ("marginal_efficiency", self.marginal_efficiency[i]),
+                ("offset_w", self.offset_w[i]),
+                ("accessory_w", self.accessory_w[i]),
+                ("regen_fraction", self.regen_fraction[i]),
+            ):
+                lo, hi = PLAUSIBLE_RANGES[name]
+                if value < lo - 1e-9:
+                    words.append(f"{name} below {lo:g}")
+                elif value > hi + 1e-9:
+                    words.append(f"{name} above {hi:g}")
+            if not self.exact[i]:
+                words.append("no exact fit within the hard limits")
+            out.append("; ".join(words))
+        return out
+
+    @property
+    def fit_class(self) -> list[str]:
+        """Per vehicle, a key of :data:`FIT_CLASSES`."""
+        out = []
+        for i, v in enumerate(self.vehicles):
+            eta, lo, hi = v.charge_efficiency, self.eta_min[i], self.eta_max[i]
+            if self.exact[i] and self.plausible[i]:
+                out.append("fits")
+            elif any(f in SUSPECT_FLAGS for f in self.data_flags[i]):
+                out.append("suspect_data")
+            elif np.isnan(lo):
+                out.append("beyond_model")
+            elif hi < eta:
+                out.append("needs_lower_eta")
+            else:
+                out.append("needs_higher_eta")
+        return out
+
+    def eta_window_text(self, i: int) -> str:
+        """The window in words: ``"0.76-0.88"`` or ``"none in 0.70-1.00"``."""
+        if np.isnan(self.eta_min[i]):
+            return f"none in {ETA_SEARCH_RANGE[0]:.2f}-{ETA_SEARCH_RANGE[1]:.2f}"
+        return f"{self.eta_min[i]:.3f}-{self.eta_max[i]:.3f}"
 
     def fit_params(self, vehicle: int | str) -> PowertrainParams:
         """The fitted parameters of one vehicle (by position or id), cutoff and regen limit from its preset."""
@@ -126,6 +224,7 @@ class FleetResults:
     def columns(self) -> dict[str, list]:
         """Column name -> list of values (:data:`FLEET_COLUMNS`), e.g. for ``pandas.DataFrame``."""
         v = self.vehicles
+        classes = self.fit_class
         return {
             "vehicle_id": [x.vehicle_id for x in v],
             "name": [x.name for x in v],
@@ -154,6 +253,19 @@ class FleetResults:
             "fit_exact": self.exact.tolist(),
             "fit_plausible": self.plausible.tolist(),
             "fit_status": self.status,
+            "model_years": [list(x.model_years or (x.model_year,)) for x in v],
+            "city_highway_ratio": self.city_highway_ratio.tolist(),
+            "model_ratio_min": self.ratio_min.tolist(),
+            "model_ratio_max": self.ratio_max.tolist(),
+            "eta_window_min": [None if np.isnan(x) else float(x) for x in self.eta_min],
+            "eta_window_max": [None if np.isnan(x) else float(x) for x in self.eta_max],
+            "eta_window": [self.eta_window_text(i) for i in range(len(self))],
+            "eta_window_low_limit": list(self.eta_low_limit),
+            "eta_window_high_limit": list(self.eta_high_limit),
+            "binding_bound": self.binding_bounds,
+            "fit_class": classes,
+            "fit_class_text": [FIT_CLASSES[c] for c in classes],
+            "data_flags": [list(f) for f in self.data_flags],
         }
 
     def rows(self) -> list[dict]:
@@ -216,6 +328,13 @@ def fleet_results(
             residual_pct=empty2.copy(),
             exact=np.zeros(0, dtype=bool),
             plausible=np.zeros(0, dtype=bool),
+            eta_min=empty1.copy(),
+            eta_max=empty1.copy(),
+            eta_low_limit=(),
+            eta_high_limit=(),
+            ratio_min=empty1.copy(),
+            ratio_max=empty1.copy(),
+            data_flags=(),
         )
     arrays = vehicle_arrays(vehicles)
     eta = np.array([v.charge_efficiency for v in vehicles])
@@ -227,7 +346,11 @@ def fleet_results(
     presets = [v.preset for v in vehicles]
     cutoff = np.array([p.cutoff_mps for p in presets])
     max_regen = np.array([p.max_regen_w for p in presets])
-    fit = fit_fleet(arrays, cutoff, max_regen, target_j, cycles)
+    sums = _Batch(arrays, cutoff, max_regen, target_j, cycles)
+    fit = fit_fleet(arrays, cutoff, max_regen, target_j, cycles, batch=sums)
+    windows = eta_windows(sums, target_j / eta[:, None])
+    good = fit["exact"] & fit["plausible"]
+    flags = {row["vehicle_id"]: row["flags"] for row in load_catalogue()}
 
     # Simulate with the presets (EPA net line: model tractive power) and with the fitted parameters.
     fitted = {
@@ -257,7 +380,158 @@ def fleet_results(
         residual_pct=(model_j - target_j) / target_j * 100.0,
         exact=fit["exact"],
         plausible=fit["plausible"],
+        # The window's grid is coarser than the auto-fit's: where the fit is plausible and exact at
+        # the vehicle's own η, the window includes that η.
+        eta_min=np.where(good, np.fmin(windows["eta_min"], eta), windows["eta_min"]),
+        eta_max=np.where(good, np.fmax(windows["eta_max"], eta), windows["eta_max"]),
+        eta_low_limit=tuple(windows["low_limit"]),
+        eta_high_limit=tuple(windows["high_limit"]),
+        ratio_min=windows["ratio_min"],
+        ratio_max=windows["ratio_max"],
+        data_flags=tuple(flags.get(v.vehicle_id, ()) for v in vehicles),
     )
+
+
+# ---- charging-efficiency windows -----------------------------------------------------------------------------------
+
+#: The η_chrg range searched for a plausible exact fit (MODEL.md §4's band is 0.85-0.92; this is wider on purpose).
+ETA_SEARCH_RANGE = (0.70, 1.00)
+#: Grid of the window search: every second ME and every fourth RF point of the auto-fit's
+#: plausible grid (a subset, so a point found here is one the auto-fit finds too; without a regen
+#: limit the exact offset and accessory are affine in RF, so a coarse RF grid loses little).
+_WINDOW_GRID_STRIDE = {"marginal_efficiency": 2, "regen_fraction": 4}
+_BOUND_WORDS = {
+    ("offset_w", 0): "offset_w ≥ {:g} W",
+    ("offset_w", 1): "offset_w ≤ {:g} W",
+    ("accessory_w", 0): "accessory_w ≥ {:g} W",
+    ("accessory_w", 1): "accessory_w ≤ {:g} W",
+}
+
+
+def _subgrid(name: str, step: float) -> np.ndarray:
+    fine = _grid(PLAUSIBLE_RANGES[name], step)
+    coarse = fine[:: _WINDOW_GRID_STRIDE[name]]
+    return coarse if coarse[-1] == fine[-1] else np.append(coarse, fine[-1])
+
+
+def eta_windows(sums, target_at_unit_eta_j: np.ndarray, search_range: tuple[float, float] = ETA_SEARCH_RANGE) -> dict:
+    """For each vehicle, the η_chrg range in which a plausible exact fit exists, and what closes it.
+
+    The EPA net battery energy is ``η_chrg·E_AC`` (Eq. 3.22), so at a fixed (ME, RF) the exact
+    offset and accessory of the 2×2 solve (Eq. 3.12-3.20 summed over City and Highway) are
+    affine in η_chrg, and each plausible bound on them holds on a half-line of η. Intersecting
+    the four half-lines with ``search_range`` gives, at every point of a (ME, RF) grid over the
+    plausible ranges, an exact interval of η; the window runs from the lowest to the highest
+    end over the grid.
+
+    Parameters
+    ----------
+    sums
+        The vehicles' City and Highway cycle sums (as :func:`fleet_results` builds them).
+    target_at_unit_eta_j : ndarray, shape (S, 2)
+        EPA AC energy per cycle [J] (the net battery energy at η_chrg = 1).
+
+    Returns
+    -------
+    dict
+        ``eta_min``, ``eta_max`` (S,), NaN where no plausible exact fit exists in the range;
+        ``low_limit``, ``high_limit`` (lists of S strings): the bound that closes the window at
+        each end (``"accessory_w ≤ 850 W"``, or ``"η_chrg ≥ 0.7"`` for the search range itself).
+    """
+    n = len(target_at_unit_eta_j)
+    lo_eta, hi_eta = search_range
+    me = _subgrid("marginal_efficiency", ME_STEP)
+    rf = _subgrid("regen_fraction", RF_STEP)
+    out = {
+        "eta_min": np.full(n, np.nan),
+        "eta_max": np.full(n, np.nan),
+        "low_limit": [""] * n,
+        "high_limit": [""] * n,
+        "ratio_min": np.full(n, np.nan),
+        "ratio_max": np.full(n, np.nan),
+    }
+    if n == 0:
+        return out
+    rows = np.arange(n)
+    y = np.asarray(target_at_unit_eta_j, dtype=float)
+    p = sums.propel_j
+    regen = sums.regen_j(rows, np.tile(rf, (n, 1)))  # (S,B,2)
+    t, d = sums.moving_s, sums.duration_s
+    det = t[0] * d[1] - t[1] * d[0]
+    inv_me = (1.0 / me)[None, :, None]
+    me3 = me[None, :, None]
+    # Exact solution = η·K + C, per parameter (offset: row 0, accessory: row 1).
+    k = np.stack([(y[:, 0] * d[1] - y[:, 1] * d[0]) / det, (t[0] * y[:, 1] - t[1] * y[:, 0]) / det])  # (2,S)
+    b = np.stack([-(p[:, 0] * d[1] - p[:, 1] * d[0]) / det, -(t[0] * p[:, 1] - t[1] * p[:, 0]) / det])
+    q = np.stack(
+        [-(regen[..., 0] * d[1] - regen[..., 1] * d[0]) / det, -(t[0] * regen[..., 1] - t[1] * regen[..., 0]) / det]
+    )  # (2,S,B)
+    bounds = {}  # per parameter: (η at the end giving the lowest η, at the end giving the highest) (S,A,B)
+    ends = {}  # per parameter and vehicle: which plausible end (0 low, 1 high) limits the lowest η
+    for j, name in enumerate(("offset_w", "accessory_w")):
+        c = b[j][:, None, None] * inv_me + me3 * q[j][:, None, :]  # (S,A,B)
+        kk = np.where(k[j] == 0.0, 1e-300, k[j])  # K = 0 (never seen): bounds at ±inf, the same verdict
+        box = PLAUSIBLE_RANGES[name]
+        first = np.where(kk > 0, box[0], box[1])  # K > 0: the lower bound gives the lowest η; K < 0 the upper
+        second = np.where(kk > 0, box[1], box[0])
+        inv_k = (1.0 / kk)[:, None, None]
+        with np.errstate(over="ignore", invalid="ignore"):
+            low_j = (first[:, None, None] - c) * inv_k
+            high_j = (second[:, None, None] - c) * inv_k
+        bounds[name] = (low_j, high_j)
+        ends[name] = np.where(kk > 0, 0, 1)
+    low = np.maximum(bounds["offset_w"][0], bounds["accessory_w"][0])
+    np.maximum(low, lo_eta, out=low)
+    high = np.minimum(bounds["offset_w"][1], bounds["accessory_w"][1])
+    np.minimum(high, hi_eta, out=high)
+    infeasible = low > high
+    low[infeasible] = np.inf
+    high[infeasible] = -np.inf
+    flat_low, flat_high = low.reshape(n, -1), high.reshape(n, -1)
+    i_low, i_high = flat_low.argmin(axis=1), flat_high.argmax(axis=1)
+    eta_min, eta_max = flat_low[rows, i_low], flat_high[rows, i_high]
+    have = np.isfinite(eta_min)
+    out["eta_min"] = np.where(have, eta_min, np.nan)
+    out["eta_max"] = np.where(have, eta_max, np.nan)
+    out["ratio_min"], out["ratio_max"] = _ratio_range(sums, rows)
+    for s in np.flatnonzero(have).tolist():  # which bound is active at the two grid points that set the ends
+        out["low_limit"][s] = _active(bounds, ends, s, i_low[s], 0, eta_min[s], search_range)
+        out["high_limit"][s] = _active(bounds, ends, s, i_high[s], 1, eta_max[s], search_range)
+    return out
+
+
+#: Points per parameter of the City/Highway ratio range's grid (ME and RF; offset and accessory at their ends).
+_RATIO_GRID = 13
+
+
+def _ratio_range(sums, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lowest and highest City/Highway MPGe ratio the model gives each vehicle with plausible parameters.
+
+    η_chrg scales City and Highway energy alike (Eq. 3.22), so it cannot change a vehicle's
+    City/Highway MPGe ratio (Highway over City net battery energy): a vehicle whose EPA ratio is
+    outside this range fits at no η. Battery energy is affine in offset and accessory, so their
+    extremes lie at the ends of their ranges; ME and RF are sampled on a grid.
+    """
+    me = np.linspace(*PLAUSIBLE_RANGES["marginal_efficiency"], _RATIO_GRID)[None, :, None, None]
+    rf = np.linspace(*PLAUSIBLE_RANGES["regen_fraction"], _RATIO_GRID)
+    regen = sums.regen_j(rows, np.tile(rf, (len(rows), 1)))[:, None, :, None, :]  # (S,1,B,1,2)
+    corners = np.array([(o, a) for o in PLAUSIBLE_RANGES["offset_w"] for a in PLAUSIBLE_RANGES["accessory_w"]])  # (4,2)
+    fixed = corners[:, :1] * sums.moving_s + corners[:, 1:] * sums.duration_s  # (4,2) J
+    energy = sums.propel_j[:, None, None, None, :] / me[..., None] + me[..., None] * regen + fixed  # (S,A,B,4,2)
+    per_mile = sums.distance_m[0] / sums.distance_m[1]  # energy per mile, Highway over City = City over Highway MPGe
+    ratio = (energy[..., 1] / energy[..., 0] * per_mile).reshape(len(rows), -1)
+    return ratio.min(axis=1), ratio.max(axis=1)
+
+
+def _active(bounds, ends, row, flat_index, side, value, search_range) -> str:
+    if value == search_range[side]:
+        return f"η_chrg {'≥' if side == 0 else '≤'} {search_range[side]:g} (the range searched)"
+    gaps = {
+        name: abs(pair[side].reshape(len(ends[name]), -1)[row, flat_index] - value) for name, pair in bounds.items()
+    }
+    name = min(gaps, key=gaps.get)
+    end = int(ends[name][row]) if side == 0 else 1 - int(ends[name][row])
+    return _BOUND_WORDS[(name, end)].format(PLAUSIBLE_RANGES[name][end])
 
 
 # ---- the vectorised auto-fit -----------------------------------------------------------------------------------------
@@ -273,6 +547,7 @@ class _Batch:
         self.target_j = target_j
         self.moving_s = np.array([c.duration_s - c.idle_s for c in cycles])
         self.duration_s = np.array([c.duration_s for c in cycles])
+        self.distance_m = np.array([c.distance_m for c in cycles])
         self.propel_j = np.empty((n, 2))
         self.regen_total_j = np.empty((n, 2))
         self.max_regen_w = np.asarray(max_regen_w, dtype=float)
@@ -549,7 +824,7 @@ def _search(batch: _Batch, rows: np.ndarray, boxes: dict, *, coarse: int = 1, pl
     return found
 
 
-def batch_autofit(arrays: dict, cutoff_mps, max_regen_w, target_j: np.ndarray, cycles) -> dict:
+def batch_autofit(arrays: dict, cutoff_mps, max_regen_w, target_j: np.ndarray, cycles, *, batch=None) -> dict:
     """Auto-fit ME, offset, accessory and RF of S vehicles to two EPA points at once.
 
     The same rule and grids as :func:`willans_core.fitting.autofit` with two cycles and no locks:
@@ -570,6 +845,8 @@ def batch_autofit(arrays: dict, cutoff_mps, max_regen_w, target_j: np.ndarray, c
     target_j : ndarray, shape (S, 2)
         EPA net battery energy per cycle [J].
     cycles : sequence of two Cycle
+    batch : optional
+        The vehicles' cycle sums for these arguments, if already computed.
 
     Returns
     -------
@@ -579,7 +856,8 @@ def batch_autofit(arrays: dict, cutoff_mps, max_regen_w, target_j: np.ndarray, c
     """
     target_j = np.asarray(target_j, dtype=float)
     n = len(target_j)
-    batch = _Batch(arrays, np.asarray(cutoff_mps, dtype=float), max_regen_w, target_j, cycles)
+    if batch is None:  # the cycle sums, unless the caller has them already (fleet_results)
+        batch = _Batch(arrays, np.asarray(cutoff_mps, dtype=float), max_regen_w, target_j, cycles)
     rows = np.arange(n)
     plausible_boxes = dict(PLAUSIBLE_RANGES)
     found = _search(batch, rows, plausible_boxes, plausible_box=True)
@@ -605,12 +883,22 @@ def batch_autofit(arrays: dict, cutoff_mps, max_regen_w, target_j: np.ndarray, c
     }
 
 
-def fit_fleet(arrays: dict, cutoff_mps, max_regen_w, target_j: np.ndarray, cycles) -> dict:
+def fit_fleet(arrays: dict, cutoff_mps, max_regen_w, target_j: np.ndarray, cycles, *, batch=None) -> dict:
     """The fleet's fit engine (the one place :func:`fleet_results` fits): today :func:`batch_autofit`.
 
     Same arguments and result as :func:`batch_autofit`.
     """
-    return batch_autofit(arrays, cutoff_mps, max_regen_w, target_j, cycles)
+    return batch_autofit(arrays, cutoff_mps, max_regen_w, target_j, cycles, batch=batch)
 
 
-__all__ = ["FLEET_COLUMNS", "FleetResults", "batch_autofit", "fit_fleet", "fleet_results"]
+__all__ = [
+    "ETA_SEARCH_RANGE",
+    "FIT_CLASSES",
+    "FLEET_COLUMNS",
+    "SUSPECT_FLAGS",
+    "FleetResults",
+    "batch_autofit",
+    "eta_windows",
+    "fit_fleet",
+    "fleet_results",
+]
