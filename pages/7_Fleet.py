@@ -1,33 +1,47 @@
 """Fleet: every battery-electric vehicle of the EPA Test Car List, fitted at once."""
 
+from dataclasses import replace
+
 import pandas as pd
 import streamlit as st
 
 from ui import components, figures, state
+from willans_core import load_vehicle
 from willans_core.catalogue import catalogue_facets
-from willans_core.fleet import fleet_results
+from willans_core.fleet import ETA_SEARCH_RANGE, FIT_CLASSES, fleet_results, platform_summary
+from willans_core.search import models_by_year
 
 components.page("Fleet")
 st.title("Fleet")
 st.caption(
-    "Every battery-electric vehicle the EPA tested 2011–2023 (Test Car List, first listings): the EPA net Willans "
-    "line of each, and an auto-fit of the four parameters (the Tune page's rule, vectorised). "
-    "Click a point to tune that vehicle."
+    "Every battery-electric vehicle the EPA tested 2011–2023 (Test Car List, one row per test; a test EPA listed "
+    "again for later model years counts once and answers to each of those years): the EPA net Willans line of each, "
+    "an auto-fit of the four parameters (the Tune page's rule, vectorised) and why a fit fails. "
+    "Click a point or a table row to tune that vehicle."
 )
 
 
 @st.cache_data(show_spinner="Fitting every vehicle…")
-def fleet_table(charge_efficiency: float) -> pd.DataFrame:
-    """All catalogue vehicles' results (about half a second; cached per charging efficiency)."""
-    return pd.DataFrame(fleet_results(charge_efficiency=charge_efficiency).columns())
+def fleet_data(charge_efficiency: float) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """All catalogue vehicles' results and the platform summary (cached per charging efficiency)."""
+    results = fleet_results(charge_efficiency=charge_efficiency)
+    df = pd.DataFrame(results.columns())
+    df["listed_years"] = [";".join(map(str, y)) for y in df.model_years]
+    df["flags"] = [";".join(f) for f in df.data_flags]
+    return df, pd.DataFrame(platform_summary(results))
+
+
+@st.cache_data(show_spinner=False)
+def make_models(make: str) -> pd.DataFrame:
+    return pd.DataFrame(models_by_year(make))
 
 
 charge = st.session_state[state.CHARGE]
-df = fleet_table(charge)
+df, platforms = fleet_data(charge)
 facets = catalogue_facets()
-c1, c2, c3, c4 = st.columns([2, 3, 2, 2])
+c1, c2, c3, c4 = st.columns([2, 3, 2, 3])
 years = c1.slider(
-    "model years",
+    "model years (any listed year)",
     min(facets["years"]),
     max(facets["years"]),
     (min(facets["years"]), max(facets["years"])),
@@ -35,28 +49,59 @@ years = c1.slider(
 )
 makes = c2.multiselect("makes (none = all)", facets["makes"], key="w_fleet_makes")
 drives = c3.multiselect("drive (none = all)", facets["drives"], key="w_fleet_drives")
-color_by = c4.radio(
+classes = c4.multiselect(
+    "fit class (none = all)", list(FIT_CLASSES), format_func=FIT_CLASSES.get, key="w_fleet_classes"
+)
+color_by = st.radio(
     "colour by",
-    ["make", "model_year", "drive"],
-    format_func={"make": "make", "model_year": "year", "drive": "drive"}.get,
+    ["fit_class_text", "make", "model_year", "drive"],
+    format_func={"fit_class_text": "fit class", "make": "make", "model_year": "year", "drive": "drive"}.get,
     key="w_fleet_color",
     horizontal=True,
 )
-st.caption(f"Charging efficiency {charge:.3f} for every catalogue vehicle (change it on the Vehicle & cycle page).")
+st.caption(
+    f"Charging efficiency {charge:.3f} for every catalogue vehicle (change it on the Vehicle & cycle page); "
+    f"the η window is searched over {ETA_SEARCH_RANGE[0]:.2f}–{ETA_SEARCH_RANGE[1]:.2f}."
+)
 
-shown = df[(df.model_year >= years[0]) & (df.model_year <= years[1])]
+in_years = df.model_years.map(lambda ys: any(years[0] <= y <= years[1] for y in ys))
+shown = df[in_years]
 if makes:
     shown = shown[shown.make.isin(makes)]
 if drives:
     shown = shown[shown.drive.isin(drives)]
+if classes:
+    shown = shown[shown.fit_class.isin(classes)]
 
-m1, m2, m3 = st.columns(3)
-m1.metric("vehicles shown", f"{len(shown)} of {len(df)}")
-m2.metric("with a plausible exact fit", int(shown.fit_plausible.sum()))
-m3.metric("without", int((~shown.fit_plausible).sum()))
+metrics = st.columns(1 + len(FIT_CLASSES))
+metrics[0].metric("vehicles shown", f"{len(shown)} of {len(df)}")
+for column, (key, words) in zip(metrics[1:], FIT_CLASSES.items(), strict=True):
+    column.metric(words, int((shown.fit_class == key).sum()))
+
+with st.expander("Why a fit fails: η_chrg, platforms and the City/Highway ratio", expanded=False):
+    st.markdown(
+        "The Test Car List gives AC energy; the model needs the battery's DC energy, **η_chrg × AC** (Eq. 3.22). "
+        "No source gives η_chrg per vehicle, so every catalogue vehicle uses the same guess "
+        f"({charge:.2f}). For each vehicle the page finds the **η window**: the lowest and highest η_chrg in "
+        f"{ETA_SEARCH_RANGE[0]:.2f}–{ETA_SEARCH_RANGE[1]:.2f} at which a fit inside the plausible ranges hits "
+        "both EPA values exactly, and the bound that closes each end.\n\n"
+        "- **fits at the default η**: the guess is inside the window.\n"
+        "- **needs a lower / higher η**: the window lies below / above the guess. This is a wrong guess for that "
+        "car, not a fault of the model. Such cars cluster by **platform** (table below): VW MEB, Toyota e-TNGA, "
+        "Volvo/Polestar, Audi e-tron and Hyundai E-GMP fit only at lower η, Mercedes EQS/EQE only at higher η. "
+        "Cars sharing a motor, inverter and charger share their losses, so a platform needing another η is what "
+        "one would expect.\n"
+        "- **beyond the model at any η**: η scales City and Highway alike, so it cannot change a car's "
+        "**City/Highway MPGe ratio**. With plausible parameters the model reaches only a band of ratios for each "
+        "car's road load (columns *model ratio min/max*, typically about 0.9 to 1.3); a car outside its band, or "
+        "one needing η outside the range searched, is beyond what this model represents.\n"
+        "- **suspect data**: no plausible fit, and the row is more than 5 % from its own model's fueleconomy.gov "
+        "label (flag `fe_far_from_label`): the data are more likely wrong than the model."
+    )
+    components.table(platforms, "fleet_platforms", key="fleet_platforms")
 
 if shown.empty:
-    st.info("No vehicle matches these filters; widen the years or clear the makes and drives.")
+    st.info("No vehicle matches these filters; widen the years or clear the makes, drives and classes.")
     st.stop()
 
 plot = shown.assign(
@@ -65,25 +110,38 @@ plot = shown.assign(
 )
 
 
-def _open(event) -> None:
-    points = (event or {}).get("selection", {}).get("points", [])
-    if not points:
-        return
-    vehicle_id = points[0]["customdata"][0]
-    state.set_vehicle(vehicle_id)
-    results = fleet_results(vehicles=None, charge_efficiency=charge)
-    state.set_params(results.fit_params(vehicle_id))
+def _open(vehicle_id: str, open_id: str | None = None) -> None:
+    """Go to Tune with this vehicle and its auto-fit (from the cached table: no re-fit)."""
+    row = df[df.vehicle_id == vehicle_id].iloc[0]
+    state.set_vehicle(open_id or vehicle_id)
+    preset = load_vehicle(vehicle_id).preset
+    state.set_params(
+        replace(
+            preset,
+            marginal_efficiency=float(row.fit_marginal_efficiency),
+            offset_w=float(row.fit_offset_w),
+            accessory_w=float(row.fit_accessory_w),
+            regen_fraction=float(row.fit_regen_fraction),
+        )
+    )
     st.session_state[state.FIT_MESSAGE] = (
         "info",
-        f"Opened from the Fleet page with its auto-fit parameters ({vehicle_id}).",
+        f"Opened from the Fleet page with its auto-fit parameters ({open_id or vehicle_id}; {row.fit_class_text}, "
+        f"η window {row.eta_window}).",
     )
     st.switch_page("pages/2_Tune.py")
+
+
+def _open_point(event) -> None:
+    points = (event or {}).get("selection", {}).get("points", [])
+    if points:
+        _open(points[0]["customdata"][0])
 
 
 fig, data = figures.fleet_scatter(
     plot, "offset_net_kw", "me_net_pct", color_by, "EPA net Willans lines", "offset_net [kW]", "ME_net [%]"
 )
-_open(components.chart(fig, data, "fleet_netlines", on_select="rerun"))
+_open_point(components.chart(fig, data, "fleet_netlines", on_select="rerun"))
 fig, data = figures.fleet_scatter(
     plot,
     "fit_offset_w",
@@ -93,17 +151,25 @@ fig, data = figures.fleet_scatter(
     "fitted offset [W]",
     "fitted ME [%]",
 )
-_open(components.chart(fig, data, "fleet_fits", on_select="rerun"))
+_open_point(components.chart(fig, data, "fleet_fits", on_select="rerun"))
 
 columns = [
     "vehicle_id",
     "name",
-    "make",
-    "model_year",
+    "listed_years",
     "drive",
     "test_mass_kg",
     "city_mpge",
     "highway_mpge",
+    "city_highway_ratio",
+    "model_ratio_min",
+    "model_ratio_max",
+    "fit_class_text",
+    "eta_window",
+    "eta_window_low_limit",
+    "eta_window_high_limit",
+    "binding_bound",
+    "flags",
     "marginal_efficiency_net",
     "offset_net_kw",
     "fit_marginal_efficiency",
@@ -112,4 +178,26 @@ columns = [
     "fit_regen_fraction",
     "fit_status",
 ]
-components.table(shown[columns], "fleet_table", key="fleet_table")
+table = shown[columns].reset_index(drop=True)
+event = components.table(table, "fleet_table", key="fleet_table", on_select="rerun")
+picked = (event or {}).get("selection", {}).get("rows", [])
+if picked:
+    _open(table.vehicle_id[picked[0]])
+
+st.subheader("Browse a make")
+st.caption("Pick a make to see its models by model year, carry-over years included, and open one on Tune.")
+b1, b2 = st.columns([1, 3])
+make = b1.selectbox("make", facets["makes"], index=None, placeholder="choose a make", key="w_fleet_browse_make")
+if make:
+    models = make_models(make)
+    grid = models.pivot_table(index="model", columns="model_year", values="vehicle_id", aggfunc="count", fill_value=0)
+    st.dataframe(grid.astype(int).astype(str).replace("0", ""), width="stretch")
+    options = list(range(len(models)))
+    choice = b2.selectbox(
+        "vehicle and year",
+        options,
+        format_func=lambda i: f"{models.name[i]} · {models.drive[i]} · {models.listing[i]} · {models.open_id[i]}",
+        key="w_fleet_browse_vehicle",
+    )
+    if b2.button("Open on Tune", key="w_fleet_browse_open", type="primary"):
+        _open(models.vehicle_id[choice], models.open_id[choice])

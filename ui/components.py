@@ -134,18 +134,21 @@ def chart(fig, df, name: str, *, key: str | None = None, missing_ok: tuple[str, 
     return event
 
 
-def table(df, name: str, *, key: str | None = None, decimals: int = 3, no_data: tuple[str, ...] = ()) -> None:
+def table(df, name: str, *, key: str | None = None, decimals: int = 3, no_data: tuple[str, ...] = (), on_select=None):
     """A data table (floats shown to ``decimals`` places) with a CSV download of the full values.
 
-    Missing values in the ``no_data`` columns are shown as "no data".
+    Missing values in the ``no_data`` columns are shown as "no data". With ``on_select`` (e.g.
+    ``"rerun"``) one row can be selected; the selection event is returned.
     """
     height = 35 * (len(df) + 1) + 3 if len(df) <= 25 else 600
     shown = df.round(decimals)
     for column in no_data:
         if column in shown.columns:
             shown[column] = shown[column].astype(object).where(shown[column].notna(), "no data")
-    st.dataframe(shown, hide_index=True, width="stretch", height=height)
+    extra = {"on_select": on_select, "selection_mode": "single-row", "key": f"table_{key or name}"} if on_select else {}
+    event = st.dataframe(shown, hide_index=True, width="stretch", height=height, **extra)
     csv_button(st, df, file_stem(name), key=f"tablecsv_{key or name}", label="CSV")
+    return event if on_select else None
 
 
 def csv_button(where, df, stem: str, *, key: str, label: str) -> None:

@@ -392,6 +392,61 @@ def fleet_results(
     )
 
 
+# ---- platform clusters -------------------------------------------------------------------------------------------------
+
+#: Platforms whose vehicles fail the default-η fit together (make, and a text the model contains;
+#: "" = every model of the make). Used to summarise fleet results by platform.
+PLATFORMS = {
+    "VW MEB": (("Volkswagen", "ID.4"), ("Audi", "Q4")),
+    "Toyota e-TNGA": (("Toyota", "bZ4X"), ("Subaru", "Solterra"), ("Lexus", "RZ")),
+    "Volvo / Polestar": (("Volvo", ""), ("Polestar", "")),
+    "Audi e-tron (SUV)": (
+        ("Audi", "e-tron 55"),
+        ("Audi", "e-tron S"),
+        ("Audi", "e-tron Sportback"),
+        ("Audi", "e-tron"),
+    ),
+    "Hyundai E-GMP": (("Hyundai", "Ioniq 5"), ("Hyundai", "Ioniq 6"), ("Kia", "EV6"), ("Genesis", "GV60")),
+    "Mercedes EQS / EQE": (("Mercedes-Benz", "EQS"), ("Mercedes-Benz", "EQE")),
+}
+
+
+def platform_of(vehicle: Vehicle) -> str:
+    """The :data:`PLATFORMS` key of a vehicle, or "" (the Audi e-tron GT is a Porsche J1, not the e-tron SUV)."""
+    model = vehicle.model.casefold()
+    for platform, members in PLATFORMS.items():
+        for make, text in members:
+            if vehicle.make == make and text.casefold() in model and "e-tron gt" not in model:
+                return platform
+    return ""
+
+
+def platform_summary(results: FleetResults) -> list[dict]:
+    """Per platform of :data:`PLATFORMS` (then "other"): ``platform``, ``vehicles``, the count per fit
+    class, and the median low and high end of the η_chrg window (None if no vehicle has one)."""
+    classes = results.fit_class
+    groups: dict[str, list[int]] = {}
+    for i, v in enumerate(results.vehicles):
+        groups.setdefault(platform_of(v) or "other", []).append(i)
+    out = []
+    for platform in [*PLATFORMS, "other"]:
+        idx = groups.get(platform, [])
+        if not idx:
+            continue
+        lows, highs = results.eta_min[idx], results.eta_max[idx]
+        have = ~np.isnan(lows)
+        out.append(
+            {
+                "platform": platform,
+                "vehicles": len(idx),
+                **{key: sum(classes[i] == key for i in idx) for key in FIT_CLASSES},
+                "median_eta_min": float(np.median(lows[have])) if have.any() else None,
+                "median_eta_max": float(np.median(highs[have])) if have.any() else None,
+            }
+        )
+    return out
+
+
 # ---- charging-efficiency windows -----------------------------------------------------------------------------------
 
 #: The η_chrg range searched for a plausible exact fit (MODEL.md §4's band is 0.85-0.92; this is wider on purpose).
@@ -897,8 +952,11 @@ __all__ = [
     "FLEET_COLUMNS",
     "SUSPECT_FLAGS",
     "FleetResults",
+    "PLATFORMS",
     "batch_autofit",
     "eta_windows",
     "fit_fleet",
     "fleet_results",
+    "platform_of",
+    "platform_summary",
 ]

@@ -262,6 +262,54 @@ def _catalogue_id_set() -> frozenset[str]:
     return frozenset(catalogue_ids())
 
 
+# ---- browsing --------------------------------------------------------------------------------------------------------
+
+_ID_YEAR = re.compile(r"^epa-(\d{4})-")
+
+
+def models_by_year(make: str) -> list[dict]:
+    """A make's catalogue models by model year, carry-over years included (the Fleet page's browser).
+
+    One entry per (listed model year, catalogue row), sorted by year, then model: ``model_year``,
+    ``model``, ``name``, ``drive``, ``city_mpge``, ``highway_mpge``, ``vehicle_id`` (the row's id),
+    ``open_id`` (the id to open it by: the row's id in its test's year, the carry-over listing's
+    own alias id in a later year; both load the same vehicle) and ``listing`` (``"tested"`` or
+    ``"carry-over of the MY<year> test"``). ``make`` matches as in :func:`filter_vehicles`.
+
+    Raises
+    ------
+    UnknownIdError
+        If no catalogue vehicle has that make.
+    """
+    vehicles = filter_vehicles(catalogue_vehicles(), make=make)
+    rows = {row["vehicle_id"]: row for row in load_catalogue()}
+    out = []
+    for v in vehicles:
+        row = rows[v.vehicle_id]
+        by_year = {v.model_year: v.vehicle_id}
+        for alias in row["aliases"]:
+            match = _ID_YEAR.match(alias)
+            if match:
+                by_year.setdefault(int(match.group(1)), alias)
+        for year in v.model_years:
+            open_id = by_year.get(year, v.vehicle_id)
+            out.append(
+                {
+                    "model_year": year,
+                    "model": v.model,
+                    "name": f"{year} {v.make} {v.model}",
+                    "drive": v.drive,
+                    "city_mpge": v.mpge("udds"),
+                    "highway_mpge": v.mpge("hwfet"),
+                    "vehicle_id": v.vehicle_id,
+                    "open_id": open_id,
+                    "listing": "tested" if year == v.model_year else f"carry-over of the MY{v.model_year} test",
+                }
+            )
+    out.sort(key=lambda r: (r["model_year"], r["model"].casefold(), r["vehicle_id"]))
+    return out
+
+
 # ---- filters ---------------------------------------------------------------------------------------------------------
 
 
@@ -345,6 +393,7 @@ __all__ = [
     "MAKE_ALIASES",
     "SearchResult",
     "filter_vehicles",
+    "models_by_year",
     "search",
     "search_rows",
     "search_vehicles",
