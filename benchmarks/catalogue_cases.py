@@ -1,6 +1,6 @@
 """EPA catalogue cases for benchmarks/bench.py (imported through its registration point).
 
-``fleet_catalogue``: :func:`willans_core.catalogue.fleet_results` on the whole catalogue, i.e. for
+``fleet_catalogue``: :func:`willans_core.fleet.fleet_results` on the whole catalogue, i.e. for
 every vehicle a UDDS and an HWFET simulation, the EPA net Willans line and the auto-fit (the same
 rule and grid as ``fitting.autofit``). Target: 1 s. The catalogue's vehicles are loaded once,
 untimed; ``fleet_catalogue_load`` (for information) times that load from the CSV.

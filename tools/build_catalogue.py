@@ -38,7 +38,7 @@ EXCLUDED_NAME = "epa_excluded.csv"
 EXCLUDED_COLUMNS = ("vehicle_id", "make", "model", "model_years", "aliases", "rule", "epa_name")
 THESIS_FILE = REPO_ROOT / "assets" / "vehicles" / "thesis_vehicles.csv"
 
-#: EPA energy content of a gallon of gasoline equivalent [kWh/gal] (MODEL.md Eq. 3.21: 33,700 Wh/gal).
+#: EPA energy content of a gallon of gasoline equivalent [kWh/gal] (docs/METHOD.md §4, Eq. 3.21: 33,700 Wh/gal).
 KWH_PER_GALLON_EQUIVALENT = 33.7
 #: Fuel-economy values below this are not MPGe (PROVENANCE.md §4 ``fe_suspect``).
 MPGE_FLOOR = 50.0

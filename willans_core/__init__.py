@@ -1,13 +1,13 @@
 """Willans EV Lab core: the bi-directional Willans line model on public EPA data.
 
 Pure numpy (scipy where it earns its place); no streamlit, no plotly, no I/O
-at import time. See MODEL.md (the method) and the README (the glossary).
+at import time. See docs/METHOD.md (the method) and the README (the glossary).
 """
 
 from .catalogue import catalogue_vehicles
 from .cycles import Cycle, CycleStats, cycle_from_csv, cycle_ids, load_cycle, load_cycle_or_file
 from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
-from .fitting import FitFamily, FitResult, autofit, exact_fit_family
+from .fitting import BoundHit, FitFamily, FitProblem, FitResult, autofit, exact_fit_family, fit_vehicles
 from .fleet import FleetResults, fleet_results
 from .netline import NetLine, NetPoint, epa_net_line, fit_line, model_net_line
 from .powertrain import HARD_LIMITS, PLAUSIBLE_RANGES, SWEEP_RANGES, TUNED_PARAMETERS, PowertrainParams
@@ -23,6 +23,7 @@ __all__ = [
     "SWEEP_RANGES",
     "TUNED_PARAMETERS",
     "AssetError",
+    "BoundHit",
     "Cycle",
     "CycleDataError",
     "CycleStats",
@@ -30,6 +31,7 @@ __all__ = [
     "Energies",
     "FitError",
     "FitFamily",
+    "FitProblem",
     "FitResult",
     "FleetResults",
     "NetLine",
@@ -48,6 +50,7 @@ __all__ = [
     "epa_net_line",
     "exact_fit_family",
     "fit_line",
+    "fit_vehicles",
     "fleet_results",
     "load_cycle",
     "load_cycle_or_file",

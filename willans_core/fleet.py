@@ -85,7 +85,7 @@ FIT_CLASSES = {
 SUSPECT_FLAGS = ("fe_far_from_label",)
 
 
-@dataclass(frozen=True, kw_only=True)
+@dataclass(frozen=True, kw_only=True, eq=False)
 class FleetResults:
     """EPA net lines and auto-fits of many vehicles; arrays along axis 0 follow ``vehicles``.
 
@@ -449,7 +449,7 @@ def platform_summary(results: FleetResults) -> list[dict]:
 
 # ---- charging-efficiency windows -----------------------------------------------------------------------------------
 
-#: The η_chrg range searched for a plausible exact fit (MODEL.md §4's band is 0.85-0.92; this is wider on purpose).
+#: The η_chrg range searched for a plausible exact fit (docs/METHOD.md §4's band is 0.85-0.92; this is wider on purpose).
 ETA_SEARCH_RANGE = (0.70, 1.00)
 #: Grid of the window search: every second ME and every fourth RF point of the auto-fit's
 #: plausible grid (a subset, so a point found here is one the auto-fit finds too; without a regen
@@ -497,7 +497,7 @@ def eta_windows(sums, target_at_unit_eta_j: np.ndarray, search_range: tuple[floa
     lo_eta, hi_eta = search_range
     me = _subgrid("marginal_efficiency", ME_STEP)
     rf = _subgrid("regen_fraction", RF_STEP)
-    out = {
+    out: dict = {
         "eta_min": np.full(n, np.nan),
         "eta_max": np.full(n, np.nan),
         "low_limit": [""] * n,
@@ -584,7 +584,7 @@ def _active(bounds, ends, row, flat_index, side, value, search_range) -> str:
     gaps = {
         name: abs(pair[side].reshape(len(ends[name]), -1)[row, flat_index] - value) for name, pair in bounds.items()
     }
-    name = min(gaps, key=gaps.get)
+    name = min(gaps, key=lambda key: gaps[key])
     end = int(ends[name][row]) if side == 0 else 1 - int(ends[name][row])
     return _BOUND_WORDS[(name, end)].format(PLAUSIBLE_RANGES[name][end])
 
@@ -826,7 +826,7 @@ def _search(batch: _Batch, rows: np.ndarray, boxes: dict, *, coarse: int = 1, pl
     me0 = _grid(boxes["marginal_efficiency"], ME_STEP * coarse)
     rf0 = _grid(boxes["regen_fraction"], RF_STEP * coarse)
     n = len(rows)
-    found = None
+    found: dict = {}  # filled by the first _pick below
     if plausible_box:
         gap = np.abs(rf0 - PREFERRED_REGEN_FRACTION)
         cols = rf0[gap <= gap.min() + 1e-12]
@@ -846,7 +846,7 @@ def _search(batch: _Batch, rows: np.ndarray, boxes: dict, *, coarse: int = 1, pl
             EXACT_TOLERANCE_PCT,
             plausible_box=plausible_box,
         )
-        if found is None:
+        if not found:
             found = rest
         else:
             for key in found:

@@ -70,16 +70,17 @@ def search(text: str, limit: int | None = 20, vehicles: Sequence[Vehicle] | None
     query = _words(str(text or ""))
     found = _find(query, stacks, limit)
     used = None
+    words = query
     if not found and query:
         vocabulary = _vocabulary(stacks)
-        corrected = tuple(_closest(q, vocabulary) for q in query)
-        if corrected != query and all(corrected):
+        closest = [_closest(q, vocabulary) for q in query]
+        corrected = tuple(c for c in closest if c is not None)
+        if len(corrected) == len(query) and corrected != query:
             found = _find(corrected, stacks, limit)
             if found:
-                used = " ".join(corrected)
-    excluded = ()
+                used, words = " ".join(corrected), corrected
+    excluded: tuple[dict, ...] = ()
     if vehicles is None and any(len(q) >= 3 and not q.isdigit() for q in query):
-        words = corrected if used else query
         excluded = tuple(
             {"name": name, "reason": row["reason"], "vehicle_id": row["vehicle_id"], "rule": row["rule"]}
             for row, name, stack in _excluded_haystacks()
@@ -283,7 +284,7 @@ def models_by_year(make: str) -> list[dict]:
     """
     vehicles = filter_vehicles(catalogue_vehicles(), make=make)
     rows = {row["vehicle_id"]: row for row in load_catalogue()}
-    out = []
+    out: list[dict] = []
     for v in vehicles:
         row = rows[v.vehicle_id]
         by_year = {v.model_year: v.vehicle_id}
@@ -306,7 +307,7 @@ def models_by_year(make: str) -> list[dict]:
                     "listing": "tested" if year == v.model_year else f"carry-over of the MY{v.model_year} test",
                 }
             )
-    out.sort(key=lambda r: (r["model_year"], r["model"].casefold(), r["vehicle_id"]))
+    out.sort(key=lambda r: (int(r["model_year"]), str(r["model"]).casefold(), str(r["vehicle_id"])))
     return out
 
 
@@ -344,7 +345,7 @@ def filter_vehicles(vehicles: Sequence[Vehicle], *, year=None, make=None, drive=
     years = _as_list(year)
     if years is not None:
         have = sorted({y for v in vehicles for y in _years(v)})
-        wanted = set()
+        wanted: set[int] = set()
         for y in years:
             try:
                 y_int = int(y)
@@ -358,26 +359,26 @@ def filter_vehicles(vehicles: Sequence[Vehicle], *, year=None, make=None, drive=
         keep = [k and not wanted.isdisjoint(_years(v)) for k, v in zip(keep, vehicles, strict=True)]
     makes = _as_list(make)
     if makes is not None:
-        have = sorted({v.make for v in vehicles}, key=str.casefold)
-        wanted = set()
+        have_makes = sorted({v.make for v in vehicles}, key=str.casefold)
+        wanted_makes: set[str] = set()
         for m in makes:
             needle = str(m).strip().casefold()
             needle = next((c for c, names in MAKE_ALIASES.items() if needle in names), needle)  # chevy, vw
-            exact = {h for h in have if h.casefold() == needle}
-            hits = exact or {h for h in have if needle and needle in h.casefold()}
+            exact = {h for h in have_makes if h.casefold() == needle}
+            hits = exact or {h for h in have_makes if needle and needle in h.casefold()}
             if not hits:
-                raise UnknownIdError(f"no vehicle of make {m!r}; makes here: {', '.join(have)}")
-            wanted |= hits
-        keep = [k and v.make in wanted for k, v in zip(keep, vehicles, strict=True)]
+                raise UnknownIdError(f"no vehicle of make {m!r}; makes here: {', '.join(have_makes)}")
+            wanted_makes |= hits
+        keep = [k and v.make in wanted_makes for k, v in zip(keep, vehicles, strict=True)]
     drives = _as_list(drive)
     if drives is not None:
-        wanted = set()
+        wanted_drives: set[str] = set()
         for d in drives:
             label = str(d).strip().upper()
             if label not in DRIVES:
                 raise UnknownIdError(f"unknown drive {d!r}; allowed: {', '.join(DRIVES)}")
-            wanted.add(label)
-        keep = [k and v.drive.upper() in wanted for k, v in zip(keep, vehicles, strict=True)]
+            wanted_drives.add(label)
+        keep = [k and v.drive.upper() in wanted_drives for k, v in zip(keep, vehicles, strict=True)]
     return [v for k, v in zip(keep, vehicles, strict=True) if k]
 
 
