@@ -21,7 +21,7 @@ from .fitting import EXACT_TOLERANCE_PCT, ME_STEP, PREFERRED_REGEN_FRACTION, RF_
 from .netline import CITY_HIGHWAY, line_through
 from .powertrain import HARD_LIMITS, PLAUSIBLE_RANGES, PowertrainParams
 from .search import filter_vehicles
-from .simulation import cycle_sums, simulate_arrays, vehicle_arrays
+from .simulation import cycle_sums, vehicle_arrays
 from .units import WH_PER_GALLON_EQUIVALENT
 from .vehicles import Vehicle
 
@@ -346,7 +346,8 @@ def fleet_results(
     presets = [v.preset for v in vehicles]
     cutoff = np.array([p.cutoff_mps for p in presets])
     max_regen = np.array([p.max_regen_w for p in presets])
-    sums = _Batch(arrays, cutoff, max_regen, target_j, cycles)
+    per_cycle = [cycle_sums(c, cutoff_mps=cutoff, **arrays) for c in cycles]  # built once: fit, window, energies
+    sums = _Batch(arrays, cutoff, max_regen, target_j, cycles, sums=per_cycle)
     fit = fit_fleet(arrays, cutoff, max_regen, target_j, cycles, batch=sums)
     windows = eta_windows(sums, target_j / eta[:, None])
     good = fit["exact"] & fit["plausible"]
@@ -361,7 +362,7 @@ def fleet_results(
         "cutoff_mps": cutoff,
         "max_regen_w": max_regen,
     }
-    energies = [simulate_arrays(c, **arrays, **fitted) for c in cycles]
+    energies = [cs.energies(**fitted) for cs in per_cycle]  # Eq. (3.12)-(3.20) summed, as simulate_arrays
     tractive_kw = np.stack([e.tractive_kw_cycle_avg for e in energies], axis=1)
     model_j = np.stack([e.battery_net_j for e in energies], axis=1)
     slope, offset_net = line_through(tractive_kw, battery_kw)
@@ -451,10 +452,10 @@ def platform_summary(results: FleetResults) -> list[dict]:
 
 #: The η_chrg range searched for a plausible exact fit (docs/METHOD.md §4's band is 0.85-0.92; this is wider on purpose).
 ETA_SEARCH_RANGE = (0.70, 1.00)
-#: Grid of the window search: every second ME and every fourth RF point of the auto-fit's
+#: Grid of the window search: every fourth ME and every fourth RF point of the auto-fit's
 #: plausible grid (a subset, so a point found here is one the auto-fit finds too; without a regen
 #: limit the exact offset and accessory are affine in RF, so a coarse RF grid loses little).
-_WINDOW_GRID_STRIDE = {"marginal_efficiency": 2, "regen_fraction": 4}
+_WINDOW_GRID_STRIDE = {"marginal_efficiency": 4, "regen_fraction": 4}
 _BOUND_WORDS = {
     ("offset_w", 0): "offset_w ≥ {:g} W",
     ("offset_w", 1): "offset_w ≤ {:g} W",
@@ -524,15 +525,17 @@ def eta_windows(sums, target_at_unit_eta_j: np.ndarray, search_range: tuple[floa
     bounds = {}  # per parameter: (η at the end giving the lowest η, at the end giving the highest) (S,A,B)
     ends = {}  # per parameter and vehicle: which plausible end (0 low, 1 high) limits the lowest η
     for j, name in enumerate(("offset_w", "accessory_w")):
-        c = b[j][:, None, None] * inv_me + me3 * q[j][:, None, :]  # (S,A,B)
         kk = np.where(k[j] == 0.0, 1e-300, k[j])  # K = 0 (never seen): bounds at ±inf, the same verdict
         box = PLAUSIBLE_RANGES[name]
         first = np.where(kk > 0, box[0], box[1])  # K > 0: the lower bound gives the lowest η; K < 0 the upper
         second = np.where(kk > 0, box[1], box[0])
-        inv_k = (1.0 / kk)[:, None, None]
         with np.errstate(over="ignore", invalid="ignore"):
-            low_j = (first[:, None, None] - c) * inv_k
-            high_j = (second[:, None, None] - c) * inv_k
+            inv_k = 1.0 / kk
+            # η at a bound = (bound - C)/K, with C/K = (B/K)/ME + ME·(Q/K) built directly (S,A,B)
+            c_k = me3 * (q[j] * inv_k[:, None])[:, None, :]
+            c_k += (b[j] * inv_k)[:, None, None] * inv_me
+            low_j = (first * inv_k)[:, None, None] - c_k
+            high_j = np.subtract((second * inv_k)[:, None, None], c_k, out=c_k)
         bounds[name] = (low_j, high_j)
         ends[name] = np.where(kk > 0, 0, 1)
     low = np.maximum(bounds["offset_w"][0], bounds["accessory_w"][0])
@@ -549,14 +552,22 @@ def eta_windows(sums, target_at_unit_eta_j: np.ndarray, search_range: tuple[floa
     out["eta_min"] = np.where(have, eta_min, np.nan)
     out["eta_max"] = np.where(have, eta_max, np.nan)
     out["ratio_min"], out["ratio_max"] = _ratio_range(sums, rows)
-    for s in np.flatnonzero(have).tolist():  # which bound is active at the two grid points that set the ends
-        out["low_limit"][s] = _active(bounds, ends, s, i_low[s], 0, eta_min[s], search_range)
-        out["high_limit"][s] = _active(bounds, ends, s, i_high[s], 1, eta_max[s], search_range)
+    # Which bound is active at the two grid points that set the ends (the one equal to the end).
+    for side, index, value, key in ((0, i_low, eta_min, "low_limit"), (1, i_high, eta_max, "high_limit")):
+        at = {name: pair[side].reshape(n, -1)[rows, index] for name, pair in bounds.items()}
+        use_offset = np.abs(at["offset_w"] - value) <= np.abs(at["accessory_w"] - value)
+        for s in np.flatnonzero(have).tolist():
+            if value[s] == search_range[side]:
+                out[key][s] = f"η_chrg {'≥' if side == 0 else '≤'} {search_range[side]:g} (the range searched)"
+                continue
+            name = "offset_w" if use_offset[s] else "accessory_w"
+            end = int(ends[name][s]) if side == 0 else 1 - int(ends[name][s])
+            out[key][s] = _BOUND_WORDS[(name, end)].format(PLAUSIBLE_RANGES[name][end])
     return out
 
 
-#: Points per parameter of the City/Highway ratio range's grid (ME and RF; offset and accessory at their ends).
-_RATIO_GRID = 13
+#: Points of the City/Highway ratio band's grid in ME and in RF (offset and accessory at their ends).
+_RATIO_GRID = {"marginal_efficiency": 13, "regen_fraction": 3}
 
 
 def _ratio_range(sums, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -565,10 +576,12 @@ def _ratio_range(sums, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     η_chrg scales City and Highway energy alike (Eq. 3.22), so it cannot change a vehicle's
     City/Highway MPGe ratio (Highway over City net battery energy): a vehicle whose EPA ratio is
     outside this range fits at no η. Battery energy is affine in offset and accessory, so their
-    extremes lie at the ends of their ranges; ME and RF are sampled on a grid.
+    extremes lie at the ends of their ranges; without a regen limit the same holds for RF (the
+    ratio is then linear-fractional in RF), and ME is sampled on a grid.
     """
-    me = np.linspace(*PLAUSIBLE_RANGES["marginal_efficiency"], _RATIO_GRID)[None, :, None, None]
-    rf = np.linspace(*PLAUSIBLE_RANGES["regen_fraction"], _RATIO_GRID)
+    me = np.linspace(*PLAUSIBLE_RANGES["marginal_efficiency"], _RATIO_GRID["marginal_efficiency"])
+    me = me[None, :, None, None]
+    rf = np.linspace(*PLAUSIBLE_RANGES["regen_fraction"], _RATIO_GRID["regen_fraction"])
     regen = sums.regen_j(rows, np.tile(rf, (len(rows), 1)))[:, None, :, None, :]  # (S,1,B,1,2)
     corners = np.array([(o, a) for o in PLAUSIBLE_RANGES["offset_w"] for a in PLAUSIBLE_RANGES["accessory_w"]])  # (4,2)
     fixed = corners[:, :1] * sums.moving_s + corners[:, 1:] * sums.duration_s  # (4,2) J
@@ -576,17 +589,6 @@ def _ratio_range(sums, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     per_mile = sums.distance_m[0] / sums.distance_m[1]  # energy per mile, Highway over City = City over Highway MPGe
     ratio = (energy[..., 1] / energy[..., 0] * per_mile).reshape(len(rows), -1)
     return ratio.min(axis=1), ratio.max(axis=1)
-
-
-def _active(bounds, ends, row, flat_index, side, value, search_range) -> str:
-    if value == search_range[side]:
-        return f"η_chrg {'≥' if side == 0 else '≤'} {search_range[side]:g} (the range searched)"
-    gaps = {
-        name: abs(pair[side].reshape(len(ends[name]), -1)[row, flat_index] - value) for name, pair in bounds.items()
-    }
-    name = min(gaps, key=lambda key: gaps[key])
-    end = int(ends[name][row]) if side == 0 else 1 - int(ends[name][row])
-    return _BOUND_WORDS[(name, end)].format(PLAUSIBLE_RANGES[name][end])
 
 
 # ---- the vectorised auto-fit -----------------------------------------------------------------------------------------
@@ -597,7 +599,10 @@ _FIT_NAMES = ("marginal_efficiency", "offset_w", "accessory_w", "regen_fraction"
 class _Batch:
     """City and Highway sums of S vehicles: what the fit needs, cycles as the last axis (2)."""
 
-    def __init__(self, arrays: dict, cutoff_mps: np.ndarray, max_regen_w: np.ndarray, target_j: np.ndarray, cycles):
+    def __init__(
+        self, arrays: dict, cutoff_mps: np.ndarray, max_regen_w: np.ndarray, target_j: np.ndarray, cycles, sums=None
+    ):
+        """``sums``: the vehicles' :class:`~willans_core.simulation.CycleSums` per cycle, if already built."""
         n = len(target_j)
         self.target_j = target_j
         self.moving_s = np.array([c.duration_s - c.idle_s for c in cycles])
@@ -609,6 +614,13 @@ class _Batch:
         self.limited = np.flatnonzero(np.isfinite(self.max_regen_w))
         # Sorted regen-active braking steps, only for vehicles with a regen power limit.
         self.sorted = {}
+        if sums is not None:  # one batch of sums per cycle, every vehicle (cutoffs per vehicle)
+            for k, cs in enumerate(sums):
+                self.propel_j[:, k] = cs.tractive_propel_j
+                self.regen_total_j[:, k] = cs.regen_active_brake_j
+                for j in self.limited.tolist():
+                    self.sorted[(j, k)] = (cs.regen_power_w[j], cs.regen_cum_pw[j], cs.regen_cum_w[j])
+            return
         for cut in np.unique(cutoff_mps):
             rows = np.flatnonzero(cutoff_mps == cut)
             sub = {k: np.asarray(v)[rows] for k, v in arrays.items()}
