@@ -9,7 +9,7 @@ from ui import components, figures, model, state
 from willans_core import CycleDataError, cycle_from_csv, cycle_ids
 from willans_core.cycles import BUILT_IN_CYCLES, MAX_SAMPLES
 from willans_core.epa import epa_dc_wh_per_mi
-from willans_core.search import search_rows
+from willans_core.search import search, search_rows
 from willans_core.units import MPS_PER_MPH
 
 components.page("Vehicle & cycle")
@@ -34,9 +34,25 @@ with left:
     st.session_state["w_vehicle"] = state.vehicle_id()
     if state.vehicle_id() not in VEHICLE_NAMES:
         VEHICLE_NAMES[state.vehicle_id()] = state.current_vehicle().name
+    query = st.text_input(
+        "find a vehicle (any model year EPA listed it under; spaces, punctuation and nicknames such as chevy or vw "
+        "do not matter)",
+        key="w_vehicle_search",
+        placeholder="e.g. ioniq5, 2023 model y, chevy bolt",
+    )
+    options = list(VEHICLE_NAMES)
+    if query.strip():
+        found = search(query, limit=None)
+        for note in found.notes(query):
+            st.caption(note)
+        if found.vehicles:
+            options = [v.vehicle_id for v in found.vehicles]
+            st.caption(f"{len(options)} vehicle(s) match; pick one below.")
+        if state.vehicle_id() not in options:
+            options.insert(0, state.vehicle_id())
     st.selectbox(
         f"vehicle: type part of a make, model or year to search {len(VEHICLE_NAMES) - 1} vehicles",
-        options=list(VEHICLE_NAMES),
+        options=options,
         format_func=VEHICLE_NAMES.get,
         key="w_vehicle",
         on_change=_on_vehicle,

@@ -422,3 +422,19 @@ def test_fleet_page_opens_a_carry_over_year_on_tune():
     assert not at.exception, [e.message for e in at.exception]
     assert at.session_state["wl_vehicle_id"] == "epa-2023-hyx-os9f6eu03ac-0"
     assert at.title[0].value == "Tune"
+
+
+def test_vehicle_page_search_box_forgives_and_explains():
+    at = AppTest.from_file(str(ROOT / "app.py"), default_timeout=120)
+    at.run()
+    at.switch_page("pages/1_Vehicle_and_cycle.py").run()
+    [box] = [w for w in at.text_input if w.key == "w_vehicle_search"]
+    box.set_value("porche taycan").run()
+    assert any("showing results for 'porsche taycan'" in c.value for c in at.caption)
+    box.set_value("rivian").run()
+    assert any("excluded by rule 7" in c.value for c in at.caption)
+    box.set_value("2023 kona").run()
+    [pick] = [w for w in at.selectbox if w.key == "w_vehicle"]
+    assert any(o.endswith("epa-2019-hyx-os9f6eu03ac-0") for o in pick.options)  # the 2019 test, listed for 2023
+    pick.set_value("epa-2019-hyx-os9f6eu03ac-0").run()
+    assert at.session_state["wl_vehicle_id"] == "epa-2019-hyx-os9f6eu03ac-0" and not at.exception
