@@ -79,7 +79,7 @@ def register(cases) -> None:
             setup=_setup_load,
             target_s=None,
             unit="ms",
-            description="catalogue.catalogue_vehicles() from the CSV (caches cleared): 310 validated Vehicles",
+            description="catalogue.catalogue_vehicles() from the CSV (caches cleared): every row as a validated Vehicle",
             counted=False,
             group="core",
         )
