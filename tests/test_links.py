@@ -122,7 +122,7 @@ def test_an_invalid_edit_of_the_custom_vehicle_in_use_keeps_it(field, value, why
 
 def test_a_catalogue_vehicle_opens_auto_fitted():
     # Issue 14, "defaults that start near the truth": the Ioniq 5 and Model 3 opened 24 % from EPA.
-    from willans_core.catalogue import search_rows
+    from willans_core.search import search_rows
 
     [row] = search_rows("ioniq 5 2022", limit=1)
     at = run(TUNE, {"vehicle": row["id"]})

@@ -34,9 +34,10 @@ import math
 from dataclasses import dataclass, fields
 from functools import lru_cache
 
-from .catalogue import catalogue_row, catalogue_vehicles, fleet_results, thesis_vehicle_ids_in_catalogue
+from .catalogue import catalogue_row, catalogue_vehicles, thesis_vehicle_ids_in_catalogue
 from .cycles import load_cycle
 from .errors import AssetError, ParameterError, UnknownIdError
+from .fleet import fleet_results
 from .label import constant_load_wh_per_mi
 from .powertrain import PowertrainParams
 from .simulation import params_to_public, simulate
