@@ -44,7 +44,7 @@ with left:
     if query.strip():
         found = search(query, limit=None)
         for note in found.notes(query):
-            st.caption(note)
+            st.caption(text.plain(note))
         if found.vehicles:
             options = [v.vehicle_id for v in found.vehicles]
             st.caption(f"{len(options)} vehicle(s) match; pick one below.")
