@@ -229,6 +229,15 @@ def test_cycle_csv_uploads_and_their_names_on_every_page(page, app, paths, liste
     items = payloads(host)
     _open(page, app, paths["vehicle"])
     tried = 0
+    # The vehicle search box: its notes quote what was typed.
+    search = page.locator('[data-testid="stTextInput"] input').first
+    search.fill(" ".join(p[:30] for _m, p in items[:8]))
+    search.press("Enter")
+    assert_nothing_got_through(page, listener, host, "vehicle search")
+    PAYLOADS_TRIED.append(("vehicle search text", 8))
+    search.fill("")
+    search.press("Enter")
+    wait_for_app(page, WAIT_MS)
     # Broken files. The error quotes the header (every cell, cut to 40 characters) or the first bad cell.
     header = ",".join(["time_s", *(p.replace(",", ";").replace('"', "'") for _m, p in items[:11])])
     _upload(page, 0, "header.csv", f"{header}\n0,0\n1,1\n".encode("utf-8", "surrogatepass"), "text/csv")
@@ -251,6 +260,7 @@ def test_cycle_csv_uploads_and_their_names_on_every_page(page, app, paths, liste
     PAYLOADS_TRIED.append(("cycle file name (Vehicle page)", 3))
     # The custom vehicle's name, in the same session: then one tour of every page shows both names.
     vehicle_payload = f"{items[4][1][:40]} {items[10][1][:39]}"
+    page.locator('[data-testid="stExpander"] summary', has_text="Custom vehicle").first.click()
     page.get_by_label("name", exact=True).fill(vehicle_payload)
     page.get_by_role("button", name="Use this vehicle").click()
     wait_for_charts(page, timeout=WAIT_MS)
