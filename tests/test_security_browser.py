@@ -35,6 +35,7 @@ from browser_support import (
     running_app,
     wait_for_app,
     wait_for_charts,
+    wait_for_quiet_dom,
 )
 
 pytestmark = pytest.mark.browser
@@ -152,9 +153,24 @@ def payloads(host: str) -> list[tuple[str, str]]:
     ]
 
 
+def settled(page, timeout: float = WAIT_MS) -> None:
+    """The script run is over and the DOM is quiet (browser_support.wait_for_app without its wait for data
+    frames: a frame in a collapsed expander never draws, and grids are canvas, where no markup can hide)."""
+    page.wait_for_selector('[data-testid="stMain"] h1', timeout=timeout)
+    page.wait_for_function(
+        """() => {
+            const status = document.querySelector('[data-testid="stStatusWidget"]');
+            if (status && /running/i.test(status.innerText || '')) return false;
+            return !document.querySelector('[data-stale="true"]') && !document.querySelector('[data-testid="stSkeleton"]');
+        }""",
+        timeout=timeout,
+    )
+    wait_for_quiet_dom(page, timeout=timeout)
+
+
 def assert_nothing_got_through(page, listener, host: str, where: str) -> None:
     """No request reached the listener; no element points at it, no javascript: link, handler or dialog."""
-    wait_for_app(page, WAIT_MS)
+    settled(page)
     found = page.evaluate(
         """(host) => {
             const bad = [];
@@ -181,7 +197,7 @@ def assert_nothing_got_through(page, listener, host: str, where: str) -> None:
 
 def _open(page, app, path: str) -> None:
     page.goto(page_url(app, path), wait_until="domcontentloaded")
-    wait_for_app(page, WAIT_MS)
+    settled(page)
 
 
 def visible_markers(page, markers) -> set[str]:
@@ -217,7 +233,7 @@ def _upload(page, index: int, name: str, data: bytes, mime: str) -> None:
     page.locator('[data-testid="stFileUploader"] input[type="file"]').nth(index).set_input_files(
         {"name": name, "mimeType": mime, "buffer": data}
     )
-    wait_for_app(page, WAIT_MS)
+    settled(page)
 
 
 def _csv(rows: int = 60) -> str:
@@ -237,7 +253,7 @@ def test_cycle_csv_uploads_and_their_names_on_every_page(page, app, paths, liste
     PAYLOADS_TRIED.append(("vehicle search text", 8))
     search.fill("")
     search.press("Enter")
-    wait_for_app(page, WAIT_MS)
+    settled(page)
     # Broken files. The error quotes the header (every cell, cut to 40 characters) or the first bad cell.
     header = ",".join(["time_s", *(p.replace(",", ";").replace('"', "'") for _m, p in items[:11])])
     _upload(page, 0, "header.csv", f"{header}\n0,0\n1,1\n".encode("utf-8", "surrogatepass"), "text/csv")
@@ -270,14 +286,14 @@ def test_cycle_csv_uploads_and_their_names_on_every_page(page, app, paths, liste
         link = page.locator(f"{SIDEBAR} a[href]", has_text=re.compile(rf"{re.escape(label)}\s*$")).first
         link.click()
         page.wait_for_url(re.compile(rf"/{re.escape(paths[name])}(\?|$)"))
-        wait_for_app(page, WAIT_MS)
+        settled(page)
         assert_nothing_got_through(page, listener, host, f"uploaded cycle and custom vehicle names on {name}")
         assert visible_markers(page, ["XA01", "XA05"]), f"{name} shows neither name"
         tried += 5  # three payloads in the cycle's name, two in the vehicle's
     # The Validate page's own upload: a payload name on a valid file.
     link = page.locator(f"{SIDEBAR} a[href]", has_text=re.compile(r"Validate\s*$")).first
     link.click()
-    wait_for_app(page, WAIT_MS)
+    settled(page)
     _upload(page, 0, f"{items[1][1]}.csv", _csv().encode(), "text/csv")
     wait_for_charts(page, timeout=WAIT_MS)
     assert_nothing_got_through(page, listener, host, "Validate upload")
@@ -305,13 +321,13 @@ def test_parameter_json_and_tuning_names_on_the_tune_page(page, app, paths, list
     for marker, payload in zip(["XA01", "XA04", "XA07", "XA10"], names, strict=True):
         box.fill(payload[:80])
         box.press("Enter")
-        wait_for_app(page, WAIT_MS)
+        settled(page)
         page.get_by_role("button", name="Save").click()
-        wait_for_app(page, WAIT_MS)
+        settled(page)
         keep = page.get_by_role("button", name="Keep both")
         if keep.count():
             keep.click()
-            wait_for_app(page, WAIT_MS)
+            settled(page)
         assert_nothing_got_through(page, listener, host, f"tuning name {marker}")
         tried += 1
     # A second visitor sees every saved name, as text. (The list's compare table sits in a collapsed
