@@ -297,53 +297,136 @@ class FitProblem:
         return np.where(singular, np.nan, det)
 
 
-def _evaluate(problem: FitProblem, me: np.ndarray, rf: np.ndarray, boxes: Mapping) -> dict:
+def _evaluate(
+    problem: FitProblem, me: np.ndarray, rf: np.ndarray, boxes: Mapping, tolerance_pct: float | None = None
+) -> dict:
     """Bounded least-squares (offset, accessory) at every (ME, RF) grid point, with the residuals.
 
     me (R, A), rf (R, B); every result (R, A, B). The relative residuals are
     linear in (offset, accessory), so their squared sum is a convex quadratic:
-    its minimum in the box is the unbounded solution when that lies inside,
+    its minimum in the box is the unbounded solution x* when that lies inside,
     else on one of the four edges, each a 1-D least squares in closed form.
+    x* is linear in the nonlinear part ``E_TR+/ME + ME·E_regen(RF)`` of each
+    cycle, so it is ``K + B/ME + ME·Q(RF)`` per vehicle: three operations a
+    grid point. The edges are evaluated only at the points whose x* lies
+    outside the box (gathered flat), and with two cycles the residual of an
+    inside point is zero (the 2×2 solve is exact). Given ``tolerance_pct``
+    (two cycles), points that can be neither exact nor the least residual of
+    their vehicle are left out (:func:`_open_points`): their residuals read inf.
     """
-    nonlinear = problem.nonlinear_j(me, rf)
-    r1, r2 = problem._normal_rhs(nonlinear)
-    m11, m12, m22 = (m[:, None, None] for m in (problem.m11, problem.m12, problem.m22))
+    n_rows, n_a, n_b = len(problem), me.shape[1], rf.shape[1]
+    shape = (n_rows, n_a, n_b)
+    per_row = n_a * n_b
+    n_cycles = len(problem.cycles)
+    y, p, c1, c2 = problem.target_j, problem.propel_j, problem.c1, problem.c2
+    regen = problem.regen_j(rf)  # (R, B, C)
+    inv_me = 1.0 / me
+    # r_j = Σ_k c_jk·(1 - N_k/y_k) = α_j - β_j/ME - ME·γ_j(RF), N_k = P_k/ME + ME·G_k(RF)
+    alpha = np.stack([c1.sum(-1), c2.sum(-1)])  # (2, R)
+    beta = np.stack([(c1 * p / y).sum(-1), (c2 * p / y).sum(-1)])  # (2, R)
+    gamma = np.stack([((c1 / y)[:, None, :] * regen).sum(-1), ((c2 / y)[:, None, :] * regen).sum(-1)])  # (2,R,B)
     lo_o, hi_o = boxes["offset_w"]
     lo_a, hi_a = boxes["accessory_w"]
     both_free = lo_o < hi_o and lo_a < hi_a
-    det = problem._det(require=both_free)[:, None, None]
+    det = problem._det(require=both_free)
+    m11, m12, m22 = problem.m11, problem.m12, problem.m22
 
-    def objective(o, a):  # Σ residual² less the constant Σ b²
-        return o * (m11 * o + 2.0 * m12 * a - 2.0 * r1) + a * (m22 * a - 2.0 * r2)
+    def affine(coef: tuple) -> np.ndarray:  # K + B/ME + ME·Q on the grid, from per-vehicle (K, B) and Q (R, B)
+        k, b, q = coef
+        return (k[:, None] + b[:, None] * inv_me)[:, :, None] + me[:, :, None] * q[:, None, :]
 
-    candidates = []
+    def solve(j_first, j_second, m_first, m_cross):  # coefficients of x* = (m·r_j - m12·r_other)/det
+        k = (m_first * alpha[j_first] - m_cross * alpha[j_second]) / det
+        b = -(m_first * beta[j_first] - m_cross * beta[j_second]) / det
+        q = -(m_first[:, None] * gamma[j_first] - m_cross[:, None] * gamma[j_second]) / det[:, None]
+        return k, b, q
+
     if both_free:
-        o = (m22 * r1 - m12 * r2) / det
-        a = (m11 * r2 - m12 * r1) / det
-        inside = (o >= lo_o) & (o <= hi_o) & (a >= lo_a) & (a <= hi_a)
-        candidates.append((o, a, np.where(inside, objective(o, a), np.inf)))
-    for edge in dict.fromkeys((lo_o, hi_o)):
-        a = np.clip((r2 - m12 * edge) / m22, lo_a, hi_a)
-        o = np.full_like(a, edge)
-        candidates.append((o, a, objective(o, a)))
-    for edge in dict.fromkeys((lo_a, hi_a)):
-        o = np.clip((r1 - m12 * edge) / m11, lo_o, hi_o)
-        a = np.full_like(o, edge)
-        candidates.append((o, a, objective(o, a)))
-    best_o, best_a, best_f = candidates[0]
-    best_o, best_a, best_f = best_o.copy(), best_a.copy(), best_f.copy()
-    for o, a, f in candidates[1:]:
-        better = f < best_f
-        np.copyto(best_o, o, where=better)
-        np.copyto(best_a, a, where=better)
-        np.copyto(best_f, f, where=better)
+        o_star = affine(solve(0, 1, m22, m12))
+        a_star = affine(solve(1, 0, m11, m12))
+        do = np.clip(o_star, lo_o, hi_o) - o_star
+        da = np.clip(a_star, lo_a, hi_a) - a_star
+        inside = (do == 0.0) & (da == 0.0)
+        off, acc = o_star, a_star.copy()
+        if n_cycles == 2 and tolerance_pct is not None:
+            idx = _open_points(problem, do, da, inside, tolerance_pct)
+        else:
+            idx = np.flatnonzero(~inside)
+        off = off.copy()
+    else:
+        inside = np.zeros(shape, dtype=bool)
+        off, acc = np.empty(shape), np.empty(shape)
+        idx = np.arange(off.size)
+    rows = idx // per_row
+    if idx.size:  # the edge candidates, at the points outside the box
+        ia, ib = (idx % per_row) // n_b, idx % n_b
+        g_me, g_inv = me[rows, ia], inv_me[rows, ia]
+        g1 = alpha[0, rows] - beta[0, rows] * g_inv - g_me * gamma[0, rows, ib]
+        g2 = alpha[1, rows] - beta[1, rows] * g_inv - g_me * gamma[1, rows, ib]
+        g11, g12, g22 = m11[rows], m12[rows], m22[rows]
+
+        def objective(o, a):  # Σ residual² less the constant Σ b²
+            return o * (g11 * o + 2.0 * g12 * a - 2.0 * g1) + a * (g22 * a - 2.0 * g2)
+
+        candidates = [
+            (np.full_like(g1, e), np.clip((g2 - g12 * e) / g22, lo_a, hi_a)) for e in dict.fromkeys((lo_o, hi_o))
+        ]
+        candidates += [
+            (np.clip((g1 - g12 * e) / g11, lo_o, hi_o), np.full_like(g1, e)) for e in dict.fromkeys((lo_a, hi_a))
+        ]
+        best_o, best_a = candidates[0]
+        best_f = objective(best_o, best_a)
+        for o, a in candidates[1:]:  # ties keep the earlier candidate (the offset edges first)
+            f = objective(o, a)
+            better = f < best_f
+            best_o, best_a, best_f = np.where(better, o, best_o), np.where(better, a, best_a), np.minimum(f, best_f)
+        off.ravel()[idx], acc.ravel()[idx] = best_o, best_a
+    if both_free and n_cycles == 2:
+        # C·x* = b exactly, so the residual at x is C·(x - x*): zero inside, computed on the edges only.
+        worst = np.where(inside, 0.0, np.inf)
+        rms = worst.copy()
+        if idx.size:
+            dx, dy = best_o - o_star.ravel()[idx], best_a - a_star.ravel()[idx]
+            res = [100.0 * (dx * c1[rows, k] + dy * c2[rows, k]) for k in range(2)]
+            worst.ravel()[idx] = np.maximum(np.abs(res[0]), np.abs(res[1]))
+            rms.ravel()[idx] = np.sqrt(0.5 * (res[0] * res[0] + res[1] * res[1]))
+        return {"offset_w": off, "accessory_w": acc, "worst_pct": worst, "rms_pct": rms}
     worst = sq = np.zeros(())  # broadcast up to the residuals' shape on the first cycle
-    for k, n_k in enumerate(nonlinear):  # model minus EPA, over EPA [%]
-        y_k = problem.target_j[:, k, None, None]
-        res = (n_k + best_o * problem.moving_s[k] + best_a * problem.duration_s[k] - y_k) / y_k * 100.0
-        worst = np.maximum(worst, np.abs(res))
-        sq = sq + res * res
-    return {"offset_w": best_o, "accessory_w": best_a, "worst_pct": worst, "rms_pct": np.sqrt(sq / len(nonlinear))}
+    me3 = me[:, :, None]
+    for k in range(n_cycles):  # model minus EPA, over EPA [%]
+        y_k = y[:, k, None, None]
+        n_k = p[:, k, None, None] / me3 + me3 * regen[:, None, :, k]
+        res_k = (n_k + off * problem.moving_s[k] + acc * problem.duration_s[k] - y_k) / y_k * 100.0
+        worst = np.maximum(worst, np.abs(res_k))
+        sq = sq + res_k * res_k
+    return {"offset_w": off, "accessory_w": acc, "worst_pct": worst, "rms_pct": np.sqrt(sq / n_cycles)}
+
+
+def _open_points(problem: FitProblem, do, da, inside, tolerance_pct: float) -> np.ndarray:
+    """Flat indices of the outside points whose bounded fit may be exact or the vehicle's least residual.
+
+    With two cycles the squared relative residual at x is ``(x - x*)ᵀM(x - x*)``. Over the box it is
+    at least ``λ_min(M)·q`` (``q`` the squared distance from x* to the box) and at most its value at
+    the clipped x*. A point may be exact only if ``100·sqrt(λ_min·q/2)`` is under the tolerance, and
+    may hold a vehicle's least residual only if its lower bound is under the vehicle's best upper
+    bound; only those are evaluated (this is what makes the fleet fit fast).
+    """
+    m11, m12, m22 = problem.m11, problem.m12, problem.m22
+    lam = 0.5 * (m11 + m22) - np.sqrt((0.5 * (m11 - m22)) ** 2 + m12 * m12)
+    q = do * do + da * da
+    n = len(problem)
+    candidate = ~inside & (q < (2.0 * (tolerance_pct / 100.0) ** 2 / lam)[:, None, None])
+    open_rows = np.flatnonzero(~inside.reshape(n, -1).any(axis=1))
+    if open_rows.size:  # no sure exact fit: also every point that may hold the least residual
+        dos, das = do[open_rows], da[open_rows]
+        upper = m11[open_rows, None, None] * dos * dos
+        upper += 2.0 * m12[open_rows, None, None] * dos * das
+        upper += m22[open_rows, None, None] * das * das
+        best_upper = upper.reshape(open_rows.size, -1).min(axis=1)
+        candidate[open_rows] |= (
+            lam[open_rows, None, None] * q[open_rows] <= (best_upper * (1.0 + 1e-6) + 1e-26)[:, None, None]
+        )
+    return np.flatnonzero(candidate)
 
 
 def _normalised(name: str, value):
@@ -363,7 +446,7 @@ def _pick(problem, me, rf, boxes, tolerance_pct: float, preferred_rf: float) -> 
 
 
 def _pick_block(problem, me, rf, boxes, tolerance_pct, preferred_rf) -> dict:
-    ev = _evaluate(problem, me, rf, boxes)
+    ev = _evaluate(problem, me, rf, boxes, tolerance_pct)
     off, acc, worst, rms = ev["offset_w"], ev["accessory_w"], ev["worst_pct"], ev["rms_pct"]
     n = len(problem)
     exact = worst < tolerance_pct
