@@ -11,6 +11,7 @@ from .fitting import FitFamily, FitResult, autofit, exact_fit_family
 from .netline import NetLine, NetPoint, epa_net_line, fit_line, model_net_line
 from .powertrain import HARD_LIMITS, PLAUSIBLE_RANGES, SWEEP_RANGES, TUNED_PARAMETERS, PowertrainParams
 from .simulation import CycleSums, Energies, SimulationResult, simulate, simulate_batch
+from .uncertainty import ParameterUncertainty, Spread, fit_uncertainty, predict_interval
 from .vehicles import Vehicle, all_vehicles, custom_vehicle, load_vehicle, vehicle_ids
 
 __version__ = "0.1.0"
@@ -33,8 +34,10 @@ __all__ = [
     "NetLine",
     "NetPoint",
     "ParameterError",
+    "ParameterUncertainty",
     "PowertrainParams",
     "SimulationResult",
+    "Spread",
     "UnknownIdError",
     "Vehicle",
     "all_vehicles",
@@ -46,11 +49,13 @@ __all__ = [
     "epa_net_line",
     "exact_fit_family",
     "fit_line",
+    "fit_uncertainty",
     "fleet_results",
     "load_cycle",
     "load_cycle_or_file",
     "load_vehicle",
     "model_net_line",
+    "predict_interval",
     "search_vehicles",
     "simulate",
     "simulate_batch",
