@@ -15,6 +15,7 @@ import math
 import sys
 from dataclasses import replace
 
+from . import uncertainty as unc
 from .catalogue import FLEET_COLUMNS, catalogue_facets, catalogue_ids, fleet_results, search_rows
 from .cycles import BUILT_IN_CYCLES, load_cycle, load_cycle_or_file
 from .epa import epa_dc_wh_per_mi
@@ -157,6 +158,97 @@ def _locks(items: list[str]) -> dict[str, float]:
     return locks
 
 
+def _add_uncertainty_flags(parser: argparse.ArgumentParser, what: str) -> None:
+    group = parser.add_argument_group('uncertainty (docs/METHOD.md "Uncertainty")')
+    group.add_argument("--uncertainty", action="store_true", help=what)
+    group.add_argument(
+        "--level", type=_float_arg, default=None, help="interval level, a fraction (default 0.9; allowed 0.5 to 0.99)"
+    )
+    group.add_argument(
+        "--spread-pct",
+        metavar="CITY,HIGHWAY",
+        help="test-to-test spread of one EPA test [%%] (default: measured, City 2.31, Highway 1.47)",
+    )
+    group.add_argument("--samples", type=_positive_int, help="Monte Carlo draws per vehicle")
+    group.add_argument("--seed", type=_seed_arg, default=0, help="random seed (default 0; results repeat for a seed)")
+
+
+def _seed_arg(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be 0 or more")
+    return value
+
+
+def _uncertainty_options(args) -> dict:
+    """Checked keyword arguments for willans_core.uncertainty from the flags (only with --uncertainty)."""
+    given = [
+        f
+        for f, v in (("--level", args.level), ("--spread-pct", args.spread_pct), ("--samples", args.samples))
+        if v is not None
+    ]
+    if not args.uncertainty:
+        if given or args.seed != 0:
+            raise UsageError(f"{(given or ['--seed'])[0]} applies to --uncertainty; add --uncertainty")
+        return {}
+    out: dict = {"seed": args.seed}
+    if args.level is not None:
+        low, high = unc.LEVEL_LIMITS
+        if not low <= args.level <= high:
+            raise UsageError(
+                f"--level {args.level:g} is out of range; allowed {low:g} to {high:g} (a fraction, not percent)"
+            )
+        out["level"] = args.level
+    if args.samples is not None:
+        low, high = unc.SAMPLE_LIMITS
+        if not low <= args.samples <= high:
+            raise UsageError(f"--samples {args.samples} is out of range; allowed {low:,} to {high:,}")
+        out["samples"] = args.samples
+    if args.spread_pct is not None:
+        parts = [p.strip() for p in args.spread_pct.split(",")]
+        try:
+            city, highway = (float(p) for p in parts)
+        except ValueError:
+            raise UsageError(
+                f"--spread-pct {args.spread_pct!r}: give two percentages CITY,HIGHWAY, e.g. 2.3,1.5"
+            ) from None
+        low, high = unc.SPREAD_LIMITS_PCT
+        if not all(math.isfinite(x) and low <= x <= high for x in (city, highway)):
+            raise UsageError(f"--spread-pct {args.spread_pct!r} is out of range; each allowed {low:g} to {high:g} (%)")
+        measured = unc.measured_spread()
+        out["spread"] = unc.Spread(
+            city_pct=city, highway_pct=highway, correlation=measured.correlation, source="command line (--spread-pct)"
+        )
+    return out
+
+
+def _interval_lines(result) -> list[str]:
+    if not result.identified:
+        return [
+            f"uncertainty: too few plausible exact fits within the spread ({result.accepted} of {result.samples:,} "
+            "draws kept); no intervals"
+        ]
+    level = f"{result.level * 100:g} %"
+    lines = [
+        f"{level} intervals (EPA test spread City {result.spread.city_pct:.2f} %, Highway "
+        f"{result.spread.highway_pct:.2f} %"
+        + (
+            f"; charging efficiency {result.charge_efficiency_band[0]:.3f}-{result.charge_efficiency_band[1]:.3f}"
+            if result.charge_efficiency_band
+            else ""
+        )
+        + (f"; with {', '.join(result.extra_cycles)}" if result.extra_cycles else "")
+        + f"; {result.accepted:,} of {result.samples:,} draws kept, seed {result.seed}):"
+    ]
+    for name in unc.QUANTITIES:
+        low, high = result.intervals[name]
+        lines.append(f"  {unc.LABELS[name]:<16} {low:.4g} to {high:.4g} (median {result.medians[name]:.4g})")
+    return lines
+
+
 # ---- commands -----------------------------------------------------------------------------------------------------
 
 
@@ -215,11 +307,24 @@ def cmd_fleet(args):
     eta = args.charge_efficiency
     if eta is not None and not 0.5 <= eta <= 1.0:
         raise UsageError(f"--charge-efficiency {eta:g} is out of range; allowed 0.5 to 1 (a fraction, not percent)")
+    options = _uncertainty_options(args)
     result = fleet_results(year=args.year, make=args.make, drive=args.drive, charge_efficiency=eta)
     rows = result.rows()
+    columns = list(FLEET_COLUMNS)
+    spread_note = ""
+    if args.uncertainty:
+        fleet_unc = unc.fleet_uncertainty(result.vehicles, **options)
+        extra = [k for k in fleet_unc.rows()[0] if k not in ("vehicle_id", "name")] if rows else []
+        for row, extra_row in zip(rows, fleet_unc.rows(), strict=True):
+            row.update({k: extra_row[k] for k in extra})
+        columns += extra
+        spread_note = (
+            f"; {fleet_unc.level * 100:g} % intervals for {int(fleet_unc.identified.sum())} vehicles "
+            f"(EPA test spread City {fleet_unc.spread.city_pct:.2f} %, Highway {fleet_unc.spread.highway_pct:.2f} %)"
+        )
     if args.csv:
         buffer = io.StringIO()
-        writer = csv.DictWriter(buffer, fieldnames=list(FLEET_COLUMNS), lineterminator="\n")
+        writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n")
         writer.writeheader()
         writer.writerows(rows)
         return rows, buffer.getvalue().rstrip("\n")
@@ -229,15 +334,23 @@ def cmd_fleet(args):
         for key, label in _FLEET_TABLE:
             value = row[key]
             short[label] = round(value, 4 if abs(value) < 10 else 1) if isinstance(value, float) else value
+        if args.uncertainty:
+            for key, label, fmt in (
+                ("marginal_efficiency", "ME_int", "{:.3f}-{:.3f}"),
+                ("offset_net_kw", "offset_net_int", "{:.2f}-{:.2f}"),
+            ):
+                low, high = row[f"{key}_low"], row[f"{key}_high"]
+                short[label] = "" if low is None else fmt.format(low, high)
         table_rows.append(short)
     counts = result.counts()
     eta_text = f"{DEFAULT_CHARGE_EFFICIENCY:g} (default)" if eta is None else f"{eta:g}"
     summary = (
         f"{counts['vehicles']} vehicles: {counts['plausible_exact']} with a plausible exact fit, "
         f"{counts['without_plausible_exact']} without; charging efficiency {eta_text}; "
-        "--json or --csv for every column"
+        f"--json or --csv for every column{spread_note}"
     )
-    return rows, _table(table_rows, [label for _, label in _FLEET_TABLE]) + "\n" + summary
+    labels = [label for _, label in _FLEET_TABLE] + (["ME_int", "offset_net_int"] if args.uncertainty else [])
+    return rows, _table(table_rows, labels) + "\n" + summary
 
 
 def cmd_cycles(args):
@@ -333,6 +446,16 @@ def cmd_fit(args):
     vehicle = load_vehicle(args.vehicle)
     base = _params_from(args, vehicle)
     cycles = _cycle_list(args.points)
+    options = _uncertainty_options(args)
+    if args.uncertainty:
+        if args.lock:
+            raise UsageError(
+                "--uncertainty does not take --lock: it draws all four parameters from their plausible ranges"
+            )
+        if cycles[:2] != ["udds", "hwfet"]:
+            raise UsageError(
+                "--uncertainty needs --points to start with udds,hwfet (further cycles narrow the intervals)"
+            )
     result = autofit(vehicle, cycles=cycles, locks=_locks(args.lock), base=base, grade_pct=_grade(args))
     out = {"vehicle": vehicle.vehicle_id, **result.as_dict()}
     p = out["params"]
@@ -352,6 +475,15 @@ def cmd_fit(args):
         for name, rng in fam.ranges.items():
             if rng is not None:
                 lines.append(f"  {name}: {rng[0]:.4g} to {rng[1]:.4g}")
+    if args.uncertainty:
+        u = unc.fit_uncertainty(vehicle, extra_cycles=tuple(cycles[2:]), base=base, grade_pct=_grade(args), **options)
+        details = u.to_dict()
+        out["intervals"] = details.pop("intervals")
+        out["level"] = details.pop("level")
+        out["spread_pct"] = details.pop("spread_pct")
+        out["correlation"] = details.pop("correlation")
+        out["uncertainty"] = details
+        lines += _interval_lines(u)
     return out, "\n".join(lines)
 
 
@@ -383,6 +515,7 @@ def cmd_sensitivity(args):
 def cmd_predict(args):
     vehicle = load_vehicle(args.vehicle)
     cycle = load_cycle_or_file(args.cycle)
+    options = _uncertainty_options(args)
     result = predict(vehicle, cycle, _params_from(args, vehicle), grade_pct=_grade(args))
     out = {**result.as_dict(), "params": params_to_public(_params_from(args, vehicle), _grade(args))}
     text = f"{vehicle.name} on {cycle.name}: predicted {result.battery_wh_per_mi:.1f} Wh/mi"
@@ -390,6 +523,20 @@ def cmd_predict(args):
         text += "; no measured data for this cycle"
     else:
         text += f", measured {result.measured_wh_per_mi:.1f} Wh/mi ({result.pct_diff:+.2f} %)"
+    if args.uncertainty:
+        u = unc.fit_uncertainty(vehicle, base=_params_from(args, vehicle), grade_pct=_grade(args), **options)
+        interval = unc.predict_interval(u, cycle)
+        out["prediction_interval"] = interval.as_dict()
+        out["uncertainty"] = u.to_dict()
+        lo, hi = interval.interval
+        mlo, mhi = interval.measurement_interval
+        text += (
+            f"\n{interval.level * 100:g} % interval from the fit's uncertainty (City + Highway, EPA test spread): "
+            f"{lo:.1f} to {hi:.1f} Wh/mi (median {interval.median_wh_per_mi:.1f}); a single measurement: "
+            f"{mlo:.1f} to {mhi:.1f} Wh/mi"
+        )
+        if interval.measured_within is not None:
+            text += f"; the measured value is {'inside' if interval.measured_within else 'outside'} it"
     return out, text
 
 
@@ -436,6 +583,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=_float_arg,
         help="charging efficiency for every vehicle, a fraction (default 0.88, the catalogue's documented default)",
     )
+    _add_uncertainty_flags(p, "add each vehicle's intervals (ME, offset, accessory, RF, ME_net, offset_net)")
     add("cycles", cmd_cycles, "list the built-in drive cycles")
     p = add("simulate", cmd_simulate, "simulate one vehicle on one cycle")
     p.add_argument("--vehicle", required=True, help="vehicle id (see 'vehicles')")
@@ -450,6 +598,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--lock", action="append", metavar="NAME=VALUE", help="hold a parameter (repeatable)")
     p.add_argument("--points", default="udds,hwfet", help="cycles to fit, comma separated (default udds,hwfet)")
     _add_param_flags(p)
+    _add_uncertainty_flags(p, "add intervals, spread and correlation of the parameters (extra --points narrow them)")
     p = add("sensitivity", cmd_sensitivity, "sweep one parameter, the others held")
     p.add_argument("--vehicle", required=True)
     p.add_argument("--param", required=True, help=f"one of {', '.join(TUNED_PARAMETERS)}")
@@ -459,6 +608,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vehicle", required=True)
     p.add_argument("--cycle", required=True, help="cycle id or path of a CSV file")
     _add_param_flags(p)
+    _add_uncertainty_flags(p, "add the prediction interval from the fit's uncertainty (City + Highway)")
     return parser
 
 
