@@ -5,7 +5,7 @@ import math
 import pandas as pd
 import streamlit as st
 
-from ui import components, export, figures, model, state, tunings
+from ui import components, export, figures, model, state, tunings, uncertainty_view
 from willans_core import HARD_LIMITS, TUNED_PARAMETERS, ParameterError, load_cycle, vehicle_ids
 from willans_core.epa import cycles_with_epa_data
 from willans_core.units import MPS_PER_MPH
@@ -290,3 +290,6 @@ with charts:
         st.caption(
             "No grid point fits both EPA points exactly inside the plausible ranges; Auto-fit names the bound that binds."
         )
+
+# Uncertainty from EPA's test-to-test spread (issue 13): a self-contained, cached block below the charts.
+uncertainty_view.tune_section(vehicle, params)

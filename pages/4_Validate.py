@@ -2,7 +2,7 @@
 
 import streamlit as st
 
-from ui import components, figures, model
+from ui import components, figures, model, uncertainty_view
 from willans_core import CycleDataError, ParameterError, cycle_ids, fit_line
 from willans_core.cycles import cycle_from_csv
 from willans_core.epa import cycles_with_epa_data
@@ -56,6 +56,8 @@ if len(measured) > 2:
     )
 else:
     st.info(f"{vehicle.name} has no measured data beyond City and Highway; the table shows predictions only.")
+
+uncertainty_view.validate_section(vehicle, params)  # predictions with intervals (issue 13)
 
 st.subheader("Three-point net Willans line (City, Highway, whole US06)")
 three = ["udds", "hwfet", "us06"]

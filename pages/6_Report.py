@@ -21,6 +21,7 @@ def _html() -> bytes:
         ("Parameters", [tabs["parameters"], export.params_json(params, vehicle.vehicle_id)]),
         ("Energy by phase (Table 4.4 layout)", [tabs["energy_table"]]),
         ("Transfer function and derivatives", [tabs["transfer_function"]]),
+        ("Uncertainty: 90 % intervals from EPA's test-to-test spread", [tabs["uncertainty_intervals"]]),
     ]
     sections += [(name.replace("_", " "), [fig]) for name, (fig, _df) in figs.items()]
     return export.html_report(f"Willans EV Lab report: {vehicle.name} on {cycle.name}", sections).encode("utf-8")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from ui import figures, model
+from ui import figures, model, uncertainty_view
 from willans_core import TUNED_PARAMETERS, load_cycle
 from willans_core.units import MPS_PER_MPH
 
@@ -32,6 +32,7 @@ def all_figures(vehicle, cycle, params) -> dict:
     for name in TUNED_PARAMETERS:
         label, unit, factor = model.DISPLAY[name]
         out[f"sensitivity_{name}"] = figures.sensitivity(sweeps[name], getattr(params, name), label, factor, unit)
+    out.update(uncertainty_view.report_figures(vehicle, params))  # issue 13
     return out
 
 
@@ -58,4 +59,5 @@ def tables(vehicle, cycle, params) -> dict:
         "parameters": param_df,
         "energy_table": model.energy_table(results),
         "transfer_function": model.transfer_table(vehicle, params),
+        "uncertainty_intervals": uncertainty_view.report_table(vehicle, params),  # issue 13
     }

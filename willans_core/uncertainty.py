@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import csv
 import math
+import statistics
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
@@ -460,6 +461,35 @@ class ParameterUncertainty:
     def params_at(self, index: int) -> PowertrainParams:
         """The parameter set of one kept draw (cutoff and regen limit from ``base``)."""
         return replace(self.base, **{n: float(self.draws[n][index]) for n in _FITTED})
+
+    def open_share(self) -> dict:
+        """Per tuned parameter: the interval's width over its plausible range's (1: the data leave it free; None if not identified)."""
+        out = {}
+        for name in _FITTED:
+            lo, hi = PLAUSIBLE_RANGES[name]
+            width = self.width(name)
+            out[name] = None if width is None else width / (hi - lo)
+        return out
+
+    def net_line_band(self, tractive_kw) -> dict:
+        """The posterior of the net Willans line at tractive powers ``tractive_kw`` [kW]: low, median, high [kW].
+
+        Each kept draw is an exact fit to its perturbed EPA points, so its net line is
+        ``P_bat = P_TR/ME_net + offset_net``; the band is the weighted quantiles at each power.
+        """
+        if not self.identified:
+            raise FitError(f"{self.vehicle.name}: too few plausible exact fits within the spread for a band")
+        x = np.atleast_1d(np.asarray(tractive_kw, dtype=float))
+        lines = x[None, :] / self.draws["marginal_efficiency_net"][:, None] + self.draws["offset_net_kw"][:, None]
+        w = np.broadcast_to(self.weights[:, None], lines.shape)
+        low, median, high = _weighted_quantiles(lines, w, (0.5 * (1 - self.level), 0.5, 0.5 * (1 + self.level)))
+        return {"tractive_kw": x, "low_kw": low, "median_kw": median, "high_kw": high}
+
+    def measurement_factor(self, cycle_id: str) -> tuple[float, float]:
+        """``(low, high)`` factors on a measured value holding one test's spread at ``level`` (City's off HWFET)."""
+        pct = self.spread.highway_pct if cycle_id == "hwfet" else self.spread.city_pct
+        z = statistics.NormalDist().inv_cdf(0.5 * (1.0 + self.level))
+        return (math.exp(-z * pct / 100.0), math.exp(z * pct / 100.0))
 
     def to_dict(self) -> dict:
         """JSON-ready summary (no draws)."""

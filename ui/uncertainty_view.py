@@ -1,0 +1,253 @@
+"""Uncertainty page pieces (issue 13): cached computation and the small sections Tune, Validate and Report insert.
+
+Each section is one call from its page (``tune_section``, ``validate_section``) and computes what it
+shows through the cached wrappers here; figures and tables come from ``ui.uncertainty_figures``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import pandas as pd
+import streamlit as st
+
+from ui import components, model
+from ui import uncertainty_figures as uf
+from willans_core import FitError, ParameterError, UnknownIdError, cycle_ids, load_cycle, model_net_line
+from willans_core.epa import epa_dc_wh_per_mi
+from willans_core.uncertainty import (
+    DEFAULT_LEVEL,
+    fit_uncertainty,
+    measured_spread,
+    predict_interval,
+    spread_table,
+    three_point_comparison,
+)
+
+LEVELS = (0.8, 0.9, 0.95)
+#: Extra measured cycle of the three-point case.
+THIRD_CYCLE = "us06"
+
+
+@st.cache_resource(max_entries=32, show_spinner="Propagating EPA's test-to-test spread…")
+def posterior(vehicle, cutoff_mps: float, max_regen_w: float, level: float = DEFAULT_LEVEL):
+    """:func:`willans_core.uncertainty.fit_uncertainty` (City + Highway), cached per vehicle, regen settings, level."""
+    base = replace(vehicle.preset, cutoff_mps=cutoff_mps, max_regen_w=max_regen_w)
+    return fit_uncertainty(vehicle, level=level, base=base)
+
+
+@st.cache_resource(max_entries=16, show_spinner=False)
+def three_point(vehicle, cutoff_mps: float, max_regen_w: float, level: float = DEFAULT_LEVEL):
+    """The three-point comparison (None without a US06 measurement), cached."""
+    base = replace(vehicle.preset, cutoff_mps=cutoff_mps, max_regen_w=max_regen_w)
+    return three_point_comparison(vehicle, THIRD_CYCLE, level=level, base=base)
+
+
+@st.cache_data(max_entries=32, show_spinner=False)
+def prediction_rows(_result, key: tuple) -> list[dict]:
+    """Prediction intervals on every built-in cycle (``key`` identifies ``_result`` for the cache)."""
+    rows = []
+    for cid in cycle_ids():
+        cycle = load_cycle(cid)
+        p = predict_interval(_result, cycle)
+        rows.append(
+            {
+                "cycle": cid,
+                "name": cycle.name,
+                "median_wh_per_mi": p.median_wh_per_mi,
+                "low_wh_per_mi": p.interval[0],
+                "high_wh_per_mi": p.interval[1],
+                "measurement_low": p.measurement_interval[0],
+                "measurement_high": p.measurement_interval[1],
+                "measured_wh_per_mi": math.nan if p.measured_wh_per_mi is None else p.measured_wh_per_mi,
+                "measured_inside": None if p.measured_within is None else p.measured_within,
+            }
+        )
+    return rows
+
+
+def _result_or_message(vehicle, params, level: float = DEFAULT_LEVEL):
+    try:
+        result = posterior(vehicle, params.cutoff_mps, params.max_regen_w, level)
+    except (FitError, UnknownIdError, ParameterError) as exc:
+        st.error(f"No uncertainty for this vehicle: {exc}")
+        return None
+    if not result.identified:
+        st.warning(
+            f"{vehicle.name}: too few plausible exact fits within EPA's test spread ({result.accepted} of "
+            f"{result.samples:,} draws kept), so no intervals: the EPA points need parameters outside their "
+            "plausible ranges (Auto-fit names which)."
+        )
+        return None
+    return result
+
+
+def _spread_sentence() -> str:
+    s = measured_spread()
+    rows = {(r["scope"], r["cycle"]): r for r in spread_table()}
+    city, hwy = rows[("all", "udds")], rows[("all", "hwfet")]
+    return (
+        f"EPA's own repeat tests of the same car differ by about {s.city_pct:.1f} % on the City test and "
+        f"{s.highway_pct:.1f} % on the Highway test (pooled spread of {city['tests']} and {hwy['tests']} repeated "
+        f"tests of {city['test_vehicles']} vehicles in the EPA Test Car List, MY2011–2023)"
+    )
+
+
+EXPLANATION = """
+**Why a ridge and not a peak.** EPA gives two numbers per car: energy per mile on the City test and on the
+Highway test. The model has four knobs. Choose any ME and RF, and exactly one offset and one accessory load make
+the model hit both numbers, so the data leave a whole ridge of equally good answers (the green outline holds the
+ones with all four knobs in their plausible ranges).
+
+**How sure we are.** {spread}. Moving the EPA numbers by that much and refitting, many times over, gives the cloud
+below: narrow intervals are what the data pin down, intervals covering most of the plausible range are what they
+leave free. The net line itself (ME_net, offset_net) is pinned well; the four knobs much less so.
+
+**Why the accessory load is the last knob.** It adds the same power on every cycle, standing or driving, so it moves
+the net line up or down without tilting it. ME and RF set the tilt (how much more the faster Highway costs, how much
+City braking comes back). Once they are chosen, the accessory load, with the offset, only closes the remaining gap,
+which is why those two are the least identified and trade against each other.
+
+**What a third cycle adds.** A third measured cycle (US06, for the Tesla Model X) is a third equation: fits that
+miss it lose weight. It narrows what the new cycle is sensitive to in a different way from City and Highway
+(here mostly ME); it cannot separate offset from accessory load, and its own test spread limits how much it helps.
+"""
+
+
+def tune_section(vehicle, params) -> None:
+    """The Tune page's uncertainty block: explanation, intervals, the (ME, RF) cloud, the net-line band,
+    correlations and the three-point case. Self-contained (its own expander, cached computation)."""
+    with st.expander("How sure are we? Uncertainty from EPA's test-to-test spread", icon=":material/insights:"):
+        st.markdown(EXPLANATION.format(spread=_spread_sentence()))
+        level = st.radio(
+            "interval level",
+            LEVELS,
+            index=LEVELS.index(DEFAULT_LEVEL),
+            format_func=lambda x: f"{x * 100:g} %",
+            horizontal=True,
+            key="w_unc_level",
+        )
+        result = _result_or_message(vehicle, params, level)
+        if result is None:
+            return
+        band_note = (
+            f"; charging efficiency {result.charge_efficiency_band[0] * 100:.1f}–"
+            f"{result.charge_efficiency_band[1] * 100:.1f} % (assumed for catalogue vehicles)"
+            if result.charge_efficiency_band
+            else ""
+        )
+        st.caption(
+            f"{result.accepted:,} of {result.samples:,} Monte Carlo draws kept (seed {result.seed}); spread City "
+            f"{result.spread.city_pct:.2f} %, Highway {result.spread.highway_pct:.2f} %, correlation "
+            f"{result.spread.correlation:.2f}{band_note}. Prior: the plausible ranges. Method: docs/METHOD.md "
+            '"Uncertainty".'
+        )
+        line = model_net_line(vehicle, params)
+        current = {
+            **params.as_dict(),
+            "marginal_efficiency_net": line.marginal_efficiency_net,
+            "offset_net_kw": line.offset_net_kw,
+        }
+        components.table(uf.interval_table(result, current), "uncertainty_intervals", key="unc_intervals")
+        fig, df = uf.family_cloud(model.family(vehicle, params), result, params.as_dict())
+        components.chart(fig, df, "uncertainty_cloud", key="unc_cloud")
+        epa_line, model_line = model.net_lines(vehicle, params)
+        x_max = 1.15 * max(p.tractive_kw for p in epa_line.points)
+        band = result.net_line_band([x_max * k / 40 for k in range(41)])
+        fig, df = uf.net_line_band(epa_line, model_line, result, band)
+        components.chart(fig, df, "uncertainty_net_line", key="unc_net_line")
+        fig, df = uf.correlation_heatmap(result)
+        components.chart(fig, df, "uncertainty_correlation", key="unc_corr")
+        comparison = three_point(vehicle, params.cutoff_mps, params.max_regen_w, level)
+        if comparison is not None and comparison.three_point.identified:
+            st.markdown(
+                f"**The third point.** {vehicle.name} has a measured US06: adding it (the whole US06, its parts combined "
+                "by distance) changes the intervals as below (width ratio below 1: narrower)."
+            )
+            components.table(uf.three_point_table(comparison), "uncertainty_three_point", key="unc_three")
+
+
+def validate_section(vehicle, params) -> None:
+    """The Validate page's block: predictions with intervals on every built-in cycle next to the measured values."""
+    st.subheader("Predictions with their uncertainty")
+    result = _result_or_message(vehicle, params)
+    if result is None:
+        return
+    rows = prediction_rows(result, (vehicle, params.cutoff_mps, params.max_regen_w, result.level))
+    fig, df = uf.prediction_intervals(
+        rows, f"Predicted DC energy with {result.level * 100:g} % intervals: {vehicle.name}"
+    )
+    components.chart(fig, df, "prediction_intervals", missing_ok=("measured_wh_per_mi", "measured_inside"))
+    table = pd.DataFrame(
+        [
+            {
+                "cycle": r["cycle"],
+                "predicted (median) [DC Wh/mi]": r["median_wh_per_mi"],
+                "model interval [DC Wh/mi]": f"{r['low_wh_per_mi']:.1f} to {r['high_wh_per_mi']:.1f}",
+                "a measurement's interval [DC Wh/mi]": f"{r['measurement_low']:.1f} to {r['measurement_high']:.1f}",
+                "measured [DC Wh/mi]": r["measured_wh_per_mi"],
+                "inside?": "" if r["measured_inside"] is None else ("yes" if r["measured_inside"] else "no"),
+            }
+            for r in rows
+        ]
+    )
+    components.table(
+        table,
+        "prediction_intervals_table",
+        key="prediction_intervals_table",
+        decimals=1,
+        no_data=("measured [DC Wh/mi]",),
+    )
+    st.caption(
+        f"Model interval: the spread of the predictions of every parameter set consistent with EPA's City and Highway "
+        f"values moved by their test-to-test spread ({result.level * 100:g} %). A measurement's interval adds one "
+        "test's own spread (the City spread off HWFET: the data hold no repeated US06 tests). City and Highway are "
+        "the fitted points."
+    )
+    beyond = [r for r in rows if r["cycle"] not in ("udds", "hwfet") and epa_dc_wh_per_mi(vehicle, r["cycle"])]
+    if beyond:
+        st.markdown(
+            "Measured beyond City and Highway: "
+            + "; ".join(
+                f"**{r['cycle']}** measured {r['measured_wh_per_mi']:.0f}, predicted {r['low_wh_per_mi']:.0f}–"
+                f"{r['high_wh_per_mi']:.0f} (a measurement {r['measurement_low']:.0f}–{r['measurement_high']:.0f}): "
+                + ("inside" if r["measured_inside"] else "outside")
+                for r in beyond
+            )
+            + " [DC Wh/mi]."
+        )
+
+
+def report_table(vehicle, params) -> pd.DataFrame:
+    """The intervals table for the HTML report (a one-row note when there are none)."""
+    try:
+        result = posterior(vehicle, params.cutoff_mps, params.max_regen_w)
+    except (FitError, UnknownIdError, ParameterError) as exc:
+        return pd.DataFrame([{"note": f"no uncertainty: {exc}"}])
+    if not result.identified:
+        return pd.DataFrame([{"note": "too few plausible exact fits within EPA's test spread for intervals"}])
+    line = model_net_line(vehicle, params)
+    current = {
+        **params.as_dict(),
+        "marginal_efficiency_net": line.marginal_efficiency_net,
+        "offset_net_kw": line.offset_net_kw,
+    }
+    return uf.interval_table(result, current)
+
+
+def report_figures(vehicle, params) -> dict:
+    """Name -> (figure, data frame) of the uncertainty figures, for the report (empty without intervals)."""
+    try:
+        result = posterior(vehicle, params.cutoff_mps, params.max_regen_w)
+    except (FitError, UnknownIdError, ParameterError):
+        return {}
+    if not result.identified:
+        return {}
+    epa_line, model_line = model.net_lines(vehicle, params)
+    x_max = 1.15 * max(p.tractive_kw for p in epa_line.points)
+    band = result.net_line_band([x_max * k / 40 for k in range(41)])
+    return {
+        "uncertainty_cloud": uf.family_cloud(model.family(vehicle, params), result, params.as_dict()),
+        "uncertainty_net_line": uf.net_line_band(epa_line, model_line, result, band),
+    }
