@@ -39,8 +39,10 @@ def run(script: str, vehicle_id: str) -> AppTest:
 
 def test_tune_shows_the_uncertainty_block_for_the_model_x():
     at = run("pages/2_Tune.py", TESLA)
-    labels = [e.label for e in at.expander]
-    assert any("How sure are we" in label for label in labels)
+    assert "How sure are we?" in [s.value for s in at.subheader]
+    assert not [r for r in at.radio if r.label == "interval level"]  # off by default: nothing drawn
+    at.toggle(key=uncertainty_view.TOGGLE_KEY).set_value(True).run()
+    assert not at.exception and not at.error
     text = "\n".join(m.value for m in at.markdown)
     assert "accessory load is the last knob" in text and "third cycle" in text
     assert "The third point" in text  # the Model X has a measured US06

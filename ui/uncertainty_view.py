@@ -26,6 +26,8 @@ from willans_core.uncertainty import (
 )
 
 LEVELS = (0.8, 0.9, 0.95)
+#: Session key of the Tune page's "show the uncertainty" toggle.
+TOGGLE_KEY = "w_unc_show"
 #: Extra measured cycle of the three-point case.
 THIRD_CYCLE = "us06"
 
@@ -117,8 +119,21 @@ miss it lose weight. It narrows what the new cycle is sensitive to in a differen
 
 def tune_section(vehicle, params) -> None:
     """The Tune page's uncertainty block: explanation, intervals, the (ME, RF) cloud, the net-line band,
-    correlations and the three-point case. Self-contained (its own expander, cached computation)."""
-    with st.expander("How sure are we? Uncertainty from EPA's test-to-test spread", icon=":material/insights:"):
+    correlations and the three-point case. Self-contained (its own section, cached computation); shown on a
+    toggle, so the page's ordinary reruns do not draw it (charts hidden in a collapsed expander never draw)."""
+    st.subheader("How sure are we?")
+    shown = st.toggle(
+        "Show the uncertainty from EPA's test-to-test spread: which parameters the data pin down",
+        key=TOGGLE_KEY,
+        help='Monte Carlo over the exact-fit family with the plausible ranges as prior; docs/METHOD.md "Uncertainty"',
+    )
+    if not shown:
+        st.caption(
+            "Two EPA numbers cannot pin down four parameters, and EPA's numbers themselves vary from test to test. "
+            "Switch on to see how far each parameter can move."
+        )
+        return
+    with st.container(border=True):
         st.markdown(EXPLANATION.format(spread=_spread_sentence()))
         level = st.radio(
             "interval level",
