@@ -87,3 +87,16 @@ def test_figure_builders_draw_what_the_core_computed():
     comparison = three_point_comparison(vehicle)
     three = uncertainty_figures.three_point_table(comparison)
     assert list(three["quantity"])[0].startswith("ME") and "+ us06" in three.columns
+
+
+def test_a_catalogue_vehicle_without_plausible_fits_gets_a_warning_not_an_error():
+    """The 2012 Azure Dynamics Transit Connect: not one of 40,000 draws has a plausible exact fit."""
+    vid = "epa-2012-azd-connect4-1"
+    at = AppTest.from_file(str(ROOT / "pages/2_Tune.py"), default_timeout=TIMEOUT)
+    at.query_params["vehicle"] = vid
+    at.run()
+    at.toggle(key=uncertainty_view.TOGGLE_KEY).set_value(True).run()
+    assert not at.exception and not at.error
+    assert any("too few plausible exact fits" in w.value for w in at.warning)
+    at = run("pages/4_Validate.py", vid)
+    assert any("too few plausible exact fits" in w.value for w in at.warning)
