@@ -65,7 +65,7 @@ def family_cloud(family, result, current: dict):
         }
     )
     fig.add_trace(
-        go.Scattergl(
+        go.Scatter(
             x=df.marginal_efficiency * 100.0,
             y=df.regen_fraction * 100.0,
             mode="markers",
