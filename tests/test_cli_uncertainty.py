@@ -3,7 +3,7 @@
 Bad arguments must exit 2 with exactly one line on stderr. Expected numbers come from
 willans_core.uncertainty itself only where the CLI must pass them through unchanged; the
 method's own checks are in test_uncertainty.py and test_uncertainty_calibration.py.
-Sources: MODEL.md §9 Table 4.7 (the Model X's measured US06 City 353 DC Wh/mi).
+Sources: docs/METHOD.md §9 Table 4.7 (the Model X's measured US06 City 353 DC Wh/mi).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Tests for willans_core.uncertainty: posterior intervals from EPA's test-to-test spread (issue 13).
 
 Sources: docs/METHOD.md "Uncertainty" (the method), assets/vehicles/epa_repeat_spread.csv (the
-measured spread), MODEL.md §5 (plausible ranges, the exact-fit family) and §9 Table 4.7 (the
+measured spread), docs/METHOD.md §5 (plausible ranges, the exact-fit family) and §9 Table 4.7 (the
 Model X's measured US06 energies). The calibration check is in test_uncertainty_calibration.py.
 
 The strongest checks compare with an independent construction: the posterior built by hand from
@@ -84,7 +84,7 @@ def test_intervals_are_inside_the_prior_and_ordered(bmw_unc):
 
 
 def test_no_spread_gives_epa_net_line_exactly(bmw):
-    """With exact EPA values every kept draw is an exact fit to them: ME_net and offset_net are EPA's (MODEL.md §4)."""
+    """With exact EPA values every kept draw is an exact fit to them: ME_net and offset_net are EPA's (docs/METHOD.md §4)."""
     result = fit_uncertainty(bmw, spread=NO_SPREAD)
     line = epa_net_line(bmw)
     for name, expected in (
@@ -149,7 +149,7 @@ def test_higher_level_wider_intervals(bmw, bmw_unc):
 
 def test_catalogue_vehicles_carry_the_charging_efficiency_band():
     vehicle = load_vehicle(thesis_vehicle_ids_in_catalogue()["bmw-i3-2017"])  # the BMW's EPA row at η 0.88
-    assert charge_efficiency_band(vehicle) == pytest.approx((0.85, 0.92))  # MODEL.md §4 band at the default 0.88
+    assert charge_efficiency_band(vehicle) == pytest.approx((0.85, 0.92))  # docs/METHOD.md §4 band at the default 0.88
     with_band = fit_uncertainty(vehicle)
     without = fit_uncertainty(vehicle, charge_efficiency_band=None)
     assert with_band.identified and without.identified

@@ -10,7 +10,7 @@ does exactly that.
 
 Trials: TRIALS = 1,200 synthetic vehicles, seed SEED = 20261216. Each takes the road load, mass,
 cutoff and regen limit of one of the eight thesis vehicles (in turn), true ME, offset, accessory
-and RF drawn uniformly from the plausible ranges (MODEL.md §5), true City and Highway energies
+and RF drawn uniformly from the plausible ranges (docs/METHOD.md §5), true City and Highway energies
 from the model (``CycleSums.battery_j``), and EPA values with log errors drawn from the measured
 spread (City 2.31 %, Highway 1.47 %, correlation 0.58; assets/vehicles/epa_repeat_spread.csv).
 Every second trial is catalogue-like: its true charging efficiency is drawn from 85-92 % while the

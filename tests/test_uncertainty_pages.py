@@ -1,6 +1,6 @@
 """The uncertainty sections on Tune, Validate and Report under Streamlit's AppTest (issue 13).
 
-Sources: MODEL.md §9 Table 4.7 (the Model X's measured US06 City 353 and Highway 304 DC Wh/mi).
+Sources: docs/METHOD.md §9 Table 4.7 (the Model X's measured US06 City 353 and Highway 304 DC Wh/mi).
 """
 
 from __future__ import annotations

@@ -140,7 +140,7 @@ class Energies:
         """Share of the cycle spent moving ``(t_cyc - t_idle) / t_cyc``, Eq. (4.5)."""
         return (self.duration_s - self.idle_s) / self.duration_s
 
-    def summary(self) -> dict:
+    def to_dict(self) -> dict:
         """Plain-number summary (the CLI's ``simulate`` JSON, less ids and params)."""
         return {
             "distance_mi": _plain(self.distance_mi),
@@ -200,10 +200,11 @@ class CycleSums:
     distance_m: float
     idle_s: float
     cutoff_mps: float | np.ndarray
-    brake_s: np.ndarray  # S: time braking [s]
-    tractive_propel_j: np.ndarray  # S: E_TR+ [J]
-    tractive_brake_j: np.ndarray  # S: E_TR- [J] (negative)
-    regen_active_brake_j: np.ndarray  # S: Σ P_TR·Δt over regen-active braking steps [J]
+    # Shape S for a batch; plain floats for one vehicle.
+    brake_s: np.ndarray | float  # time braking [s]
+    tractive_propel_j: np.ndarray | float  # E_TR+ [J]
+    tractive_brake_j: np.ndarray | float  # E_TR- [J] (negative)
+    regen_active_brake_j: np.ndarray | float  # Σ P_TR·Δt over regen-active braking steps [J]
     cycle: Cycle = field(repr=False)
     coefficients: np.ndarray = field(repr=False)  # S + (4,): P_TR = coefficients @ cycle.kinematic_basis
 
@@ -231,6 +232,29 @@ class CycleSums:
     def tractive_kw(self):
         """Cycle-average net tractive power [kW], Eq. (3.25)."""
         return (self.tractive_propel_j + self.tractive_brake_j) / (self.duration_s * 1000.0)
+
+    def take(self, rows) -> CycleSums:
+        """The sums of a subset of a vehicle batch (indices along axis 0), keeping what is already built."""
+        rows = np.asarray(rows)
+        cut = self.cutoff_mps[rows] if isinstance(self.cutoff_mps, np.ndarray) else self.cutoff_mps
+        sub = CycleSums(
+            duration_s=self.duration_s,
+            distance_m=self.distance_m,
+            idle_s=self.idle_s,
+            cutoff_mps=cut,
+            brake_s=np.asarray(self.brake_s)[rows],
+            tractive_propel_j=np.asarray(self.tractive_propel_j)[rows],
+            tractive_brake_j=np.asarray(self.tractive_brake_j)[rows],
+            regen_active_brake_j=np.asarray(self.regen_active_brake_j)[rows],
+            cycle=self.cycle,
+            coefficients=self.coefficients[rows],
+        )
+        cache = self.__dict__
+        if "regen_peak_w" in cache:
+            sub.__dict__["regen_peak_w"] = cache["regen_peak_w"][rows]
+        if "_sorted" in cache:
+            sub.__dict__["_sorted"] = tuple(x[rows] for x in cache["_sorted"])
+        return sub
 
     def _active_brake_power_w(self) -> np.ndarray:
         """``P_TR`` of the regen-active braking steps, 0 elsewhere, shape S + (N,)."""
@@ -575,28 +599,20 @@ class SimulationResult:
             arr.setflags(write=False)
         return out
 
-    def summary(self) -> dict:
+    def to_dict(self) -> dict:
         """JSON-ready summary: ids, parameters and the energies."""
         p = self.params
         return {
             "vehicle": self.vehicle.vehicle_id,
             "cycle": self.cycle.cycle_id,
             "params": params_to_public(p, self.grade_pct),
-            **self.energies.summary(),
+            **self.energies.to_dict(),
         }
 
 
 def params_to_public(p: PowertrainParams, grade_pct: float = 0.0) -> dict:
-    """Parameters under their public (CLI/JSON) names and units."""
-    return {
-        "marginal_efficiency": p.marginal_efficiency,
-        "offset_w": p.offset_w,
-        "accessory_w": p.accessory_w,
-        "regen_fraction": p.regen_fraction,
-        "cutoff_mph": p.cutoff_mph,
-        "max_regen_kw": None if math.isinf(p.max_regen_w) else p.max_regen_w / 1000.0,
-        "grade_pct": grade_pct,
-    }
+    """Parameters under their public (CLI/JSON) names and units, with the grade."""
+    return {**p.to_dict(), "grade_pct": grade_pct}
 
 
 def simulate(

@@ -10,7 +10,7 @@ The method is a Bayesian posterior computed by Monte Carlo over the exact-fit fa
 (docs/METHOD.md "Uncertainty"):
 
 * prior: ME, offset, accessory and RF independent and uniform over their plausible ranges
-  (MODEL.md §5); for catalogue vehicles ``η_chrg`` uniform over the 85-92 % band scaled to the
+  (docs/METHOD.md §5); for catalogue vehicles ``η_chrg`` uniform over the 85-92 % band scaled to the
   vehicle's value (:func:`charge_efficiency_band`), otherwise known;
 * likelihood: each EPA City/Highway value is the true energy times ``exp(ε)``, ``ε`` bivariate
   normal with the measured per-test spread and City-Highway correlation;
@@ -174,7 +174,7 @@ def measured_spread(scope: str = "all") -> Spread:
 def charge_efficiency_band(vehicle: Vehicle) -> tuple[float, float] | None:
     """Prior band of ``η_chrg`` for a vehicle whose charging efficiency is assumed, else None.
 
-    Catalogue vehicles (ids ``epa-...``) have no measured ``η_chrg``: the band is MODEL.md §4's
+    Catalogue vehicles (ids ``epa-...``) have no measured ``η_chrg``: the band is docs/METHOD.md §4's
     85-92 % scaled by the vehicle's value over the default 0.88 (so exactly 85-92 % at the
     default, and the same relative band around a user's value), capped at 1. Thesis vehicles
     (usable over recharge energy, Eq. 3.23) and user vehicles keep theirs.
