@@ -11,6 +11,7 @@ of every vehicle from the measured EPA test-to-test spread, default draws and se
 from __future__ import annotations
 
 import sys
+import time
 from pathlib import Path
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
@@ -29,8 +30,17 @@ def _setup_fleet(settings):
         fits = catalogue.fleet_results(vehicles)
         return fits, uncertainty.fleet_uncertainty(fits.vehicles)
 
-    _, result = run()  # warm caches, untimed
-    _STATE.update(vehicles=len(vehicles), identified=int(result.identified.sum()), samples=result.samples)
+    run()  # warm caches, untimed
+    cpu = time.process_time()
+    wall = time.perf_counter()
+    _, result = run()  # one more untimed run, for its CPU time
+    _STATE.update(
+        vehicles=len(vehicles),
+        identified=int(result.identified.sum()),
+        samples=result.samples,
+        cpu_s=time.process_time() - cpu,
+        wall_s=time.perf_counter() - wall,
+    )
     return run
 
 
@@ -40,6 +50,8 @@ def _notes_fleet(result) -> list[str]:
         f"{n} vehicles x {_STATE.get('samples', '?')} draws each; intervals for {_STATE.get('identified', '?')} "
         "(the others have too few plausible exact fits within the spread)",
         f"{result.median_s / max(n, 1) * 1e3:.1f} ms per vehicle, fit and uncertainty together",
+        f"CPU time of one run {_STATE.get('cpu_s', float('nan')):.2f} s against {_STATE.get('wall_s', float('nan')):.2f} s "
+        "wall: on a shared machine the difference is time spent waiting for a core",
     ]
 
 

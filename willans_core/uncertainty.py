@@ -85,7 +85,7 @@ LABELS = {
 }
 _FITTED = ("marginal_efficiency", "offset_w", "accessory_w", "regen_fraction")
 #: Draws per block of a batch (bounds memory: a few arrays of this many floats).
-_BLOCK_ELEMENTS = 1 << 17
+_BLOCK_ELEMENTS = 1 << 15
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -247,19 +247,21 @@ def _draw(problem: _Problem, n: int, spread: Spread, rng: np.random.Generator) -
     y1 = problem.target_j[1] * eta * np.exp(eps1)
     t0, t1, d0, d1 = s0.moving_s, s1.moving_s, s0.duration_s, s1.duration_s
     det = t0 * d1 - t1 * d0
-    # Exact fit at RF = 0 plus RF times its slope: offset = o0 + RF·go, accessory = a0 + RF·ga.
-    r0, r1 = y0 - s0.tractive_propel_j / me, y1 - s1.tractive_propel_j / me
-    o0, a0 = (r0 * d1 - r1 * d0) / det, (t0 * r1 - t1 * r0) / det
+    # Exact fit at RF = 0 plus RF times its slope: offset = o0 + RF·go, accessory = a0 + RF·ga,
+    # with go = -ME·ko and ga = -ME·ka (ko, ka per vehicle).
+    inv_me = 1.0 / me
+    r0, r1 = y0 - s0.tractive_propel_j * inv_me, y1 - s1.tractive_propel_j * inv_me
+    o0 = r0 * (d1 / det) - r1 * (d0 / det)
+    a0 = r1 * (t0 / det) - r0 * (t1 / det)
     q0, q1 = s0.regen_active_brake_j, s1.regen_active_brake_j
-    go, ga = -me * (q0 * d1 - q1 * d0) / det, -me * (t0 * q1 - t1 * q0) / det
-    low, high = np.full((n, v), rf_lo), np.full((n, v), rf_hi)
-    for c0, g, lo, hi in ((o0, go, o_lo, o_hi), (a0, ga, a_lo, a_hi)):
-        with np.errstate(divide="ignore", invalid="ignore"):
-            e1, e2 = (lo - c0) / g, (hi - c0) / g
-        flat = g == 0
-        inside = (c0 >= lo) & (c0 <= hi)
-        low = np.maximum(low, np.where(flat, np.where(inside, -np.inf, np.inf), np.minimum(e1, e2)))
-        high = np.minimum(high, np.where(flat, np.where(inside, np.inf, -np.inf), np.maximum(e1, e2)))
+    ko, ka = (q0 * d1 - q1 * d0) / det, (t0 * q1 - t1 * q0) / det
+    low, high = rf_lo, rf_hi
+    for c0, k, lo, hi in ((o0, ko, o_lo, o_hi), (a0, ka, a_lo, a_hi)):
+        inv_g = inv_me * (-1.0 / np.where(k == 0.0, 1e-300, k))  # 1/slope; a zero slope gives ±huge bounds
+        e1 = (lo - c0) * inv_g
+        e2 = (hi - c0) * inv_g
+        low = np.maximum(low, np.minimum(e1, e2))
+        high = np.minimum(high, np.maximum(e1, e2))
     length = np.maximum(high - low, 0.0)
     linear = np.ones(v, dtype=bool)
     if np.any(np.isfinite(pmax)):
@@ -267,7 +269,8 @@ def _draw(problem: _Problem, n: int, spread: Spread, rng: np.random.Generator) -
             linear &= ~(rf_hi * sums.regen_peak_w < -pmax)
     rf = np.where(linear, low + u * length, rf_lo + u * (rf_hi - rf_lo))
     if linear.all():
-        off, acc = o0 + rf * go, a0 + rf * ga
+        rf_me = rf * me
+        off, acc = o0 - rf_me * ko, a0 - rf_me * ka
         keep = length > 0
         share = length / (rf_hi - rf_lo)
     else:
@@ -309,8 +312,9 @@ def _weighted_quantiles(values: np.ndarray, weight: np.ndarray, qs: Sequence[flo
     """
     vt = np.ascontiguousarray(values.T)
     order = np.argsort(vt, axis=1)
-    v = np.take_along_axis(vt, order, axis=1)
-    cw = np.cumsum(np.take_along_axis(np.ascontiguousarray(weight.T), order, axis=1), axis=1)
+    order += np.arange(vt.shape[0])[:, None] * vt.shape[1]  # flat indices: faster than take_along_axis
+    v = np.take(vt, order)
+    cw = np.cumsum(np.take(np.ascontiguousarray(weight.T), order), axis=1)
     total = cw[:, -1]
     rows = np.arange(vt.shape[0])
     out = np.empty((len(qs), vt.shape[0]))
@@ -328,7 +332,8 @@ def _compact(draws: dict) -> dict:
     if m == keep.shape[0]:
         return draws
     order = np.argsort(~keep, axis=0, kind="stable")[:m]  # kept rows first, in draw order
-    return {k: np.take_along_axis(a, order, axis=0) for k, a in draws.items()}
+    flat = order * keep.shape[1] + np.arange(keep.shape[1])  # flat indices into the C-ordered (n, V) arrays
+    return {k: np.take(np.ascontiguousarray(a), flat) for k, a in draws.items()}
 
 
 def _summaries(draws: dict, level: float) -> dict:
