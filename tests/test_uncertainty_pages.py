@@ -100,3 +100,21 @@ def test_a_catalogue_vehicle_without_plausible_fits_gets_a_warning_not_an_error(
     assert any("too few plausible exact fits" in w.value for w in at.warning)
     at = run("pages/4_Validate.py", vid)
     assert any("too few plausible exact fits" in w.value for w in at.warning)
+
+
+def test_a_users_spread_on_the_tune_page_widens_the_net_line_interval():
+    at = run("pages/2_Tune.py", "bmw-i3-2017")
+    at.toggle(key=uncertainty_view.TOGGLE_KEY).set_value(True).run()
+
+    def offset_net_interval(at):
+        table = [d.value for d in at.dataframe if "90 % interval" in d.value.columns][0]
+        row = table[table["quantity"] == "offset_net [kW]"].iloc[0]
+        low, high = (float(x) for x in row["90 % interval"].split(" to "))
+        return high - low
+
+    measured = offset_net_interval(at)
+    at.number_input(key="w_unc_city").set_value(5.0).run()
+    at.number_input(key="w_unc_highway").set_value(3.0).run()
+    assert not at.exception and not at.error
+    assert offset_net_interval(at) > measured
+    assert any("spread City 5.00 %" in c.value for c in at.caption)

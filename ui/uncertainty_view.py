@@ -18,6 +18,7 @@ from willans_core import FitError, ParameterError, UnknownIdError, cycle_ids, lo
 from willans_core.epa import epa_dc_wh_per_mi
 from willans_core.uncertainty import (
     DEFAULT_LEVEL,
+    Spread,
     fit_uncertainty,
     measured_spread,
     predict_interval,
@@ -33,10 +34,20 @@ THIRD_CYCLE = "us06"
 
 
 @st.cache_resource(max_entries=32, show_spinner="Propagating EPA's test-to-test spread…")
-def posterior(vehicle, cutoff_mps: float, max_regen_w: float, level: float = DEFAULT_LEVEL):
-    """:func:`willans_core.uncertainty.fit_uncertainty` (City + Highway), cached per vehicle, regen settings, level."""
+def posterior(vehicle, cutoff_mps: float, max_regen_w: float, level: float = DEFAULT_LEVEL, spread_pct=None):
+    """:func:`willans_core.uncertainty.fit_uncertainty` (City + Highway), cached per vehicle, regen settings, level
+    and spread (``(City %, Highway %)``, None for the measured one; the measured correlation is kept)."""
     base = replace(vehicle.preset, cutoff_mps=cutoff_mps, max_regen_w=max_regen_w)
-    return fit_uncertainty(vehicle, level=level, base=base)
+    spread = None
+    if spread_pct is not None:
+        measured = measured_spread()
+        spread = Spread(
+            city_pct=float(spread_pct[0]),
+            highway_pct=float(spread_pct[1]),
+            correlation=measured.correlation,
+            source="set on the Tune page",
+        )
+    return fit_uncertainty(vehicle, level=level, base=base, spread=spread)
 
 
 @st.cache_resource(max_entries=16, show_spinner=False)
@@ -69,9 +80,9 @@ def prediction_rows(_result, key: tuple) -> list[dict]:
     return rows
 
 
-def _result_or_message(vehicle, params, level: float = DEFAULT_LEVEL):
+def _result_or_message(vehicle, params, level: float = DEFAULT_LEVEL, spread_pct=None):
     try:
-        result = posterior(vehicle, params.cutoff_mps, params.max_regen_w, level)
+        result = posterior(vehicle, params.cutoff_mps, params.max_regen_w, level, spread_pct)
     except (FitError, UnknownIdError, ParameterError) as exc:
         st.error(f"No uncertainty for this vehicle: {exc}")
         return None
@@ -117,6 +128,32 @@ miss it lose weight. It narrows what the new cycle is sensitive to in a differen
 """
 
 
+def _spread_inputs():
+    """Optional override of the test-to-test spread: (City %, Highway %), or None for the measured spread."""
+    measured = measured_spread()
+    with st.popover("Test-to-test spread", icon=":material/tune:"):
+        st.caption("Default: the spread measured from EPA's repeat tests. Set your own to see what it changes.")
+        city = st.number_input(
+            "City test spread [%]",
+            min_value=0.0,
+            max_value=20.0,
+            value=round(measured.city_pct, 2),
+            step=0.1,
+            key="w_unc_city",
+        )
+        highway = st.number_input(
+            "Highway test spread [%]",
+            min_value=0.0,
+            max_value=20.0,
+            value=round(measured.highway_pct, 2),
+            step=0.1,
+            key="w_unc_highway",
+        )
+    if abs(city - round(measured.city_pct, 2)) < 1e-9 and abs(highway - round(measured.highway_pct, 2)) < 1e-9:
+        return None
+    return (city, highway)
+
+
 def tune_section(vehicle, params) -> None:
     """The Tune page's uncertainty block: explanation, intervals, the (ME, RF) cloud, the net-line band,
     correlations and the three-point case. Self-contained (its own section, cached computation); shown on a
@@ -143,7 +180,8 @@ def tune_section(vehicle, params) -> None:
             horizontal=True,
             key="w_unc_level",
         )
-        result = _result_or_message(vehicle, params, level)
+        spread_pct = _spread_inputs()
+        result = _result_or_message(vehicle, params, level, spread_pct)
         if result is None:
             return
         band_note = (
