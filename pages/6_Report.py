@@ -23,6 +23,7 @@ def _html() -> bytes:
         ("Transfer function and derivatives", [tabs["transfer_function"]]),
         ("Uncertainty: 90 % intervals from EPA's test-to-test spread", [tabs["uncertainty_intervals"]]),
     ]
+    sections.append(("Label values and range", report.label_items(vehicle, params)))
     sections += [(name.replace("_", " "), [fig]) for name, (fig, _df) in figs.items()]
     return export.html_report(f"Willans EV Lab report: {vehicle.name} on {cycle.name}", sections).encode("utf-8")
 
