@@ -21,6 +21,7 @@ def _html() -> bytes:
         ("Parameters", [tabs["parameters"], export.params_json(params, vehicle.vehicle_id)]),
         ("Energy by phase (Table 4.4 layout)", [tabs["energy_table"]]),
         ("Transfer function and derivatives", [tabs["transfer_function"]]),
+        ("Uncertainty: 90 % intervals from EPA's test-to-test spread", [tabs["uncertainty_intervals"]]),
     ]
     sections.append(("Label values and range", report.label_items(vehicle, params)))
     sections += [(name.replace("_", " "), [fig]) for name, (fig, _df) in figs.items()]

@@ -6,7 +6,7 @@ import math
 
 import pandas as pd
 
-from ui import figures, label_figures, label_view, model
+from ui import figures, label_figures, label_view, model, uncertainty_view
 from willans_core import TUNED_PARAMETERS, load_cycle
 from willans_core.cold import cold_fit
 from willans_core.label import vehicle_label
@@ -38,6 +38,7 @@ def all_figures(vehicle, cycle, params) -> dict:
     for name in TUNED_PARAMETERS:
         label, unit, factor = model.DISPLAY[name]
         out[f"sensitivity_{name}"] = figures.sensitivity(sweeps[name], getattr(params, name), label, factor, unit)
+    out.update(uncertainty_view.report_figures(vehicle, params))  # issue 13
     out.update(label_report_figures(vehicle, params))
     return out
 
@@ -104,5 +105,6 @@ def tables(vehicle, cycle, params) -> dict:
         "parameters": param_df,
         "energy_table": model.energy_table(results),
         "transfer_function": model.transfer_table(vehicle, params),
+        "uncertainty_intervals": uncertainty_view.report_table(vehicle, params),  # issue 13
         "label_values": label_view.label_table(vehicle_label(vehicle, params, usable_kwh=_usable(vehicle))),
     }
