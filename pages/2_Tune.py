@@ -1,45 +1,33 @@
-"""Tune: four parameters against the EPA net Willans line, with auto-fit and the family of exact fits."""
+"""Tune: four parameters against the EPA net Willans line, with auto-fit and the family of exact fits.
+
+The four sliders, the charts they move and the energy table are one in-browser panel
+(ui/tune_component): a slider step is evaluated and drawn in the browser, and the server learns the
+value at most four times a second. What stays on the server is light: Auto-fit, reset, the regen
+cutoff and limit, downloads built when clicked, parameter files and saved tunings.
+"""
 
 import math
 
 import pandas as pd
 import streamlit as st
 
-from ui import components, export, figures, model, state, tunings
+from ui import components, export, figures, model, state, tune_component, tunings
 from willans_core import HARD_LIMITS, TUNED_PARAMETERS, ParameterError, load_cycle, vehicle_ids
 from willans_core.epa import cycles_with_epa_data
 from willans_core.units import MPS_PER_MPH
 
+tune_component.apply_pending()  # a value the browser sent is the state everything below shows
 vehicle, cycle, params = components.page("Tune")
 
+st.markdown(
+    "<style>.stMainBlockContainer{padding-top:2.2rem}</style>",  # Tune's controls and net line fit a 768 px screen
+    unsafe_allow_html=True,
+)
 st.title("Tune")
 st.caption(
     f"{vehicle.name}: match the model's net Willans line to EPA's City and Highway points. "
-    "Four unknowns and two data points: many parameter sets fit exactly (see the heat map)."
+    "Four unknowns and two data points: many parameter sets fit exactly (see the family of exact fits)."
 )
-
-STEPS = {"marginal_efficiency": 0.1, "offset_w": 1.0, "accessory_w": 1.0, "regen_fraction": 0.1}
-FORMATS = {"marginal_efficiency": "%.2f", "offset_w": "%.0f", "accessory_w": "%.0f", "regen_fraction": "%.2f"}
-
-
-def on_grid(value: float, low: float, high: float, step: float) -> float:
-    """The nearest slider position ``low + k·step`` inside [low, high], free of float noise."""
-    k = round((min(max(value, low), high) - low) / step)
-    return round(low + k * step, 9)
-
-
-def _set_from(name: str, key: str, factor: float) -> None:
-    try:
-        state.update_param(name, st.session_state[key] / factor)
-    except ParameterError as exc:
-        st.session_state[state.FIT_MESSAGE] = ("error", str(exc))
-
-
-def _toggle_lock(name: str) -> None:
-    if st.session_state[f"w_lock_{name}"]:
-        state.locks().add(name)
-    else:
-        state.locks().discard(name)
 
 
 def _autofit() -> None:
@@ -73,82 +61,61 @@ def _reset() -> None:
     )
 
 
+def _restored_limit_kw() -> float:
+    """The finite regen limit that "no regen power limit" replaced: the last one used, else the preset's, else the motor's."""
+    last = st.session_state.get(state.LAST_REGEN_LIMIT)
+    if last is not None:
+        return last / 1000.0
+    preset = state.current_vehicle().preset.max_regen_w
+    if math.isfinite(preset):
+        return preset / 1000.0
+    motor = state.current_vehicle().motor_kw
+    return motor if math.isfinite(motor) and motor > 0 else 100.0
+
+
 def _set_advanced() -> None:
     try:
         cutoff = st.session_state["w_cutoff"] * MPS_PER_MPH
-        limit = math.inf if st.session_state["w_nolimit"] else st.session_state["w_pmax"] * 1000.0
+        if st.session_state["w_nolimit"]:
+            limit = math.inf
+        elif math.isinf(state.current_params().max_regen_w):  # the limit comes back: the one it replaced
+            limit = _restored_limit_kw() * 1000.0
+        else:
+            limit = st.session_state["w_pmax"] * 1000.0
         state.update_param("cutoff_mps", cutoff)
         state.update_param("max_regen_w", limit)
     except ParameterError as exc:
         st.session_state[state.FIT_MESSAGE] = ("error", str(exc))
 
 
-controls, charts = st.columns([1, 2.2], gap="large")
-with controls:
-    st.button(
-        "Auto-fit", type="primary", on_click=_autofit, key="w_autofit", width="stretch", icon=":material/auto_fix_high:"
-    )
-    thesis = vehicle.vehicle_id in vehicle_ids()
+if math.isfinite(params.max_regen_w):
+    st.session_state[state.LAST_REGEN_LIMIT] = params.max_regen_w
+
+thesis = vehicle.vehicle_id in vehicle_ids()
+with st.container(horizontal=True, gap="small", vertical_alignment="center"):
+    st.button("Auto-fit", type="primary", on_click=_autofit, key="w_autofit", icon=":material/auto_fix_high:")
     st.button(
         "Reset to thesis values" if thesis else "Reset to the preset",
         on_click=_reset,
         key="w_reset",
-        width="stretch",
         icon=":material/restart_alt:",
         help=None if thesis else "This vehicle has no thesis values; its preset is the middle of the plausible ranges",
     )
     if "us06" in cycles_with_epa_data(vehicle):
         st.checkbox("fit to City, Highway and US06 (least squares)", key="w_fit_us06")
-    message = st.session_state.get(state.FIT_MESSAGE)
-    if message:
-        getattr(st, message[0])(message[1])
-
-    for name in TUNED_PARAMETERS:
-        label, unit, factor = model.DISPLAY[name]
-        low, high = (limit * factor for limit in HARD_LIMITS[name])
-        value = getattr(params, name) * factor
-        skey, nkey, lkey = f"w_{name}_slider", f"w_{name}_num", f"w_lock_{name}"
-        # The slider holds the value on its own step grid, exactly as the browser would snap it: an off-grid
-        # value (94.89999999999999, or an auto-fit's 476.84 W) would be snapped and sent back as a change,
-        # which can overwrite a move made meanwhile. The number input keeps the exact value.
-        st.session_state[skey] = on_grid(value, low, high, STEPS[name])
-        st.session_state[nkey] = round(value, 9)
-        st.session_state[lkey] = name in state.locks()
-        head, lock = st.columns([3, 2])
-        head.markdown(f"**{label}** [{unit}]")
-        lock.toggle("lock", key=lkey, on_change=_toggle_lock, args=(name,), help="Auto-fit keeps a locked value")
-        s_col, n_col = st.columns([3, 2])
-        s_col.slider(
-            f"{label} [{unit}]",
-            min_value=low,
-            max_value=high,
-            step=STEPS[name],
-            key=skey,
-            on_change=_set_from,
-            args=(name, skey, factor),
-            label_visibility="collapsed",
-        )
-        n_col.number_input(
-            f"{label} exact [{unit}]",
-            min_value=low,
-            max_value=high,
-            step=STEPS[name] / 10,
-            format=FORMATS[name],
-            key=nkey,
-            on_change=_set_from,
-            args=(name, nkey, factor),
-            label_visibility="collapsed",
-        )
-
-    with st.expander("Advanced: regen cutoff and power limit"):
+    limit_text = "no limit" if math.isinf(params.max_regen_w) else f"{params.max_regen_w / 1000:.1f} kW"
+    with st.popover(f"Regen cutoff {params.cutoff_mph:.1f} mph · limit {limit_text}", icon=":material/tune:"):
         st.session_state["w_cutoff"] = params.cutoff_mph
         st.session_state["w_nolimit"] = math.isinf(params.max_regen_w)
-        st.session_state["w_pmax"] = 100.0 if math.isinf(params.max_regen_w) else params.max_regen_w / 1000.0
+        st.session_state["w_pmax"] = (
+            _restored_limit_kw() if math.isinf(params.max_regen_w) else params.max_regen_w / 1000
+        )
         st.number_input(
             "regen low-speed cutoff [mph]",
             min_value=0.0,
             max_value=HARD_LIMITS["cutoff_mps"][1] / MPS_PER_MPH,
             step=0.5,
+            format="%.1f",
             key="w_cutoff",
             on_change=_set_advanced,
         )
@@ -157,31 +124,115 @@ with controls:
             "maximum regen power [kW]",
             min_value=1.0,
             max_value=2000.0,
-            step=5.0,
+            step=1.0,
+            format="%.1f",
             key="w_pmax",
             on_change=_set_advanced,
             disabled=math.isinf(params.max_regen_w),
         )
+message = st.session_state.get(state.FIT_MESSAGE)
+with st.container():  # always one element here, so the panel below keeps its place (and its iframe)
+    if message:
+        getattr(st, message[0])(message[1])
+    else:
+        st.empty()
 
-    with st.expander("Parameters as JSON: download or load"):
-        components.params_json_button(st, vehicle, params, key="w_params_json")
-        upload = st.file_uploader("load a parameter JSON file", type=["json"], key="w_params_upload")
-        if upload is not None:
-            try:
-                loaded, notes = export.params_from_json(upload.getvalue(), params)
-            except ParameterError as exc:
-                st.error(f"Not loaded: {exc}")
-            else:
-                for note in notes:
-                    st.caption(note)
-                if loaded != params:
-                    st.button(
-                        "Apply parameters from the file",
-                        on_click=state.set_params,
-                        args=(loaded,),
-                        key="w_apply_json",
-                    )
+tune_component.panel(vehicle, cycle, params, state.locks(), key=state.TUNE_WIDGET)
 
+
+# ---- downloads: built when clicked, from the parameters of this run ------------------------------------------------
+
+
+def _net_line(v=vehicle, p=params):
+    epa_line, model_line = model.net_lines(v, p)
+    return figures.net_line(epa_line, model_line, f"Net Willans line: {v.name}")
+
+
+def _bidirectional(v=vehicle, c=cycle, p=params):
+    result = model.run(v, c, p)
+    traces, lines, points = model.bidirectional_inputs(result, v, p)
+    return figures.bidirectional(traces, lines, points, f"Bi-directional Willans line: {v.name} on {c.name}")
+
+
+def _efficiency(v=vehicle, p=params):
+    title = "Powertrain efficiency over the power range of City and Highway"
+    return figures.efficiency(model.efficiency(v, p), p.marginal_efficiency, title)
+
+
+def _family(v=vehicle, p=params):
+    return figures.family_heatmap(model.family(v, p), p.as_dict(), "accessory_w")
+
+
+def _energy_table(v=vehicle, c=cycle, p=params):
+    results = {cid: model.run(v, load_cycle(cid), p) for cid in ("udds", "hwfet")}
+    if c.cycle_id not in results:
+        results[c.cycle_id] = model.run(v, c, p)
+    return None, model.energy_table(results)
+
+
+DOWNLOADS = {
+    "net_line": ("Net line", _net_line),
+    "bidirectional": ("Bi-directional line", _bidirectional),
+    "efficiency": ("Efficiency", _efficiency),
+    "energy_table": ("Energy table", _energy_table),
+    "family": ("Exact fits", _family),
+}
+slug = state.slug()
+svg_ok = export.chromium_available()
+with st.expander("Downloads: chart data (CSV) and images (SVG); PNG from each chart's camera icon"):
+    for name, (label, build) in DOWNLOADS.items():
+        stem = components.file_stem(name, slug)
+        row = st.container(horizontal=True, gap="small", vertical_alignment="center")
+        row.markdown(f"**{label}**", width=160)
+        row.download_button(
+            "CSV data",
+            data=lambda build=build: export.csv_bytes(build()[1]),
+            file_name=f"{stem}.csv",
+            mime="text/csv",
+            key=f"csv_{name}",
+            on_click="ignore",
+            icon=":material/table:",
+        )
+        if name == "energy_table":
+            continue
+        if svg_ok:
+            row.download_button(
+                "SVG image",
+                data=lambda build=build: export.figure_image(build()[0], "svg"),
+                file_name=f"{stem}.svg",
+                mime="image/svg+xml",
+                key=f"svg_{name}",
+                on_click="ignore",
+                icon=":material/image:",
+            )
+        else:
+            row.button("SVG image", disabled=True, key=f"svg_{name}", help="Server-side export needs Chromium")
+
+
+@st.fragment
+def _params_json() -> None:
+    """Download or load a parameter file; only this panel reruns until a loaded file is applied."""
+    p = state.current_params()
+    components.params_json_button(st, vehicle, p, key="w_params_json")
+    upload = st.file_uploader("load a parameter JSON file", type=["json"], key="w_params_upload")
+    if upload is None:
+        return
+    try:
+        loaded, notes = export.params_from_json(upload.getvalue(), p)
+    except ParameterError as exc:
+        st.error(f"Not loaded: {exc}")
+        return
+    for note in notes:
+        st.caption(note)
+    if loaded != p and st.button("Apply parameters from the file", key="w_apply_json"):
+        state.set_params(loaded)
+        st.rerun()  # the whole page: panel, sidebar and URL show the loaded values
+
+
+with st.expander("Parameters as JSON: download or load"):
+    _params_json()
+
+with st.container():
     with st.expander("Saved tunings"):
         store = tunings.TuningStore()
         if store.notice:
@@ -223,70 +274,3 @@ with controls:
                 )
             st.markdown("Compare saved tunings")
             components.table(pd.DataFrame(rows), "saved_tunings", key="saved_tunings")
-
-with charts:
-    epa_line, model_line = model.net_lines(vehicle, params)
-    residuals = model.residuals_pct(vehicle, params)
-    m1, m2, m3, m4 = st.columns(4)
-    m1.metric(
-        "City residual", components.signed_pct(residuals["udds"]), help="model minus EPA net battery energy, % of EPA"
-    )
-    m2.metric(
-        "Highway residual",
-        components.signed_pct(residuals["hwfet"]),
-        help="model minus EPA net battery energy, % of EPA",
-    )
-    m3.metric(
-        "EPA ME_net",
-        f"{100 * epa_line.marginal_efficiency_net:.2f} %",
-        f"offset {epa_line.offset_net_kw:.3f} kW",
-        delta_color="off",
-        delta_arrow="off",
-    )
-    m4.metric(
-        "model ME_net",
-        f"{100 * model_line.marginal_efficiency_net:.2f} %",
-        f"offset {model_line.offset_net_kw:.3f} kW",
-        delta_color="off",
-        delta_arrow="off",
-    )
-    fig, df = figures.net_line(epa_line, model_line, f"Net Willans line: {vehicle.name}")
-    components.chart(fig, df, "net_line")
-
-    result = model.run(vehicle, cycle, params)
-    traces, lines, points = model.bidirectional_inputs(result, vehicle, params)
-    fig, df = figures.bidirectional(
-        traces, lines, points, f"Bi-directional Willans line: {vehicle.name} on {cycle.name}"
-    )
-    components.chart(fig, df, "bidirectional")
-
-    st.subheader("Energy by phase (Table 4.4 layout)")
-    results = {cid: model.run(vehicle, load_cycle(cid), params) for cid in ("udds", "hwfet")}
-    if cycle.cycle_id not in results:
-        results[cycle.cycle_id] = result
-    components.table(model.energy_table(results), "energy_table", key="energy_table", decimals=2)
-
-    st.subheader("Family of exact fits")
-    family = model.family(vehicle, params)
-    ranges = family.ranges()
-    color_by = st.radio(
-        "colour by",
-        ["accessory_w", "offset_w"],
-        format_func={"accessory_w": "accessory load", "offset_w": "offset"}.get,
-        horizontal=True,
-        key="w_family_color",
-    )
-    fig, df = figures.family_heatmap(family, params.as_dict(), color_by)
-    components.chart(fig, df, "family")
-    if ranges.count:
-        r = ranges.ranges
-        st.caption(
-            f"{ranges.count} of {ranges.total} grid points fit both EPA points exactly with all four parameters in their "
-            f"plausible ranges: ME {100 * r['marginal_efficiency'][0]:.1f}–{100 * r['marginal_efficiency'][1]:.1f} %, "
-            f"offset {r['offset_w'][0]:.0f}–{r['offset_w'][1]:.0f} W, accessory {r['accessory_w'][0]:.0f}–{r['accessory_w'][1]:.0f} W, "
-            f"RF {100 * r['regen_fraction'][0]:.0f}–{100 * r['regen_fraction'][1]:.0f} %."
-        )
-    else:
-        st.caption(
-            "No grid point fits both EPA points exactly inside the plausible ranges; Auto-fit names the bound that binds."
-        )

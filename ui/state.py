@@ -46,6 +46,13 @@ NOTICES = "wl_notices"  # messages to show once (URL fallbacks)
 INITIALISED = "wl_initialised"
 FIT_MESSAGE = "wl_fit_message"
 CHARGE = "wl_catalogue_charge_efficiency"  # charging efficiency used for EPA catalogue vehicles
+# The Tune page's in-browser panel (ui/tune_component): its widget key, and what it was sent and shows.
+TUNE_WIDGET = "w_tune"
+TUNE_LIVE = "wl_tune_live"  # the panel has sent a value this page visit
+TUNE_APPLIED = "wl_tune_applied_seq"  # seq of the last value applied
+TUNE_SENT = "wl_tune_sent"  # parameters, locks and revision in the panel's arguments
+TUNE_SHOWN = "wl_tune_shown"  # (parameters, locks) the panel shows
+LAST_REGEN_LIMIT = "wl_last_regen_limit_w"  # the finite regen limit "no regen power limit" replaced
 
 DEFAULT_VEHICLE = "bmw-i3-2017"
 DEFAULT_CYCLE = "udds"

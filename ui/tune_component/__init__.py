@@ -1,0 +1,252 @@
+"""The Tune page's in-browser panel: four parameters evaluated in the browser, every chart redrawn in place.
+
+The core reduces the vehicle and cycles to the sums the four tuned parameters act on
+(:func:`willans_core.closed_form.tune_sums`, once per vehicle, cycle set, cutoff and regen limit); the
+component (``frontend/``: index.html, tune.js and the plotly.min.js of the installed plotly package)
+evaluates the core's closed form on them at every slider step and updates the charts with
+``Plotly.react``. It tells the server the value at most four times a second (the last value always),
+and the page applies it before anything else runs (:func:`apply_pending`), so the URL, the sidebar,
+the other pages, saved tunings, Auto-fit and the exports see it.
+
+Bytes on the wire: the panel's arguments (the sums, the family of exact fits, the per-second points)
+change only with vehicle, cycle, cutoff, regen limit, or when the server itself changes the parameters
+(Auto-fit, reset, a link, a saved tuning). After a move made in the browser the arguments stay as they
+were, so Streamlit sends a reference to the message the browser already has instead of the message.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+from collections import OrderedDict
+from pathlib import Path
+
+import numpy as np
+import plotly
+import streamlit as st
+import streamlit.components.v1 as components
+
+from ui import components as ui_components
+from ui import export, state
+from willans_core import HARD_LIMITS, TUNED_PARAMETERS, ParameterError, PowertrainParams, exact_fit_family, load_cycle
+from willans_core.closed_form import tune_sums
+from willans_core.netline import CITY_HIGHWAY
+from willans_core.simulation import simulate
+
+FRONTEND = Path(__file__).resolve().parent / "frontend"
+PLOTLY_JS = Path(plotly.__file__).resolve().parent / "package_data" / "plotly.min.js"
+
+#: How each tuned parameter is shown: label, unit, factor SI -> display, slider step, input step, decimals, help.
+CONTROLS = {
+    "marginal_efficiency": (
+        "marginal efficiency ME",
+        "%",
+        100.0,
+        0.1,
+        0.01,
+        2,
+        "One marginal efficiency for both directions: propelling, battery power rises by 1/ME per watt at the "
+        "wheels; braking, ME of the regen power reaches the battery.",
+    ),
+    "offset_w": ("powertrain offset", "W", 1.0, 1.0, 0.1, 1, "A constant powertrain loss in every moving second."),
+    "accessory_w": ("accessory load", "W", 1.0, 1.0, 0.1, 1, "An always-on electrical load (heating, electronics)."),
+    "regen_fraction": (
+        "regen fraction RF",
+        "%",
+        100.0,
+        0.1,
+        0.01,
+        2,
+        "The share of the braking power at the wheels that goes to the motor above the cutoff speed; the "
+        "rest goes to the friction brakes.",
+    ),
+}
+#: Rows of the energy table (Table 4.4 layout): label, tractive or battery, phase.
+TABLE_ROWS = [
+    ("net tractive energy", "tractive", "net"),
+    ("propel tractive energy", "tractive", "propel"),
+    ("brake tractive energy", "tractive", "brake"),
+    ("regen tractive energy (routed to the motor)", "tractive", "regen"),
+    ("propel battery energy", "battery", "propel"),
+    ("regen battery energy", "battery", "brake"),
+    ("idle accessory energy", "battery", "idle"),
+    ("net battery energy", "battery", "net"),
+]
+CYCLE_NAMES = {"udds": "City", "hwfet": "Highway"}
+
+
+def _ensure_plotly_js() -> None:
+    """Copy the installed plotly package's plotly.min.js next to index.html (the component serves only its folder)."""
+    target = FRONTEND / "plotly.min.js"
+    try:
+        if target.exists() and target.stat().st_size == PLOTLY_JS.stat().st_size:
+            return
+        tmp = target.with_suffix(f".{os.getpid()}.tmp")
+        shutil.copyfile(PLOTLY_JS, tmp)
+        os.replace(tmp, target)
+    except OSError as exc:  # a read-only install: the file must have been copied at build time
+        if not target.exists():
+            raise RuntimeError(f"cannot copy {PLOTLY_JS} to {target}: {exc}") from exc
+
+
+_ensure_plotly_js()
+_component = components.declare_component("willans_tune", path=str(FRONTEND))
+
+
+# ---- the data the browser evaluates ------------------------------------------------------------------------------
+
+_CACHE: OrderedDict = OrderedDict()
+_CACHE_SIZE = 64
+
+
+def _cycle_key(cycle) -> tuple:
+    if cycle.built_in:
+        return (cycle.cycle_id,)
+    digest = hashlib.sha1(np.ascontiguousarray(cycle.time_s).tobytes() + cycle.speed_mps.tobytes()).hexdigest()
+    return (cycle.cycle_id, cycle.name, digest)
+
+
+def panel_data(vehicle, cycle, cutoff_mps: float, max_regen_w: float) -> tuple[bytes, str]:
+    """(JSON bytes, id) of everything the panel draws, for one vehicle, cycle, cutoff and regen limit (cached)."""
+    key = (vehicle, _cycle_key(cycle), float(cutoff_mps), float(max_regen_w))
+    hit = _CACHE.get(key)
+    if hit is not None:
+        _CACHE.move_to_end(key)
+        return hit
+    cycles = [load_cycle(c) for c in CITY_HIGHWAY]
+    if cycle.cycle_id not in CITY_HIGHWAY or not cycle.built_in:
+        cycles.append(cycle)
+    sums = tune_sums(vehicle, cycles, cutoff_mps=cutoff_mps, max_regen_w=max_regen_w)
+    base = PowertrainParams(**{**vehicle.preset.as_dict(), "cutoff_mps": cutoff_mps, "max_regen_w": max_regen_w})
+    run = simulate(vehicle, cycle, base)
+    tr = run.traces
+    sel = tr["counted"] & (tr["phase"] > 0)
+    regen_on = (tr["phase"] == 2) & (tr["speed_mps"] > cutoff_mps)
+    kind = np.where(tr["phase"] == 1, "p", np.where(regen_on, "r", "b"))[sel]
+    family = exact_fit_family(vehicle, base=base)
+    ranges = family.ranges()
+    names = {**CYCLE_NAMES, cycle.cycle_id: CYCLE_NAMES.get(cycle.cycle_id, cycle.name)}
+    slug = f"{vehicle.vehicle_id}_{cycle.cycle_id}".replace("/", "-")
+    stems = {
+        name: export.toolbar_config(ui_components.file_stem(name, slug))
+        for name in ("net_line", "bidirectional", "efficiency", "family")
+    }
+    data = {
+        "sums": sums,
+        "current": cycle.cycle_id,
+        "cycle_names": names,
+        "table_cycles": [c.cycle_id for c in cycles],
+        "table_rows": TABLE_ROWS,
+        "point_labels": [CYCLE_NAMES[c] for c in CITY_HIGHWAY],
+        "titles": {
+            "net_line": f"Net Willans line: {vehicle.name}",
+            "bidirectional": f"Bi-directional Willans line: {vehicle.name} on {cycle.name}",
+            "efficiency": "Powertrain efficiency over the power range of City and Highway",
+            "family": "Family of exact fits to EPA City and Highway",
+        },
+        "toolbar": stems,
+        "net_height": 410,
+        "controls": {
+            name: {
+                "label": label,
+                "unit": unit,
+                "factor": factor,
+                "low": round(HARD_LIMITS[name][0] * factor, 9),
+                "high": round(HARD_LIMITS[name][1] * factor, 9),
+                "slider_step": slider_step,
+                "input_step": input_step,
+                "decimals": decimals,
+                "help": help_,
+            }
+            for name, (label, unit, factor, slider_step, input_step, decimals, help_) in CONTROLS.items()
+        },
+        "steps": {"p_w": np.round(tr["p_tractive_w"][sel], 1).tolist(), "kind": "".join(kind.tolist())},
+        "family": {
+            "me_pct": (100.0 * family.marginal_efficiency).tolist(),
+            "rf_pct": (100.0 * family.regen_fraction).tolist(),
+            "accessory_w": np.round(family.accessory_w.T, 2).tolist(),
+            "offset_w": np.round(family.offset_w.T, 2).tolist(),
+            "plausible": family.plausible.T.astype(int).tolist(),
+            "caption": _family_caption(ranges),
+        },
+    }
+    blob = json.dumps(data, separators=(",", ":"), allow_nan=False).encode("utf-8")
+    hit = (blob, hashlib.sha1(blob).hexdigest()[:16])
+    _CACHE[key] = hit
+    if len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return hit
+
+
+def _family_caption(ranges) -> str:
+    if not ranges.count:
+        return "No grid point fits both EPA points exactly inside the plausible ranges; Auto-fit names the bound that binds."
+    r = ranges.ranges
+    return (
+        f"{ranges.count} of {ranges.total} grid points fit both EPA points exactly with all four parameters in their "
+        f"plausible ranges: ME {100 * r['marginal_efficiency'][0]:.1f}–{100 * r['marginal_efficiency'][1]:.1f} %, "
+        f"offset {r['offset_w'][0]:.0f}–{r['offset_w'][1]:.0f} W, accessory {r['accessory_w'][0]:.0f}–"
+        f"{r['accessory_w'][1]:.0f} W, RF {100 * r['regen_fraction'][0]:.0f}–{100 * r['regen_fraction'][1]:.0f} %."
+    )
+
+
+# ---- the value the browser sends, applied before the page runs ----------------------------------------------------
+
+
+def _tuned(params: PowertrainParams) -> dict:
+    return {name: getattr(params, name) for name in TUNED_PARAMETERS}
+
+
+def apply_pending() -> None:
+    """Apply a value the panel sent since the last run (parameters and locks); call before ``components.page``.
+
+    A value is applied once (its ``seq`` names the panel instance and the step). A value out of range
+    is refused with a message, and the panel is sent the server's parameters back.
+    """
+    ss = st.session_state
+    state.init()
+    value = ss.get(state.TUNE_WIDGET)
+    ss[state.TUNE_LIVE] = value is not None
+    if not isinstance(value, dict) or value.get("seq") in (None, ss.get(state.TUNE_APPLIED)):
+        return
+    ss[state.TUNE_APPLIED] = value["seq"]
+    try:
+        sent = {name: float(value["params"][name]) for name in TUNED_PARAMETERS}
+        params = PowertrainParams(**{**state.current_params().as_dict(), **sent})
+    except (ParameterError, KeyError, TypeError, ValueError) as exc:
+        ss[state.FIT_MESSAGE] = ("error", f"Not applied: {exc}")
+        ss.pop(state.TUNE_SHOWN, None)  # the panel shows what the server refused: send the state back
+        return
+    locks = {name for name in value.get("locks", []) if name in TUNED_PARAMETERS}
+    if params != state.current_params():
+        state.set_params(params)
+    ss[state.LOCKS] = locks
+    ss[state.TUNE_SHOWN] = (_tuned(params), sorted(locks))
+
+
+def panel(vehicle, cycle, params: PowertrainParams, locks: set, *, key: str):
+    """Draw the panel. Its arguments change only when the data or a server-side change of the state does."""
+    ss = st.session_state
+    data, data_id = panel_data(vehicle, cycle, params.cutoff_mps, params.max_regen_w)
+    current = (_tuned(params), sorted(locks))
+    sent = ss.get(state.TUNE_SENT)
+    # The panel shows `current` already when its own value made it so (TUNE_SHOWN); then its arguments stay.
+    if sent is None or not ss.get(state.TUNE_LIVE) or ss.get(state.TUNE_SHOWN) != current:
+        if sent is None or (sent["params"], sent["locks"]) != current:
+            sent = {"params": current[0], "locks": current[1], "rev": (sent["rev"] + 1) if sent else 1}
+            ss[state.TUNE_SENT] = sent
+        ss[state.TUNE_SHOWN] = current
+    return _component(
+        data=data,
+        data_id=data_id,
+        params=sent["params"],
+        locks=sent["locks"],
+        rev=sent["rev"],
+        key=key,
+        default=None,
+    )
+
+
+__all__ = ["CONTROLS", "apply_pending", "panel", "panel_data"]
