@@ -179,7 +179,8 @@ DOWNLOADS = {
 }
 slug = state.slug()
 svg_ok = export.chromium_available()
-with st.expander("Downloads: chart data (CSV) and images (SVG); PNG from each chart's camera icon"):
+# The buttons exist only while asked for: a slider step's rerun then builds none of them.
+if st.toggle("Downloads: chart data (CSV) and images (SVG); PNG from each chart's camera icon", key="w_downloads"):
     for name, (label, build) in DOWNLOADS.items():
         stem = components.file_stem(name, slug)
         row = st.container(horizontal=True, gap="small", vertical_alignment="center")

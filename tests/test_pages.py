@@ -95,9 +95,8 @@ def warnings(at: AppTest) -> list[str]:
 
 
 def metric(at: AppTest, label: str) -> str:
-    matches = [m for m in at.metric if m.label == label]
-    assert len(matches) == 1, f"metric {label!r} not found once in {[m.label for m in at.metric]}"
-    return matches[0].value
+    """A Tune readout as the in-browser panel shows it, from the page's state and the core's closed form."""
+    return panel_readout(at)[label]
 
 
 def pct(text: str) -> float:
@@ -119,12 +118,76 @@ def by_label(widgets, label: str):
     return matches[0]
 
 
-def tune_readout(at: AppTest) -> dict:
+DISPLAY_FACTOR = {"marginal_efficiency": 100.0, "offset_w": 1.0, "accessory_w": 1.0, "regen_fraction": 100.0}
+_SEQ = {"n": 0}
+
+
+def panel_args(at: AppTest) -> dict:
+    """The arguments the page gave the Tune panel (ui/tune_component): parameters, locks, revision."""
+    [element] = at.get("component_instance")
+    return json.loads(element.proto.json_args)
+
+
+def panel_value(at: AppTest, name: str) -> float:
+    """A tuned parameter in the panel's display unit (% or W), from the page's state."""
+    return params(at)[name] * DISPLAY_FACTOR[name]
+
+
+def set_panel(at: AppTest, locks: set | None = None, **display) -> AppTest:
+    """What the browser panel sends when a slider, number box or lock changes (display units: % and W)."""
+    current = params(at)
+    sent = {name: current[name] for name in DISPLAY_FACTOR}
+    sent.update({name: value / DISPLAY_FACTOR[name] for name, value in display.items()})
+    _SEQ["n"] += 1
+    at.session_state[state.TUNE_WIDGET] = {
+        "seq": f"test:{_SEQ['n']}",
+        "params": sent,
+        "locks": sorted(at.session_state[state.LOCKS] if locks is None else locks),
+    }
+    return at.run()
+
+
+def panel_readout(at: AppTest) -> dict:
+    """Residuals and ME_net as the panel computes them (the core's closed form on the page's state)."""
+    from willans_core import load_cycle
+    from willans_core.closed_form import evaluate, tune_sums
+    from willans_core.netline import CITY_HIGHWAY
+
+    p = params(at)
+    vehicle = state_vehicle(at)
+    sums = tune_sums(
+        vehicle, [load_cycle(c) for c in CITY_HIGHWAY], cutoff_mps=p["cutoff_mps"], max_regen_w=p["max_regen_w"]
+    )
+    ev = evaluate(sums, p)
     return {
-        "city": metric(at, "City residual"),
-        "highway": metric(at, "Highway residual"),
-        "epa": (metric(at, "EPA ME_net"), [m.delta for m in at.metric if m.label == "EPA ME_net"][0]),
-        "model": (metric(at, "model ME_net"), [m.delta for m in at.metric if m.label == "model ME_net"][0]),
+        "City residual": components.signed_pct(ev["residual_pct"]["udds"]),
+        "Highway residual": components.signed_pct(ev["residual_pct"]["hwfet"]),
+        "EPA ME_net": f"{100 / ev['epa_line']['slope']:.2f} %",
+        "EPA offset": f"offset {ev['epa_line']['offset_net_kw']:.3f} kW",
+        "model ME_net": f"{100 / ev['model_line']['slope']:.2f} %",
+        "model offset": f"offset {ev['model_line']['offset_net_kw']:.3f} kW",
+    }
+
+
+def state_vehicle(at: AppTest):
+    vid = at.session_state[state.VEHICLE]
+    if vid == state.CUSTOM_ID:
+        vehicle, _error = state.build_custom_vehicle(at.session_state[state.CUSTOM])
+        return vehicle
+    if state.is_catalogue(vid):
+        from willans_core.catalogue import catalogue_vehicle
+
+        return catalogue_vehicle(vid, charge_efficiency=at.session_state[state.CHARGE])
+    return load_vehicle(vid)
+
+
+def tune_readout(at: AppTest) -> dict:
+    r = panel_readout(at)
+    return {
+        "city": r["City residual"],
+        "highway": r["Highway residual"],
+        "epa": (r["EPA ME_net"], r["EPA offset"]),
+        "model": (r["model ME_net"], r["model offset"]),
         "sidebar": sidebar_text(at),
     }
 
@@ -186,7 +249,7 @@ def test_moving_the_me_slider_changes_the_model_not_the_epa_line():
     before = tune_readout(at)
     assert "ME **92.00 %**" in before["sidebar"]
 
-    at.slider(key="w_marginal_efficiency_slider").set_value(95.0).run()
+    set_panel(at, marginal_efficiency=95.0)
     assert_clean(at)
     after = tune_readout(at)
     assert params(at)["marginal_efficiency"] == pytest.approx(0.95)
@@ -194,7 +257,7 @@ def test_moving_the_me_slider_changes_the_model_not_the_epa_line():
     assert after["model"] != before["model"]
     assert after["city"] != before["city"] and after["highway"] != before["highway"]
     assert after["epa"] == before["epa"], "the EPA line comes from EPA data alone"
-    assert at.number_input(key="w_marginal_efficiency_num").value == pytest.approx(95.0)
+    assert panel_value(at, "marginal_efficiency") == pytest.approx(95.0)
     assert at.query_params["me"] == "0.95"
 
 
@@ -210,14 +273,12 @@ def test_moving_the_me_slider_changes_the_model_not_the_epa_line():
 def test_the_exact_number_input_sets_the_parameter(name, typed, si, shown):
     at = run(TUNE)
     epa = tune_readout(at)["epa"]
-    at.number_input(key=f"w_{name}_num").set_value(typed).run()
+    set_panel(at, **{name: typed})
     assert_clean(at)
     assert params(at)[name] == pytest.approx(si)
     assert shown in sidebar_text(at)
-    # The slider moves to its nearest step (0.1 % or 1 W); the exact value stays in the number input.
-    step = 0.1 if name in ("marginal_efficiency", "regen_fraction") else 1.0
-    assert at.slider(key=f"w_{name}_slider").value == pytest.approx(typed, abs=step / 2 + 1e-9)
-    assert at.number_input(key=f"w_{name}_num").value == pytest.approx(typed)
+    # The panel is sent nothing new: it shows the value it sent (its arguments stay, so no bytes are re-sent).
+    assert panel_value(at, name) == pytest.approx(typed)
     assert tune_readout(at)["epa"] == epa
 
 
@@ -225,7 +286,7 @@ def test_the_exact_number_input_sets_the_parameter(name, typed, si, shown):
 def test_autofit_matches_both_epa_points(vehicle_id):
     at = run(TUNE, {"vehicle": vehicle_id})
     # Start away from the preset so the fit has something to do.
-    at.slider(key="w_marginal_efficiency_slider").set_value(85.0).run()
+    set_panel(at, marginal_efficiency=85.0)
     before = tune_readout(at)
     at.button(key="w_autofit").click().run()
     assert_clean(at)
@@ -247,18 +308,16 @@ def test_autofit_on_the_bmw_gives_zero_residuals_and_a_success_message():
     assert readout["city"] in ("+0.00 %", "-0.00 %") and readout["highway"] in ("+0.00 %", "-0.00 %")
     assert readout["epa"] == epa
     assert [m.value for m in at.success][0].startswith("Auto-fit: exact fit inside the plausible ranges")
-    # The number inputs hold the fitted values exactly; the sliders their nearest step (1 W), so the browser has
-    # nothing to snap and send back; the sidebar shows the fitted values.
+    # The panel is sent the fitted values exactly (a change made on the server: a new revision).
     p = params(at)
-    assert at.number_input(key="w_accessory_w_num").value == pytest.approx(p["accessory_w"], abs=1e-6)
-    assert at.slider(key="w_accessory_w_slider").value == round(p["accessory_w"])
+    assert panel_args(at)["params"]["accessory_w"] == pytest.approx(p["accessory_w"], abs=1e-9)
     assert f"accessory **{p['accessory_w']:.0f} W**" in readout["sidebar"]
 
 
 def test_a_locked_parameter_keeps_its_value_through_autofit():
     at = run(TUNE)
-    at.number_input(key="w_offset_w_num").set_value(300.0).run()
-    at.toggle(key="w_lock_offset_w").set_value(True).run()
+    set_panel(at, offset_w=300.0)
+    set_panel(at, locks={"offset_w"})
     assert_clean(at)
     assert "Locked: offset" in sidebar_text(at)
     other_before = {k: v for k, v in params(at).items() if k != "offset_w"}
@@ -267,20 +326,19 @@ def test_a_locked_parameter_keeps_its_value_through_autofit():
     assert_clean(at)
     p = params(at)
     assert p["offset_w"] == 300.0
-    assert at.number_input(key="w_offset_w_num").value == 300.0
-    assert at.toggle(key="w_lock_offset_w").value is True
+    assert panel_value(at, "offset_w") == 300.0
+    assert panel_args(at)["locks"] == ["offset_w"]
     assert {k: v for k, v in p.items() if k != "offset_w"} != other_before, "the free parameters were fitted"
     assert abs(pct(metric(at, "City residual"))) < 0.1 and abs(pct(metric(at, "Highway residual"))) < 0.1
 
-    at.toggle(key="w_lock_offset_w").set_value(False).run()
+    set_panel(at, locks=set())
     assert "Locked" not in sidebar_text(at)
     assert state.LOCKS in at.session_state and not at.session_state[state.LOCKS]
 
 
 def test_locking_every_parameter_leaves_autofit_nothing_to_change():
     at = run(TUNE)
-    for name in ("marginal_efficiency", "offset_w", "accessory_w", "regen_fraction"):
-        at.toggle(key=f"w_lock_{name}").set_value(True).run()
+    set_panel(at, locks={"marginal_efficiency", "offset_w", "accessory_w", "regen_fraction"})
     before = params(at)
     at.button(key="w_autofit").click().run()
     assert not at.exception
@@ -292,8 +350,8 @@ def test_locking_every_parameter_leaves_autofit_nothing_to_change():
 def test_reset_restores_the_thesis_preset():
     at = run(TUNE, {"vehicle": LEAF})
     start = tune_readout(at)
-    at.slider(key="w_marginal_efficiency_slider").set_value(88.0).run()
-    at.number_input(key="w_accessory_w_num").set_value(1000.0).run()
+    set_panel(at, marginal_efficiency=88.0)
+    set_panel(at, accessory_w=1000.0)
     at.button(key="w_autofit").click().run()
     assert params(at) != preset(LEAF)
 
@@ -301,8 +359,8 @@ def test_reset_restores_the_thesis_preset():
     assert_clean(at)
     assert params(at) == preset(LEAF)
     assert tune_readout(at) == start
-    assert at.slider(key="w_marginal_efficiency_slider").value == pytest.approx(97.0)
-    assert at.number_input(key="w_accessory_w_num").value == pytest.approx(585.0)
+    assert panel_value(at, "marginal_efficiency") == pytest.approx(97.0)
+    assert panel_value(at, "accessory_w") == pytest.approx(585.0)
     assert any("reset to the thesis values" in i.value for i in at.info)
 
 
@@ -350,7 +408,7 @@ def test_parameter_json_upload_on_the_tune_page():
 
 def test_saved_tunings_on_the_tune_page(tmp_path):
     at = run(TUNE)
-    at.number_input(key="w_offset_w_num").set_value(321.0).run()
+    set_panel(at, offset_w=321.0)
     at.text_input(key="w_tuning_name").input("first").run()
     at.button(key="w_tuning_save").click().run()
     assert_clean(at)
@@ -434,8 +492,8 @@ def test_a_valid_link_sets_vehicle_cycle_and_parameters(script):
     text = sidebar_text(at)
     assert "2016 Nissan Leaf" in text and "HWFET" in text and "ME **95.00 %**" in text
     if script == TUNE:
-        assert at.slider(key="w_marginal_efficiency_slider").value == pytest.approx(95.0)
-        assert at.slider(key="w_accessory_w_slider").value == pytest.approx(585.0)
+        assert panel_value(at, "marginal_efficiency") == pytest.approx(95.0)
+        assert panel_value(at, "accessory_w") == pytest.approx(585.0)
 
 
 def test_the_url_reproduces_a_tuned_view():
@@ -457,7 +515,7 @@ def test_the_url_reproduces_a_tuned_view():
 def test_picking_another_vehicle_resets_the_parameters_to_its_preset():
     at = run()
     at.switch_page(TUNE).run()
-    at.slider(key="w_marginal_efficiency_slider").set_value(80.0).run()
+    set_panel(at, marginal_efficiency=80.0)
     at.button(key="w_autofit").click().run()
     at.switch_page(VEHICLE_PAGE).run()
     assert at.selectbox(key="w_vehicle").value == BMW
@@ -470,7 +528,7 @@ def test_picking_another_vehicle_resets_the_parameters_to_its_preset():
 
     at.switch_page(TUNE).run()
     assert_clean(at)
-    assert at.slider(key="w_marginal_efficiency_slider").value == pytest.approx(97.0)
+    assert panel_value(at, "marginal_efficiency") == pytest.approx(97.0)
     assert not at.success, "the old vehicle's Auto-fit message is gone"
 
 
@@ -795,15 +853,14 @@ def test_an_autofit_message_goes_when_the_parameters_change():
     at = run(TUNE)
     at.button(key="w_autofit").click().run()
     assert [m.value for m in at.success][0].startswith("Auto-fit:")
-    at.number_input(key="w_marginal_efficiency_num").set_value(85.0).run()
+    set_panel(at, marginal_efficiency=85.0)
     assert_clean(at)
     assert not [m.value for m in at.success if m.value.startswith("Auto-fit:")]
 
 
 def test_autofit_with_every_parameter_locked_says_so():
     at = run(TUNE)
-    for name in ("marginal_efficiency", "offset_w", "accessory_w", "regen_fraction"):
-        at.toggle(key=f"w_lock_{name}").set_value(True).run()
+    set_panel(at, locks={"marginal_efficiency", "offset_w", "accessory_w", "regen_fraction"})
     before = params(at)
     at.button(key="w_autofit").click().run()
     assert_clean(at)
@@ -816,3 +873,58 @@ def test_a_link_made_with_an_uploaded_cycle_says_links_cannot_carry_it():
     assert_clean(at)
     assert any("uploaded cycle" in w for w in warnings(at))
     assert at.session_state[state.CYCLE] == "udds"
+
+
+# ---- the in-browser Tune panel (issue 10) and what the server does with its value --------------------------------
+
+
+def test_a_panel_value_is_applied_once_and_its_arguments_stay():
+    """After a move made in the browser the panel's arguments stay (Streamlit then re-sends no bytes of them)."""
+    at = run(TUNE)
+    first = panel_args(at)
+    set_panel(at, marginal_efficiency=91.9)
+    assert_clean(at)
+    assert params(at)["marginal_efficiency"] == pytest.approx(0.919)
+    assert at.query_params["me"] == "0.919"
+    assert "ME **91.90 %**" in sidebar_text(at)
+    assert panel_args(at) == first, "the panel shows the value it sent: nothing new to send it"
+    at.run()  # an unrelated rerun keeps it too
+    assert panel_args(at) == first
+    at.button(key="w_autofit").click().run()  # a change made on the server is sent, with a new revision
+    args = panel_args(at)
+    assert args["rev"] == first["rev"] + 1
+    assert args["params"]["marginal_efficiency"] == pytest.approx(params(at)["marginal_efficiency"])
+
+
+def test_a_panel_value_out_of_range_is_refused_and_the_state_sent_back():
+    at = run(TUNE)
+    first = panel_args(at)
+    set_panel(at, marginal_efficiency=140.0)
+    assert [e.value for e in at.error][0].startswith("Not applied: marginal_efficiency = 1.4")
+    assert params(at)["marginal_efficiency"] == 0.92
+    assert panel_args(at)["rev"] == first["rev"], "the panel is sent the server's parameters (unchanged here)"
+
+
+def test_no_regen_power_limit_off_again_restores_the_limit_it_replaced():
+    """Issue 14 defect 6: toggling 'no regen power limit' on and off replaced the Model X's 398 kW with 100."""
+    at = run(TUNE, {"vehicle": "tesla-model-x-lr-2019"})
+    assert params(at)["max_regen_w"] == 398_000.0
+    at.checkbox(key="w_nolimit").check().run()
+    assert math.isinf(params(at)["max_regen_w"])
+    assert at.number_input(key="w_pmax").value == 398.0, "the disabled box shows the limit that comes back"
+    at.checkbox(key="w_nolimit").uncheck().run()
+    assert_clean(at)
+    assert params(at)["max_regen_w"] == 398_000.0
+
+
+def test_tune_number_inputs_show_the_precision_they_step():
+    """Issue 14 defect 6: a box stepping finer than it shows changes invisibly."""
+    at = run(TUNE)
+    for key in ("w_cutoff", "w_pmax"):
+        box = at.number_input(key=key)
+        decimals = len(box.format.split(".")[1].rstrip("f")) if "." in box.format else 0
+        assert box.step >= 10.0**-decimals, (key, box.step, box.format)
+    from ui.tune_component import CONTROLS
+
+    for name, (_label, _unit, _factor, _slider_step, input_step, decimals, _help) in CONTROLS.items():
+        assert input_step >= 10.0**-decimals, name
