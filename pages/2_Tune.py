@@ -19,10 +19,8 @@ from willans_core.units import MPS_PER_MPH
 tune_component.apply_pending()  # a value the browser sent is the state everything below shows
 vehicle, cycle, params = components.page("Tune")
 
-st.markdown(
-    "<style>.stMainBlockContainer{padding-top:2.2rem}</style>",  # Tune's controls and net line fit a 768 px screen
-    unsafe_allow_html=True,
-)
+# Less space above the title, so that Tune's four controls and the net line fit a 1366×768 screen.
+st.html('<style>[data-testid="stMainBlockContainer"]{padding-top:2.5rem}</style>')
 st.title("Tune")
 st.caption(
     f"{vehicle.name}: match the model's net Willans line to EPA's City and Highway points. "

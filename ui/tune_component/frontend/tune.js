@@ -50,7 +50,7 @@ function regenJ(c, rf, pmax) {
   const k = upperBound(c.clip_power_w, -pmax / rf);
   return rf * (total - c.clip_cum_pw[k]) - pmax * c.clip_cum_w[k];
 }
-function evaluateCycle(c, p, pmax) {
+function evaluateCycle(c, p, pmax, sums) {
   const me = p.marginal_efficiency, off = p.offset_w, acc = p.accessory_w, rf = p.regen_fraction;
   const eRegen = regenJ(c, rf, pmax);
   const e = {
@@ -63,8 +63,8 @@ function evaluateCycle(c, p, pmax) {
   };
   e.tractive_net_j = e.tractive_propel_j + e.tractive_brake_j;
   e.battery_net_j = e.battery_propel_j + e.battery_brake_j + e.battery_idle_j;
-  const miles = c.distance_m / S.data.sums.m_per_mi;
-  const perMi = (j) => (miles > 0 ? j / S.data.sums.j_per_wh / miles : NaN);
+  const miles = c.distance_m / sums.m_per_mi;
+  const perMi = (j) => (miles > 0 ? j / sums.j_per_wh / miles : NaN);
   e.battery_net_wh_per_mi = perMi(e.battery_net_j);
   e.tractive_wh_per_mi = { net: perMi(e.tractive_net_j), propel: perMi(e.tractive_propel_j), brake: perMi(e.tractive_brake_j), regen: perMi(eRegen) };
   e.battery_wh_per_mi = { propel: perMi(e.battery_propel_j), brake: perMi(e.battery_brake_j), idle: perMi(e.battery_idle_j), net: e.battery_net_wh_per_mi };
@@ -81,7 +81,7 @@ function linspace(a, b, n) { // numpy.linspace: a + i·step, the last point exac
 function evaluate(sums, p) {
   const pmax = sums.max_regen_w;
   const cycles = {}, byId = {};
-  for (const c of sums.cycles) { cycles[c.id] = evaluateCycle(c, p, pmax); byId[c.id] = c; }
+  for (const c of sums.cycles) { cycles[c.id] = evaluateCycle(c, p, pmax, sums); byId[c.id] = c; }
   const out = { cycles: cycles };
   if (byId.udds && byId.hwfet) {
     const x1 = cycles.udds.tractive_kw, x2 = cycles.hwfet.tractive_kw;
@@ -111,6 +111,7 @@ function evaluate(sums, p) {
   return out;
 }
 window.willansTune.evaluate = (p) => evaluate(S.data.sums, p);
+window.willansTune.evaluateWith = (sums, p) => evaluate(sums, p); // for the test against simulate
 
 // ---- controls ------------------------------------------------------------------------------------------------------
 function decimalsOf(x) { const s = String(x); const i = s.indexOf("."); return i < 0 ? 0 : s.length - i - 1; }
@@ -252,11 +253,11 @@ function metricsHtml(ev) {
   const items = [];
   const names = S.data.cycle_names;
   for (const cid of ["udds", "hwfet"]) {
-    if (res[cid] !== undefined) items.push([names[cid] + " residual", signedPct(res[cid], 2), "model minus EPA net battery energy, % of EPA"]);
+    if (res[cid] !== undefined) items.push([names[cid] + " residual", signedPct(res[cid], 2), "model vs EPA, % of EPA"]);
   }
   if (ev.epa_line) items.push(["EPA ME_net", pct(1 / ev.epa_line.slope, 2) + " %", "offset " + fixed(ev.epa_line.offset_net_kw, 3) + " kW"]);
   if (ev.model_line) items.push(["model ME_net", pct(1 / ev.model_line.slope, 2) + " %", "offset " + fixed(ev.model_line.offset_net_kw, 3) + " kW"]);
-  return items.map((m) => '<div class="metric" data-metric="' + m[0] + '"><div class="label">' + m[0] + '</div><div class="value">' + m[1] + '</div><div class="sub">' + m[2] + "</div></div>").join("");
+  return items.map((m) => '<div class="metric" data-metric="' + m[0] + '" title="' + (m[2].startsWith("model") ? "model minus EPA net battery energy, in % of EPA" : m[0]) + '"><div class="label">' + m[0] + '</div><div class="value">' + m[1] + '</div><div class="sub">' + m[2] + "</div></div>").join("");
 }
 function bidirFigure(ev) {
   const p = S.params, cur = S.data.current, c = S.data.sums.cycles.find((x) => x.id === cur);

@@ -1,0 +1,268 @@
+"""The Tune page's in-browser panel in a real browser (issue 10 items 1-2, issue 14 defects 1 and 6).
+
+A module-scoped fixture starts ``streamlit run app.py`` on a free port with a temporary saved-tunings
+database; the browser is the system chromium through Playwright. Every wait is for a state of the page
+(the panel's render counter, the URL, Streamlit's script state), never a fixed sleep.
+"""
+
+from __future__ import annotations
+
+import math
+import urllib.parse
+
+import numpy as np
+import pytest
+from browser_support import MENU_LINKS, chromium_path, page_url, running_app, wait_for_app
+
+from willans_core import PowertrainParams, load_cycle, load_vehicle, model_net_line, simulate
+from willans_core.closed_form import tune_sums
+from willans_core.efficiency import efficiency_curves
+
+pytestmark = pytest.mark.browser
+
+if chromium_path() is None:
+    pytest.skip(
+        "chromium is not on PATH: the browser tests drive the system chromium (apt-get install chromium)",
+        allow_module_level=True,
+    )
+pytest.importorskip("playwright.sync_api", reason="playwright is not installed (requirements-dev.txt)")
+
+ME = "marginal efficiency ME [%]"
+ME_BOX = "marginal efficiency ME exact [%]"
+RENDERED = "(n) => window.willansTune && window.willansTune.lastRender && window.willansTune.lastRender.n > n"
+IDLE = """() => {
+  const app = document.querySelector('[data-testid="stApp"]');
+  const state = app && app.getAttribute('data-test-script-state');
+  return state !== 'running' && !document.querySelector('[data-stale="true"]');
+}"""
+#: What each chart of the panel shows, as one string per chart (data of the Plotly charts, the tables' text).
+SNAPSHOT = """() => {
+  const plot = (id) => JSON.stringify(document.getElementById(id).data.map((t) => [t.x, t.y, t.name]));
+  const star = document.getElementById('family-star');
+  return {
+    net_line: plot('chart-net'),
+    equations: document.getElementById('net-equations').innerText,
+    residuals: document.getElementById('metrics').innerText,
+    bidirectional: plot('chart-bidirectional'),
+    efficiency: plot('chart-efficiency') + JSON.stringify(document.getElementById('chart-efficiency').layout.shapes),
+    energy_table: document.getElementById('energy-table').innerText,
+    family_point: star.style.left + ',' + star.style.top,
+  };
+}"""
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    with running_app(tmp_path_factory.mktemp("tune-browser-app")) as app:
+        yield app
+        assert "Traceback" not in app.log(), app.log()[-4000:]
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from browser_support import chromium_browser
+
+    with chromium_browser() as b:
+        yield b
+
+
+@pytest.fixture
+def context(browser):
+    ctx = browser.new_context(viewport={"width": 1366, "height": 768})
+    yield ctx
+    ctx.close()
+
+
+def panel(page):
+    """The panel's frame, once it has drawn every chart."""
+    page.wait_for_selector('iframe[src*="willans_tune"]', timeout=60_000)
+    frame = next(f for f in page.frames if "willans_tune" in f.url)
+    frame.wait_for_function(RENDERED, arg=0, timeout=60_000)
+    return frame
+
+
+def open_tune(context, server, query: str = ""):
+    page = context.new_page()
+    page.js_errors = []
+    page.on("pageerror", lambda exc: page.js_errors.append(str(exc)))
+    page.goto(page_url(server, "Tune", query), wait_until="domcontentloaded")
+    frame = panel(page)
+    page.wait_for_function(IDLE, timeout=60_000)
+    return page, frame
+
+
+def renders(frame) -> int:
+    return frame.evaluate("() => window.willansTune.renders")
+
+
+def shown_me(frame) -> str:
+    return frame.get_by_label(ME_BOX).input_value()
+
+
+def url_param(page, key: str) -> str | None:
+    return urllib.parse.parse_qs(urllib.parse.urlparse(page.url).query).get(key, [None])[0]
+
+
+def wait_url(page, key: str, value: str) -> None:
+    page.wait_for_function(
+        "([k, v]) => new URLSearchParams(location.search).get(k) === v", arg=[key, value], timeout=60_000
+    )
+    page.wait_for_function(IDLE, timeout=60_000)
+
+
+def test_moving_a_slider_updates_every_tune_chart(context, server):
+    page, frame = open_tune(context, server)
+    before = frame.evaluate(SNAPSHOT)
+    n = renders(frame)
+    frame.get_by_role("slider", name=ME).press("ArrowLeft")
+    frame.wait_for_function(RENDERED, arg=n)
+    after = frame.evaluate(SNAPSHOT)
+    assert shown_me(frame) == "91.90"
+    changed = {name for name in before if before[name] != after[name]}
+    assert changed == set(before), f"not redrawn: {set(before) - changed}"
+    assert "−" not in after["residuals"]  # signs are ASCII as in the rest of the app
+    assert not page.js_errors
+
+
+def test_the_browser_evaluation_equals_the_core(context, server):
+    """At least 200 random parameter sets, regen limits binding in many: the panel's arithmetic against simulate."""
+    _page, frame = open_tune(context, server)
+    rng = np.random.default_rng(20_261_216)
+    cases = 0
+    binding = 0
+    for vehicle_id, limit_w in (
+        ("bmw-i3-2017", math.inf),
+        ("bmw-i3-2017", 15_000.0),
+        ("tesla-model-x-lr-2019", 30_000.0),
+        ("nissan-leaf-2016", 20_000.0),
+    ):
+        vehicle = load_vehicle(vehicle_id)
+        cycles = [load_cycle(c) for c in ("udds", "hwfet", "us06")]
+        sums = tune_sums(vehicle, cycles, cutoff_mps=vehicle.preset.cutoff_mps, max_regen_w=limit_w)
+        sets = [
+            {
+                "marginal_efficiency": float(rng.uniform(0.6, 1.0)),
+                "offset_w": float(rng.uniform(0, 2000)),
+                "accessory_w": float(rng.uniform(0, 3000)),
+                "regen_fraction": float(rng.uniform(0.0, 1.0) if i % 3 else rng.uniform(0.9, 1.0)),
+            }
+            for i in range(60)
+        ]
+        got = frame.evaluate(
+            "([sums, sets]) => sets.map((p) => window.willansTune.evaluateWith(sums, p))", [sums, sets]
+        )
+        for p, ev in zip(sets, got, strict=True):
+            params = PowertrainParams(**p, cutoff_mps=vehicle.preset.cutoff_mps, max_regen_w=limit_w)
+            for cycle in cycles:
+                e = simulate(vehicle, cycle, params).energies
+                js = ev["cycles"][cycle.cycle_id]
+                for field in (
+                    "tractive_regen_j",
+                    "battery_propel_j",
+                    "battery_brake_j",
+                    "battery_idle_j",
+                    "battery_net_j",
+                ):
+                    assert js[field] == pytest.approx(float(getattr(e, field)), rel=1e-9, abs=1e-9), (p, field)
+                assert js["battery_net_wh_per_mi"] == pytest.approx(float(e.battery_net_wh_per_mi), rel=1e-9)
+                binds = p["regen_fraction"] * sums["cycles"][cycles.index(cycle)]["regen_active_min_w"] < -limit_w
+                binding += int(binds)
+            line = model_net_line(vehicle, params)
+            assert ev["model_line"]["slope"] == pytest.approx(line.slope, rel=1e-9)
+            assert ev["model_line"]["offset_net_kw"] == pytest.approx(line.offset_net_kw, rel=1e-9)
+            curves = efficiency_curves(vehicle, params)
+            for key in ("propel_power_w", "regen_power_w", "propel_efficiency", "regen_efficiency"):
+                assert np.allclose(ev["efficiency"][key], curves[key], rtol=1e-9, atol=1e-12), key
+            cases += 1
+    assert cases >= 200
+    assert binding >= 60, f"only {binding} runs with a binding regen limit"
+
+
+def test_the_url_plots_and_a_saved_tuning_get_the_released_value(context, server):
+    page, frame = open_tune(context, server)
+    slider = frame.get_by_role("slider", name=ME)
+    n = renders(frame)
+    slider.press("ArrowLeft")
+    slider.press("ArrowLeft")
+    frame.wait_for_function(RENDERED, arg=n)
+    assert shown_me(frame) == "91.80"
+    wait_url(page, "me", "0.918")
+    sidebar = page.locator('[data-testid="stSidebar"]')
+    assert "ME 91.80 %" in sidebar.inner_text()
+    # A saved tuning: the saved-tunings block stores the value the server learnt.
+    page.locator('[data-testid="stExpander"] summary', has_text="Saved tunings").click()
+    page.get_by_label("name for the current parameters").fill("released")
+    page.get_by_role("button", name="Save", exact=True).click()
+    page.wait_for_function(IDLE, timeout=60_000)
+    page.get_by_text("ME 91.80 %, offset").wait_for(timeout=30_000)
+    # The Plots page.
+    page.locator(MENU_LINKS, has_text="Plots").first.click()
+    page.wait_for_function("() => document.querySelector('[data-testid=\"stMain\"] h1')?.innerText === 'Plots'")
+    wait_for_app(page)
+    assert "ME 91.80 %" in page.locator('[data-testid="stSidebar"]').inner_text()
+    assert url_param(page, "me") == "0.918"
+    # Back on Tune the panel shows it (a new page visit gets the state, not the panel's old arguments).
+    page.locator(MENU_LINKS, has_text="Tune").first.click()
+    frame = panel(page)
+    assert shown_me(frame) == "91.80"
+
+
+def test_fast_key_steps_are_not_lost_and_the_url_equals_the_view(context, server, browser):
+    """Issue 14 defect 1: 4 × ArrowLeft lost steps; the URL said 0.92 while the thumb showed 91.9."""
+    page, frame = open_tune(context, server)
+    slider = frame.get_by_role("slider", name=ME)
+    slider.focus()
+    for _ in range(4):
+        page.keyboard.press("ArrowLeft")  # no waiting between presses
+    frame.wait_for_function("() => document.querySelector('input[type=range]').value === '91.6'")
+    assert shown_me(frame) == "91.60"
+    wait_url(page, "me", "0.916")
+    assert shown_me(frame) == "91.60", "the server's reruns did not move the view back"
+    assert frame.get_by_role("slider", name=ME).input_value() == "91.6"
+    assert "ME 91.60 %" in page.locator('[data-testid="stSidebar"]').inner_text()
+    # A copied URL opened in a fresh browser context shows the same value.
+    fresh = browser.new_context(viewport={"width": 1366, "height": 768})
+    try:
+        other = fresh.new_page()
+        other.goto(page.url, wait_until="domcontentloaded")
+        assert shown_me(panel(other)) == "91.60"
+    finally:
+        fresh.close()
+
+
+def test_number_boxes_show_what_they_step_and_the_url_says(context, server):
+    """Issue 14 defect 6: the offset box stepped 0.1 W but showed no decimals (URL 143.1, box 143)."""
+    page, frame = open_tune(context, server)
+    box = frame.get_by_label("powertrain offset exact [W]")
+    assert box.input_value() == "143.0"
+    n = renders(frame)
+    box.press("ArrowUp")
+    frame.wait_for_function(RENDERED, arg=n)
+    assert box.input_value() == "143.1"
+    box.press("Enter")
+    wait_url(page, "offset_w", "143.1")
+
+
+def test_at_1366x768_the_four_controls_and_the_net_line_show_without_scrolling(context, server):
+    page, frame = open_tune(context, server)
+    top = page.locator('iframe[src*="willans_tune"]').bounding_box()["y"]
+    bottoms = frame.evaluate(
+        """() => [...document.querySelectorAll('.ctl'), document.getElementById('chart-net')]
+                 .map((el) => el.getBoundingClientRect().bottom)"""
+    )
+    assert len(bottoms) == 5
+    assert max(bottoms) + top <= 768, (top, bottoms)
+    # Sliders long enough for 0.1-point steps of ME by drag: at least one pixel per step of the 60-100 % range.
+    width = frame.get_by_role("slider", name=ME).bounding_box()["width"]
+    assert width >= 400 + 16, width  # the thumb takes ~16 px of the track
+    box = frame.get_by_role("slider", name=ME).bounding_box()
+    y = box["y"] + box["height"] / 2
+    page.mouse.move(box["x"] + 8, y)
+    page.mouse.down()
+    values = []
+    for dx in range(1, 6):
+        page.mouse.move(box["x"] + 8 + dx, y)
+        values.append(float(frame.get_by_role("slider", name=ME).input_value()))
+    page.mouse.up()
+    steps = np.diff([60.0, *values])
+    assert np.all(steps <= 0.1 + 1e-9) and values[-1] > 60.0, values
