@@ -240,19 +240,28 @@ def wait_for_quiet_dom(page, quiet_ms: int = 250, timeout: float = 30_000) -> No
     )
 
 
+#: The Tune page's in-browser panel (ui/tune_component): an iframe that draws its own Plotly charts.
+TUNE_PANEL = 'iframe[src*="willans_tune"]'
+_CHART_COUNT = """() => {
+    const plots = Array.from(document.querySelectorAll('[data-testid="stPlotlyChart"] .js-plotly-plot'));
+    if (!plots.every(p => p.querySelector('svg.main-svg') !== null)) return -1;
+    const panel = document.querySelector('iframe[src*="willans_tune"]');
+    if (!panel) return plots.length;
+    const w = panel.contentWindow;
+    if (!w || !w.willansTune || !w.willansTune.lastRender) return -1;
+    const inPanel = Array.from(w.document.querySelectorAll('.js-plotly-plot'));
+    return inPanel.every(p => p.querySelector('svg.main-svg') !== null) ? plots.length + inPanel.length : -1;
+}"""
+
+
 def wait_for_charts(page, minimum: int = 1, timeout: float = 30_000) -> int:
-    """Wait until at least ``minimum`` Plotly charts have drawn their SVG; returns how many are on the page."""
-    page.wait_for_function(
-        """(minimum) => {
-            const plots = document.querySelectorAll('[data-testid="stPlotlyChart"] .js-plotly-plot');
-            if (plots.length < minimum) return false;
-            return Array.from(plots).every(p => p.querySelector('svg.main-svg') !== null);
-        }""",
-        arg=minimum,
-        timeout=timeout,
-    )
+    """Wait until at least ``minimum`` Plotly charts have drawn their SVG; returns how many are on the page.
+
+    Charts drawn by the Tune page's in-browser panel count too.
+    """
+    page.wait_for_function(f"(minimum) => ({_CHART_COUNT})() >= minimum", arg=minimum, timeout=timeout)
     wait_for_app(page, timeout)  # includes a quiet DOM: the charts are drawn, not only started
-    return page.locator(CHART).count()
+    return page.evaluate(_CHART_COUNT)
 
 
 def exceptions(page) -> list[str]:

@@ -42,7 +42,6 @@ expect = sync_api.expect
 
 ERROR_ALERT = '[data-testid="stAlertContentError"]'
 SIDEBAR = '[data-testid="stSidebar"]'
-LEGEND = ".js-plotly-plot .legendtext"
 
 
 @pytest.fixture(scope="session")
@@ -94,12 +93,13 @@ def sidebar(page) -> str:
     return page.locator(SIDEBAR).inner_text()
 
 
-def legend_entry(page, prefix: str):
-    return page.locator(LEGEND, has_text=re.compile("^" + re.escape(prefix))).first
+def tune_panel(page):
+    """The frame of the Tune page's in-browser panel, or None on other pages."""
+    return next((f for f in page.frames if "willans_tune" in f.url), None)
 
 
-def metric_value(page, label: str):
-    return page.locator('[data-testid="stMetric"]', has_text=label).locator('[data-testid="stMetricValue"]')
+def panel_text(page, element_id: str) -> str:
+    return tune_panel(page).locator(f"#{element_id}").inner_text()
 
 
 def query(page) -> dict[str, str]:
@@ -114,8 +114,12 @@ def test_every_page_draws_its_charts_without_errors(page, server, paths, name, l
     charts = open_page(page, server, paths[name], charts=name not in PAGES_WITHOUT_CHARTS)
     if name not in PAGES_WITHOUT_CHARTS:
         assert charts >= 1
-        # Every chart on the page has drawn (Plotly adds its SVG once the data are plotted).
-        assert page.locator(f"{CHART} svg.main-svg").count() >= charts
+        # Every chart on the page has drawn (Plotly adds its SVG once the data are plotted); the Tune page's
+        # charts are in its in-browser panel.
+        frame = tune_panel(page)
+        drawn = page.locator(f"{CHART} svg.main-svg").count()
+        drawn += frame.locator(".js-plotly-plot svg.main-svg").count() if frame else 0
+        assert drawn >= charts
     assert page.locator("h1").first.inner_text().strip(), "the page has a title"
     assert "Current selection" in sidebar(page)
     assert_healthy(page)
@@ -160,25 +164,24 @@ def test_the_sidebar_menu_moves_between_pages_and_keeps_the_vehicle(page, server
 
 def test_the_me_slider_moves_the_model_line_and_not_the_epa_line(page, server, paths):
     open_page(page, server, paths["tune"])
-    model = legend_entry(page, "Model line")
-    epa = legend_entry(page, "EPA line")
-    model_before, epa_before = model.text_content(), epa.text_content()
-    city_before = metric_value(page, "City residual").inner_text()
+    frame = tune_panel(page)
+    equations = frame.locator("#net-equations")
+    before = equations.inner_text()
+    epa_before = before.splitlines()[0]
+    city_before = frame.locator('[data-metric="City residual"] .value').inner_text()
     assert "ME 92.00 %" in sidebar(page)
 
-    # Step 0.1 % per key press. A person watches the thumb between presses; presses closer than about
-    # 100 ms apart can be lost while the page reruns (see the report), so each step waits for the app.
-    slider = page.get_by_role("slider", name="marginal efficiency ME [%]")
+    # Step 0.1 % per key press: evaluated in the browser at once, and the server learns each value.
+    slider = frame.get_by_role("slider", name="marginal efficiency ME [%]")
     for step in range(1, 4):
         slider.focus()
         page.keyboard.press("ArrowRight")
         expect(page.locator(SIDEBAR)).to_contain_text(f"ME {92 + step / 10:.2f} %")
-    expect(model).not_to_have_text(model_before)
-    wait_for_charts(page)
-    assert epa.text_content() == epa_before
-    assert metric_value(page, "City residual").inner_text() != city_before
-    assert query(page)["me"] == "0.923"
-    assert page.get_by_label("marginal efficiency ME exact [%]").input_value() == "92.30"
+    expect(equations).not_to_have_text(before)
+    assert equations.inner_text().splitlines()[0] == epa_before, "the EPA line comes from EPA data alone"
+    assert frame.locator('[data-metric="City residual"] .value').inner_text() != city_before
+    page.wait_for_url(re.compile(r"[?&]me=0\.923(&|$)"))
+    assert frame.get_by_label("marginal efficiency ME exact [%]").input_value() == "92.30"
     assert_healthy(page)
 
     # Auto-fit: the model line meets EPA's.
@@ -186,15 +189,16 @@ def test_the_me_slider_moves_the_model_line_and_not_the_epa_line(page, server, p
     expect(page.locator('[data-testid="stAlertContentSuccess"]')).to_contain_text("Auto-fit")
     wait_for_charts(page)
     for label in ("City residual", "Highway residual"):
-        assert metric_value(page, label).inner_text().strip() in ("+0.00 %", "-0.00 %")
-    assert epa.text_content() == epa_before
+        expect(frame.locator(f'[data-metric="{label}"] .value')).to_have_text(re.compile(r"^[+-]0\.00 %$"))
+    assert equations.inner_text().splitlines()[0] == epa_before
     assert_healthy(page)
 
 
 def test_chart_csv_and_parameters_json_downloads_parse(page, server, paths):
     open_page(page, server, paths["tune"], "me=0.93")
 
-    # CSV data under the first chart (the net Willans line).
+    # CSV data of the first chart (the net Willans line), among the downloads (built when clicked).
+    page.get_by_text("Downloads: chart data").click()
     with page.expect_download() as info:
         page.get_by_role("button", name="CSV data").first.click()
     download = info.value
@@ -226,18 +230,18 @@ def test_chart_csv_and_parameters_json_downloads_parse(page, server, paths):
 
 def test_typing_an_exact_value_redraws_and_a_copied_url_reproduces_it(page, browser, server, paths):
     open_page(page, server, paths["tune"])
-    model = legend_entry(page, "Model line")
-    before = model.text_content()
+    frame = tune_panel(page)
+    equations = frame.locator("#net-equations")
+    before = equations.inner_text()
     for label, typed, shown in (
         ("powertrain offset exact [W]", "250", "offset 250 W"),
         ("marginal efficiency ME exact [%]", "93.37", "ME 93.37 %"),
     ):
-        box = page.get_by_label(label)
+        box = frame.get_by_label(label)
         box.fill(typed)
         box.press("Enter")
         expect(page.locator(SIDEBAR)).to_contain_text(shown)
-    expect(model).not_to_have_text(before)
-    wait_for_charts(page)
+    expect(equations).not_to_have_text(before)
     page.wait_for_url(re.compile(r"[?&]me=0\.9337(&|$)"))
     assert query(page)["offset_w"] == "250"
     assert_healthy(page)
@@ -252,8 +256,8 @@ def test_typing_an_exact_value_redraws_and_a_copied_url_reproduces_it(page, brow
         wait_for_charts(pg)
         text = sidebar(pg)
         assert "ME 93.37 %" in text and "offset 250 W" in text
-        assert pg.get_by_label("marginal efficiency ME exact [%]").input_value() == "93.37"
-        assert legend_entry(pg, "Model line").text_content() == model.text_content()
+        assert tune_panel(pg).get_by_label("marginal efficiency ME exact [%]").input_value() == "93.37"
+        assert tune_panel(pg).locator("#net-equations").inner_text() == equations.inner_text()
         assert_healthy(pg)
     finally:
         other.close()
