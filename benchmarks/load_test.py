@@ -35,9 +35,9 @@ if str(REPO_ROOT) not in sys.path:
 from tests import browser_support as bs  # noqa: E402
 from willans_core import load_vehicle, vehicle_ids  # noqa: E402
 
-SLIDER = '[data-testid="stSlider"] input[type="range"]'
-# The slider thumb (the value label's parent): a click focuses the slider for the arrow keys.
-THUMB = '[data-testid="stSlider"] [data-testid="stSliderThumbValue"] >> xpath=..'
+# The Tune page's sliders live in its in-browser panel (ui/tune_component), an iframe.
+PANEL = 'iframe[src*="willans_tune"]'
+ME_SLIDER = "marginal efficiency ME [%]"
 SIDEBAR = '[data-testid="stSidebar"]'
 STEP_PCT = 0.1  # the ME slider's keyboard step [%]
 
@@ -102,14 +102,14 @@ async def _session(browser, base_url: str, vehicle_id: str, start, duration_s: f
     value = round(100 * vehicle.preset.marginal_efficiency, 2)
     try:
         await page.goto(f"{base_url}/Tune?vehicle={vehicle_id}", wait_until="domcontentloaded")
-        await page.wait_for_selector(SLIDER, state="attached", timeout=60_000)
+        panel = page.frame_locator(PANEL)
+        await panel.get_by_role("slider", name=ME_SLIDER).wait_for(state="attached", timeout=60_000)
         await page.wait_for_function(
             "([sel, name]) => (document.querySelector(sel)?.innerText || '').includes(name)",
             arg=[SIDEBAR, vehicle.name],
             timeout=60_000,
         )
-        thumb = page.locator(THUMB).first
-        slider = page.locator(SLIDER).first
+        slider = panel.get_by_role("slider", name=ME_SLIDER)
         deadline = await start(duration_s)  # every session is on its page before the clock starts
         direction = 1
         step = 0
@@ -118,12 +118,12 @@ async def _session(browser, base_url: str, vehicle_id: str, start, duration_s: f
             if step and step % 5 == 0:
                 direction = -direction
             step += 1
-            await thumb.click()  # focus the slider (a click on the thumb does not move it)
+            await slider.focus()
             await _idle(page)  # like a person, act on a page that has finished drawing
             started = time.perf_counter()
             await page.keyboard.press("ArrowRight" if direction > 0 else "ArrowLeft")
             # The slider's own (client-side) value; the server must show exactly this.
-            wanted = await slider.get_attribute("aria-valuetext")
+            wanted = f"{float(await slider.input_value()):.2f}"
             if wanted == shown:
                 direction = -direction
                 continue
