@@ -152,7 +152,7 @@ def csv_button(where, df, stem: str, *, key: str, label: str) -> None:
     """A download button for a data frame as CSV (non-finite cells left empty)."""
     where.download_button(
         label,
-        data=export.csv_bytes(df),
+        data=lambda df=df: export.csv_bytes(df),  # built when clicked, not on every rerun
         file_name=f"{stem}.csv",
         mime="text/csv",
         key=key,
@@ -179,7 +179,7 @@ def params_json_button(where, vehicle, params, *, key: str, label: str = "Downlo
     """A download button for the current parameter set as JSON (loads back on the Tune page)."""
     where.download_button(
         label,
-        data=export.params_json(params, vehicle.vehicle_id),
+        data=lambda: export.params_json(params, vehicle.vehicle_id),  # built when clicked
         file_name=f"{file_stem('params')}.json",
         mime="application/json",
         key=key,
