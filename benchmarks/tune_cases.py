@@ -119,8 +119,16 @@ def measure(app_dir: Path = REPO_ROOT, steps: int = 20) -> dict:
                         f"() => window.willansTune.lastRender && window.willansTune.lastRender.n > {n}", polling="raf"
                     )
                     out["key_to_redrawn_s"].append(frame.evaluate("() => window.willansTune.lastRender.ms") / 1000)
-                else:
+                else:  # the server-side page: redrawn once the sidebar shows the slider's new value and the run is over
                     slider.press(key)
+                    wanted = slider.get_attribute("aria-valuetext")
+                    page.wait_for_function(
+                        "(text) => (document.querySelector('[data-testid=\"stSidebar\"]')?.innerText || '')"
+                        ".includes(text)",
+                        arg=f"ME {wanted} %",
+                        timeout=60_000,
+                        polling="raf",
+                    )
                     page.wait_for_function(_IDLE, timeout=60_000, polling="raf")
                     out["key_to_redrawn_s"].append(page.evaluate("() => performance.now() - window.__keyAt") / 1000)
                 # The step reached the server: the URL shows a new value and the rerun is over.
