@@ -30,7 +30,12 @@ from browser_support import (
     wait_for_charts,
 )
 
+from ui.model import DISPLAY
+
 pytestmark = pytest.mark.browser
+
+#: The Tune panel's box for the offset, named as the parameter registry names it.
+OFFSET_BOX = "{} exact [{}]".format(*DISPLAY["offset_w"][:2])
 
 if chromium_path() is None:
     pytest.skip(
@@ -234,7 +239,7 @@ def test_typing_an_exact_value_redraws_and_a_copied_url_reproduces_it(page, brow
     equations = frame.locator("#net-equations")
     before = equations.inner_text()
     for label, typed, shown in (
-        ("powertrain offset exact [W]", "250", "offset 250 W"),
+        (OFFSET_BOX, "250", "offset 250 W"),
         ("marginal efficiency ME exact [%]", "93.37", "ME 93.37 %"),
     ):
         box = frame.get_by_label(label)

@@ -564,7 +564,8 @@ def test_a_custom_vehicle_with_invalid_input_shows_an_error_and_keeps_what_was_t
         assert form["A [lbf]"] == 45.5
         assert form["City (UDDS) [MPGe]"] == 0.0
         at.run()
-    assert at.session_state[state.CUSTOM]["a_lbf"] == 45.5
+    assert at.session_state["w_custom_a_lbf"] == 45.5
+    assert at.session_state[state.CUSTOM] == state.CUSTOM_DEFAULTS, "invalid inputs are never put in use"
 
 
 def test_a_custom_vehicle_from_energies_that_exceed_100_percent_is_refused():
@@ -926,5 +927,5 @@ def test_tune_number_inputs_show_the_precision_they_step():
         assert box.step >= 10.0**-decimals, (key, box.step, box.format)
     from ui.tune_component import CONTROLS
 
-    for name, (_label, _unit, _factor, _slider_step, input_step, decimals, _help) in CONTROLS.items():
-        assert input_step >= 10.0**-decimals, name
+    for name, spec in CONTROLS.items():
+        assert spec["input_step"] >= 10.0 ** -spec["decimals"] - 1e-12, name

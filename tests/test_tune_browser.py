@@ -14,11 +14,15 @@ import numpy as np
 import pytest
 from browser_support import MENU_LINKS, chromium_path, page_url, running_app, wait_for_app
 
+from ui.model import DISPLAY
 from willans_core import PowertrainParams, load_cycle, load_vehicle, model_net_line, simulate
 from willans_core.closed_form import tune_sums
 from willans_core.efficiency import efficiency_curves
 
 pytestmark = pytest.mark.browser
+
+#: The Tune panel's box for the offset, named as the parameter registry names it.
+OFFSET_BOX = "{} exact [{}]".format(*DISPLAY["offset_w"][:2])
 
 if chromium_path() is None:
     pytest.skip(
@@ -233,7 +237,7 @@ def test_fast_key_steps_are_not_lost_and_the_url_equals_the_view(context, server
 def test_number_boxes_show_what_they_step_and_the_url_says(context, server):
     """Issue 14 defect 6: the offset box stepped 0.1 W but showed no decimals (URL 143.1, box 143)."""
     page, frame = open_tune(context, server)
-    box = frame.get_by_label("powertrain offset exact [W]")
+    box = frame.get_by_label(OFFSET_BOX)
     assert box.input_value() == "143.0"
     n = renders(frame)
     box.press("ArrowUp")

@@ -14,20 +14,24 @@ import json
 import math
 import sys
 from dataclasses import replace
+from typing import Any
 
 from .catalogue import FLEET_COLUMNS, catalogue_facets, catalogue_ids, fleet_results, search_rows
+from .cold import LABEL_IMPLIED, cold_fit, cold_tests, label_implied_usable_kwh
 from .cycles import BUILT_IN_CYCLES, load_cycle, load_cycle_or_file
 from .epa import epa_dc_wh_per_mi
 from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
 from .fitting import autofit
+from .label import METHODS, label_from_unadjusted, vehicle_label
 from .netline import epa_points, fit_line, model_points
-from .powertrain import HARD_LIMITS, TUNED_PARAMETERS, PowertrainParams
+from .params import NO_LIMIT, REGISTRY, from_public
+from .powertrain import TUNED_PARAMETERS, PowertrainParams
 from .roadload import GRADE_LIMITS_PCT
 from .sensitivity import sweep
 from .simulation import params_to_public, simulate
-from .units import MPS_PER_MPH
 from .validation import predict
 from .vehicles import DEFAULT_CHARGE_EFFICIENCY, all_vehicles, load_vehicle
+from .whatif import TORNADO_FRACTION, WhatIf, accessory_curve, tornado, whatif_label
 
 
 class UsageError(Exception):
@@ -66,48 +70,31 @@ def _year_arg(text: str) -> int:
         raise argparse.ArgumentTypeError(f"{text!r} is not a model year (a whole number such as 2021)") from None
 
 
-_PARAM_FLAGS = {
-    "marginal_efficiency": ("--marginal-efficiency", "marginal efficiency ME, a fraction (e.g. 0.92)"),
-    "offset_w": ("--offset-w", "powertrain offset [W]"),
-    "accessory_w": ("--accessory-w", "accessory load [W]"),
-    "regen_fraction": ("--regen-fraction", "regen fraction RF, a fraction (e.g. 0.94)"),
-    "cutoff_mph": ("--cutoff-mph", "regen low-speed cutoff [mph] (default 5)"),
-    "max_regen_kw": ("--max-regen-kw", "maximum regen power [kW] (default: motor power)"),
-}
-
-
 def _add_param_flags(parser: argparse.ArgumentParser, grade: bool = True) -> None:
+    """One flag per registry parameter (``willans_core.params``), in its public unit."""
     group = parser.add_argument_group("parameters (left out: the vehicle's preset)")
-    for dest, (flag, help_text) in _PARAM_FLAGS.items():
-        group.add_argument(flag, dest=dest, type=_float_arg, help=help_text)
+    for spec in REGISTRY:
+        unit = "a fraction" if spec.public_unit == "fraction" else f"[{spec.public_unit}]"
+        extra = f" or {NO_LIMIT!r}" if spec.none_is_inf else ""
+        group.add_argument(
+            spec.cli_flag,
+            dest=spec.public_name,
+            type=str if spec.none_is_inf else _float_arg,
+            help=f"{spec.label} ({spec.symbol}), {unit}{extra}: {spec.help}".replace("%", "%%"),
+        )
     if grade:
         group.add_argument("--grade-pct", dest="grade_pct", type=_float_arg, default=0.0, help="road grade [%%]")
 
 
-# flag dest -> (PowertrainParams field, factor from the flag's unit to SI)
-_FLAG_TO_FIELD = {
-    "marginal_efficiency": ("marginal_efficiency", 1.0),
-    "offset_w": ("offset_w", 1.0),
-    "accessory_w": ("accessory_w", 1.0),
-    "regen_fraction": ("regen_fraction", 1.0),
-    "cutoff_mph": ("cutoff_mps", MPS_PER_MPH),
-    "max_regen_kw": ("max_regen_w", 1000.0),
-}
-
-
 def _params_from(args, vehicle) -> PowertrainParams:
     """The vehicle's preset with the flags given on the command line."""
-    changes = {}
-    for dest, (name, factor) in _FLAG_TO_FIELD.items():
-        value = getattr(args, dest, None)
-        if value is None:
-            continue
-        low, high = (limit / factor for limit in HARD_LIMITS[name])
-        if not (low <= value <= high) or (name == "max_regen_w" and value <= 0):
-            hint = " (a fraction, not percent)" if dest in ("marginal_efficiency", "regen_fraction") else ""
-            allowed = "a positive number" if name == "max_regen_w" else f"{low:g} to {high:g}"
-            raise UsageError(f"{_PARAM_FLAGS[dest][0]} {value:g} is out of range; allowed {allowed}{hint}")
-        changes[name] = value * factor
+    given = {
+        s.public_name: getattr(args, s.public_name) for s in REGISTRY if getattr(args, s.public_name, None) is not None
+    }
+    try:
+        changes = from_public(given, sources={s.public_name: s.cli_flag for s in REGISTRY})
+    except ParameterError as exc:
+        raise UsageError(str(exc)) from None
     return replace(vehicle.preset, **changes)
 
 
@@ -261,7 +248,7 @@ def cmd_simulate(args):
     vehicle = load_vehicle(args.vehicle)
     cycle = load_cycle_or_file(args.cycle)
     result = simulate(vehicle, cycle, _params_from(args, vehicle), grade_pct=_grade(args))
-    out = result.summary()
+    out = result.to_dict()
     if cycle.notes:
         out["cycle_notes"] = list(cycle.notes)
     if cycle.distance_m <= 0:
@@ -301,9 +288,9 @@ def cmd_netline(args):
     cycles = _cycle_list(args.points)
     have = [c for c in cycles if epa_dc_wh_per_mi(vehicle, c) is not None]
     missing = [c for c in cycles if c not in have]
-    out = {"vehicle": vehicle.vehicle_id, "params": params_to_public(params, grade)}
+    out: dict[str, Any] = {"vehicle": vehicle.vehicle_id, "params": params_to_public(params, grade)}
     if len(have) >= 2:
-        out["epa"] = fit_line(epa_points(vehicle, have, grade_pct=grade)).as_dict()
+        out["epa"] = fit_line(epa_points(vehicle, have, grade_pct=grade)).to_dict()
     else:
         out["epa"] = None
     if missing:
@@ -312,7 +299,7 @@ def cmd_netline(args):
             f"{vehicle.name} has no measured EPA energy on {', '.join(missing)}; "
             f"the EPA line uses {', '.join(have) if have else 'no cycles'}"
         )
-    out["model"] = fit_line(model_points(vehicle, params, cycles, grade_pct=grade)).as_dict()
+    out["model"] = fit_line(model_points(vehicle, params, cycles, grade_pct=grade)).to_dict()
     lines = [f"{vehicle.name}: net Willans lines over {', '.join(cycles)}"]
     for key in ("epa", "model"):
         line = out[key]
@@ -334,7 +321,7 @@ def cmd_fit(args):
     base = _params_from(args, vehicle)
     cycles = _cycle_list(args.points)
     result = autofit(vehicle, cycles=cycles, locks=_locks(args.lock), base=base, grade_pct=_grade(args))
-    out = {"vehicle": vehicle.vehicle_id, **result.as_dict()}
+    out = {"vehicle": vehicle.vehicle_id, **result.to_dict()}
     p = out["params"]
     lines = [
         f"{vehicle.name}: {result.message}",
@@ -345,7 +332,7 @@ def cmd_fit(args):
     if result.locked:
         lines.append("locked: " + ", ".join(result.locked))
     if result.binding_bounds:
-        lines.append("bounds: " + "; ".join(result.binding_bounds))
+        lines.append("bounds: " + "; ".join(map(str, result.binding_bounds)))
     if result.family is not None:
         fam = result.family
         lines.append(f"plausible exact fits on a 100×100 (ME, RF) grid: {fam.count}")
@@ -384,12 +371,169 @@ def cmd_predict(args):
     vehicle = load_vehicle(args.vehicle)
     cycle = load_cycle_or_file(args.cycle)
     result = predict(vehicle, cycle, _params_from(args, vehicle), grade_pct=_grade(args))
-    out = {**result.as_dict(), "params": params_to_public(_params_from(args, vehicle), _grade(args))}
+    out = {**result.to_dict(), "params": params_to_public(_params_from(args, vehicle), _grade(args))}
     text = f"{vehicle.name} on {cycle.name}: predicted {result.battery_wh_per_mi:.1f} Wh/mi"
     if result.measured_wh_per_mi is None:
         text += "; no measured data for this cycle"
     else:
         text += f", measured {result.measured_wh_per_mi:.1f} Wh/mi ({result.pct_diff:+.2f} %)"
+    return out, text
+
+
+def _usable_kwh(args) -> float | None:
+    value = getattr(args, "usable_kwh", None)
+    if value is not None and not 0.0 < value <= 1000.0:
+        raise UsageError(f"--usable-kwh {value:g} is out of range; allowed above 0 up to 1000 kWh")
+    return value
+
+
+#: label what-if flags: flag dest -> WhatIf field
+_WHATIF_FLAGS = {
+    "mass_delta_kg": ("--mass-delta-kg", "added test mass [kg] (negative removes mass; A scales with it)"),
+    "scale_a": ("--scale-a", "factor on road-load A"),
+    "scale_b": ("--scale-b", "factor on road-load B"),
+    "scale_c": ("--scale-c", "factor on road-load C"),
+    "cda_delta_m2": ("--cda-delta-m2", "change of drag area Cd·A [m²]"),
+    "extra_load_w": ("--extra-load-w", "what-if heating or cooling load on top of the accessory load [W]"),
+}
+
+
+def _label_text(name: str, result: dict) -> list[str]:
+    lines = [f"{'':<10}{'unadj MPGe':>12}{'label MPGe':>12}{'kWh/100mi':>11}{'range mi':>10}"]
+    for part in ("city", "highway", "combined"):
+        r = result[part]
+        rng = "" if r["range_mi"] is None else f"{r['range_mi']:.1f}"
+        lines.append(
+            f"{part:<10}{r['unadjusted_mpge']:>12.1f}{r['label_mpge']:>12.1f}{r['label_kwh_per_100mi']:>11.2f}{rng:>10}"
+        )
+    return lines
+
+
+def cmd_label(args):
+    vehicle = load_vehicle(args.vehicle)
+    params = _params_from(args, vehicle)
+    usable = _usable_kwh(args)
+    changes = {dest: getattr(args, dest) for dest in _WHATIF_FLAGS if getattr(args, dest) is not None}
+    base = vehicle_label(vehicle, params, usable_kwh=usable, method=args.method)
+    out = {"vehicle": vehicle.vehicle_id, "params": params_to_public(params), **base.to_dict()}
+    lines = [f"{vehicle.name}: label values ({base.method})"]
+    if not changes:
+        lines += _label_text(vehicle.name, out)
+    else:
+        try:
+            whatif = WhatIf(**changes)
+        except ParameterError as exc:
+            message = str(exc)
+            for dest, (flag, _) in _WHATIF_FLAGS.items():
+                message = message.replace(f"{dest} =", f"{flag}")
+            raise UsageError(message) from None
+        result = whatif_label(vehicle, params, whatif, usable_kwh=usable, method=args.method)
+        out = {
+            "vehicle": vehicle.vehicle_id,
+            "params": params_to_public(params),
+            **result.changed.to_dict(),
+            "what_if": {k: v for k, v in changes.items()},
+            "what_if_note": "a what-if on the model, not a measurement",
+            "baseline": result.baseline.to_dict(),
+            "delta": result.deltas(),
+        }
+        lines[0] = f"{vehicle.name}: label values with the what-if " + ", ".join(
+            f"{_WHATIF_FLAGS[k][0]} {v:g}" for k, v in changes.items()
+        )
+        lines += _label_text(vehicle.name, out)
+        d = out["delta"]["combined"]
+        rng = "" if d["range_mi"] is None else f", range {d['range_mi']:+.1f} mi"
+        lines.append(
+            f"combined change: {d['label_mpge']:+.2f} MPGe, {d['label_kwh_per_100mi']:+.3f} kWh/100 mi{rng} "
+            f"({d['range_pct']:+.2f} % range); a what-if, not a measurement"
+        )
+    if out["range_mi"] is None:
+        lines.append("range: unknown usable battery energy; give --usable-kwh")
+    city_mpge, highway_mpge = vehicle.mpge("udds"), vehicle.mpge("hwfet")
+    if city_mpge is not None and highway_mpge is not None:
+        measured = label_from_unadjusted(
+            city_mpge, highway_mpge, charge_efficiency=vehicle.charge_efficiency, method=args.method
+        )
+        out["epa_measured_label_mpge"] = {p: getattr(measured, p).label_mpge for p in ("city", "highway", "combined")}
+        miss = {
+            p: 100.0 * (getattr(base, p).dc_wh_per_mi / getattr(measured, p).dc_wh_per_mi - 1.0)
+            for p in ("city", "highway")
+        }
+        if max(abs(v) for v in miss.values()) > 1.0:
+            out["note"] = (
+                f"the parameters miss EPA's City and Highway energy by {miss['city']:+.1f} % and "
+                f"{miss['highway']:+.1f} %; fit them first (`fit --vehicle ID`) and pass the fitted values as flags"
+            )
+            lines.append(
+                f"note: {out['note']}. EPA's own unadjusted values give "
+                + " / ".join(f"{v:.0f}" for v in out["epa_measured_label_mpge"].values())
+                + " MPGe."
+            )
+    if args.tornado:
+        rows = tornado(vehicle, params, usable_kwh=usable)
+        curve = accessory_curve(vehicle, params, usable_kwh=usable)
+        out["tornado"] = [r.to_dict() for r in rows]
+        out["accessory_per_100w"] = {"range_mi": curve.per_100w_mi, "range_pct": curve.per_100w_pct}
+        per = curve.per_100w_mi if curve.per_100w_mi is not None else curve.per_100w_pct
+        in_mi = curve.per_100w_mi is not None
+        unit = "mi" if in_mi else "%"
+        pct = 100 * TORNADO_FRACTION
+        lines.append(f"tornado: Δ combined range [{unit}] at −{pct:.0f} % / +{pct:.0f} % of each input")
+        for r in rows:
+            low = r.delta_range_mi_low if in_mi and r.delta_range_mi_low is not None else r.delta_range_pct_low
+            high = r.delta_range_mi_high if in_mi and r.delta_range_mi_high is not None else r.delta_range_pct_high
+            clipped = " (clipped at its limit)" if r.clipped else ""
+            lines.append(f"  {r.label:<22}{low:+9.2f}{high:+9.2f}{clipped}")
+        lines.append(
+            f"+100 W of accessory load: {per['city']:+.2f} {unit} City, {per['highway']:+.2f} {unit} Highway, "
+            f"{per['combined']:+.2f} {unit} combined"
+        )
+    return out, "\n".join(lines)
+
+
+def cmd_cold(args):
+    if args.vehicle is None:
+        if args.usable_kwh is not None:
+            raise UsageError("--usable-kwh applies to one vehicle; use --vehicle ID --usable-kwh X")
+        rows = [t.to_dict() for t in cold_tests()]
+        table = [
+            {
+                "id": r["catalogue_id"] or "",
+                "name": r["name"],
+                "printed": r["printed_value"],
+                "reading": r["reading"] or "",
+                "cold_kwh_per_100mi": r["cold_kwh_per_100mi"],
+                "used": "yes" if r["used"] else "no",
+                "reason": r["reason"],
+            }
+            for r in rows
+        ]
+        used = sum(1 for r in rows if r["used"])
+        text = _table(table, ["id", "name", "printed", "reading", "cold_kwh_per_100mi", "used", "reason"])
+        return rows, text + f"\n{used} of {len(rows)} 20 °F FTP tests used; fit one with `cold --vehicle ID`"
+    vehicle = load_vehicle(args.vehicle)
+    usable, source = _usable_kwh(args), None
+    if usable is None and not math.isfinite(vehicle.usable_kwh):
+        usable = label_implied_usable_kwh(vehicle)
+        source = LABEL_IMPLIED if usable is not None else None
+    fit = cold_fit(vehicle, usable_kwh=usable, usable_source=source)
+    out = fit.to_dict()
+    rng = (
+        "range: unknown usable battery energy; give --usable-kwh"
+        if fit.cold_range_mi is None
+        else f"range (FTP-75, unadjusted): cold {fit.cold_range_mi:.0f} mi, warm model {fit.warm_ftp_range_mi:.0f} mi "
+        f"(usable {fit.usable_kwh:.1f} kWh, {fit.usable_source})"
+    )
+    text = "\n".join(
+        [
+            f"{fit.name}: 20 °F FTP {fit.test.printed_value:g} printed ({fit.test.printed_unit}), {fit.test.reason}",
+            f"cold {fit.cold_kwh_per_100mi:.2f} kWh/100 mi against the warm model's {fit.warm_ftp_kwh_per_100mi:.2f} "
+            f"on FTP-75 ({fit.increase_pct:+.1f} %)",
+            f"fitted heating load {fit.heating_w:.0f} W, keeping the warm tuning (ME {fit.params.marginal_efficiency:.4f}, "
+            f"offset {fit.params.offset_w:.0f} W, accessory {fit.params.accessory_w:.0f} W, RF {fit.params.regen_fraction:.3f})",
+            rng,
+        ]
+    )
     return out, text
 
 
@@ -459,6 +603,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vehicle", required=True)
     p.add_argument("--cycle", required=True, help="cycle id or path of a CSV file")
     _add_param_flags(p)
+    p = add("label", cmd_label, "EPA label values (MPGe, kWh/100 mi) and range, with design what-ifs")
+    p.add_argument("--vehicle", required=True, help="vehicle id (see 'vehicles')")
+    p.add_argument("--usable-kwh", dest="usable_kwh", type=_float_arg, help="usable battery energy [kWh] for the range")
+    p.add_argument("--method", default="auto", choices=METHODS, help="label formula (default auto: EPA's rule)")
+    p.add_argument(
+        "--tornado", action="store_true", help="add the ±10 %% tornado and the range per 100 W of accessory load"
+    )
+    _add_param_flags(p, grade=False)
+    group = p.add_argument_group("what-ifs (a what-if on the model, not a measurement)")
+    for dest, (flag, help_text) in _WHATIF_FLAGS.items():
+        group.add_argument(flag, dest=dest, type=_float_arg, help=help_text)
+    p = add("cold", cmd_cold, "20 °F FTP results and the heating load the model needs; lists them without --vehicle")
+    p.add_argument("--vehicle", help="vehicle id with a 20 °F result (see 'cold')")
+    p.add_argument("--usable-kwh", dest="usable_kwh", type=_float_arg, help="usable battery energy [kWh] for the range")
     return parser
 
 

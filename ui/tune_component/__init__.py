@@ -30,39 +30,38 @@ import streamlit.components.v1 as components
 
 from ui import components as ui_components
 from ui import export, state
-from willans_core import HARD_LIMITS, TUNED_PARAMETERS, ParameterError, PowertrainParams, exact_fit_family, load_cycle
+from willans_core import TUNED_PARAMETERS, ParameterError, PowertrainParams, exact_fit_family, load_cycle
 from willans_core.closed_form import tune_sums
 from willans_core.netline import CITY_HIGHWAY
+from willans_core.params import PARAMS
 from willans_core.simulation import simulate
 
 FRONTEND = Path(__file__).resolve().parent / "frontend"
 PLOTLY_JS = Path(plotly.__file__).resolve().parent / "package_data" / "plotly.min.js"
 
-#: How each tuned parameter is shown: label, unit, factor SI -> display, slider step, input step, decimals, help.
-CONTROLS = {
-    "marginal_efficiency": (
-        "marginal efficiency ME",
-        "%",
-        100.0,
-        0.1,
-        0.01,
-        2,
-        "One marginal efficiency for both directions: propelling, battery power rises by 1/ME per watt at the "
-        "wheels; braking, ME of the regen power reaches the battery.",
-    ),
-    "offset_w": ("powertrain offset", "W", 1.0, 1.0, 0.1, 1, "A constant powertrain loss in every moving second."),
-    "accessory_w": ("accessory load", "W", 1.0, 1.0, 0.1, 1, "An always-on electrical load (heating, electronics)."),
-    "regen_fraction": (
-        "regen fraction RF",
-        "%",
-        100.0,
-        0.1,
-        0.01,
-        2,
-        "The share of the braking power at the wheels that goes to the motor above the cutoff speed; the "
-        "rest goes to the friction brakes.",
-    ),
-}
+
+def _controls() -> dict:
+    """How each tuned parameter is shown, from the parameter registry: label, unit, range, steps, definition."""
+    out = {}
+    for name in TUNED_PARAMETERS:
+        p = PARAMS[name]
+        decimals = int(p.fmt.split(".")[1].rstrip("f")) if "." in p.fmt else 0
+        out[name] = {
+            "label": p.display_label,
+            "unit": p.display_unit,
+            "factor": p.display_factor,
+            "low": round(p.hard[0] * p.display_factor, 9),
+            "high": round(p.hard[1] * p.display_factor, 9),
+            "slider_step": p.step,
+            "input_step": p.fine_step,  # the precision the box shows (it shows at least `decimals`)
+            "decimals": decimals,
+            "help": p.help,
+        }
+    return out
+
+
+#: Label, unit, factor SI -> display, range, slider and box steps, decimals and definition of each tuned parameter.
+CONTROLS = _controls()
 #: Rows of the energy table (Table 4.4 layout): label, tractive or battery, phase.
 TABLE_ROWS = [
     ("net tractive energy", "tractive", "net"),
@@ -148,20 +147,7 @@ def panel_data(vehicle, cycle, cutoff_mps: float, max_regen_w: float) -> tuple[b
         },
         "toolbar": stems,
         "net_height": 410,
-        "controls": {
-            name: {
-                "label": label,
-                "unit": unit,
-                "factor": factor,
-                "low": round(HARD_LIMITS[name][0] * factor, 9),
-                "high": round(HARD_LIMITS[name][1] * factor, 9),
-                "slider_step": slider_step,
-                "input_step": input_step,
-                "decimals": decimals,
-                "help": help_,
-            }
-            for name, (label, unit, factor, slider_step, input_step, decimals, help_) in CONTROLS.items()
-        },
+        "controls": CONTROLS,
         "steps": {"p_w": np.round(tr["p_tractive_w"][sel], 1).tolist(), "kind": "".join(kind.tolist())},
         "family": {
             "me_pct": (100.0 * family.marginal_efficiency).tolist(),
