@@ -301,7 +301,7 @@ function efficiencyFigure(ev) {
     { x: f.regen_power_w.map((x) => x / 1000), y: f.regen_efficiency.map((x) => 100 * x), type: "scatter", mode: "lines",
       name: "regen: (P_in·ME − offset)/P_in", line: { color: COLORS.brake, width: 3 } },
   ];
-  const layout = baseLayout(S.data.titles.efficiency, "power at the wheel [kW] (output propelling, input regenerating)", "efficiency [%]", 430, {
+  const layout = baseLayout(S.data.titles.efficiency, "power at the wheel [kW] (out: propel, in: regen)", "efficiency [%]", 430, {
     shapes: [{ type: "line", xref: "paper", x0: 0, x1: 1, y0: 100 * me, y1: 100 * me, line: { dash: "dot", color: "#444" } }],
     annotations: [{ xref: "paper", x: 1, y: 100 * me, xanchor: "right", yanchor: "top", showarrow: false, text: "ME = " + pct(me, 1) + " %" }],
     legend: { orientation: "h", yanchor: "bottom", y: 0.02, xanchor: "right", x: 1, bgcolor: "rgba(255,255,255,0.8)", font: { size: 12 } },
