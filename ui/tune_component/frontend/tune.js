@@ -183,8 +183,19 @@ function syncControls(except) {
 function onValue(name, display, ev, source) {
   S.params = Object.assign({}, S.params, { [name]: toSi(name, display) });
   syncControls(ev.target);
-  render(ev.timeStamp);
+  scheduleRender(ev.timeStamp);
   queueSend();
+}
+// Inputs faster than the screen (a drag fires an input event per mouse move) are drawn once per frame, before that
+// frame is painted: the view never falls behind the thumb, and no step is lost (the last value is drawn and sent).
+function scheduleRender(eventTime) {
+  S.pendingSince = S.pendingSince === null || S.pendingSince === undefined ? eventTime : Math.min(S.pendingSince, eventTime);
+  if (S.raf) return;
+  S.raf = requestAnimationFrame(() => {
+    const since = S.pendingSince;
+    S.raf = null; S.pendingSince = null;
+    render(since);
+  });
 }
 
 // ---- telling the server (at most every SEND_INTERVAL_MS; the last value always goes) ---------------------------------
@@ -427,9 +438,9 @@ function onRender(args) {
   if (changed) render(); // a rerun after our own value repeats the arguments: nothing to redraw
 }
 
-document.getElementById("show-seconds").addEventListener("change", (ev) => { S.showSeconds = ev.target.checked; render(ev.timeStamp); });
+document.getElementById("show-seconds").addEventListener("change", (ev) => { S.showSeconds = ev.target.checked; scheduleRender(ev.timeStamp); });
 for (const r of document.querySelectorAll('input[name="family-color"]')) {
-  r.addEventListener("change", (ev) => { S.familyColor = ev.target.value; render(ev.timeStamp); });
+  r.addEventListener("change", (ev) => { S.familyColor = ev.target.value; scheduleRender(ev.timeStamp); });
 }
 window.addEventListener("message", (event) => {
   const msg = event.data;
