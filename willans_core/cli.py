@@ -16,17 +16,19 @@ import sys
 from dataclasses import replace
 from typing import Any
 
-from .catalogue import FLEET_COLUMNS, catalogue_facets, catalogue_ids, fleet_results, search_rows
+from .catalogue import catalogue_facets, catalogue_ids
 from .cold import LABEL_IMPLIED, cold_fit, cold_tests, label_implied_usable_kwh
 from .cycles import BUILT_IN_CYCLES, load_cycle, load_cycle_or_file
 from .epa import epa_dc_wh_per_mi
 from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
 from .fitting import autofit
+from .fleet import FIT_CLASSES, FLEET_COLUMNS, fleet_results
 from .label import METHODS, label_from_unadjusted, vehicle_label
 from .netline import epa_points, fit_line, model_points
 from .params import NO_LIMIT, REGISTRY, from_public
 from .powertrain import TUNED_PARAMETERS, PowertrainParams
 from .roadload import GRADE_LIMITS_PCT
+from .search import search, vehicle_row
 from .sensitivity import sweep
 from .simulation import params_to_public, simulate
 from .validation import predict
@@ -154,11 +156,15 @@ def cmd_vehicles(args):
     if args.search is not None:
         if not any(ch.isalnum() for ch in args.search):
             raise UsageError("--search needs some text, e.g. --search 'model 3' or --search leaf")
-        rows = search_rows(args.search, limit=args.limit)
-        text = _table(rows, ["id", "name", "drive", "test_mass_kg", "city_mpge", "highway_mpge", "source"])
+        found = search(args.search, limit=args.limit)
+        rows = [vehicle_row(v) for v in found.vehicles]
+        shown = [{**row, "model_years": ";".join(str(y) for y in row["model_years"])} for row in rows]
+        columns = ["id", "name", "model_years", "drive", "test_mass_kg", "city_mpge", "highway_mpge", "source"]
+        text = _table(shown, columns)
         if not rows:
             text = f"no vehicle matches {args.search!r}; try part of a make, model, year or id (e.g. 'tesla 2019')"
-        return rows, text
+        notes = found.notes(args.search)
+        return rows, "\n".join([*notes, text] if rows else [text, *notes])
     if args.limit is not None:
         raise UsageError("--limit applies to --search; use --search TEXT --limit N")
     rows = [
@@ -193,6 +199,8 @@ _FLEET_TABLE = [
     ("fit_accessory_w", "fit_acc_w"),
     ("fit_regen_fraction", "fit_RF"),
     ("fit_status", "fit"),
+    ("eta_window", "eta_window"),
+    ("fit_class", "class"),
 ]
 
 
@@ -208,7 +216,10 @@ def cmd_fleet(args):
         buffer = io.StringIO()
         writer = csv.DictWriter(buffer, fieldnames=list(FLEET_COLUMNS), lineterminator="\n")
         writer.writeheader()
-        writer.writerows(rows)
+        writer.writerows(
+            {k: ";".join(map(str, v)) if isinstance(v, list) else "" if v is None else v for k, v in row.items()}
+            for row in rows
+        )
         return rows, buffer.getvalue().rstrip("\n")
     table_rows = []
     for row in rows:
@@ -222,7 +233,8 @@ def cmd_fleet(args):
     summary = (
         f"{counts['vehicles']} vehicles: {counts['plausible_exact']} with a plausible exact fit, "
         f"{counts['without_plausible_exact']} without; charging efficiency {eta_text}; "
-        "--json or --csv for every column"
+        "--json or --csv for every column\nclasses: "
+        + ", ".join(f"{FIT_CLASSES[k]} {n}" for k, n in counts["classes"].items())
     )
     return rows, _table(table_rows, [label for _, label in _FLEET_TABLE]) + "\n" + summary
 
