@@ -8,10 +8,9 @@ cutoff and limit, downloads built when clicked, parameter files and saved tuning
 
 import math
 
-import pandas as pd
 import streamlit as st
 
-from ui import components, export, figures, model, state, tune_component, tunings, uncertainty_view
+from ui import components, export, figures, model, state, text, tune_component, tunings_panel, uncertainty_view
 from willans_core import HARD_LIMITS, TUNED_PARAMETERS, ParameterError, load_cycle, vehicle_ids
 from willans_core.epa import cycles_with_epa_data
 from willans_core.units import MPS_PER_MPH
@@ -23,7 +22,7 @@ vehicle, cycle, params = components.page("Tune")
 st.html('<style>[data-testid="stMainBlockContainer"]{padding-top:2.5rem}</style>')
 st.title("Tune")
 st.caption(
-    f"{vehicle.name}: match the model's net Willans line to EPA's City and Highway points. "
+    f"{text.plain(vehicle.name)}: match the model's net Willans line to EPA's City and Highway points. "
     "Four unknowns and two data points: many parameter sets fit exactly (see the family of exact fits)."
 )
 
@@ -131,7 +130,7 @@ with st.container(horizontal=True, gap="small", vertical_alignment="center"):
 message = st.session_state.get(state.FIT_MESSAGE)
 with st.container():  # always one element here, so the panel below keeps its place (and its iframe)
     if message:
-        getattr(st, message[0])(message[1])
+        getattr(st, message[0])(text.plain(message[1]))
     else:
         st.empty()
 
@@ -182,7 +181,7 @@ if st.toggle("Downloads: chart data (CSV) and images (SVG); PNG from each chart'
     for name, (label, build) in DOWNLOADS.items():
         stem = components.file_stem(name, slug)
         row = st.container(horizontal=True, gap="small", vertical_alignment="center")
-        row.markdown(f"**{label}**", width=160)
+        row.markdown(f"**{text.plain(label)}**", width=160)
         row.download_button(
             "CSV data",
             data=lambda build=build: export.csv_bytes(build()[1]),
@@ -219,10 +218,10 @@ def _params_json() -> None:
     try:
         loaded, notes = export.params_from_json(upload.getvalue(), p)
     except ParameterError as exc:
-        st.error(f"Not loaded: {exc}")
+        st.error(f"Not loaded: {text.plain(exc)}")
         return
     for note in notes:
-        st.caption(note)
+        st.caption(text.plain(note))
     if loaded != p and st.button("Apply parameters from the file", key="w_apply_json"):
         state.set_params(loaded)
         st.rerun()  # the whole page: panel, sidebar and URL show the loaded values
@@ -231,48 +230,8 @@ def _params_json() -> None:
 with st.expander("Parameters as JSON: download or load"):
     _params_json()
 
-with st.container():
-    with st.expander("Saved tunings"):
-        store = tunings.TuningStore()
-        if store.notice:
-            st.warning(store.notice)
-        st.caption(f"Stored in {store.path}")
-        name = st.text_input("name for the current parameters", key="w_tuning_name", max_chars=tunings.MAX_NAME_LENGTH)
-        if st.button("Save", key="w_tuning_save"):
-            try:
-                store.save(vehicle.vehicle_id, name, params)
-                st.success(f"Saved {name.strip()!r}.")
-            except ParameterError as exc:
-                st.error(str(exc))
-        saved = store.list(vehicle.vehicle_id)
-        for t in saved:
-            c1, c2, c3 = st.columns([3, 1, 1])
-            p = t.params
-            c1.markdown(
-                f"**{components.md_escape(t.name)}**: ME {100 * p.marginal_efficiency:.2f} %, offset {p.offset_w:.0f} W, "
-                f"accessory {p.accessory_w:.0f} W, RF {100 * p.regen_fraction:.1f} %"
-            )
-            c2.button("Load", key=f"w_tload_{t.id}", on_click=state.set_params, args=(p,))
-            c3.button("Delete", key=f"w_tdel_{t.id}", on_click=store.delete, args=(t.id,))
-        if len(saved) >= 2:
-            rows = []
-            for t in saved:
-                res = model.residuals_pct(vehicle, t.params)
-                lines = model.net_lines(vehicle, t.params)[1]
-                rows.append(
-                    {
-                        "name": t.name,
-                        "ME [%]": 100 * t.params.marginal_efficiency,
-                        "offset [W]": t.params.offset_w,
-                        "accessory [W]": t.params.accessory_w,
-                        "RF [%]": 100 * t.params.regen_fraction,
-                        "City residual [%]": res["udds"],
-                        "Highway residual [%]": res["hwfet"],
-                        "model ME_net [%]": 100 * lines.marginal_efficiency_net,
-                    }
-                )
-            st.markdown("Compare saved tunings")
-            components.table(pd.DataFrame(rows), "saved_tunings", key="saved_tunings")
+with st.expander("Saved tunings (shared on this server)"):
+    tunings_panel.show(vehicle, params)
 
 # Uncertainty from EPA's test-to-test spread (issue 13): a self-contained, cached block below the charts.
 uncertainty_view.tune_section(vehicle, params)

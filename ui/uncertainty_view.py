@@ -12,7 +12,7 @@ from dataclasses import replace
 import pandas as pd
 import streamlit as st
 
-from ui import components, model
+from ui import components, model, text
 from ui import uncertainty_figures as uf
 from willans_core import FitError, ParameterError, UnknownIdError, cycle_ids, load_cycle, model_net_line
 from willans_core.epa import epa_dc_wh_per_mi
@@ -84,12 +84,12 @@ def _result_or_message(vehicle, params, level: float = DEFAULT_LEVEL, spread_pct
     try:
         result = posterior(vehicle, params.cutoff_mps, params.max_regen_w, level, spread_pct)
     except (FitError, UnknownIdError, ParameterError) as exc:
-        st.error(f"No uncertainty for this vehicle: {exc}")
+        st.error(f"No uncertainty for this vehicle: {text.plain(exc)}")
         return None
     if not result.identified:
         st.warning(
-            f"{vehicle.name}: too few plausible exact fits within EPA's test spread ({result.accepted} of "
-            f"{result.samples:,} draws kept), so no intervals: the EPA points need parameters outside their "
+            f"{text.plain(vehicle.name)}: too few plausible exact fits within EPA's test spread ({result.accepted:d} of "
+            f"{result.samples:,d} draws kept), so no intervals: the EPA points need parameters outside their "
             "plausible ranges (Auto-fit names which)."
         )
         return None
@@ -107,13 +107,14 @@ def _spread_sentence() -> str:
     )
 
 
-EXPLANATION = """
+EXPLANATION_HEAD = """
 **Why a ridge and not a peak.** EPA gives two numbers per car: energy per mile on the City test and on the
 Highway test. The model has four knobs. Choose any ME and RF, and exactly one offset and one accessory load make
 the model hit both numbers, so the data leave a whole ridge of equally good answers (the green outline holds the
 ones with all four knobs in their plausible ranges).
 
-**How sure we are.** {spread}. Moving the EPA numbers by that much and refitting, many times over, gives the cloud
+**How sure we are.** """
+EXPLANATION_TAIL = """. Moving the EPA numbers by that much and refitting, many times over, gives the cloud
 below: narrow intervals are what the data pin down, intervals covering most of the plausible range are what they
 leave free. The net line itself (ME_net, offset_net) is pinned well; the four knobs much less so.
 
@@ -171,7 +172,7 @@ def tune_section(vehicle, params) -> None:
         )
         return
     with st.container(border=True):
-        st.markdown(EXPLANATION.format(spread=_spread_sentence()))
+        st.markdown(EXPLANATION_HEAD + text.plain(_spread_sentence()) + EXPLANATION_TAIL)
         level = st.radio(
             "interval level",
             LEVELS,
@@ -191,9 +192,9 @@ def tune_section(vehicle, params) -> None:
             else ""
         )
         st.caption(
-            f"{result.accepted:,} of {result.samples:,} Monte Carlo draws kept (seed {result.seed}); spread City "
+            f"{result.accepted:,d} of {result.samples:,d} Monte Carlo draws kept (seed {result.seed:d}); spread City "
             f"{result.spread.city_pct:.2f} %, Highway {result.spread.highway_pct:.2f} %, correlation "
-            f"{result.spread.correlation:.2f}{band_note}. Prior: the plausible ranges. Method: docs/METHOD.md "
+            f"{result.spread.correlation:.2f}{text.plain(band_note)}. Prior: the plausible ranges. Method: docs/METHOD.md "
             '"Uncertainty".'
         )
         line = model_net_line(vehicle, params)
@@ -215,7 +216,7 @@ def tune_section(vehicle, params) -> None:
         comparison = three_point(vehicle, params.cutoff_mps, params.max_regen_w, level)
         if comparison is not None and comparison.three_point.identified:
             st.markdown(
-                f"**The third point.** {vehicle.name} has a measured US06: adding it (the whole US06, its parts combined "
+                f"**The third point.** {text.plain(vehicle.name)} has a measured US06: adding it (the whole US06, its parts combined "
                 "by distance) changes the intervals as below (width ratio below 1: narrower)."
             )
             components.table(uf.three_point_table(comparison), "uncertainty_three_point", key="unc_three")
@@ -263,7 +264,7 @@ def validate_section(vehicle, params) -> None:
         st.markdown(
             "Measured beyond City and Highway: "
             + "; ".join(
-                f"**{r['cycle']}** measured {r['measured_wh_per_mi']:.0f}, predicted {r['low_wh_per_mi']:.0f}–"
+                f"**{text.plain(r['cycle'])}** measured {r['measured_wh_per_mi']:.0f}, predicted {r['low_wh_per_mi']:.0f}–"
                 f"{r['high_wh_per_mi']:.0f} (a measurement {r['measurement_low']:.0f}–{r['measurement_high']:.0f}): "
                 + ("inside" if r["measured_inside"] else "outside")
                 for r in beyond

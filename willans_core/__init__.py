@@ -6,7 +6,15 @@ at import time. See docs/METHOD.md (the method) and the README (the glossary).
 
 from .catalogue import catalogue_vehicles
 from .cycles import Cycle, CycleStats, cycle_from_csv, cycle_ids, load_cycle, load_cycle_or_file
-from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
+from .errors import (
+    AssetError,
+    CycleDataError,
+    FitError,
+    MissingDataError,
+    ParameterError,
+    UnknownIdError,
+    WillansError,
+)
 from .fitting import BoundHit, FitFamily, FitProblem, FitResult, autofit, exact_fit_family, fit_vehicles
 from .fleet import FleetResults, fleet_results
 from .netline import NetLine, NetPoint, epa_net_line, fit_line, model_net_line
@@ -35,6 +43,7 @@ __all__ = [
     "FitProblem",
     "FitResult",
     "FleetResults",
+    "MissingDataError",
     "NetLine",
     "NetPoint",
     "ParameterError",
@@ -44,6 +53,7 @@ __all__ = [
     "Spread",
     "UnknownIdError",
     "Vehicle",
+    "WillansError",
     "all_vehicles",
     "autofit",
     "catalogue_vehicles",

@@ -25,6 +25,7 @@ from functools import cached_property
 
 import numpy as np
 
+from . import guards as _guards
 from .cycles import Cycle
 from .powertrain import PowertrainParams, battery_power_w
 from .roadload import ROTATING_INERTIA_FACTOR, grade_force_n, phases, tractive_coefficients, tractive_power_w
@@ -623,6 +624,7 @@ def simulate(
     grade_pct: float = 0.0,
 ) -> SimulationResult:
     """Simulate one vehicle on one cycle (parameters default to its preset)."""
+    _guards.check_simulation_args(vehicle, cycle, params, grade_pct)
     params = vehicle.preset if params is None else params
     sums = vehicle_cycle_sums(vehicle, cycle, cutoff_mps=params.cutoff_mps, grade_pct=grade_pct)
     energies = sums.energies(**params.as_dict())
