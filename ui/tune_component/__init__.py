@@ -29,7 +29,7 @@ import streamlit as st
 import streamlit.components.v1 as components
 
 from ui import components as ui_components
-from ui import export, state
+from ui import export, state, text
 from willans_core import TUNED_PARAMETERS, ParameterError, PowertrainParams, exact_fit_family, load_cycle
 from willans_core.closed_form import tune_sums
 from willans_core.netline import CITY_HIGHWAY
@@ -126,7 +126,8 @@ def panel_data(vehicle, cycle, cutoff_mps: float, max_regen_w: float) -> tuple[b
     kind = np.where(tr["phase"] == 1, "p", np.where(regen_on, "r", "b"))[sel]
     family = exact_fit_family(vehicle, base=base)
     ranges = family.ranges()
-    names = {**CYCLE_NAMES, cycle.cycle_id: CYCLE_NAMES.get(cycle.cycle_id, cycle.name)}
+    # The frontend puts names into innerHTML and Plotly text: HTML-escaped here (ui.text.chart), as text.
+    names = {**CYCLE_NAMES, cycle.cycle_id: CYCLE_NAMES.get(cycle.cycle_id, text.chart(cycle.name))}
     slug = f"{vehicle.vehicle_id}_{cycle.cycle_id}".replace("/", "-")
     stems = {
         name: export.toolbar_config(ui_components.file_stem(name, slug))
@@ -140,8 +141,8 @@ def panel_data(vehicle, cycle, cutoff_mps: float, max_regen_w: float) -> tuple[b
         "table_rows": TABLE_ROWS,
         "point_labels": [CYCLE_NAMES[c] for c in CITY_HIGHWAY],
         "titles": {
-            "net_line": f"Net Willans line: {vehicle.name}",
-            "bidirectional": f"Bi-directional Willans line: {vehicle.name} on {cycle.name}",
+            "net_line": f"Net Willans line: {text.chart(vehicle.name)}",
+            "bidirectional": f"Bi-directional Willans line: {text.chart(vehicle.name)} on {text.chart(cycle.name)}",
             "efficiency": "Powertrain efficiency over the power range of City and Highway",
             "family": "Family of exact fits to EPA City and Highway",
         },
