@@ -1,6 +1,9 @@
-"""The dashboard's pages under Streamlit's AppTest: every page for every vehicle, the Tune page's
-controls, links (URL query parameters), the vehicle and cycle choices and uploads, parameter JSON
-files and the saved-tunings store.
+"""The dashboard's pages under Streamlit's AppTest: every page once for each kind of vehicle (a thesis
+vehicle, an EPA catalogue vehicle, a custom vehicle), the Tune page's controls, links (URL query
+parameters), the vehicle and cycle choices and uploads, parameter JSON files and the saved-tunings store.
+
+What a page computes for each of the eight thesis vehicles is the core's job and is tested there
+(tests/test_simulation.py, test_fitting.py); here each distinct path through a page runs once.
 
 AppTest runs a page's script in this process, so the saved-tunings database is pointed at a
 temporary folder for every test (``WILLANS_TUNINGS_DB``). A page file runs on its own
@@ -28,6 +31,7 @@ from willans_core import (  # noqa: E402
     CycleDataError,
     ParameterError,
     PowertrainParams,
+    catalogue_vehicles,
     cycle_from_csv,
     cycle_ids,
     load_vehicle,
@@ -50,6 +54,9 @@ TUNE = "pages/2_Tune.py"
 VEHICLE_PAGE = "pages/1_Vehicle_and_cycle.py"
 BMW = "bmw-i3-2017"
 LEAF = "nissan-leaf-2016"
+TESLA = "tesla-model-x-lr-2019"
+#: An EPA catalogue vehicle that is not one of the thesis's eight (its preset is the catalogue default).
+CATALOGUE = next(v.vehicle_id for v in catalogue_vehicles() if v.vehicle_id not in set(vehicle_ids()))
 
 #: A small valid cycle file: accelerate to 30 mph, cruise, brake to a stop.
 CYCLE_CSV = (
@@ -138,12 +145,14 @@ def pp(**changes) -> PowertrainParams:
     return PowertrainParams(**{**preset(BMW), **changes})
 
 
-# ---- smoke: every page for every vehicle ----------------------------------------------------------------------------
+# ---- smoke: every page once for each kind of vehicle ---------------------------------------------------------------
+# A thesis vehicle and a catalogue vehicle come from the link; the custom vehicle is entered on the Vehicle & cycle
+# page and then visits every page (test_a_valid_custom_vehicle_is_used_on_every_page).
 
 
-@pytest.mark.parametrize("vehicle_id", vehicle_ids())
+@pytest.mark.parametrize("vehicle_id", [BMW, CATALOGUE], ids=["thesis", "catalogue"])
 @pytest.mark.parametrize("script", PAGE_FILES)
-def test_every_page_runs_for_every_vehicle(script, vehicle_id):
+def test_every_page_runs_for_each_kind_of_vehicle(script, vehicle_id):
     at = run(script, {"vehicle": vehicle_id})
     assert [t.value for t in at.title][:1] == [PAGE_TITLES[script]]
     assert not [w for w in warnings(at) if "link" in w], "a valid vehicle id in the link gave a notice"
@@ -151,11 +160,22 @@ def test_every_page_runs_for_every_vehicle(script, vehicle_id):
     assert at.session_state[state.VEHICLE] == vehicle_id
 
 
-@pytest.mark.parametrize("cycle_id", cycle_ids())
-@pytest.mark.parametrize("script", [VEHICLE_PAGE, TUNE, "pages/3_Plots.py"])
-def test_cycle_pages_run_for_every_built_in_cycle(script, cycle_id):
-    at = run(script, {"cycle": cycle_id})
-    assert at.session_state[state.CYCLE] == cycle_id
+def test_the_vehicle_page_runs_for_every_built_in_cycle():
+    # One session visits every built-in cycle (the cycle statistics and speed trace are drawn for each); whole
+    # US06 and its City/Highway parts are the cycles with uncounted steps.
+    at = run(VEHICLE_PAGE)
+    for cycle_id in cycle_ids():
+        at.selectbox(key="w_cycle").set_value(cycle_id).run()
+        assert_clean(at)
+        assert at.session_state[state.CYCLE] == cycle_id
+        assert not warnings(at), cycle_id
+
+
+@pytest.mark.parametrize("script", [TUNE, "pages/3_Plots.py"])
+def test_tune_and_plots_run_on_a_part_of_a_cycle(script):
+    # US06 City is bags 1 + 3 of one US06 run: the traces have steps that do not count.
+    at = run(script, {"cycle": "us06-city", "vehicle": TESLA})
+    assert at.session_state[state.CYCLE] == "us06-city"
     assert not warnings(at)
 
 
@@ -221,8 +241,9 @@ def test_the_exact_number_input_sets_the_parameter(name, typed, si, shown):
     assert tune_readout(at)["epa"] == epa
 
 
-@pytest.mark.parametrize("vehicle_id", vehicle_ids())
+@pytest.mark.parametrize("vehicle_id", [LEAF, CATALOGUE], ids=["thesis", "catalogue"])
 def test_autofit_matches_both_epa_points(vehicle_id):
+    # Auto-fit on each vehicle is the core's (tests/test_fitting.py); the page once per kind of vehicle.
     at = run(TUNE, {"vehicle": vehicle_id})
     # Start away from the preset so the fit has something to do.
     at.slider(key="w_marginal_efficiency_slider").set_value(85.0).run()
@@ -389,9 +410,8 @@ def test_saved_tunings_on_the_tune_page(tmp_path):
         ({"max_regen_kw": "0"}, "max_regen_kw", ("max_regen_w", 125000.0)),
     ],
 )
-@pytest.mark.parametrize("script", ["app.py", TUNE])
-def test_a_bad_link_value_gives_a_notice_and_the_default(script, query, key, fallback):
-    at = run(script, query)
+def test_a_bad_link_value_gives_a_notice_and_the_default(query, key, fallback):
+    at = run(TUNE, query)
     notices = warnings(at)
     assert len(notices) == 1, notices
     assert f"link's {key}" in notices[0]
@@ -409,8 +429,10 @@ def test_a_bad_link_value_gives_a_notice_and_the_default(script, query, key, fal
     assert not warnings(at)
 
 
-def test_several_bad_link_values_each_get_a_notice():
-    at = run(TUNE, {"me": "abc", "vehicle": "../../etc", "cycle": "nope", "rf": "5"})
+@pytest.mark.parametrize("script", ["app.py", TUNE])
+def test_several_bad_link_values_each_get_a_notice(script):
+    # Every page reads the link (the home page too, where a shared link usually lands).
+    at = run(script, {"me": "abc", "vehicle": "../../etc", "cycle": "nope", "rf": "5"})
     notices = " ".join(warnings(at))
     for key in ("me", "vehicle", "cycle", "rf"):
         assert f"link's {key}" in notices
