@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -88,13 +89,20 @@ class Server:
             return ""
 
 
+class PortTaken(RuntimeError):
+    """The port picked by free_port() was taken by another process before streamlit bound it."""
+
+
 def _wait_healthy(url: str, process: subprocess.Popen, log_path: Path, timeout: float) -> None:
+    """Poll /_stcore/health until it answers ``ok`` (the server serves pages from then on)."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if process.poll() is not None:
+            log = log_path.read_text(errors="replace")
+            if "already in use" in log:
+                raise PortTaken(log[-500:])
             raise RuntimeError(
-                f"streamlit exited with code {process.returncode} before it was healthy:\n"
-                + log_path.read_text(errors="replace")[-4000:]
+                f"streamlit exited with code {process.returncode} before it was healthy:\n" + log[-4000:]
             )
         try:
             with urllib.request.urlopen(f"{url}/_stcore/health", timeout=2) as response:
@@ -107,57 +115,99 @@ def _wait_healthy(url: str, process: subprocess.Popen, log_path: Path, timeout: 
 
 
 def _stop(process: subprocess.Popen) -> None:
-    """Stop the server this module started (its own process only, by its handle)."""
-    if process.poll() is not None:
-        return
-    process.terminate()
+    """Stop the server this module started and what it started (kaleido's chromium for figure export).
+
+    The server runs in a process group of its own (``start_new_session``), so this signals that group,
+    by the server's id, and nothing else: SIGTERM, then SIGKILL if it has not gone after 10 s.
+    """
+    try:
+        group = os.getpgid(process.pid)
+    except ProcessLookupError:
+        group = None
+    if group is not None and group != os.getpgid(0):
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(group, signal.SIGTERM)
+    elif process.poll() is None:
+        process.terminate()
     try:
         process.wait(timeout=10)
     except subprocess.TimeoutExpired:
         process.kill()
         process.wait(timeout=10)
+    if group is not None and group != os.getpgid(0):
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(group, signal.SIGKILL)  # children left behind by the server (there should be none)
 
 
 @contextlib.contextmanager
-def running_app(workdir: Path | None = None, timeout: float = 60.0, app_dir: Path = ROOT) -> Iterator[Server]:
-    """``streamlit run app.py`` on a free port, healthy on entry, stopped on exit.
+def running_app(
+    workdir: Path | None = None, timeout: float = 120.0, app_dir: Path = ROOT, port: int | None = None
+) -> Iterator[Server]:
+    """``streamlit run app.py`` on a free port (or ``port``), healthy on entry, stopped on exit.
 
     The saved-tunings database lives in ``workdir`` (a temporary folder if not
     given), so a run never touches the user's own tunings. ``app_dir`` is the folder holding
-    app.py (this repository by default).
+    app.py (this repository by default). The server's output goes to ``workdir/streamlit.log``.
     """
     with contextlib.ExitStack() as stack:
         if workdir is None:
             workdir = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="willans-browser-")))
         workdir.mkdir(parents=True, exist_ok=True)
-        port = free_port()
-        url = f"http://127.0.0.1:{port}"
         env = dict(os.environ)
         env["WILLANS_TUNINGS_DB"] = str(workdir / "tunings.sqlite")
         env["STREAMLIT_BROWSER_GATHER_USAGE_STATS"] = "false"
         log_path = workdir / "streamlit.log"
-        log = stack.enter_context(open(log_path, "wb"))
-        cmd = [
-            sys.executable,
-            "-m",
-            "streamlit",
-            "run",
-            "app.py",
-            "--server.port",
-            str(port),
-            "--server.address",
-            "127.0.0.1",
-            "--server.headless",
-            "true",
-            "--server.fileWatcherType",
-            "none",
-            "--browser.gatherUsageStats",
-            "false",
-        ]
-        process = subprocess.Popen(cmd, cwd=app_dir, env=env, stdout=log, stderr=subprocess.STDOUT)
+        # free_port() leaves a moment between finding a port and streamlit binding it; another process on
+        # the machine can take it in between, and then streamlit exits at once saying so. That (and only
+        # that) is met with a new port, at most three times; every other failure to start is raised.
+        attempts = 1 if port else 3  # a port the caller chose is not swapped for another
+        for attempt in range(attempts):
+            chosen = port or free_port()
+            url = f"http://127.0.0.1:{chosen}"
+            with open(log_path, "wb") as log:
+                process = subprocess.Popen(
+                    _streamlit_cmd(chosen),
+                    cwd=app_dir,
+                    env=env,
+                    stdout=log,
+                    stderr=subprocess.STDOUT,
+                    start_new_session=True,
+                )
+            try:
+                _wait_healthy(url, process, log_path, timeout)
+            except PortTaken:
+                _stop(process)
+                if attempt == attempts - 1:
+                    raise
+                continue
+            except BaseException:
+                _stop(process)
+                raise
+            break
         stack.callback(_stop, process)
-        _wait_healthy(url, process, log_path, timeout)
         yield Server(url=url, process=process, log_path=log_path, tunings_db=workdir / "tunings.sqlite")
+
+
+def _streamlit_cmd(port: int) -> list[str]:
+    return [
+        sys.executable,
+        "-m",
+        "streamlit",
+        "run",
+        "app.py",
+        "--server.port",
+        str(port),
+        "--server.address",
+        "127.0.0.1",
+        "--server.headless",
+        "true",
+        "--server.fileWatcherType",
+        "none",
+        "--server.runOnSave",
+        "false",
+        "--browser.gatherUsageStats",
+        "false",
+    ]
 
 
 @contextlib.contextmanager
@@ -204,26 +254,29 @@ def page_url(server: Server, path: str, query: str = "") -> str:
     return f"{url}?{query}" if query else url
 
 
-def wait_for_app(page, timeout: float = 30_000) -> None:
+#: True once the app's script has run at least once and is not running now, and nothing on the page is stale:
+#: Streamlit's own state on its root element (data-test-script-state: initial, running, rerunRequested,
+#: notRunning), the marks it puts on elements from an older run (data-stale), and its loading skeletons.
+IDLE_JS = """() => {
+    const app = document.querySelector('[data-testid="stApp"]');
+    if (!app || app.getAttribute('data-test-script-state') !== 'notRunning') return false;
+    if (app.getAttribute('data-test-connection-state') !== 'CONNECTED') return false;
+    if (document.querySelector('[data-stale="true"]')) return false;
+    if (document.querySelector('[data-testid="stSkeleton"]')) return false;
+    const frames = document.querySelectorAll('[data-testid="stDataFrame"]');
+    return Array.from(frames).every(f => f.querySelector('[data-testid="data-grid-canvas"]'));
+}"""
+
+
+def wait_for_app(page, timeout: float = 60_000) -> None:
     """Wait until the script run is over and its output is drawn.
 
-    The page has its title (every page calls st.title), no element is marked stale, the status
-    widget does not say the app is running, every data frame has drawn its grid, and the DOM has
-    been quiet for a moment (a condition, not a fixed sleep).
+    The page has its title (every page calls st.title), Streamlit says the script is not running and
+    no element is stale (``IDLE_JS``), and every data frame has drawn its grid: conditions on the
+    page's own state, never a fixed wait.
     """
     page.wait_for_selector('[data-testid="stMain"] h1', timeout=timeout)
-    page.wait_for_function(
-        """() => {
-            const status = document.querySelector('[data-testid="stStatusWidget"]');
-            if (status && /running/i.test(status.innerText || '')) return false;
-            if (document.querySelector('[data-stale="true"]')) return false;
-            if (document.querySelector('[data-testid="stSkeleton"]')) return false;
-            const frames = document.querySelectorAll('[data-testid="stDataFrame"]');
-            return Array.from(frames).every(f => f.querySelector('[data-testid="data-grid-canvas"]'));
-        }""",
-        timeout=timeout,
-    )
-    wait_for_quiet_dom(page, timeout=timeout)
+    page.wait_for_function(IDLE_JS, timeout=timeout)
 
 
 def wait_for_quiet_dom(page, quiet_ms: int = 250, timeout: float = 30_000) -> None:
@@ -240,18 +293,22 @@ def wait_for_quiet_dom(page, quiet_ms: int = 250, timeout: float = 30_000) -> No
     )
 
 
-def wait_for_charts(page, minimum: int = 1, timeout: float = 30_000) -> int:
-    """Wait until at least ``minimum`` Plotly charts have drawn their SVG; returns how many are on the page."""
+def wait_for_charts(page, minimum: int = 1, timeout: float = 60_000) -> int:
+    """Wait until the run is over and at least ``minimum`` Plotly charts have drawn; returns how many there are.
+
+    Plotly draws after Streamlit has rendered the element: a chart has drawn once its plot area holds its
+    SVG layers and every trace of its data (``.trace`` groups, or the heat map's image).
+    """
+    wait_for_app(page, timeout)
     page.wait_for_function(
         """(minimum) => {
             const plots = document.querySelectorAll('[data-testid="stPlotlyChart"] .js-plotly-plot');
             if (plots.length < minimum) return false;
-            return Array.from(plots).every(p => p.querySelector('svg.main-svg') !== null);
+            return Array.from(plots).every(p => p.querySelector('svg.main-svg') !== null && p._fullLayout);
         }""",
         arg=minimum,
         timeout=timeout,
     )
-    wait_for_app(page, timeout)  # includes a quiet DOM: the charts are drawn, not only started
     return page.locator(CHART).count()
 
 
@@ -268,11 +325,16 @@ def open_page(page, server: Server, path: str, query: str = "", charts: bool = T
     return 0
 
 
-def screenshot(page, name: str, folder: Path = SCREENSHOT_DIR) -> Path:
-    """A full-page PNG of what the browser shows, after the charts have drawn."""
+def screenshot(page, name: str, folder: Path) -> Path:
+    """A full-page PNG of what the browser shows, after the charts have drawn, as ``folder/<name>.png``.
+
+    There is no default folder: tests pass their ``tmp_path``; only scripts/screenshots.py writes the
+    README's pictures (docs/screenshots).
+    """
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{name}.png"
-    # Plotly and the data grids draw on animation frames: let two frames pass after the DOM settled.
+    # A picture, not a test: let Plotly's transitions and the grids' animation frames finish, so the PNG
+    # does not catch a half-drawn chart (the DOM quiet for a moment, then two frames).
     wait_for_quiet_dom(page)
     page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
     page.screenshot(path=str(path), full_page=True)

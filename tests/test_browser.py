@@ -3,8 +3,10 @@ page's slider and number input redraw the chart, downloads give files that parse
 reproduces the view, and a deep link works on a fresh server.
 
 A session-scoped fixture starts ``streamlit run app.py`` on a free port with a temporary saved-tunings
-database; the browser is the system chromium through Playwright. Every page's screenshot is saved to
-docs/screenshots/<page>.png (regenerate them alone with ``python scripts/screenshots.py``).
+database; the browser is the system chromium through Playwright. Every wait is on the page's own state
+(Streamlit's script-run state, stale elements, drawn charts, the awaited text), never a fixed sleep, and
+nothing is retried. Each page is photographed into the test's temporary folder, which checks the path
+that ``python scripts/screenshots.py`` (the only writer of docs/screenshots) takes.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from browser_support import (
     page_paths,
     running_app,
     screenshot,
+    wait_for_app,
     wait_for_charts,
 )
 
@@ -110,7 +113,7 @@ def query(page) -> dict[str, str]:
 
 
 @pytest.mark.parametrize(("name", "label"), PAGES, ids=[name for name, _ in PAGES])
-def test_every_page_draws_its_charts_without_errors(page, server, paths, name, label):
+def test_every_page_draws_its_charts_without_errors(page, server, paths, name, label, tmp_path):
     charts = open_page(page, server, paths[name], charts=name not in PAGES_WITHOUT_CHARTS)
     if name not in PAGES_WITHOUT_CHARTS:
         assert charts >= 1
@@ -119,7 +122,8 @@ def test_every_page_draws_its_charts_without_errors(page, server, paths, name, l
     assert page.locator("h1").first.inner_text().strip(), "the page has a title"
     assert "Current selection" in sidebar(page)
     assert_healthy(page)
-    screenshot(page, name)
+    png = screenshot(page, name, tmp_path)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_a_deep_link_works_on_a_fresh_servers_first_session(browser, paths, tmp_path):
@@ -151,6 +155,7 @@ def test_the_sidebar_menu_moves_between_pages_and_keeps_the_vehicle(page, server
         page.wait_for_url(re.compile(rf"/{re.escape(paths[name])}(\?|$)"))
         expect(page).to_have_title(re.compile("^" + re.escape(label)))
         expect(page.locator(SIDEBAR)).to_contain_text("2016 Nissan Leaf")
+        wait_for_app(page)
         assert query(page).get("vehicle") == "nissan-leaf-2016", name
         assert_healthy(page)
 
@@ -166,10 +171,11 @@ def test_the_me_slider_moves_the_model_line_and_not_the_epa_line(page, server, p
     city_before = metric_value(page, "City residual").inner_text()
     assert "ME 92.00 %" in sidebar(page)
 
-    # Step 0.1 % per key press. A person watches the thumb between presses; presses closer than about
-    # 100 ms apart can be lost while the page reruns (see the report), so each step waits for the app.
+    # Step 0.1 % per key press. A person watches the page between presses; a press while the page reruns
+    # may be merged with the next one, so each press waits until Streamlit says the run is over.
     slider = page.get_by_role("slider", name="marginal efficiency ME [%]")
     for step in range(1, 4):
+        wait_for_app(page)
         slider.focus()
         page.keyboard.press("ArrowRight")
         expect(page.locator(SIDEBAR)).to_contain_text(f"ME {92 + step / 10:.2f} %")
@@ -182,6 +188,7 @@ def test_the_me_slider_moves_the_model_line_and_not_the_epa_line(page, server, p
     assert_healthy(page)
 
     # Auto-fit: the model line meets EPA's.
+    wait_for_app(page)
     page.get_by_role("button", name="Auto-fit").click()
     expect(page.locator('[data-testid="stAlertContentSuccess"]')).to_contain_text("Auto-fit")
     wait_for_charts(page)
@@ -209,6 +216,7 @@ def test_chart_csv_and_parameters_json_downloads_parse(page, server, paths):
     float(data[0][header.index("battery_kw")])
 
     # The parameters as JSON, inside their expander.
+    wait_for_app(page)
     page.get_by_text("Parameters as JSON").first.click()
     button = page.get_by_role("button", name="Download parameters (JSON)")
     expect(button).to_be_visible()
@@ -232,6 +240,7 @@ def test_typing_an_exact_value_redraws_and_a_copied_url_reproduces_it(page, brow
         ("powertrain offset exact [W]", "250", "offset 250 W"),
         ("marginal efficiency ME exact [%]", "93.37", "ME 93.37 %"),
     ):
+        wait_for_app(page)
         box = page.get_by_label(label)
         box.fill(typed)
         box.press("Enter")

@@ -57,7 +57,9 @@ def test_generic_example_approaches_40_percent_from_below():
 def test_propel_efficiency_never_exceeds_me(p_out, me, offset_w):
     eta = float(propel_efficiency(p_out, me, offset_w))
     assert 0.0 <= eta <= me * (1 + 1e-15)
-    assert eta == pytest.approx(float(willans_efficiency(p_out, 1.0 / me, offset_w)), rel=1e-15)
+    # MODEL.md §6 written out: η = P_out / (P_out/ME + offset), and 0 at no output.
+    expected = p_out / (p_out / me + offset_w) if p_out > 0 else 0.0
+    assert eta == pytest.approx(expected, rel=1e-12, abs=1e-300)
 
 
 def test_propel_efficiency_rises_toward_me():
@@ -100,11 +102,13 @@ def test_efficiency_curves_of_the_thesis_vehicles(vehicle):
 
 
 def test_efficiency_curves_follow_the_parameters(bmw):
+    # MODEL.md §6 written out, not the module's own helpers: propel η = P/(P/ME + offset), regen
+    # η = (P·ME − offset)/P. ME 0.8, offset 500 W: at 2 kW propel 2000/3000 = 0.667, regen 1100/2000 = 0.55.
     params = PowertrainParams(marginal_efficiency=0.8, offset_w=500.0, accessory_w=300.0, regen_fraction=0.9)
     curves = efficiency_curves(bmw, params, points=20)
-    np.testing.assert_allclose(
-        curves["propel_efficiency"], propel_efficiency(curves["propel_power_w"], 0.8, 500.0), rtol=1e-15
-    )
-    np.testing.assert_allclose(
-        curves["regen_efficiency"], regen_efficiency(curves["regen_power_w"], 0.8, 500.0), rtol=1e-15
-    )
+    p, eta = curves["propel_power_w"], curves["propel_efficiency"]
+    np.testing.assert_allclose(eta[p > 0], p[p > 0] / (p[p > 0] / 0.8 + 500.0), rtol=1e-12)
+    r = curves["regen_power_w"]
+    np.testing.assert_allclose(curves["regen_efficiency"], (r * 0.8 - 500.0) / r, rtol=1e-12)
+    assert float(propel_efficiency(2000.0, 0.8, 500.0)) == pytest.approx(2000.0 / 3000.0, rel=1e-15)
+    assert float(regen_efficiency(2000.0, 0.8, 500.0)) == pytest.approx(0.55, rel=1e-15)

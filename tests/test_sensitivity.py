@@ -19,6 +19,7 @@ from willans_core.cycles import load_cycle
 from willans_core.errors import FitError, ParameterError
 from willans_core.netline import model_net_line
 from willans_core.powertrain import SWEEP_RANGES, TUNED_PARAMETERS, PowertrainParams
+from willans_core.roadload import IDLE
 from willans_core.sensitivity import (
     Sweep,
     TransferFunction,
@@ -70,21 +71,56 @@ def test_derivatives_on_us06_and_its_parts(bmw, cycle_id, parameter):
     assert analytic == pytest.approx(finite_difference(bmw, cycle_id, bmw.preset, parameter), rel=1e-5)
 
 
+def moving_share(cycle_id: str) -> float:
+    """β from the raw speed trace alone: the share of counted time in steps that start or end moving.
+
+    Independent of the core's bookkeeping: a step i..i+1 moves when either end's speed is above zero
+    (its average speed is then above zero, MODEL.md §3), weighted by its length in counted time.
+    """
+    cycle = load_cycle(cycle_id)
+    v = np.asarray(cycle.speed_mps)
+    dt = np.diff(np.asarray(cycle.time_s)) * np.asarray(cycle.step_mask, dtype=float)
+    moving = (v[:-1] > 0.0) | (v[1:] > 0.0)
+    return float(dt[moving].sum() / dt.sum())
+
+
 def test_accessory_derivative_is_exactly_one(bmw):
-    # MODEL.md §7: ∂P/∂P_accy = 1, i.e. exactly 0.001 kW per W; ∂P/∂offset = β exactly.
-    for cycle_id in ("udds", "hwfet", "us06"):
-        tf = transfer_function(bmw, cycle_id)
-        d = tf.derivatives(bmw.preset)
+    # MODEL.md §7: ∂P/∂P_accy = 1, i.e. exactly 0.001 kW per W; ∂P/∂offset = β, the moving share of the
+    # cycle, here counted from the speed trace itself. Thesis Table 4.11: β is 0.822 on UDDS and 0.995 on
+    # HWFET (eight-vehicle averages, but β does not depend on the vehicle), within 0.005.
+    for cycle_id, table in (("udds", 0.822), ("hwfet", 0.995), ("us06", None)):
+        d = transfer_function(bmw, cycle_id).derivatives(bmw.preset)
         assert d["accessory_w"] == 0.001
-        assert d["offset_w"] == tf.beta / 1000.0
+        beta = moving_share(cycle_id)
+        assert d["offset_w"] == pytest.approx(beta / 1000.0, rel=1e-12)
+        if table is not None:
+            assert beta == pytest.approx(table, abs=0.005)
 
 
-def test_me_derivative_formula(bmw):
-    # Eq. (4.6): ∂P/∂ME = α·RF·P̄_TR- − P̄_TR+/ME², negative, and steeper as ME falls.
-    tf = transfer_function(bmw, "udds")
+def per_step_me_derivative_kw(vehicle, cycle_id: str, params) -> float:
+    """∂P̄_bat/∂ME [kW] differentiated step by step from the reference traces, Eq. (3.12)-(3.17).
+
+    A propelling step draws P_TR/ME + offset, so it contributes -P_TR/ME²; a braking step with regen
+    returns P_regen·ME + offset, so it contributes P_regen; idle and regen-free steps do not depend on ME.
+    """
+    result = simulate(vehicle, load_cycle(cycle_id), params)
+    tr, w = result.traces, result.cycle.step_weight_s
+    moving = tr["phase"] != IDLE
+    propel = np.where(moving & (tr["p_tractive_w"] > 0.0), tr["p_tractive_w"], 0.0)
+    d_w = float((tr["p_regen_w"] - propel / params.marginal_efficiency**2) @ w)
+    return d_w / result.energies.duration_s / 1000.0
+
+
+@pytest.mark.parametrize("cycle_id", ["udds", "hwfet", "us06"])
+def test_me_derivative_equals_the_per_step_derivative(bmw, cycle_id):
+    # Eq. (4.6) from the cycle averages against the derivative of the per-step model, with the BMW's preset
+    # regen limit (it does not bind on these cycles), without a limit, and at a low ME.
     p = bmw.preset
-    expected = tf.alpha * p.regen_fraction * tf.brake_kw - tf.propel_kw / p.marginal_efficiency**2
-    assert tf.derivatives(p)["marginal_efficiency"] == pytest.approx(expected, rel=1e-15)
+    for params in (p, replace(p, max_regen_w=math.inf), replace(p, marginal_efficiency=0.7)):
+        got = transfer_function(bmw, cycle_id, params).derivatives(params)["marginal_efficiency"]
+        assert got == pytest.approx(per_step_me_derivative_kw(bmw, cycle_id, params), rel=1e-12)
+    # Negative, and steeper as ME falls.
+    tf = transfer_function(bmw, cycle_id)
     low = tf.derivatives(replace(p, marginal_efficiency=0.6))["marginal_efficiency"]
     assert low < tf.derivatives(p)["marginal_efficiency"] < 0.0
 
@@ -203,11 +239,11 @@ def test_bmw_me_sweep_is_convex(bmw_sweeps):
 
 def test_bmw_offset_slope_is_beta(bmw, bmw_sweeps):
     # The thesis's BMW i3 study: battery power rises with offset at slope β (Eq. 4.5), per cycle.
+    # β is counted from the speed trace (moving_share), not taken from the core.
     s = bmw_sweeps["offset_w"]
     for cycle_id in s.cycles:
-        beta = transfer_function(bmw, cycle_id).beta
         slope_kw_per_w = np.diff(s.battery_kw[cycle_id]) / np.diff(s.values)
-        np.testing.assert_allclose(slope_kw_per_w * 1000.0, beta, rtol=1e-9)
+        np.testing.assert_allclose(slope_kw_per_w * 1000.0, moving_share(cycle_id), rtol=1e-9)
 
 
 def test_bmw_accessory_and_rf_slopes(bmw, bmw_sweeps):
@@ -215,10 +251,14 @@ def test_bmw_accessory_and_rf_slopes(bmw, bmw_sweeps):
     s = bmw_sweeps["accessory_w"]
     for cycle_id in s.cycles:
         np.testing.assert_allclose(np.diff(s.battery_kw[cycle_id]) / np.diff(s.values) * 1000.0, 1.0, rtol=1e-9)
+    # The RF slope from the per-step reference: each regen step returns RF·P_TR·ME, so the slope is
+    # ME·Σ P_regen/RF over the cycle time (the preset's limit does not bind on these cycles).
     s = bmw_sweeps["regen_fraction"]
+    p = bmw.preset
     for cycle_id in s.cycles:
-        tf = transfer_function(bmw, cycle_id)
-        expected = tf.alpha * tf.brake_kw * bmw.preset.marginal_efficiency
+        result = simulate(bmw, load_cycle(cycle_id), p)
+        regen_at_rf_1_kw = float(result.traces["p_regen_w"] @ result.cycle.step_weight_s) / p.regen_fraction
+        expected = p.marginal_efficiency * regen_at_rf_1_kw / result.energies.duration_s / 1000.0
         np.testing.assert_allclose(np.diff(s.battery_kw[cycle_id]) / np.diff(s.values), expected, rtol=1e-9)
 
 
