@@ -30,19 +30,41 @@ def _setup_fleet(settings):
 
 
 def _notes_fleet(result) -> list[str]:
-    from benchmarks.bench import FASTSIM_REFERENCE_S
-
     n = _STATE.get("vehicles", 0)
     vc = CYCLES_PER_VEHICLE * n
     counts = _STATE.get("counts", {})
+    if not n or not result.ok:
+        return []
     per_vc = result.median_s / vc
     return [
         f"{n} vehicles x {CYCLES_PER_VEHICLE} cycles = {vc} vehicle-cycles: {vc / result.median_s:,.0f} vehicle-cycles "
         f"per second ({per_vc * 1e6:.0f} us each, net line and auto-fit included)",
-        f"vs NREL FASTSim ~{FASTSIM_REFERENCE_S * 1e3:g} ms per cycle (reference figure, not measured here; "
-        f"simulation only): {FASTSIM_REFERENCE_S / per_vc:,.0f}x faster",
         f"fits: {counts.get('plausible_exact', '?')} plausible exact, {counts.get('without_plausible_exact', '?')} without",
     ]
+
+
+def _setup_numpy_fleet(settings):
+    """Per-second numpy of the same catalogue vehicles on UDDS + HWFET: the simulations alone, no fit."""
+    import numpy as np
+
+    from benchmarks import baselines as b
+    from willans_core import catalogue, load_cycle, simulate
+
+    vehicles = catalogue.catalogue_vehicles()
+    cycles = [load_cycle("udds"), load_cycle("hwfet")]
+    cs = [b.cycle_arrays(c) for c in cycles]
+    vrows = [b.vehicle_row(v) for v in vehicles]
+    prows = [b.params_row(v.preset) for v in vehicles]
+    va = {k: np.array([r[k] for r in vrows]) for k in vrows[0]}
+    pa = {k: np.array([r[k] for r in prows]) for k in prows[0]}
+    got = b.fleet(cs, va, pa)
+    for cycle, energy in zip(cycles, got, strict=True):
+        b.check_close(
+            "numpy_fleet",
+            energy[[0, -1]],
+            [float(simulate(vehicles[i], cycle).energies.battery_net_j) for i in (0, -1)],
+        )
+    return lambda: b.fleet(cs, va, pa)
 
 
 def _setup_load(settings):
@@ -71,6 +93,18 @@ def register(cases) -> None:
             group="core",
             warmup=1,
             min_runs=5,
+            reference="numpy_fleet",
+        )
+    )
+    cases.append(
+        Case(
+            "numpy_fleet",
+            setup=_setup_numpy_fleet,
+            target_s=None,
+            unit="ms",
+            description="baseline: the catalogue's simulations alone (UDDS + HWFET, no net line, no fit) per second in numpy",
+            counted=False,
+            group="baseline",
         )
     )
     cases.append(
