@@ -140,6 +140,8 @@ class Case:
     ratio: str = "faster"
     #: Seconds before the case is abandoned and reported as TIMEOUT (None: from its budget).
     timeout_s: float | None = None
+    #: Which statistic the target applies to: "median" or "p95" (a load test's tail).
+    target_stat: str = "median"
 
     def timeout(self, settings: Settings) -> float:
         if self.timeout_s is not None:
@@ -201,11 +203,16 @@ class Result:
         return float(np.percentile(self.times_s, 90)) if self.ok else math.nan
 
     @property
+    def p95_s(self) -> float:
+        return float(np.percentile(self.times_s, 95)) if self.ok else math.nan
+
+    @property
     def passed(self) -> bool | None:
-        """True/False against the target on the median; None without a target or on error."""
+        """True/False against the target on the median (or p95); None without a target or on error."""
         if not self.ok or self.case.target_s is None:
             return None
-        return self.median_s <= self.case.target_s
+        value = self.p95_s if self.case.target_stat == "p95" else self.median_s
+        return value <= self.case.target_s
 
     def as_dict(self) -> dict:
         c = self.case
