@@ -6,11 +6,17 @@ test, so a run on CI and on a laptop try the same inputs and a pass is repeatabl
 deadline (a loaded 2-core machine makes wall-clock deadlines flaky; the suite's time is watched by
 the benchmark, not by pass/fail tests), and no example database written into the tree.
 ``HYPOTHESIS_PROFILE=explore`` selects a randomised profile with more examples for a local bug hunt.
+
+No test writes into the tree: tests write under ``tmp_path``. The session compares ``git status`` of
+the repository before and after the run and fails the run if a test added or changed a file (files a
+developer changed before the run are not counted; ignored files such as caches are not seen).
 """
 
 from __future__ import annotations
 
 import os
+import subprocess
+from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, settings
@@ -61,3 +67,53 @@ def hwfet():
 @pytest.fixture(scope="session")
 def us06():
     return load_cycle("us06")
+
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+_TREE_BEFORE: dict[str, str] | None = None
+
+
+def _tree_state() -> dict[str, str] | None:
+    """Path -> status and content hash of every changed or untracked file git sees (None outside a git checkout)."""
+    try:
+        out = subprocess.run(
+            ["git", "-C", str(REPO_ROOT), "status", "--porcelain=v1", "-z", "--untracked-files=all"],
+            capture_output=True,
+            timeout=60,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if out.returncode != 0:
+        return None
+    state = {}
+    for entry in out.stdout.decode("utf-8", "replace").split("\0"):
+        if len(entry) < 4:
+            continue
+        path = entry[3:]
+        try:
+            stat = (REPO_ROOT / path).stat()
+            state[path] = f"{entry[:2]} {stat.st_size} {stat.st_mtime_ns}"
+        except OSError:
+            state[path] = entry[:2]
+    return state
+
+
+def pytest_sessionstart(session):
+    global _TREE_BEFORE
+    _TREE_BEFORE = _tree_state()
+
+
+def pytest_sessionfinish(session, exitstatus):
+    if _TREE_BEFORE is None:
+        return
+    after = _tree_state()
+    if after is None:
+        return
+    written = sorted(path for path, mark in after.items() if _TREE_BEFORE.get(path) != mark)
+    if written:
+        reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+        message = "tests wrote into the repository (use tmp_path): " + ", ".join(written[:20])
+        if reporter is not None:
+            reporter.write_line(message, red=True)
+        if session.exitstatus == 0:
+            session.exitstatus = 1
