@@ -21,8 +21,10 @@ from willans_core.cycles import load_cycle
 from willans_core.epa import epa_dc_wh_per_mi
 from willans_core.errors import FitError, ParameterError, UnknownIdError
 from willans_core.fitting import EXACT_TOLERANCE_PCT, FitFamily, FitResult, autofit, exact_fit_family
-from willans_core.powertrain import HARD_LIMITS, PLAUSIBLE_RANGES, TUNED_PARAMETERS, PowertrainParams
-from willans_core.simulation import simulate, simulate_arrays
+from willans_core.powertrain import HARD_LIMITS, PLAUSIBLE_RANGES, TUNED_PARAMETERS, PowertrainParams, battery_power_w
+from willans_core.roadload import tractive_power_w
+from willans_core.simulation import simulate
+from willans_core.units import J_PER_WH
 from willans_core.vehicles import all_vehicles, custom_vehicle, load_vehicle
 
 CITY_HWY = ("udds", "hwfet")
@@ -264,20 +266,21 @@ def test_family_shape(bmw_family):
 
 
 def test_every_family_point_reproduces_both_epa_points(bmw, bmw_family):
-    # Every (ME, RF) node with its (offset, accessory), through the vectorised simulation (simulate_arrays
-    # does not range-check, so nodes whose offset or accessory fall outside the hard limits count too).
+    # Every (ME, RF) node with its (offset, accessory) through the per-step reference model (Eq. 3.2-3.17:
+    # roadload.tractive_power_w and powertrain.battery_power_w, step by step), not the summed engine the
+    # family is built with; no range checks there, so nodes outside the hard limits count too.
     a_n, b, c = bmw.road_load_si
     rf = bmw_family.regen_fraction
     for cycle_id in CITY_HWY:
         cycle = load_cycle(cycle_id)
         epa = bmw.dc_wh_per_mi(cycle_id)
+        p_tr = tractive_power_w(cycle, mass_kg=bmw.test_mass_kg, a_n=a_n, b_n_per_mps=b, c_n_per_mps2=c)
+        w = cycle.step_weight_s
         for i, me in enumerate(bmw_family.marginal_efficiency):
-            energies = simulate_arrays(
-                cycle,
-                mass_kg=bmw.test_mass_kg,
-                a_n=a_n,
-                b_n_per_mps=b,
-                c_n_per_mps2=c,
+            p_bat, _ = battery_power_w(
+                p_tr[None, :],
+                cycle.step_speed_mps,
+                cycle.moving,
                 marginal_efficiency=me,
                 offset_w=bmw_family.offset_w[i],
                 accessory_w=bmw_family.accessory_w[i],
@@ -285,7 +288,8 @@ def test_every_family_point_reproduces_both_epa_points(bmw, bmw_family):
                 cutoff_mps=bmw.preset.cutoff_mps,
                 max_regen_w=bmw.preset.max_regen_w,
             )
-            np.testing.assert_allclose(energies.battery_net_wh_per_mi, epa, rtol=1e-10)
+            wh_per_mi = (p_bat @ w) / J_PER_WH / cycle.distance_mi
+            np.testing.assert_allclose(wh_per_mi, epa, rtol=1e-10)
 
 
 def test_family_points_inside_the_hard_limits_reproduce_both_epa_points(bmw, bmw_family):

@@ -131,13 +131,19 @@ def test_epa_cycle_average_power_eq_3_24(bmw, udds):
     assert battery_kw_cycle_avg(166.0, udds) == pytest.approx(3.252, abs=0.001)
 
 
+#: Thesis Table 4.2 via MODEL.md §9: the BMW i3's EPA DC energy, City / Highway [Wh/mi] (3 significant figures).
+BMW_EPA_DC = {"udds": 166.0, "hwfet": 201.0}
+
+
 def test_epa_line_of_the_bmw_uses_epa_points(bmw):
     line = epa_net_line(bmw)
     assert [p.cycle for p in line.points] == list(CITY_HIGHWAY)
     for point in line.points:
         cycle = load_cycle(point.cycle)
-        # Battery power from EPA's MPGe (Eq. 3.21-3.24), tractive power from the model (Eq. 3.25).
-        assert point.battery_kw == pytest.approx(battery_kw_cycle_avg(bmw.dc_wh_per_mi(point.cycle), cycle), rel=1e-15)
+        # Battery power from EPA's energy (Eq. 3.21-3.24), here from the published Table 4.2 values: within
+        # 0.5 % (their 3-figure rounding); tractive power from the model (Eq. 3.25).
+        published = BMW_EPA_DC[point.cycle] * cycle.distance_mi * 3.6 / cycle.duration_s
+        assert point.battery_kw == pytest.approx(published, rel=0.005)
         energies = simulate(bmw, cycle).energies
         assert point.tractive_kw == pytest.approx(float(energies.tractive_kw_cycle_avg), rel=1e-15)
         # ... and not the model's battery power.
