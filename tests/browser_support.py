@@ -8,6 +8,7 @@ browser that Playwright downloads.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
 import shutil
@@ -114,29 +115,38 @@ def _wait_healthy(url: str, process: subprocess.Popen, log_path: Path, timeout: 
     raise RuntimeError(f"streamlit was not healthy at {url} after {timeout:.0f} s:\n" + log_path.read_text()[-4000:])
 
 
-def _stop(process: subprocess.Popen) -> None:
-    """Stop the server this module started and what it started (kaleido's chromium for figure export).
+#: Servers started here and not yet stopped: stopped at interpreter exit too (a benchmark case abandoned
+#: after its timeout leaves its thread, never its server).
+_RUNNING: set[subprocess.Popen] = set()
 
-    The server runs in a process group of its own (``start_new_session``), so this signals that group,
-    by the server's id, and nothing else: SIGTERM, then SIGKILL if it has not gone after 10 s.
+
+def _stop(process: subprocess.Popen) -> None:
+    """Stop a server this module started, and what it started (kaleido's chromium for figure export).
+
+    The server is the leader of a process group of its own (``start_new_session``, so the group's id is
+    the server's pid); while the server has not been reaped that group is ours, and it is signalled by
+    that id and nothing else: SIGTERM, then SIGKILL for the server after 10 s and for anything left in
+    its group.
     """
-    try:
-        group = os.getpgid(process.pid)
-    except ProcessLookupError:
-        group = None
-    if group is not None and group != os.getpgid(0):
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(group, signal.SIGTERM)
-    elif process.poll() is None:
-        process.terminate()
+    _RUNNING.discard(process)
+    if process.poll() is not None:
+        return
+    group = process.pid
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(group, signal.SIGTERM)
     try:
         process.wait(timeout=10)
     except subprocess.TimeoutExpired:
         process.kill()
         process.wait(timeout=10)
-    if group is not None and group != os.getpgid(0):
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(group, signal.SIGKILL)  # children left behind by the server (there should be none)
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(group, signal.SIGKILL)  # children the server left behind (there should be none)
+
+
+@atexit.register
+def _stop_all() -> None:
+    for process in list(_RUNNING):
+        _stop(process)
 
 
 @contextlib.contextmanager
@@ -173,6 +183,7 @@ def running_app(
                     stderr=subprocess.STDOUT,
                     start_new_session=True,
                 )
+            _RUNNING.add(process)
             try:
                 _wait_healthy(url, process, log_path, timeout)
             except PortTaken:
