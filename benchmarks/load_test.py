@@ -34,6 +34,7 @@ import argparse
 import asyncio
 import importlib.util
 import json
+import os
 import random
 import re
 import statistics
@@ -72,6 +73,8 @@ SIDEBAR = '[data-testid="stSidebar"]'
 EXCEPTION = '[data-testid="stException"]'
 #: Every wait on the server or a page gives up after this long and is reported as an error.
 WAIT_S = 60.0
+#: A session's first page (before the clock starts) may take longer: every session opens at once.
+FIRST_PAGE_S = 180.0
 
 
 @dataclass
@@ -197,8 +200,11 @@ class ProtocolSession:
         if self.ws is not None:
             await self.ws.close()
 
-    async def rerun(self, widget_states: list | None = None) -> float:
-        """Send one rerun and read until the script has finished; returns the seconds that took."""
+    async def rerun(self, widget_states: list | None = None, first: bool = False) -> float:
+        """Send one rerun and read until the script has finished; returns the seconds that took.
+
+        ``first``: the session's first page, which may wait up to FIRST_PAGE_S (every session opens at once).
+        """
         from streamlit.proto.BackMsg_pb2 import BackMsg
         from streamlit.proto.ForwardMsg_pb2 import ForwardMsg
 
@@ -214,11 +220,12 @@ class ProtocolSession:
         self.alerts.clear()
         started = time.perf_counter()
         await self.ws.send(msg.SerializeToString())
-        deadline = started + WAIT_S
+        limit = FIRST_PAGE_S if first else WAIT_S
+        deadline = started + limit
         while True:
             remaining = deadline - time.perf_counter()
             if remaining <= 0:
-                raise TimeoutError(f"no script_finished within {WAIT_S:.0f} s")
+                raise TimeoutError(f"no script_finished within {limit:.0f} s")
             data = await asyncio.wait_for(self.ws.recv(), remaining)
             fwd = ForwardMsg()
             fwd.ParseFromString(data)
@@ -289,7 +296,7 @@ async def _protocol_session(
     session = ProtocolSession(base_url, page, f"vehicle={vehicle.vehicle_id}")
     try:
         await session.connect()
-        await session.rerun()
+        await session.rerun(first=True)
         if vehicle.name not in session.sidebar_text():
             raise RuntimeError(f"the first page shows {session.sidebar_text()[:200]!r}, not {vehicle.name}")
         slider = session.widget(SLIDER_KEY)
@@ -351,14 +358,18 @@ async def _browser_session(
     page = await context.new_page()
     value = round(100 * vehicle.preset.marginal_efficiency, 2)
     try:
-        await page.goto(f"{base_url}/{page_path}?vehicle={vehicle.vehicle_id}", wait_until="domcontentloaded")
-        await page.wait_for_selector(SLIDER, state="attached", timeout=WAIT_S * 1000)
+        await page.goto(
+            f"{base_url}/{page_path}?vehicle={vehicle.vehicle_id}",
+            wait_until="domcontentloaded",
+            timeout=FIRST_PAGE_S * 1000,
+        )
         await page.wait_for_function(
             "([sel, name]) => (document.querySelector(sel)?.innerText || '').includes(name)",
             arg=[SIDEBAR, vehicle.name],
-            timeout=WAIT_S * 1000,
+            timeout=FIRST_PAGE_S * 1000,
         )
-        await _idle(page)
+        await page.wait_for_function(_browser_support().IDLE_JS, timeout=FIRST_PAGE_S * 1000)
+        await page.locator(SLIDER).first.wait_for(state="attached", timeout=WAIT_S * 1000)
         thumb = page.locator(THUMB).first
         slider = page.locator(SLIDER).first
         autofit = page.get_by_role("button", name="Auto-fit")
@@ -421,8 +432,6 @@ async def _browser_session(
 
 def _process_cpu_s(pid: int) -> float | None:
     """CPU seconds (user + system) a process has used, from /proc (None where there is no /proc)."""
-    import os
-
     try:
         fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
         return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
@@ -559,14 +568,20 @@ def format_report(report: LoadReport) -> str:
         f"load test: {report.sessions} sessions ({n_protocol} over Streamlit's websocket protocol, {report.browsers} in "
         f"Chromium) for {report.duration_s:.0f} s, each on its own vehicle's Tune page, "
         f"{report.think_s[0]:g}-{report.think_s[1]:g} s between interactions",
-        f"  interactions {report.interactions}, errors {len(report.errors)}, state leaks {len(report.leaks)}",
+        f"  interactions {report.interactions} ({report.interactions / report.duration_s:.1f} per second), "
+        f"errors {len(report.errors)}, state leaks {len(report.leaks)}",
         f"  server-side interaction latency (protocol sessions): {report.server.text()}",
         f"    slider releases: {report.server_slider.text()}",
         f"    Auto-fit:        {report.server_autofit.text()}",
         f"  in Chromium on this machine (drawing included): {report.browser.text()}",
     ]
     if report.server_cpu_s is not None:
-        lines.append(f"  streamlit process CPU during the run: {report.server_cpu_s:.1f} s{per_interaction}")
+        lines.append(
+            f"  streamlit process CPU during the run: {report.server_cpu_s:.1f} s of {report.duration_s:.0f} s "
+            f"({report.server_cpu_s / report.duration_s:.2f} cores){per_interaction}"
+        )
+    if hasattr(os, "getloadavg"):
+        lines.append(f"  machine load average at the end (1 min): {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
     lines += [f"  error: {e}" for e in report.errors[:10]]
     return "\n".join(lines)
 
