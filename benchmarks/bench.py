@@ -12,7 +12,8 @@ Run from the repository root::
 Each case is warmed up, then timed call by call with ``time.perf_counter`` (wall) and
 ``time.process_time`` (CPU of this process, all threads), garbage collection off while timing,
 repeated until its time budget is spent. The table gives the median and 90th percentile wall time,
-the median CPU time, the target, and PASS/FAIL against the target on the median wall time.
+the median CPU time, the target, and PASS/FAIL against the target on the median CPU time where it is
+measured (wall time on a shared machine also counts waiting for other processes), else on wall time.
 
 Ratios. An absolute time says little on a shared 2-core machine, so every core case names a
 reference measured in the same run, and the ratio of CPU times is printed under it:
@@ -208,10 +209,18 @@ class Result:
 
     @property
     def passed(self) -> bool | None:
-        """True/False against the target on the median (or p95); None without a target or on error."""
+        """True/False against the target; None without a target or on error.
+
+        On the median CPU time where it was measured (on a shared machine wall time also counts the
+        waits for other processes; on an idle one the two agree for this single-threaded code), else on
+        the median wall time, or on the p95 for a case whose target is on its tail (the load test).
+        """
         if not self.ok or self.case.target_s is None:
             return None
-        value = self.p95_s if self.case.target_stat == "p95" else self.median_s
+        if self.case.target_stat == "p95":
+            value = self.p95_s
+        else:
+            value = self.median_cpu_s if math.isfinite(self.median_cpu_s) else self.median_s
         return value <= self.case.target_s
 
     def as_dict(self) -> dict:
@@ -949,7 +958,8 @@ def compute_ratios(results: list[Result]) -> None:
             text = f"costs {value:,.2f}x {ref_name} ({basis} time, same run)"
         else:
             value = theirs / mine
-            text = f"{value:,.1f}x faster than {ref_name} ({basis} time, same run)"
+            shown = f"{value:,.1f}" if value >= 10 else f"{value:.2f}"
+            text = f"{shown}x faster than {ref_name} ({basis} time, same run)"
         r.ratio_value = value
         r.ratio_lines.append(text)
 

@@ -94,6 +94,7 @@ def register(cases) -> None:
             warmup=1,
             min_runs=5,
             reference="numpy_fleet",
+            ratio="cost",
         )
     )
     cases.append(

@@ -35,7 +35,12 @@ def _code_root() -> Path:
 
 
 def _rerun_stepper(script: Path, key: str, values: list[float]):
+    import logging
+
     from streamlit.testing.v1 import AppTest
+
+    # AppTest runs in bench.py's worker thread, which Streamlit warns has no ScriptRunContext: harmless here.
+    logging.getLogger("streamlit.runtime.scriptrunner_utils.script_run_context").setLevel(logging.ERROR)
 
     at = AppTest.from_file(str(script), default_timeout=120)
     at.run()
