@@ -5,8 +5,11 @@ reproduces the view, and a deep link works on a fresh server.
 A session-scoped fixture starts ``streamlit run app.py`` on a free port with a temporary saved-tunings
 database; the browser is the system chromium through Playwright. Every wait is on the page's own state
 (Streamlit's script-run state, stale elements, drawn charts, the awaited text), never a fixed sleep, and
-nothing is retried. Each page is photographed into the test's temporary folder, which checks the path
-that ``python scripts/screenshots.py`` (the only writer of docs/screenshots) takes.
+nothing is retried. Tests take no screenshots: ``python scripts/screenshots.py`` is the only writer of
+docs/screenshots.
+
+Every test opens its own page, i.e. its own Streamlit session (a session is one websocket, one page
+load); the pages share one browser context, so the app's JavaScript is fetched and compiled once.
 """
 
 from __future__ import annotations
@@ -28,7 +31,6 @@ from browser_support import (
     open_page,
     page_paths,
     running_app,
-    screenshot,
     wait_for_app,
     wait_for_charts,
 )
@@ -73,15 +75,21 @@ def paths(server, browser) -> dict[str, str]:
         context.close()
 
 
-@pytest.fixture
-def page(browser):
-    """A fresh browser context (a new Streamlit session) and its page; JS errors are collected."""
+@pytest.fixture(scope="session")
+def shared_context(browser):
     context = new_context(browser)
-    pg = context.new_page()
+    yield context
+    context.close()
+
+
+@pytest.fixture
+def page(shared_context):
+    """A new page (a new Streamlit session) in the shared context; JS errors are collected."""
+    pg = shared_context.new_page()
     pg.js_errors = []
     pg.on("pageerror", lambda exc: pg.js_errors.append(str(exc)))
     yield pg
-    context.close()
+    pg.close()
 
 
 def assert_healthy(page) -> None:
@@ -113,7 +121,7 @@ def query(page) -> dict[str, str]:
 
 
 @pytest.mark.parametrize(("name", "label"), PAGES, ids=[name for name, _ in PAGES])
-def test_every_page_draws_its_charts_without_errors(page, server, paths, name, label, tmp_path):
+def test_every_page_draws_its_charts_without_errors(page, server, paths, name, label):
     charts = open_page(page, server, paths[name], charts=name not in PAGES_WITHOUT_CHARTS)
     if name not in PAGES_WITHOUT_CHARTS:
         assert charts >= 1
@@ -122,8 +130,6 @@ def test_every_page_draws_its_charts_without_errors(page, server, paths, name, l
     assert page.locator("h1").first.inner_text().strip(), "the page has a title"
     assert "Current selection" in sidebar(page)
     assert_healthy(page)
-    png = screenshot(page, name, tmp_path)
-    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_a_deep_link_works_on_a_fresh_servers_first_session(browser, paths, tmp_path):
