@@ -8,7 +8,7 @@ every exclusion rule with its count.
 
 The Test Car List gives road load, ETW and City/Highway fuel economy but no charging efficiency:
 catalogue vehicles use :data:`~willans_core.vehicles.DEFAULT_CHARGE_EFFICIENCY` (0.88, inside the
-85-92 % band of MODEL.md §4) unless the caller gives another. Their preset is
+85-92 % band of docs/METHOD.md §4) unless the caller gives another. Their preset is
 :data:`CATALOGUE_PRESET` (the middle of the plausible ranges, RF 0.94, 5 mph cutoff, no regen power
 limit: the list gives no motor power). The eight thesis vehicles keep their own values and presets.
 
@@ -33,7 +33,7 @@ import numpy as np
 from .cycles import load_cycle
 from .epa import battery_kw_cycle_avg
 from .errors import AssetError, ParameterError, UnknownIdError
-from .fitting import _ME_STEP, _RF_STEP, EXACT_TOLERANCE_PCT, PREFERRED_REGEN_FRACTION
+from .fitting import EXACT_TOLERANCE_PCT, ME_STEP, PREFERRED_REGEN_FRACTION, RF_STEP
 from .netline import CITY_HIGHWAY, line_through
 from .powertrain import HARD_LIMITS, PLAUSIBLE_RANGES, PowertrainParams
 from .simulation import cycle_sums, simulate_arrays, vehicle_arrays
@@ -367,7 +367,7 @@ def filter_vehicles(vehicles: Sequence[Vehicle], *, year=None, make=None, drive=
     years = _as_list(year)
     if years is not None:
         have = sorted({v.model_year for v in vehicles})
-        wanted = set()
+        wanted: set[int] = set()
         for y in years:
             try:
                 y_int = int(y)
@@ -381,25 +381,25 @@ def filter_vehicles(vehicles: Sequence[Vehicle], *, year=None, make=None, drive=
         keep = [k and v.model_year in wanted for k, v in zip(keep, vehicles, strict=True)]
     makes = _as_list(make)
     if makes is not None:
-        have = sorted({v.make for v in vehicles}, key=str.casefold)
-        wanted = set()
+        have_makes = sorted({v.make for v in vehicles}, key=str.casefold)
+        wanted_makes: set[str] = set()
         for m in makes:
             needle = str(m).strip().casefold()
-            exact = {h for h in have if h.casefold() == needle}
-            hits = exact or {h for h in have if needle and needle in h.casefold()}
+            exact = {h for h in have_makes if h.casefold() == needle}
+            hits = exact or {h for h in have_makes if needle and needle in h.casefold()}
             if not hits:
-                raise UnknownIdError(f"no vehicle of make {m!r}; makes here: {', '.join(have)}")
-            wanted |= hits
-        keep = [k and v.make in wanted for k, v in zip(keep, vehicles, strict=True)]
+                raise UnknownIdError(f"no vehicle of make {m!r}; makes here: {', '.join(have_makes)}")
+            wanted_makes |= hits
+        keep = [k and v.make in wanted_makes for k, v in zip(keep, vehicles, strict=True)]
     drives = _as_list(drive)
     if drives is not None:
-        wanted = set()
+        wanted_drives: set[str] = set()
         for d in drives:
             label = str(d).strip().upper()
             if label not in DRIVES:
                 raise UnknownIdError(f"unknown drive {d!r}; allowed: {', '.join(DRIVES)}")
-            wanted.add(label)
-        keep = [k and v.drive.upper() in wanted for k, v in zip(keep, vehicles, strict=True)]
+            wanted_drives.add(label)
+        keep = [k and v.drive.upper() in wanted_drives for k, v in zip(keep, vehicles, strict=True)]
     return [v for k, v in zip(keep, vehicles, strict=True) if k]
 
 
@@ -441,7 +441,7 @@ FLEET_COLUMNS = (
 )
 
 
-@dataclass(frozen=True, kw_only=True)
+@dataclass(frozen=True, kw_only=True, eq=False)
 class FleetResults:
     """EPA net lines and auto-fits of many vehicles; arrays along axis 0 follow ``vehicles``.
 
@@ -875,10 +875,10 @@ def _search(batch: _Batch, rows: np.ndarray, boxes: dict, *, coarse: int = 1, pl
     grid column(s) nearest the preferred RF are tried alone, and only vehicles with no exact fit
     there are searched over the whole grid (the same pick, found sooner).
     """
-    me0 = _grid(boxes["marginal_efficiency"], _ME_STEP * coarse)
-    rf0 = _grid(boxes["regen_fraction"], _RF_STEP * coarse)
+    me0 = _grid(boxes["marginal_efficiency"], ME_STEP * coarse)
+    rf0 = _grid(boxes["regen_fraction"], RF_STEP * coarse)
     n = len(rows)
-    found = None
+    found: dict = {}  # filled by the first _pick below
     if plausible_box:
         gap = np.abs(rf0 - PREFERRED_REGEN_FRACTION)
         cols = rf0[gap <= gap.min() + 1e-12]
@@ -898,12 +898,12 @@ def _search(batch: _Batch, rows: np.ndarray, boxes: dict, *, coarse: int = 1, pl
             EXACT_TOLERANCE_PCT,
             plausible_box=plausible_box,
         )
-        if found is None:
+        if not found:
             found = rest
         else:
             for key in found:
                 found[key][todo] = rest[key]
-    steps = {"marginal_efficiency": _ME_STEP * coarse, "regen_fraction": _RF_STEP * coarse}
+    steps = {"marginal_efficiency": ME_STEP * coarse, "regen_fraction": RF_STEP * coarse}
     t = np.linspace(0.0, 1.0, 21)
     for k in range(1, 6):
         done = found["worst_pct"] < 1e-8
