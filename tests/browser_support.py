@@ -237,8 +237,15 @@ def chromium_browser() -> Iterator:
             browser.close()
 
 
+#: Upper bound of every wait on the page [ms]. A bound, not a pause: waits end as soon as their condition holds.
+#: Generous because a loaded 2-core machine can take tens of seconds to draw the Tune page's charts.
+WAIT_MS = 180_000
+
+
 def new_context(browser, **kwargs):
-    return browser.new_context(viewport=VIEWPORT, accept_downloads=True, **kwargs)
+    context = browser.new_context(viewport=VIEWPORT, accept_downloads=True, **kwargs)
+    context.set_default_timeout(WAIT_MS)
+    return context
 
 
 def page_paths(page, server: Server) -> dict[str, str]:
@@ -247,7 +254,7 @@ def page_paths(page, server: Server) -> dict[str, str]:
         return server.paths
     page.goto(server.url + "/", wait_until="domcontentloaded")
     wait_for_app(page)
-    page.wait_for_selector(MENU_LINKS, timeout=30_000)
+    page.wait_for_selector(MENU_LINKS, timeout=WAIT_MS)
     found = {}
     for link in page.locator(MENU_LINKS).all():
         label = link.inner_text().strip().splitlines()[-1].strip()  # the icon's ligature name comes first
@@ -279,7 +286,7 @@ IDLE_JS = """() => {
 }"""
 
 
-def wait_for_app(page, timeout: float = 60_000) -> None:
+def wait_for_app(page, timeout: float = WAIT_MS) -> None:
     """Wait until the script run is over and its output is drawn.
 
     The page has its title (every page calls st.title), Streamlit says the script is not running and
@@ -287,7 +294,28 @@ def wait_for_app(page, timeout: float = 60_000) -> None:
     page's own state, never a fixed wait.
     """
     page.wait_for_selector('[data-testid="stMain"] h1', timeout=timeout)
-    page.wait_for_function(IDLE_JS, timeout=timeout)
+    try:
+        page.wait_for_function(IDLE_JS, timeout=timeout, polling=100)
+    except Exception as exc:  # say what the page was waiting on
+        raise AssertionError(f"the app did not settle within {timeout / 1000:.0f} s: {page_state(page)}") from exc
+
+
+def page_state(page) -> dict:
+    """What IDLE_JS looks at, for a failure message."""
+    return page.evaluate(
+        """() => {
+            const app = document.querySelector('[data-testid="stApp"]');
+            return {
+                url: location.href,
+                script: app && app.getAttribute('data-test-script-state'),
+                connection: app && app.getAttribute('data-test-connection-state'),
+                stale: document.querySelectorAll('[data-stale="true"]').length,
+                skeletons: document.querySelectorAll('[data-testid="stSkeleton"]').length,
+                frames_without_grid: Array.from(document.querySelectorAll('[data-testid="stDataFrame"]'))
+                    .filter(f => !f.querySelector('[data-testid="data-grid-canvas"]')).length,
+            };
+        }"""
+    )
 
 
 def wait_for_quiet_dom(page, quiet_ms: int = 250, timeout: float = 30_000) -> None:
@@ -304,7 +332,7 @@ def wait_for_quiet_dom(page, quiet_ms: int = 250, timeout: float = 30_000) -> No
     )
 
 
-def wait_for_charts(page, minimum: int = 1, timeout: float = 60_000) -> int:
+def wait_for_charts(page, minimum: int = 1, timeout: float = WAIT_MS) -> int:
     """Wait until the run is over and at least ``minimum`` Plotly charts have drawn; returns how many there are.
 
     Plotly draws after Streamlit has rendered the element: a chart has drawn once its plot area holds its

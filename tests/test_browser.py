@@ -25,6 +25,7 @@ from browser_support import (
     CHART,
     PAGES,
     PAGES_WITHOUT_CHARTS,
+    WAIT_MS,
     chromium_path,
     exceptions,
     new_context,
@@ -44,6 +45,9 @@ if chromium_path() is None:
     )
 sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed (requirements-dev.txt)")
 expect = sync_api.expect
+# Assertions wait until their condition holds, up to this bound (Playwright's 5 s default is too short for a page
+# that redraws its charts on a loaded 2-core machine).
+expect.set_options(timeout=WAIT_MS)
 
 ERROR_ALERT = '[data-testid="stAlertContentError"]'
 SIDEBAR = '[data-testid="stSidebar"]'
@@ -111,6 +115,13 @@ def legend_entry(page, prefix: str):
 
 def metric_value(page, label: str):
     return page.locator('[data-testid="stMetric"]', has_text=label).locator('[data-testid="stMetricValue"]')
+
+
+def exact_label(name: str) -> str:
+    """The Tune page's exact-value input of a tuned parameter: its registry label and display unit."""
+    from willans_core.params import PARAMS
+
+    return f"{PARAMS[name].display_label} exact [{PARAMS[name].display_unit}]"
 
 
 def query(page) -> dict[str, str]:
@@ -190,7 +201,7 @@ def test_the_me_slider_moves_the_model_line_and_not_the_epa_line(page, server, p
     assert epa.text_content() == epa_before
     assert metric_value(page, "City residual").inner_text() != city_before
     assert query(page)["me"] == "0.923"
-    assert page.get_by_label("marginal efficiency ME exact [%]").input_value() == "92.30"
+    assert page.get_by_label(exact_label("marginal_efficiency"), exact=True).input_value() == "92.30"
     assert_healthy(page)
 
     # Auto-fit: the model line meets EPA's.
@@ -243,11 +254,11 @@ def test_typing_an_exact_value_redraws_and_a_copied_url_reproduces_it(page, brow
     model = legend_entry(page, "Model line")
     before = model.text_content()
     for label, typed, shown in (
-        ("powertrain offset exact [W]", "250", "offset 250 W"),
-        ("marginal efficiency ME exact [%]", "93.37", "ME 93.37 %"),
+        (exact_label("offset_w"), "250", "offset 250 W"),
+        (exact_label("marginal_efficiency"), "93.37", "ME 93.37 %"),
     ):
         wait_for_app(page)
-        box = page.get_by_label(label)
+        box = page.get_by_label(label, exact=True)
         box.fill(typed)
         box.press("Enter")
         expect(page.locator(SIDEBAR)).to_contain_text(shown)
@@ -267,7 +278,7 @@ def test_typing_an_exact_value_redraws_and_a_copied_url_reproduces_it(page, brow
         wait_for_charts(pg)
         text = sidebar(pg)
         assert "ME 93.37 %" in text and "offset 250 W" in text
-        assert pg.get_by_label("marginal efficiency ME exact [%]").input_value() == "93.37"
+        assert pg.get_by_label(exact_label("marginal_efficiency"), exact=True).input_value() == "93.37"
         assert legend_entry(pg, "Model line").text_content() == model.text_content()
         assert_healthy(pg)
     finally:
@@ -286,13 +297,13 @@ def test_a_bad_link_shows_a_notice_in_the_browser(page, server, paths):
 def test_report_downloads_an_html_report_and_a_zip_of_png_and_svg_figures(page, server, paths):
     open_page(page, server, paths["report"], "vehicle=tesla-model-x-lr-2019&cycle=us06", charts=False)
 
-    with page.expect_download(timeout=120_000) as info:
+    with page.expect_download(timeout=WAIT_MS) as info:
         page.get_by_role("button", name="HTML report (interactive figures)").click()
     html = open(info.value.path(), encoding="utf-8").read()
     assert "2019 Tesla Model X Long Range" in html and html.count("plotly-graph-div") >= 10
 
     # Rendered on the server with kaleido in a deferred callable (which runs outside the session).
-    with page.expect_download(timeout=180_000) as info:
+    with page.expect_download(timeout=2 * WAIT_MS) as info:
         page.get_by_role("button", name="All figures as PNG and SVG (ZIP)").click()
     download = info.value
     assert download.suggested_filename.endswith(".zip") and "tesla-model-x-lr-2019_us06" in download.suggested_filename
