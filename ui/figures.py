@@ -15,6 +15,8 @@ import plotly.io as pio
 from plotly import colors as px_colors
 from plotly.subplots import make_subplots
 
+from ui import labels
+
 COLORS = {
     "epa": "#D62728",
     "model": "#1F77B4",
@@ -30,21 +32,55 @@ PHASE_NAMES = {0: "idle", 1: "propel", 2: "brake"}
 #: Enough distinct colours for every make of the EPA catalogue (37) without repeats.
 FLEET_PALETTE = px_colors.qualitative.Alphabet + px_colors.qualitative.Dark24
 FONT = {"family": "Arial, Helvetica, sans-serif", "size": 14, "color": "#222"}
+#: Legends below the plot, at the foot of the figure (the bottom margin grows to hold them).
+LEGEND_BELOW = {
+    "orientation": "h",
+    "xref": "container",
+    "x": 0.0,
+    "xanchor": "left",
+    "yref": "container",
+    "y": 0.0,
+    "yanchor": "bottom",
+    "entrywidthmode": "pixels",
+}
 
 
 def _template() -> go.layout.Template:
-    """The report look, built once: white background, readable fonts, framed axes with light grids."""
+    """The report look, built once: white background, readable fonts, framed axes with light grids.
+
+    Titles sit 12 px in from the left edge with the vehicle and cycle as a subtitle beneath (a long
+    title is never clipped by a narrow column); legends sit below the plot, where the figure's
+    bottom margin grows to hold them; axes grow their margins to hold tick labels and titles.
+    """
     template = go.layout.Template(pio.templates["plotly_white"])
     template.layout.update(
         font=FONT,
         paper_bgcolor="white",
         plot_bgcolor="white",
-        margin={"l": 70, "r": 30, "t": 60, "b": 60},
-        legend={"orientation": "h", "yanchor": "bottom", "y": 1.02, "xanchor": "right", "x": 1.0},
-        title={"x": 0.0, "xanchor": "left", "font": {"size": 17}},
+        margin={"l": 16, "r": 24, "t": 78, "b": 16, "autoexpand": True},
+        legend=LEGEND_BELOW,
+        title={
+            "x": 0.0,
+            "xanchor": "left",
+            "xref": "container",
+            "y": 1.0,
+            "yanchor": "top",
+            "yref": "container",
+            "pad": {"l": 12, "t": 12},
+            "font": {"size": 17},
+            "subtitle": {"font": {"size": 13, "color": "#555"}},
+        },
     )
-    axis = {"showline": True, "linecolor": "#444", "mirror": True, "gridcolor": "#e5e5e5", "zerolinecolor": "#bbb"}
-    template.layout.xaxis.update(axis)
+    axis = {
+        "showline": True,
+        "linecolor": "#444",
+        "mirror": True,
+        "gridcolor": "#e5e5e5",
+        "zerolinecolor": "#bbb",
+        "automargin": True,
+        "title": {"standoff": 8},
+    }
+    template.layout.xaxis.update(axis, ticklabelstandoff=4)
     template.layout.yaxis.update(axis)
     return template
 
@@ -54,9 +90,22 @@ pio.templates["willans"] = _template()
 pio.templates.default = "willans"
 
 
-def style(fig: go.Figure, title: str, x_title: str | None = None, y_title: str | None = None, height: int = 460):
-    """Title, height and axis titles (with units) on the report template."""
-    layout = {"title": {"text": title}, "height": height}
+def style(
+    fig: go.Figure,
+    title: str,
+    x_title: str | None = None,
+    y_title: str | None = None,
+    height: int = 460,
+    subtitle: str | None = None,
+):
+    """Title (and subtitle), height and axis titles (with units) on the report template.
+
+    A title of the form "What: which vehicle on which cycle" is shown as the title "What" over the
+    subtitle "which vehicle on which cycle", unless a subtitle is given.
+    """
+    if subtitle is None and ": " in title:
+        title, subtitle = title.split(": ", 1)
+    layout = {"title": {"text": title, "subtitle": {"text": subtitle or ""}}, "height": height}
     if x_title:
         layout["xaxis"] = {"title": {"text": x_title}}
     if y_title:
@@ -128,9 +177,6 @@ def net_line(epa, model, title: str = "Net Willans line"):
     style(
         fig, title, "cycle-average net tractive power P_TR [kW]", "cycle-average battery power P_bat [kW]", height=520
     )
-    fig.update_layout(
-        legend={"orientation": "h", "yanchor": "top", "y": -0.18, "xanchor": "left", "x": 0.0}, margin={"b": 130}
-    )
     df = pd.DataFrame(rows)
     for key, line in (("epa", epa), ("model", model)):
         df.loc[df.source == key, "slope"] = line.slope
@@ -196,8 +242,7 @@ def bidirectional(traces: dict, lines: dict, avg_points: list[dict], title: str)
                 name=f"{ {'epa': 'EPA', 'model': 'Model'}[point['source']] } cycle average ({point['cycle']})",
             )
         )
-    style(fig, title, "tractive power P_TR [kW]", "battery power P_bat [kW]", height=500)
-    fig.update_layout(legend={"orientation": "v", "x": 0.01, "y": 0.99, "xanchor": "left", "yanchor": "top"})
+    style(fig, title, "tractive power P_TR [kW]", "battery power P_bat [kW]", height=560)
     return fig, df
 
 
@@ -255,9 +300,6 @@ def family_heatmap(family, current: dict, color_by: str = "accessory_w"):
         )
     )
     style(fig, "Family of exact fits to EPA City and Highway", "marginal efficiency ME [%]", "regen fraction RF [%]")
-    fig.update_layout(
-        legend={"orientation": "h", "yanchor": "top", "y": -0.16, "xanchor": "left", "x": 0.0}, margin={"b": 110}
-    )
     mm, rr = np.meshgrid(family.marginal_efficiency, family.regen_fraction, indexing="ij")
     df = pd.DataFrame(
         {
@@ -272,6 +314,35 @@ def family_heatmap(family, current: dict, color_by: str = "accessory_w"):
 
 
 # ---- plots page ---------------------------------------------------------------------------------------------------
+
+
+def _nice_step(span: float, most: int = 6) -> float:
+    """The smallest 1-2-5 step that splits ``span`` into at most ``most`` intervals."""
+    span = max(span, 1e-9)
+    for exponent in range(-3, 7):
+        for mantissa in (1, 2, 5):
+            step = mantissa * 10.0**exponent
+            if span / step <= most:
+                return step
+    return span
+
+
+def _shared_zero_ranges(df: pd.DataFrame, x_range=None):
+    """Axis ranges that put 0 mph and 0 kW at the same height (speed ticks at 0 and above only).
+
+    Returns (speed range, speed tick values, power range) for the shown time window.
+    """
+    shown = df if x_range is None else df[(df.time_s >= x_range[0]) & (df.time_s <= x_range[1])]
+    lo = min(float(shown.battery_kw.min()), 0.0)
+    hi = max(float(shown.battery_kw.max()), 0.0, 1e-3)
+    pad = 0.05 * (hi - lo)
+    lo, hi = (lo - pad if lo < 0 else 0.0), hi + pad
+    zero = -lo / (hi - lo)  # height of zero, as a fraction of the axis
+    speed_hi = max(float(shown.speed_mph.max()), 1.0) * 1.05
+    speed_lo = -zero / (1.0 - zero) * speed_hi
+    step = _nice_step(speed_hi)
+    ticks = list(np.arange(0.0, speed_hi + 1e-9, step))
+    return [speed_lo, speed_hi], ticks, [lo, hi]
 
 
 def power_trace(traces: dict, title: str, x_range=None):
@@ -296,9 +367,17 @@ def power_trace(traces: dict, title: str, x_range=None):
         secondary_y=True,
     )
     style(fig, title, "time [s]", None, height=460)
-    fig.update_yaxes(title_text="speed (step average) [mph]", secondary_y=False)
+    speed_range, speed_ticks, power_range = _shared_zero_ranges(df, x_range)
     fig.update_yaxes(
-        title_text="battery power [kW] (+ discharge)", secondary_y=True, showgrid=False, tickmode="auto", zeroline=False
+        title_text="speed (step average) [mph]", secondary_y=False, range=speed_range, tickvals=speed_ticks
+    )
+    fig.update_yaxes(
+        title_text="battery power [kW] (+ discharge)",
+        secondary_y=True,
+        showgrid=False,
+        zeroline=False,
+        range=power_range,
+        tickmode="auto",
     )
     if x_range is not None:
         fig.update_xaxes(range=list(x_range))
@@ -323,6 +402,34 @@ def cumulative(traces: dict, title: str):
     return fig, df
 
 
+#: Where each node of the energy flow sits (x, y from the top-left, fractions): one column per stage, and the
+#: nodes of neighbouring columns at different heights so that labels (right of a node; left in the last column)
+#: never meet. "Regen" sits above the braking path, "Battery (recharge)" in the middle of the last column.
+SANKEY_POSITIONS = {
+    "Battery (discharge)": (0.001, 0.42),
+    "Motor & inverter (propel)": (0.2, 0.4),
+    "Accessories": (0.2, 0.97),
+    "Wheels": (0.4, 0.4),
+    "Road load (drag, rolling, grade)": (0.6, 0.3),
+    "Braking": (0.6, 0.84),
+    "Regen": (0.8, 0.72),
+    "Friction brakes": (0.8, 0.98),
+    "Battery (recharge)": (0.999, 0.5),
+    "Powertrain losses": (0.999, 0.06),
+}
+
+
+def _wrap(text: str, width: int = 12) -> str:
+    """Break a label at spaces into lines of about ``width`` characters (Plotly's <br>)."""
+    lines: list[str] = []
+    for word in text.split():
+        if lines and len(lines[-1]) + 1 + len(word) <= width:
+            lines[-1] += " " + word
+        else:
+            lines.append(word)
+    return "<br>".join(lines)
+
+
 def sankey(flows: list[tuple[str, str, float]], title: str, unit: str = "Wh/mi"):
     """Energy flow diagram; ``flows`` are (source, target, value in ``unit``) with positive values."""
     nodes = []
@@ -341,17 +448,19 @@ def sankey(flows: list[tuple[str, str, float]], title: str, unit: str = "Wh/mi")
     }
     inflow = {n: sum(v for _, t, v in flows if t == n) for n in nodes}
     outflow = {n: sum(v for s, _, v in flows if s == n) for n in nodes}
-    labels = [f"{n}<br>{max(inflow[n], outflow[n]):.1f} {unit}" for n in nodes]
+    names = [f"{_wrap(n)}<br>{max(inflow[n], outflow[n]):.1f} {unit}" for n in nodes]
     fig = go.Figure(
         go.Sankey(
-            arrangement="snap",
+            arrangement="fixed",
             valueformat=".1f",
             valuesuffix=f" {unit}",
             node={
-                "label": labels,
-                "pad": 18,
+                "label": names,
+                "pad": 22,
                 "thickness": 18,
                 "color": [node_colors.get(n, COLORS["propel"]) for n in nodes],
+                "x": [SANKEY_POSITIONS.get(n, (0.5, 0.5))[0] for n in nodes],
+                "y": [SANKEY_POSITIONS.get(n, (0.5, 0.5))[1] for n in nodes],
             },
             link={
                 "source": [nodes.index(s) for s, _, _ in flows],
@@ -362,7 +471,7 @@ def sankey(flows: list[tuple[str, str, float]], title: str, unit: str = "Wh/mi")
         )
     )
     style(fig, title, height=560)
-    fig.update_layout(margin={"l": 20, "r": 20, "t": 60, "b": 20})
+    fig.update_layout(margin={"l": 20, "r": 20, "t": 78, "b": 20}, font={"size": 12})
     df = pd.DataFrame(flows, columns=["from", "to", "wh_per_mi" if unit == "Wh/mi" else "wh"])
     return fig, df
 
@@ -399,39 +508,67 @@ def efficiency(curves: dict, me: float, title: str):
     )
     style(fig, title, "power at the wheel [kW] (output when propelling, input when regenerating)", "efficiency [%]")
     fig.update_yaxes(range=[0, 100])
-    fig.update_layout(
-        legend={"orientation": "h", "yanchor": "top", "y": -0.18, "xanchor": "left", "x": 0.0}, margin={"b": 120}
-    )
     df = pd.concat([df_p.assign(direction="propel"), df_r.assign(direction="regen")], ignore_index=True)
     return fig, df
 
 
+def _flat(values) -> bool:
+    """True when a computed series is constant up to float noise (it must then be drawn flat)."""
+    values = np.asarray(values, dtype=float)
+    finite = values[np.isfinite(values)]
+    return finite.size > 0 and float(np.ptp(finite)) <= 1e-9 * max(1.0, float(np.abs(finite).max()))
+
+
+def _flat_axis(fig, values, row: int, col: int, note: str, decimals: int) -> None:
+    """A constant series on a sane axis (its value ± 1 %, plain ticks) with a note saying it does not move."""
+    v = float(np.nanmean(values))
+    half = max(abs(v) * 0.01, 10.0**-decimals)
+    fig.update_yaxes(range=[v - half, v + half], tickformat=f".{decimals}f", row=row, col=col)
+    fig.add_annotation(
+        text=note,
+        xref="x domain",
+        yref="y domain",
+        x=0.5,
+        y=0.75,
+        showarrow=False,
+        font={"size": 13, "color": "#444"},
+        bgcolor="rgba(255,255,255,0.8)",
+        row=row,
+        col=col,
+    )
+
+
 def sensitivity(sweep, current_value: float, label: str, scale: float, unit: str):
-    """Change in and new net battery power per cycle, and the moved net line."""
+    """One input swept, the others held: the change in and the new net battery power per cycle, and how the
+    model net Willans line moves (ME_net, offset_net), in four panels.
+
+    A quantity that does not depend on the input (ME_net does not depend on the accessory load) is drawn flat on
+    an axis of its value ± 1 %, with a note saying so.
+    """
     x = sweep.values * scale
+    has_line = sweep.marginal_efficiency_net is not None
     fig = make_subplots(
-        rows=1,
-        cols=3,
-        subplot_titles=("change in battery power [kW]", "new battery power [kW]", "moved model net line"),
-        specs=[[{}, {}, {"secondary_y": True}]],
-        horizontal_spacing=0.09,
+        rows=2,
+        cols=2,
+        subplot_titles=(
+            "change in battery power [kW]",
+            "new battery power [kW]",
+            "model net line: ME_net [%]",
+            "model net line: offset_net [kW]",
+        ),
+        horizontal_spacing=0.12,
+        vertical_spacing=0.2,
     )
     cycle_colors = {"udds": COLORS["propel"], "hwfet": COLORS["model"]}
     rows = {"value": sweep.values}
     for cycle in sweep.cycles:
         color = cycle_colors.get(cycle, COLORS["idle"])
+        name = labels.cycle_label(cycle)
         change = sweep.change_kw(cycle)
-        fig.add_trace(
-            go.Scatter(x=x, y=change, name=f"{cycle}", line={"color": color}, legendgroup=cycle), row=1, col=1
-        )
+        fig.add_trace(go.Scatter(x=x, y=change, name=name, line={"color": color}, legendgroup=cycle), row=1, col=1)
         fig.add_trace(
             go.Scatter(
-                x=x,
-                y=sweep.battery_kw[cycle],
-                name=f"{cycle}",
-                line={"color": color},
-                legendgroup=cycle,
-                showlegend=False,
+                x=x, y=sweep.battery_kw[cycle], name=name, line={"color": color}, legendgroup=cycle, showlegend=False
             ),
             row=1,
             col=2,
@@ -440,7 +577,7 @@ def sensitivity(sweep, current_value: float, label: str, scale: float, unit: str
             go.Scatter(
                 x=x,
                 y=sweep.linear_battery_kw[cycle],
-                name=f"{cycle}, Eq. (4.3) with α fixed",
+                name=f"{name}, Eq. (4.3) with α fixed",
                 line={"color": color, "dash": "dot"},
                 legendgroup=cycle,
             ),
@@ -450,32 +587,47 @@ def sensitivity(sweep, current_value: float, label: str, scale: float, unit: str
         rows[f"{cycle}_battery_kw"] = sweep.battery_kw[cycle]
         rows[f"{cycle}_change_kw"] = change
         rows[f"{cycle}_eq43_kw"] = sweep.linear_battery_kw[cycle]
-    fig.add_trace(
-        go.Scatter(x=x, y=100 * sweep.marginal_efficiency_net, name="ME_net [%]", line={"color": COLORS["epa"]}),
-        row=1,
-        col=3,
-        secondary_y=False,
-    )
-    fig.add_trace(
-        go.Scatter(
-            x=x, y=sweep.offset_net_kw, name="offset_net [kW]", line={"color": COLORS["accessory"], "dash": "dash"}
-        ),
-        row=1,
-        col=3,
-        secondary_y=True,
-    )
-    for col in (1, 2, 3):
-        fig.add_vline(x=current_value * scale, line={"color": "#444", "dash": "dot"}, row=1, col=col)
-    style(fig, f"Sensitivity to {label}", None, None, height=470)
-    fig.update_layout(
-        legend={"orientation": "h", "yanchor": "top", "y": -0.22, "xanchor": "left", "x": 0.0},
-        margin={"b": 110, "t": 80},
-    )
-    fig.update_xaxes(title_text=f"{label} [{unit}]")
-    fig.update_yaxes(title_text="ME_net [%]", row=1, col=3, secondary_y=False)
-    fig.update_yaxes(title_text="offset_net [kW]", row=1, col=3, secondary_y=True, showgrid=False, tickmode="auto")
-    rows["marginal_efficiency_net"] = sweep.marginal_efficiency_net
-    rows["offset_net_kw"] = sweep.offset_net_kw
+    if has_line:
+        me_net_pct = 100 * sweep.marginal_efficiency_net
+        fig.add_trace(
+            go.Scatter(x=x, y=me_net_pct, name="ME_net", line={"color": COLORS["epa"]}, showlegend=False), row=2, col=1
+        )
+        fig.add_trace(
+            go.Scatter(
+                x=x,
+                y=sweep.offset_net_kw,
+                name="offset_net",
+                line={"color": COLORS["accessory"], "dash": "dash"},
+                showlegend=False,
+            ),
+            row=2,
+            col=2,
+        )
+        what = label.split(" ME")[0].split(" RF")[0].split(" P_accy")[0]
+        if _flat(me_net_pct):
+            _flat_axis(fig, me_net_pct, 2, 1, f"ME_net does not depend<br>on the {what}", 2)
+        if _flat(sweep.offset_net_kw):
+            _flat_axis(fig, sweep.offset_net_kw, 2, 2, f"offset_net does not depend<br>on the {what}", 3)
+        rows["marginal_efficiency_net"] = sweep.marginal_efficiency_net
+        rows["offset_net_kw"] = sweep.offset_net_kw
+    else:
+        for col in (1, 2):
+            fig.add_annotation(
+                text="no net line: fewer than two cycles",
+                xref="x domain",
+                yref="y domain",
+                x=0.5,
+                y=0.5,
+                showarrow=False,
+                row=2,
+                col=col,
+            )
+    for r in (1, 2):
+        for c in (1, 2):
+            fig.add_vline(x=current_value * scale, line={"color": "#444", "dash": "dot"}, row=r, col=c)
+    style(fig, f"Sensitivity to the {label}", None, None, height=660, subtitle="each input swept, the others held")
+    fig.update_xaxes(title_text=f"{label} [{unit}]", row=2)
+    fig.update_layout(margin={"t": 96})
     return fig, pd.DataFrame(rows)
 
 
@@ -484,11 +636,19 @@ def sensitivity(sweep, current_value: float, label: str, scale: float, unit: str
 
 def validation_bars(rows: list[dict], title: str):
     df = pd.DataFrame(rows)
+    names = [_wrap(labels.cycle_label(c, n), 9) for c, n in zip(df.cycle, df.name, strict=True)]
     fig = go.Figure()
-    fig.add_trace(go.Bar(x=df.cycle, y=df.predicted_wh_per_mi, name="model prediction", marker_color=COLORS["model"]))
-    measured = df.dropna(subset=["measured_wh_per_mi"])
-    fig.add_trace(go.Bar(x=measured.cycle, y=measured.measured_wh_per_mi, name="measured", marker_color=COLORS["epa"]))
-    style(fig, title, "cycle", "DC battery energy [Wh/mi]", height=420)
+    fig.add_trace(go.Bar(x=names, y=df.predicted_wh_per_mi, name="model prediction", marker_color=COLORS["model"]))
+    measured = df.measured_wh_per_mi.notna().to_numpy()
+    fig.add_trace(
+        go.Bar(
+            x=[n for n, m in zip(names, measured, strict=True) if m],
+            y=df.measured_wh_per_mi[measured],
+            name="measured",
+            marker_color=COLORS["epa"],
+        )
+    )
+    style(fig, title, "cycle", "DC battery energy [Wh/mi]", height=440)
     fig.update_layout(barmode="group")
     return fig, df
 
@@ -531,7 +691,6 @@ def compare_lines(lines: list[dict], per_tonne: bool):
         f"battery power [{unit}]",
         height=520,
     )
-    fig.update_layout(legend={"orientation": "v", "x": 1.02, "xanchor": "left", "y": 1.0, "yanchor": "top"})
     return fig, pd.DataFrame(rows)
 
 
@@ -565,11 +724,8 @@ def primer(p_out_kw: np.ndarray, p_in_kw: np.ndarray, eff: np.ndarray, slope: fl
         annotation_text=f"marginal efficiency 1/slope = {100 / slope:.1f} %",
         annotation_position="bottom right",
     )
-    style(fig, f"A generic Willans line: slope {slope:g}, offset {offset_kw:g} kW", None, None, height=460)
-    fig.update_layout(
-        legend={"orientation": "h", "yanchor": "top", "y": -0.2, "xanchor": "left", "x": 0.0},
-        margin={"b": 100, "t": 80},
-    )
+    style(fig, f"A generic Willans line: slope {slope:g}, offset {offset_kw:g} kW", None, None, height=480)
+    fig.update_layout(margin={"t": 100})
     fig.update_xaxes(title_text="output power P_out [kW]")
     fig.update_yaxes(title_text="input power P_in [kW]", row=1, col=1)
     fig.update_yaxes(title_text="efficiency [%]", range=[0, 100], row=1, col=2)
@@ -615,8 +771,7 @@ def fleet_scatter(df: pd.DataFrame, x: str, y: str, color_by: str, title: str, x
                 + " %{y:.3g}<extra>%{fullData.name}</extra>",
             )
         )
-    style(fig, title, x_title, y_title, height=520)
-    fig.update_layout(
-        legend={"orientation": "v", "x": 1.02, "xanchor": "left", "y": 1.0, "yanchor": "top"}, clickmode="event+select"
-    )
+    # The legend (up to 37 makes) sits below the plot; the figure grows by its rows so the plot keeps its size.
+    style(fig, title, x_title, y_title, height=520 + 22 * (len(groups) // 6))
+    fig.update_layout(clickmode="event+select")
     return fig, df[["vehicle_id", "name", color_by, x, y, "fit_plausible"]]

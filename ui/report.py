@@ -59,3 +59,73 @@ def tables(vehicle, cycle, params) -> dict:
         "energy_table": model.energy_table(results),
         "transfer_function": model.transfer_table(vehicle, params),
     }
+
+
+#: Pages whose figures do not depend on the current vehicle, cycle or parameters.
+VIEW_INDEPENDENT_PAGES = ("compare", "fleet", "home")
+
+
+def page_figures(vehicle, cycle, params, *, view_independent: bool = True) -> dict:
+    """Every figure every page draws for this view: "page/name" -> (figure, data frame).
+
+    The figure-rendering test draws these in a browser and checks their ticks and text boxes;
+    the calls are the ones the pages make. ``view_independent=False`` leaves out the pages of
+    ``VIEW_INDEPENDENT_PAGES`` (the same for every view).
+    """
+    from willans_core import cycle_ids, fit_line
+    from willans_core.catalogue import fleet_results
+    from willans_core.efficiency import willans_efficiency, willans_input_w
+    from willans_core.epa import cycles_with_epa_data
+    from willans_core.netline import epa_points, model_points
+
+    out = {f"report/{name}": item for name, item in all_figures(vehicle, cycle, params).items()}
+    out["tune/family_offset"] = figures.family_heatmap(model.family(vehicle, params), params.as_dict(), "offset_w")
+    result = model.run(vehicle, cycle, params)
+    if result.energies.distance_m > 0:
+        split = result.energies.tractive_wh_per_mi
+        out["vehicle/tractive_split"] = figures.tractive_split(
+            {
+                "propel": float(split["propel"]),
+                "brake": float(split["brake"]),
+                "regen (to motor)": float(split["regen"]),
+                "net": float(split["net"]),
+            }
+        )
+    if cycle.cycle_id in ("udds", "ftp75"):
+        out["plots/power_trace_505"] = figures.power_trace(
+            model.plot_traces(result), f"Speed and battery power: {vehicle.name} on {cycle.name}", (0, 505)
+        )
+    extra = None if cycle.built_in else cycle
+    rows = model.validation_rows(vehicle, params, cycle_ids(), extra)
+    out["validate/validation"] = figures.validation_bars(rows, f"Predicted and measured DC energy: {vehicle.name}")
+    three = ["udds", "hwfet", "us06"]
+    model_line = fit_line(model_points(vehicle, params, three))
+    have = [c for c in three if c in cycles_with_epa_data(vehicle)]
+    epa_line = fit_line(epa_points(vehicle, three if len(have) == 3 else ["udds", "hwfet"]))
+    out["validate/netline_3pt"] = figures.net_line(epa_line, model_line, "Three-point net Willans line (least squares)")
+    if not view_independent:
+        return out
+    df = model.fleet_fits()
+    out["compare/netlines"] = figures.compare_lines(model.compare_lines(df, False), False)
+    out["compare/netlines_per_tonne"] = figures.compare_lines(model.compare_lines(df, True), True)
+    fleet = pd.DataFrame(fleet_results(charge_efficiency=0.88).columns())
+    plot = fleet.assign(me_net_pct=100 * fleet.marginal_efficiency_net, fit_me_pct=100 * fleet.fit_marginal_efficiency)
+    out["fleet/netlines"] = figures.fleet_scatter(
+        plot, "offset_net_kw", "me_net_pct", "make", "EPA net Willans lines", "offset_net [kW]", "ME_net [%]"
+    )
+    out["fleet/fits"] = figures.fleet_scatter(
+        plot,
+        "fit_offset_w",
+        "fit_me_pct",
+        "model_year",
+        "Auto-fit: ME against offset (× = not plausible)",
+        "fitted offset [W]",
+        "fitted ME [%]",
+    )
+    import numpy as np
+
+    p_out = np.linspace(0.0, 20.0, 200)
+    out["home/primer"] = figures.primer(
+        p_out, willans_input_w(p_out, 2.5, 1.0), willans_efficiency(p_out, 2.5, 1.0), 2.5, 1.0
+    )
+    return out

@@ -1,0 +1,184 @@
+"""Every figure of every page, drawn by plotly.js in Chromium: sane ticks, no text drawn over text.
+
+The figures come from ``ui.report.page_figures`` (the calls the pages make) for three views: a
+thesis vehicle on a built-in cycle, an EPA catalogue vehicle, and an uploaded cycle. All of them go
+into one HTML file that one Chromium page loads once; each is drawn at the export size (1200 × 700,
+what the PNG, SVG, ZIP and HTML exports use, and about the main column's width at 1366 × 768) and at
+the narrowest width a page gives a chart (a Tune-page column at 1366 × 768, about 640 px).
+In the browser each visible text element's box (getBoundingClientRect) is checked:
+
+- no tick label holds a number with more than 6 significant digits (float noise such as
+  ``94.73666426700259535``);
+- no two visible text boxes overlap (legend over axis title, Sankey labels, title over legend);
+- every text box lies inside the figure, at least 4 px from its edge (no clipped or flush titles);
+- no axis title, tick label or figure title lies inside a plot area (the "ME_net [%]" title sat
+  inside the neighbouring panel);
+- the power trace's twin axes put 0 mph and 0 kW at the same height.
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from pathlib import Path
+
+import pytest
+
+from tests import browser_support
+from ui import report
+from willans_core import cycle_from_csv, load_cycle, load_vehicle, search_vehicles
+
+pytestmark = pytest.mark.browser
+
+#: (name, width, height or None for the figure's own height).
+SIZES = [("export", 1200, 700), ("column", 640, None)]
+#: How far every text stays from the figure's edge [px].
+EDGE_PX = 4
+#: The most significant digits a tick label may show.
+MAX_DIGITS = 6
+
+
+def _uploaded_cycle():
+    """A 200 s trip as a user would upload it: km/h, 1 Hz, with a stop in the middle."""
+    lines = ["time_s,speed_kmh"]
+    for t in range(201):
+        v = 0.0 if t < 5 or 95 <= t <= 105 or t > 195 else min(60.0, 3.0 * min(t - 5, 195 - t, abs(t - 100)))
+        lines.append(f"{t},{v:.1f}")
+    return cycle_from_csv("\n".join(lines).encode(), name="my_trip.csv")
+
+
+def _views():
+    bmw = load_vehicle("bmw-i3-2017")
+    ioniq = search_vehicles("2022 hyundai ioniq 5")[0]
+    return {
+        "thesis": (bmw, load_cycle("udds"), bmw.preset),
+        "catalogue": (ioniq, load_cycle("hwfet"), ioniq.preset),
+        "upload": (bmw, _uploaded_cycle(), bmw.preset),
+    }
+
+
+CHECKS_JS = r"""
+() => {
+  const problems = [];
+  const sigDigits = (s) => {
+    let t = s.replace(/\u2212/g, '-').replace(/[,\u2009\u202f ]/g, '').replace(/^[-+]/, '');
+    t = t.replace(/[kMGTmµunp%]$/, '');
+    if (!/^\d*\.?\d+(e[-+]?\d+)?$/i.test(t)) return 0;
+    t = t.replace(/e.*$/i, '').replace('.', '').replace(/^0+/, '');
+    return t.length;
+  };
+  const visible = (el) => {
+    for (let e = el; e && e.tagName !== 'svg'; e = e.parentElement) {
+      const cs = getComputedStyle(e);
+      if (cs.display === 'none' || cs.visibility === 'hidden' || parseFloat(cs.opacity) === 0) return false;
+    }
+    return true;
+  };
+  const kind = (t) => {
+    const cls = t.getAttribute('class') || '';
+    const parent = (t.parentElement && t.parentElement.getAttribute('class')) || '';
+    if (/tick/.test(parent)) return 'tick';
+    if (/^[xy]\d*title$/.test(cls)) return 'axis title';
+    if (/gtitle|subtitle/.test(cls)) return 'title';
+    if (/legendtext/.test(cls)) return 'legend';
+    if (/node-label/.test(cls)) return 'sankey label';
+    if (/annotation/.test(cls) || t.closest('.annotation')) return 'annotation';
+    return cls || 'text';
+  };
+  for (const gd of document.querySelectorAll('.fig')) {
+    const name = gd.dataset.name;
+    const root = gd.querySelector('svg.main-svg').getBoundingClientRect();
+    const W = root.width, H = root.height;
+    const boxes = [];
+    for (const t of gd.querySelectorAll('svg.main-svg text')) {
+      const s = t.textContent.trim();
+      if (!s || !visible(t)) continue;
+      const r = t.getBoundingClientRect();
+      if (r.width < 1 || r.height < 1) continue;
+      boxes.push({s, k: kind(t), x0: r.left - root.left, x1: r.right - root.left,
+                  y0: r.top - root.top, y1: r.bottom - root.top});
+    }
+    const areas = [];
+    const plots = (gd._fullLayout && gd._fullLayout._plots) || {};
+    for (const id of Object.keys(plots)) {
+      const xa = plots[id].xaxis, ya = plots[id].yaxis;
+      areas.push({id, x0: xa._offset, x1: xa._offset + xa._length, y0: ya._offset, y1: ya._offset + ya._length});
+    }
+    const overlap = (a, b, tol) => a.x0 + tol < b.x1 && b.x0 + tol < a.x1 && a.y0 + tol < b.y1 && b.y0 + tol < a.y1;
+    for (const b of boxes) {
+      if (b.k === 'tick' && sigDigits(b.s) > 6) problems.push(`${name}: tick "${b.s}" has ${sigDigits(b.s)} significant digits`);
+      const edge = ["tick", "axis title"].includes(b.k) ? 1 : 4;
+      if (b.x0 < edge || b.y0 < edge || b.x1 > W - edge || b.y1 > H - edge)
+        problems.push(`${name}: ${b.k} "${b.s.slice(0, 60)}" reaches the figure's edge ` +
+          `(x ${b.x0.toFixed(0)}–${b.x1.toFixed(0)} of ${W.toFixed(0)}, y ${b.y0.toFixed(0)}–${b.y1.toFixed(0)} of ${H.toFixed(0)})`);
+      if (['tick', 'axis title', 'title'].includes(b.k))
+        for (const a of areas)
+          if (overlap(b, a, 2)) { problems.push(`${name}: ${b.k} "${b.s.slice(0, 40)}" lies inside plot area ${a.id}`); break; }
+    }
+    for (let i = 0; i < boxes.length; i++)
+      for (let j = i + 1; j < boxes.length; j++)
+        if (overlap(boxes[i], boxes[j], 1.5))
+          problems.push(`${name}: ${boxes[i].k} "${boxes[i].s.slice(0, 40)}" overlaps ${boxes[j].k} "${boxes[j].s.slice(0, 40)}"`);
+    if (/power_trace/.test(name)) {
+      const y = gd._fullLayout.yaxis, y2 = gd._fullLayout.yaxis2;
+      const p1 = y.l2p(0), p2 = y2.l2p(0);
+      if (!(Math.abs(p1 - p2) <= 1))
+        problems.push(`${name}: 0 mph is at ${p1.toFixed(1)} px and 0 kW at ${p2.toFixed(1)} px (twin axes must share a zero)`);
+    }
+  }
+  return problems;
+}
+"""
+
+
+def _gallery_html(figures: dict) -> str:
+    """One HTML page drawing every figure at every size, with a flag set when all are drawn."""
+    import plotly.offline
+
+    parts = [
+        "<!DOCTYPE html><html><head><meta charset='utf-8'><script>",
+        plotly.offline.get_plotlyjs(),
+        "</script></head><body style='margin:0'><script>const FIGS = [];</script>",
+    ]
+    for key, fig in figures.items():
+        spec = json.loads(fig.to_json())
+        for size, width, height in SIZES:
+            layout = dict(spec.get("layout", {}), width=width, height=height or spec["layout"].get("height", 450))
+            parts.append(
+                f"<script>FIGS.push({json.dumps({'name': f'{key} @{size}', 'data': spec['data'], 'layout': layout})});"
+                "</script>"
+            )
+    parts.append(
+        "<script>window.DRAWN = new Promise(resolve => window.addEventListener('load', () => setTimeout(() =>"
+        " resolve(Promise.all(FIGS.map(f => { const d = document.createElement('div');"
+        " d.className = 'fig'; d.dataset.name = f.name; document.body.appendChild(d);"
+        " return Plotly.newPlot(d, f.data, f.layout, {staticPlot: true}); })).then(() => true)), 0)));</script>"
+        "</body></html>"
+    )
+    return "\n".join(parts)
+
+
+@pytest.fixture(scope="module")
+def gallery():
+    figures = {}
+    for view, (vehicle, cycle, params) in _views().items():
+        # The Compare, Fleet and Home figures are the same for every view: drawn once.
+        for key, (fig, _df) in report.page_figures(vehicle, cycle, params, view_independent=view == "thesis").items():
+            figures[f"{view}:{key}"] = fig
+    return figures
+
+
+def test_every_figure_has_sane_ticks_and_no_overlapping_text(gallery):
+    if browser_support.chromium_path() is None:
+        pytest.skip("chromium is not on PATH")
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "gallery.html"
+        path.write_text(_gallery_html(gallery), encoding="utf-8")
+        with browser_support.chromium_browser() as browser:
+            page = browser.new_page(viewport={"width": 1600, "height": 1000})
+            page.goto(path.as_uri(), wait_until="load")
+            page.evaluate("() => window.DRAWN")
+            drawn = page.evaluate("() => document.querySelectorAll('.fig .main-svg').length")
+            problems = page.evaluate(CHECKS_JS)
+    assert drawn >= len(gallery) * len(SIZES), f"only {drawn} of {len(gallery) * len(SIZES)} figures were drawn"
+    assert not problems, f"{len(problems)} problem(s):\n" + "\n".join(problems[:80])

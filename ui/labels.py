@@ -1,0 +1,151 @@
+"""Words for people: cycle names, parameter labels with a one-sentence definition, column names with units.
+
+One place for the text every page shows (tooltips ``help=``, chart legends, table headers), so a
+parameter is called and explained the same way everywhere. The definitions follow MODEL.md §2–§7
+and the thesis's equation numbers. (The lead's parameter registry ``willans_core/params.py`` is to
+take over ``PARAMETERS``' labels and help once it lands; this dict is the list to move.)
+"""
+
+from __future__ import annotations
+
+#: What a reader calls each built-in cycle (titles and legends keep the official name nearby).
+CYCLE_LABELS = {
+    "udds": "City",
+    "hwfet": "Highway",
+    "us06": "US06",
+    "us06-city": "US06 City",
+    "us06-highway": "US06 Highway",
+    "ftp75": "FTP-75",
+    "sc03": "SC03",
+    "nycc": "New York City",
+    "wltc3b": "WLTC 3b",
+}
+
+
+def cycle_label(cycle_id: str, name: str | None = None) -> str:
+    """City, Highway, … for a cycle id; an uploaded cycle keeps its own ``name`` (or its id)."""
+    return CYCLE_LABELS.get(cycle_id, name or cycle_id)
+
+
+#: Every parameter a user sets or reads: label (with symbol), unit as shown, one-sentence definition.
+PARAMETERS = {
+    "marginal_efficiency": {
+        "label": "marginal efficiency ME",
+        "unit": "%",
+        "help": "The share of each extra kilowatt that gets through the powertrain, the same in both directions: "
+        "propelling draws P_TR/ME from the battery, regen returns P_regen·ME (Eq. 3.10–3.11).",
+    },
+    "offset_w": {
+        "label": "powertrain offset",
+        "unit": "W",
+        "help": "A constant loss of the motor and inverter in every second the car moves, whatever the power "
+        "(the Willans line's intercept, Eq. 3.12 and 3.15).",
+    },
+    "accessory_w": {
+        "label": "accessory load P_accy",
+        "unit": "W",
+        "help": "The always-on electrical load (controls, pumps, lights, climate) drawn in every second, "
+        "standing or moving (Eq. 3.13, 3.16, 3.17).",
+    },
+    "regen_fraction": {
+        "label": "regen fraction RF",
+        "unit": "%",
+        "help": "The share of the braking power at the wheels that goes to the motor for regeneration above the "
+        "cutoff speed; friction brakes take the rest (Eq. 3.14).",
+    },
+    "cutoff_mph": {
+        "label": "regen cutoff speed",
+        "unit": "mph",
+        "help": "At or below this speed there is no regeneration: the friction brakes stop the car (5 mph in the "
+        "thesis, Eq. 3.14).",
+    },
+    "max_regen_kw": {
+        "label": "regen power limit",
+        "unit": "kW",
+        "help": "The largest braking power at the wheels the motor takes for regeneration; more braking goes to the "
+        "friction brakes (Eq. 3.14).",
+    },
+    "charge_efficiency": {
+        "label": "charging efficiency η_chrg",
+        "unit": "%",
+        "help": "The share of the AC energy from the wall that ends up usable in the battery, E_usable/E_recharge,AC; "
+        "it turns EPA's MPGe into DC battery energy (Eq. 3.22–3.23).",
+    },
+    "inertia_factor": {
+        "label": "rotating-inertia factor f_i",
+        "unit": "",
+        "help": "How much heavier the car feels when it speeds up, because wheels and motor spin up too: "
+        "the inertia force is m·f_i·a with f_i = 1.04 (Eq. 3.6).",
+    },
+    "alpha": {
+        "label": "regen-active share α",
+        "unit": "",
+        "help": "The share of the cycle's braking energy at the wheels that falls in seconds where regen works "
+        "(above the cutoff, below the power limit); α = 1 with neither (Eq. 4.4).",
+    },
+    "beta": {
+        "label": "moving share β",
+        "unit": "",
+        "help": "The share of the cycle's time the car is moving, so the share of time the offset is paid (Eq. 4.5).",
+    },
+    "marginal_efficiency_net": {
+        "label": "net marginal efficiency ME_net",
+        "unit": "%",
+        "help": "1/slope of the net Willans line through the City and Highway points; it mixes propel, regen and "
+        "idle, so it is not an efficiency and may exceed 100 %.",
+    },
+    "offset_net_kw": {
+        "label": "net offset offset_net",
+        "unit": "kW",
+        "help": "Where the net Willans line meets zero tractive power: the battery power the line gives for a car "
+        "that needs no power at the wheels.",
+    },
+    "a_lbf": {"label": "road-load A", "unit": "lbf", "help": "EPA's constant road-load term (rolling resistance)."},
+    "b_lbf_per_mph": {
+        "label": "road-load B",
+        "unit": "lbf/mph",
+        "help": "EPA's road-load term that grows with speed (drivetrain and tyre losses).",
+    },
+    "c_lbf_per_mph2": {
+        "label": "road-load C",
+        "unit": "lbf/mph²",
+        "help": "EPA's road-load term that grows with the square of speed (aerodynamic drag).",
+    },
+    "test_mass_kg": {
+        "label": "test mass",
+        "unit": "kg",
+        "help": "EPA's equivalent test weight (ETW): the mass the dynamometer simulates.",
+    },
+}
+
+
+def label(name: str, with_unit: bool = True) -> str:
+    """A parameter's label, with its unit in brackets unless it has none."""
+    entry = PARAMETERS[name]
+    return f"{entry['label']} [{entry['unit']}]" if with_unit and entry["unit"] else entry["label"]
+
+
+def help_text(name: str) -> str:
+    """A parameter's one-sentence definition (for ``help=``)."""
+    return PARAMETERS[name]["help"]
+
+
+#: Column names in words with units, for tables people read (the CSV keeps the same words).
+COLUMNS = {
+    "vehicle_id": "vehicle id",
+    "name": "vehicle",
+    "make": "make",
+    "model_year": "model year",
+    "drive": "drive",
+    "test_mass_kg": "test mass [kg]",
+    "city_mpge": "City [MPGe]",
+    "highway_mpge": "Highway [MPGe]",
+    "marginal_efficiency_net": "ME_net [%]",
+    "offset_net_kw": "offset_net [kW]",
+    "fit_marginal_efficiency": "fitted ME [%]",
+    "fit_offset_w": "fitted offset [W]",
+    "fit_accessory_w": "fitted accessory load [W]",
+    "fit_regen_fraction": "fitted RF [%]",
+    "fit_status": "fit result",
+    "fit_plausible": "plausible fit",
+}
