@@ -15,15 +15,7 @@ st.markdown(
 
 
 def _html() -> bytes:
-    figs = report.all_figures(vehicle, cycle, params)
-    tabs = report.tables(vehicle, cycle, params)
-    sections = [
-        ("Parameters", [tabs["parameters"], export.params_json(params, vehicle.vehicle_id)]),
-        ("Energy by phase (Table 4.4 layout)", [tabs["energy_table"]]),
-        ("Transfer function and derivatives", [tabs["transfer_function"]]),
-    ]
-    sections += [(name.replace("_", " "), [fig]) for name, (fig, _df) in figs.items()]
-    return export.html_report(f"Willans EV Lab report: {vehicle.name} on {cycle.name}", sections).encode("utf-8")
+    return report.html(vehicle, cycle, params).encode("utf-8")
 
 
 SLUG = state.slug()  # read now: the deferred download callables run outside the session
@@ -61,5 +53,5 @@ components.params_json_button(c3, vehicle, params, key="w_report_json", label="P
 st.caption("The ZIP is rendered on the server with kaleido and Chromium; it takes up to half a minute after the click.")
 
 for name, df in report.tables(vehicle, cycle, params).items():
-    st.subheader(name.replace("_", " "))
+    st.subheader(report.heading(name))
     components.table(df, name, key=f"report_{name}")

@@ -159,9 +159,9 @@ def test_cycle_pages_run_for_every_built_in_cycle(script, cycle_id):
     assert not warnings(at)
 
 
-def test_the_home_page_primer_sliders_redraw_without_errors():
-    at = run()
-    at.slider(key="primer_slope").set_value(3.0).run()
+def test_the_learn_page_willans_line_sliders_redraw_without_errors():
+    at = run("pages/0_Learn.py")
+    at.slider(key="learn_slope").set_value(3.0).run()
     assert_clean(at)
     assert "33.3 %" in " ".join(c.value for c in at.caption)
 

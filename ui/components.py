@@ -9,7 +9,7 @@ import numpy as np
 import streamlit as st
 from streamlit.errors import StreamlitPageNotFoundError
 
-from ui import export, state
+from ui import export, labels, state
 from willans_core import AssetError, all_vehicles, cycle_ids, load_cycle
 from willans_core.catalogue import catalogue_ids
 
@@ -23,12 +23,23 @@ LOCK_LABELS = {
 }
 
 
+#: Page-wide CSS. Plotly's toolbar-PNG toasts ("Taking snapshot…", "Snapshot succeeded") are fixed to the top
+#: right of the window and outlive a move to another page (the Report page's text sat under them): they go to
+#: the empty header bar instead, on one line, and let clicks through.
+PAGE_CSS = """<style>
+.plotly-notifier { top: 8px !important; right: 180px !important; max-width: 460px !important;
+  pointer-events: none; font-size: 12px !important; }
+.plotly-notifier .notifier-note { padding: 6px 10px !important; margin: 0 0 4px 0 !important; }
+</style>"""
+
+
 def page(title: str, icon: str = "🔋"):
     """Page config, state from the URL, notices, the sidebar; stops with a clear error if assets are broken.
 
     Returns the current (vehicle, cycle, params).
     """
     st.set_page_config(page_title=f"{title} · Willans EV Lab", page_icon=icon, layout="wide")
+    st.html(PAGE_CSS)
     try:
         check_assets()
         state.init()
@@ -48,6 +59,7 @@ def page(title: str, icon: str = "🔋"):
 #: The pages, in menu order: (file, label, icon). Deep links are the file names without the number.
 NAVIGATION = (
     ("app.py", "Home", ":material/home:"),
+    ("pages/0_Learn.py", "Learn", ":material/school:"),
     ("pages/1_Vehicle_and_cycle.py", "Vehicle & cycle", ":material/directions_car:"),
     ("pages/2_Tune.py", "Tune", ":material/tune:"),
     ("pages/3_Plots.py", "Plots", ":material/monitoring:"),
@@ -162,9 +174,8 @@ def csv_button(where, df, stem: str, *, key: str, label: str) -> None:
 
 
 def signed_pct(value: float, decimals: int = 2) -> str:
-    """A signed percentage that never shows "-0.00 %"."""
-    rounded = round(value, decimals)
-    return f"{0.0 if rounded == 0 else rounded:+.{decimals}f} %"
+    """A signed percentage that never shows "-0.00 %" (ui.labels.signed_pct)."""
+    return labels.signed_pct(value, decimals)
 
 
 _MARKDOWN_SPECIAL = re.compile(r"([\\`*_{}\[\]()#+\-.!|$<>~])")

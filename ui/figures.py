@@ -775,3 +775,73 @@ def fleet_scatter(df: pd.DataFrame, x: str, y: str, color_by: str, title: str, x
     style(fig, title, x_title, y_title, height=520 + 22 * (len(groups) // 6))
     fig.update_layout(clickmode="event+select")
     return fig, df[["vehicle_id", "name", color_by, x, y, "fit_plausible"]]
+
+
+def learn_net_line(line, title: str):
+    """A net Willans line for students: the two EPA points, the line through them, and its rise over run.
+
+    ``line`` is a two-point :class:`willans_core.NetLine`; the triangle's sides are the differences of the
+    points' cycle-average powers (ΔP_TR along, ΔP_bat up), so the slope reads off as ΔP_bat/ΔP_TR.
+    """
+    (p1, p2) = sorted(line.points, key=lambda p: p.tractive_kw)
+    x_max = 1.15 * p2.tractive_kw
+    x = np.array([0.0, x_max])
+    fig = go.Figure()
+    fig.add_trace(
+        go.Scatter(
+            x=x,
+            y=line.battery_kw(x),
+            mode="lines",
+            line={"color": COLORS["epa"], "width": 2},
+            name=f"net Willans line: slope {line.slope:.3f}, ME_net = 1/slope = {100 * line.marginal_efficiency_net:.1f} %",
+        )
+    )
+    fig.add_trace(
+        go.Scatter(
+            x=[p1.tractive_kw, p2.tractive_kw, p2.tractive_kw],
+            y=[p1.battery_kw, p1.battery_kw, p2.battery_kw],
+            mode="lines",
+            line={"color": "#444", "dash": "dot", "width": 1.5},
+            name="rise over run: ΔP_bat / ΔP_TR",
+        )
+    )
+    fig.add_trace(
+        go.Scatter(
+            x=[p1.tractive_kw, p2.tractive_kw],
+            y=[p1.battery_kw, p2.battery_kw],
+            mode="markers+text",
+            marker={"color": COLORS["epa"], "size": 13},
+            text=[labels.cycle_label(p1.cycle), labels.cycle_label(p2.cycle)],
+            textposition="top left",
+            name="EPA points (cycle averages)",
+        )
+    )
+    fig.add_annotation(
+        x=(p1.tractive_kw + p2.tractive_kw) / 2,
+        y=p1.battery_kw,
+        text=f"ΔP_TR = {p2.tractive_kw - p1.tractive_kw:.2f} kW",
+        showarrow=False,
+        yshift=-14,
+    )
+    fig.add_annotation(
+        x=p2.tractive_kw,
+        y=(p1.battery_kw + p2.battery_kw) / 2,
+        text=f"ΔP_bat = {p2.battery_kw - p1.battery_kw:.2f} kW",
+        showarrow=False,
+        xanchor="left",
+        xshift=8,
+    )
+    fig.add_annotation(
+        x=0,
+        y=line.offset_net_kw,
+        text=f"offset_net = {line.offset_net_kw:.2f} kW",
+        showarrow=True,
+        ax=60,
+        ay=-30,
+    )
+    style(fig, title, "cycle-average net tractive power P_TR [kW]", "cycle-average battery power P_bat [kW]", 480)
+    fig.update_xaxes(range=[-0.05 * x_max, 1.3 * x_max])
+    df = pd.DataFrame(
+        [{"cycle": p.cycle, "tractive_kw": p.tractive_kw, "battery_kw": p.battery_kw} for p in line.points]
+    )
+    return fig, df

@@ -149,3 +149,9 @@ COLUMNS = {
     "fit_status": "fit result",
     "fit_plausible": "plausible fit",
 }
+
+
+def signed_pct(value: float, decimals: int = 2) -> str:
+    """A signed percentage that never shows "-0.00 %" (a value that rounds to zero shows as +0.00 %)."""
+    rounded = round(value, decimals)
+    return f"{0.0 if rounded == 0 else rounded:+.{decimals}f} %"

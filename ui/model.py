@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 import streamlit as st
 
+from ui import labels
 from willans_core import (
     TUNED_PARAMETERS,
     autofit,
@@ -64,7 +65,7 @@ def residuals_pct(vehicle, params) -> dict:
 def energy_table(results: dict) -> pd.DataFrame:
     """Table 4.4 layout: per-phase tractive and battery energy [Wh/mi] per cycle."""
     rows = []
-    labels = [
+    quantities = [
         ("net tractive energy", "tractive", "net"),
         ("propel tractive energy", "tractive", "propel"),
         ("brake tractive energy", "tractive", "brake"),
@@ -74,12 +75,12 @@ def energy_table(results: dict) -> pd.DataFrame:
         ("idle accessory energy", "battery", "idle"),
         ("net battery energy", "battery", "net"),
     ]
-    for label, kind, key in labels:
-        row = {"quantity [Wh/mi]": label}
+    for label, kind, key in quantities:
+        row = {"quantity": label}
         for cycle_id, result in results.items():
             e = result.energies
             table = e.tractive_wh_per_mi if kind == "tractive" else e.battery_wh_per_mi
-            row[cycle_id] = float(table[key])
+            row[f"{labels.cycle_label(cycle_id, result.cycle.name)} [Wh/mi]"] = float(table[key])
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -151,7 +152,7 @@ def transfer_table(vehicle, params) -> pd.DataFrame:
         d = tf.derivatives(params)
         rows.append(
             {
-                "cycle": cycle_id,
+                "cycle": labels.cycle_label(cycle_id),
                 "P̄_TR+ [kW]": tf.propel_kw,
                 "P̄_TR- [kW]": tf.brake_kw,
                 "α": tf.alpha,
@@ -234,7 +235,19 @@ def compare_lines(df: pd.DataFrame, per_tonne: bool) -> list[dict]:
                 "y": row["slope"] * x_line + row["offset_net [kW]"] * scale,
                 "points_x": xs,
                 "points_y": ys,
-                "points_label": ["udds", "hwfet"],
+                "points_label": [labels.cycle_label("udds"), labels.cycle_label("hwfet")],
             }
         )
     return lines
+
+
+def net_line_by_regen_fraction(vehicle, params, fractions) -> pd.DataFrame:
+    """The model net line's ME_net and offset_net at each regen fraction (the others held) [%, kW]."""
+    result = sweep(vehicle, "regen_fraction", np.asarray(fractions, dtype=float), params)
+    return pd.DataFrame(
+        {
+            "regen fraction RF [%]": 100 * result.values,
+            "model ME_net [%]": 100 * result.marginal_efficiency_net,
+            "model offset_net [kW]": result.offset_net_kw,
+        }
+    )

@@ -4,9 +4,30 @@ from __future__ import annotations
 
 import pandas as pd
 
-from ui import figures, model
+from ui import export, figures, labels, model
 from willans_core import TUNED_PARAMETERS, load_cycle
 from willans_core.units import MPS_PER_MPH
+
+#: Headings of the report's figures and tables, in words (never the file-name slugs).
+HEADINGS = {
+    "net_line": "Net Willans line (EPA and model)",
+    "bidirectional": "Bi-directional Willans line",
+    "family": "Family of exact fits",
+    "speed_trace": "Speed trace",
+    "power_trace": "Speed and battery power",
+    "cumulative": "Cumulative energy",
+    "sankey": "Energy flow",
+    "efficiency": "Powertrain efficiency",
+    **{f"sensitivity_{name}": f"Sensitivity to the {model.DISPLAY[name][0]}" for name in TUNED_PARAMETERS},
+    "parameters": "Parameters",
+    "energy_table": "Energy by phase (Table 4.4 layout)",
+    "transfer_function": "Transfer function (Eq. 4.3) and derivatives (Eq. 4.5–4.8)",
+}
+
+
+def heading(name: str) -> str:
+    """The readable heading of a figure or table of the report."""
+    return HEADINGS.get(name, name.replace("_", " ").capitalize())
 
 
 def all_figures(vehicle, cycle, params) -> dict:
@@ -49,8 +70,8 @@ def tables(vehicle, cycle, params) -> dict:
             ("regen fraction RF", f"{100 * p.regen_fraction:.2f} %"),
             ("regen cutoff", f"{p.cutoff_mph:.2f} mph"),
             ("regen power limit", "none" if p.max_regen_w == float("inf") else f"{p.max_regen_w / 1000:.1f} kW"),
-            ("City residual", f"{residuals['udds']:+.3f} %"),
-            ("Highway residual", f"{residuals['hwfet']:+.3f} %"),
+            ("City residual", labels.signed_pct(residuals["udds"], 3)),
+            ("Highway residual", labels.signed_pct(residuals["hwfet"], 3)),
         ],
         columns=["parameter", "value"],
     )
@@ -63,6 +84,19 @@ def tables(vehicle, cycle, params) -> dict:
 
 #: Pages whose figures do not depend on the current vehicle, cycle or parameters.
 VIEW_INDEPENDENT_PAGES = ("compare", "fleet", "home")
+
+
+def html(vehicle, cycle, params) -> str:
+    """The one-file HTML report: parameters, tables and every figure under readable headings."""
+    figs = all_figures(vehicle, cycle, params)
+    tabs = tables(vehicle, cycle, params)
+    sections = [
+        (heading("parameters"), [tabs["parameters"], export.params_json(params, vehicle.vehicle_id)]),
+        (heading("energy_table"), [tabs["energy_table"]]),
+        (heading("transfer_function"), [tabs["transfer_function"]]),
+    ]
+    sections += [(heading(name), [fig]) for name, (fig, _df) in figs.items()]
+    return export.html_report(f"Willans EV Lab report: {vehicle.name} on {cycle.name}", sections)
 
 
 def page_figures(vehicle, cycle, params, *, view_independent: bool = True) -> dict:

@@ -1,0 +1,165 @@
+"""Learn: a student's path through the method, from one Willans line to the net line of a real car.
+
+Layout only: every number comes from willans_core (through ui.model) and every definition from ui.labels.
+"""
+
+from dataclasses import replace
+
+import numpy as np
+import streamlit as st
+
+from ui import components, figures, labels, model, state
+from willans_core import HARD_LIMITS, epa_net_line
+from willans_core.efficiency import willans_efficiency, willans_input_w
+from willans_core.roadload import ROTATING_INERTIA_FACTOR
+
+vehicle, cycle, params = components.page("Learn")
+
+
+def try_this(text: str, key: str, **changes) -> None:
+    """A button that sets parameters of the current vehicle and opens the Tune page to see what they do."""
+    if st.button(f"Try this: {text}", key=key, icon=":material/tune:"):
+        state.set_params(replace(state.current_params(), **changes))
+        st.switch_page("pages/2_Tune.py")
+
+
+st.title("Learn")
+st.markdown(
+    "Five short steps from one straight line to what EPA's test results say about a car's powertrain. "
+    "Each step has a chart you can move and a **Try this** button that opens the Tune page with a change to try."
+)
+
+# ---- 1. a Willans line --------------------------------------------------------------------------------------------
+st.header("1. A Willans line")
+st.markdown(
+    "A machine that turns input power into output power loses some of it. A **Willans line** says the input is a "
+    "straight line in the output: $P_{in} = \\text{slope}\\cdot P_{out} + \\text{offset}$ (Eq. 4.1).\n\n"
+    "- The **slope** is what each extra kilowatt out costs in. Its inverse, $ME = 1/\\text{slope}$, is the "
+    "**marginal efficiency**: the share of each extra kilowatt that gets through.\n"
+    "- The **offset** is paid whatever the output, even at zero.\n\n"
+    "So the **efficiency** $P_{out}/P_{in}$ starts at zero and climbs toward $ME$ as the output grows, from below: "
+    "it never reaches it, because the offset is always there. The thesis's first example: slope 2.5 and offset "
+    "1 kW, so $ME = 1/2.5 = 40\\,\\%$."
+)
+c1, c2, c3 = st.columns(3)
+slope = c1.slider(
+    "slope [kW in per kW out]",
+    min_value=1.0,
+    max_value=4.0,
+    value=2.5,
+    step=0.05,
+    key="learn_slope",
+    help="What one more kilowatt of output costs in input power; 1 would be a perfect machine.",
+)
+offset_kw = c2.slider(
+    "offset [kW]",
+    min_value=0.0,
+    max_value=5.0,
+    value=1.0,
+    step=0.1,
+    key="learn_offset",
+    help="The input power paid at any output, even at zero (the line's intercept).",
+)
+p_max_kw = c3.slider(
+    "largest output shown [kW]",
+    min_value=5.0,
+    max_value=100.0,
+    value=20.0,
+    step=5.0,
+    key="learn_pmax",
+    help="The right end of the charts; a larger output brings the efficiency closer to ME.",
+)
+p_out = np.linspace(0.0, p_max_kw, 200)
+fig, df = figures.primer(
+    p_out, willans_input_w(p_out, slope, offset_kw), willans_efficiency(p_out, slope, offset_kw), slope, offset_kw
+)
+components.chart(fig, df, "learn_willans_line")
+eff_end = float(willans_efficiency(p_max_kw, slope, offset_kw))
+st.caption(
+    f"At {p_max_kw:g} kW out the efficiency is {100 * eff_end:.1f} %, below the marginal efficiency "
+    f"1/{slope:g} = {100 / slope:.1f} %. Set the offset to 0 and the two meet."
+)
+
+# ---- 2. the net Willans line ----------------------------------------------------------------------------------------
+st.header("2. The net Willans line of a real car")
+line = epa_net_line(vehicle)
+city, highway = line.points
+st.markdown(
+    f"EPA tests **{vehicle.name}** on two drive cycles, **City** and **Highway**, and publishes the energy it took "
+    "from the wall. The method turns each result into one point: the cycle-average power at the wheels "
+    "$P_{TR}$ (from the road-load coefficients and the speed trace) against the cycle-average power from the "
+    "battery $P_{bat}$ (from EPA's energy and the charging efficiency). Two points make a line: the **net Willans "
+    "line**.\n\n"
+    f"- Its **slope** is rise over run, $\\Delta P_{{bat}}/\\Delta P_{{TR}}$ = {line.slope:.3f}: the battery "
+    "power each extra kilowatt at the wheels costs, averaged over driving, braking and standing.\n"
+    f"- Its **net marginal efficiency** is the inverse, $ME_{{net}} = 1/\\text{{slope}}$ = "
+    f"{100 * line.marginal_efficiency_net:.1f} %.\n"
+    f"- Its **net offset** is where it meets zero wheel power: {line.offset_net_kw:.2f} kW."
+)
+fig, df = figures.learn_net_line(line, f"The EPA net Willans line: {vehicle.name}")
+components.chart(fig, df, "learn_net_line")
+st.caption(
+    f"City: {city.tractive_kw:.2f} kW at the wheels, {city.battery_kw:.2f} kW from the battery. "
+    f"Highway: {highway.tractive_kw:.2f} kW and {highway.battery_kw:.2f} kW. "
+    "Pick another car on the Vehicle & cycle page and come back: the line moves."
+)
+try_this(
+    "match the model's line to this one with Auto-fit, then move ME and watch only the model line move",
+    key="learn_try_fit",
+)
+
+# ---- 3. why ME_net can exceed 100 % --------------------------------------------------------------------------------
+st.header("3. Why ME_net can exceed 100 %")
+st.markdown(
+    "ME_net is not the efficiency of any part of the car. It compares two cycles that differ in more than power: "
+    "City has more braking, so more energy comes back through regen, and more standing still. "
+    "If the car recovers little braking energy, the City point sits higher, the line through the two points gets "
+    "flatter, and 1/slope grows, past 100 % if the line is flat enough. Nothing breaks a law of physics: the "
+    "line mixes propel, regen and idle seconds. The table shows the model net line of this car at several regen "
+    "fractions, the other parameters held."
+)
+components.table(
+    model.net_line_by_regen_fraction(vehicle, params, [0.0, 0.25, 0.5, 0.75, 0.94, 1.0]),
+    "learn_me_net_by_rf",
+    key="learn_me_net_by_rf",
+    decimals=2,
+)
+try_this("set the regen fraction to 20 % and see model ME_net climb", key="learn_try_rf", regen_fraction=0.2)
+
+# ---- 4. the other symbols --------------------------------------------------------------------------------------------
+st.header("4. The other symbols, in words")
+transfer = model.transfer_table(vehicle, params)
+alpha = dict(zip(transfer["cycle"], transfer["α"], strict=True))  # cycle names (City, Highway) -> α
+beta = dict(zip(transfer["cycle"], transfer["β"], strict=True))
+rows = [
+    ("RF", "regen_fraction", f"{100 * params.regen_fraction:.0f} % (this tuning)"),
+    ("α", "alpha", ", ".join(f"{c} {a:.3f}" for c, a in alpha.items())),
+    ("β", "beta", ", ".join(f"{c} {b:.3f}" for c, b in beta.items())),
+    ("f_i", "inertia_factor", f"{ROTATING_INERTIA_FACTOR:g} (every vehicle)"),
+    ("η_chrg", "charge_efficiency", f"{100 * vehicle.charge_efficiency:.1f} % ({vehicle.name})"),
+]
+for symbol, name, value in rows:
+    st.markdown(f"**{symbol}**, {labels.label(name, with_unit=False)}: {labels.help_text(name)} *Here: {value}.*")
+st.caption(
+    "With them the cycle-average battery power is one formula (Eq. 4.3): "
+    "P_bat = P̄_TR+/ME + α·RF·P̄_TR−·ME + β·offset + P_accy, where P̄_TR+ and P̄_TR− are the cycle-average "
+    "propelling and braking powers at the wheels. The Plots page sweeps each parameter through it."
+)
+
+# ---- 5. try this ---------------------------------------------------------------------------------------------------
+st.header("5. Try this on the Tune page")
+st.markdown(
+    "Each button sets one parameter of the current car and opens the Tune page; watch the model's net line, the "
+    "City and Highway residuals and the family of exact fits."
+)
+t1, t2 = st.columns(2)
+with t1:
+    try_this("an ideal powertrain (ME 100 %, offset 0 W)", key="learn_try_ideal", marginal_efficiency=1.0, offset_w=0.0)
+    try_this("no regen at all (RF 0 %)", key="learn_try_norf", regen_fraction=0.0)
+with t2:
+    try_this(
+        "double the accessory load: both points move up equally",
+        key="learn_try_acc",
+        accessory_w=min(2 * params.accessory_w, HARD_LIMITS["accessory_w"][1]),
+    )
+    try_this("a large offset (1500 W): City, with more standing, moves less", key="learn_try_offset", offset_w=1500.0)

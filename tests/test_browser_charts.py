@@ -1,0 +1,73 @@
+"""Browser checks of the chart pages at a laptop's 1366 × 768: the toolbar-PNG toast and the Learn page.
+
+Run against the real ``streamlit run app.py`` (tests/browser_support.py) in the system chromium.
+"""
+
+from __future__ import annotations
+
+import pytest
+from browser_support import (
+    MENU_LINKS,
+    chromium_browser,
+    exceptions,
+    open_page,
+    page_paths,
+    running_app,
+    wait_for_app,
+)
+
+pytestmark = pytest.mark.browser
+pytest.importorskip("playwright.sync_api", reason="playwright is not installed (requirements-dev.txt)")
+
+LAPTOP = {"width": 1366, "height": 768}
+
+#: Boxes of the visible text of the page's main column (title, paragraphs, captions, buttons, headings).
+MAIN_TEXT_BOXES_JS = """() => Array.from(document.querySelectorAll(
+    '[data-testid="stMain"] h1, [data-testid="stMain"] h2, [data-testid="stMain"] h3, [data-testid="stMain"] p,'
+    + ' [data-testid="stMain"] button, [data-testid="stMain"] [data-testid="stCaptionContainer"]'))
+  .map(e => { const r = e.getBoundingClientRect(); return {text: e.innerText.slice(0, 60), x0: r.left, x1: r.right,
+                                                           y0: r.top, y1: r.bottom}; })
+  .filter(b => b.text.trim() && b.x1 > b.x0 && b.y1 > b.y0 && b.y1 > 0 && b.y0 < window.innerHeight)"""
+
+
+@pytest.fixture(scope="module")
+def app(tmp_path_factory):
+    with running_app(tmp_path_factory.mktemp("charts-app")) as server, chromium_browser() as browser:
+        context = browser.new_context(viewport=LAPTOP, accept_downloads=True)
+        page = context.new_page()
+        yield server, page, page_paths(page, server)
+        context.close()
+        assert "Traceback" not in server.log(), server.log()[-4000:]
+
+
+def test_a_toolbar_png_toast_does_not_cover_the_report_pages_text(app):
+    """Plotly's "Taking snapshot…" toast outlives a move to another page; it sat over the Report page's text."""
+    server, page, paths = app
+    open_page(page, server, paths["plots"])
+    chart = page.locator('[data-testid="stPlotlyChart"] .js-plotly-plot').first
+    chart.hover()
+    page.locator('.modebar-btn[data-title*="png" i]').first.click()
+    note = page.locator(".plotly-notifier .notifier-note").first
+    note.wait_for(state="visible", timeout=10_000)
+    toast_html = page.evaluate("() => document.querySelector('.plotly-notifier').outerHTML")
+    page.locator(MENU_LINKS, has_text="Report").first.click()
+    page.wait_for_selector('[data-testid="stMain"] h1:has-text("Report")', timeout=30_000)
+    wait_for_app(page)
+    # The toast lasts a few seconds; if it has gone, put the same toast back to see where it would be.
+    page.evaluate(
+        "(html) => { if (!document.querySelector('.plotly-notifier .notifier-note'))"
+        " document.body.insertAdjacentHTML('beforeend', html); }",
+        toast_html,
+    )
+    toast = page.evaluate(
+        "() => { const r = document.querySelector('.plotly-notifier .notifier-note').getBoundingClientRect();"
+        " return {x0: r.left, x1: r.right, y0: r.top, y1: r.bottom}; }"
+    )
+    assert toast["x1"] > toast["x0"] and toast["y1"] > toast["y0"], toast
+    covered = [
+        b["text"]
+        for b in page.evaluate(MAIN_TEXT_BOXES_JS)
+        if b["x0"] < toast["x1"] and toast["x0"] < b["x1"] and b["y0"] < toast["y1"] and toast["y0"] < b["y1"]
+    ]
+    assert not covered, f"the toast at {toast} covers {covered}"
+    assert not exceptions(page)
