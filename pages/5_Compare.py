@@ -1,31 +1,84 @@
-"""Compare: the eight thesis vehicles side by side."""
+"""Compare: any vehicles side by side (thesis, EPA catalogue, or the custom one): net lines, ME_net, fits."""
 
 import streamlit as st
 
-from ui import components, figures, model
+from ui import components, figures, model, state
+from willans_core import load_vehicle, vehicle_ids
+from willans_core.catalogue import catalogue_vehicle, search_rows
 
-components.page("Compare")
+current, _cycle, _params = components.page("Compare")
 st.title("Compare")
-st.caption("The eight thesis vehicles: EPA net Willans lines, their ME_net and offset, and the tuned parameters.")
+st.caption(
+    "Any vehicles side by side: their EPA net Willans lines, ME_net and net offset, their preset parameters and "
+    "this tool's Auto-fit. The eight thesis vehicles come first; type part of a make, model or year to add any "
+    "EPA catalogue vehicle, or your custom vehicle while it is the current one."
+)
 
-per_tonne = st.toggle("normalise by test mass (per tonne)", key="w_compare_norm")
-df = model.fleet_fits()
+#: Every vehicle a user can add: thesis first, then the EPA catalogue; the custom one while it is in use.
+NAMES = {row["id"]: row["label"] for row in search_rows("", limit=None)}
+for vid in vehicle_ids():
+    NAMES[vid] = load_vehicle(vid).name
+if state.vehicle_id() not in NAMES:
+    NAMES[state.vehicle_id()] = f"{current.name} (custom)"
+if "w_compare_vehicles" not in st.session_state:
+    default = list(vehicle_ids())
+    if state.vehicle_id() not in default:
+        default.append(state.vehicle_id())
+    st.session_state["w_compare_vehicles"] = default
+else:  # a custom vehicle that is no longer current cannot be rebuilt here
+    st.session_state["w_compare_vehicles"] = [v for v in st.session_state["w_compare_vehicles"] if v in NAMES]
+
+chosen = st.multiselect(
+    "vehicles to compare",
+    options=list(NAMES),
+    format_func=NAMES.get,
+    key="w_compare_vehicles",
+    placeholder="type part of a make, model or year",
+    help="Thesis vehicles use their thesis presets (Table 4.6); EPA catalogue vehicles the charging efficiency set "
+    "on the Vehicle & cycle page.",
+)
+if not chosen:
+    st.info("Pick at least one vehicle to compare.")
+    st.stop()
+
+
+def _vehicle(vehicle_id: str):
+    if vehicle_id == state.vehicle_id():
+        return current
+    if state.is_catalogue(vehicle_id):
+        return catalogue_vehicle(vehicle_id, charge_efficiency=st.session_state[state.CHARGE])
+    return load_vehicle(vehicle_id)
+
+
+with st.spinner("Fitting the chosen vehicles…"):
+    df = model.compare_rows([_vehicle(v) for v in chosen])
+
+per_tonne = st.toggle(
+    "normalise by test mass (per tonne)",
+    key="w_compare_norm",
+    help="Divide each power by the vehicle's EPA test mass in tonnes, so heavy and light cars share one scale.",
+)
 fig, data = figures.compare_lines(model.compare_lines(df, per_tonne), per_tonne)
 components.chart(fig, data, "compare_netlines")
 columns = [
     "vehicle",
-    "test_mass_kg",
+    "source",
+    "test mass [kg]",
     "ME_net [%]",
     "offset_net [kW]",
-    "thesis ME [%]",
-    "thesis offset [W]",
-    "thesis accessory [W]",
-    "thesis RF [%]",
-    "fit ME [%]",
-    "fit offset [W]",
-    "fit accessory [W]",
-    "fit RF [%]",
-    "fit plausible",
+    "preset ME [%]",
+    "preset offset [W]",
+    "preset accessory load [W]",
+    "preset RF [%]",
+    "fitted ME [%]",
+    "fitted offset [W]",
+    "fitted accessory load [W]",
+    "fitted RF [%]",
+    "plausible fit",
 ]
-components.table(df[columns], "compare_table", key="compare_table")
-st.caption("Thesis: Table 4.6. Fit: this tool's auto-fit (RF 94 % unless the data need less; see the Tune page).")
+components.table(df[columns], "compare_table", key="compare_table", decimals=2)
+st.caption(
+    "Preset: thesis Table 4.6 for a thesis vehicle, the middle of the plausible ranges for the others. "
+    "Fitted: this tool's Auto-fit to EPA City and Highway (RF 94 % unless the data need less; see the Tune page); "
+    "an empty cell means no exact fit exists."
+)

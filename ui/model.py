@@ -15,6 +15,7 @@ import streamlit as st
 from ui import labels
 from willans_core import (
     TUNED_PARAMETERS,
+    FitError,
     autofit,
     epa_net_line,
     exact_fit_family,
@@ -186,51 +187,74 @@ def validation_rows(vehicle, params, cycle_ids_: list[str], extra_cycle=None) ->
     return rows
 
 
-@st.cache_data(show_spinner=False)
-def fleet_fits() -> pd.DataFrame:
-    """Auto-fit and net lines of the eight thesis vehicles (cached: about 0.1 s)."""
-    rows = []
-    for vid in vehicle_ids():
-        vehicle = load_vehicle(vid)
-        epa, model = net_lines(vehicle, vehicle.preset)
+def compare_row(vehicle) -> dict:
+    """One vehicle's EPA net line, preset and auto-fit, for the Compare page (columns in words with units).
+
+    The preset is thesis Table 4.6 for a thesis vehicle and the middle of the plausible ranges otherwise.
+    A vehicle without an exact fit keeps its net line and gets empty fit columns.
+    """
+    epa = epa_net_line(vehicle)
+    try:
         fit_ = autofit(vehicle, with_family=False)
-        rows.append(
-            {
-                "vehicle_id": vid,
-                "vehicle": vehicle.name,
-                "test_mass_kg": vehicle.test_mass_kg,
-                "ME_net [%]": 100 * epa.marginal_efficiency_net,
-                "offset_net [kW]": epa.offset_net_kw,
-                "slope": epa.slope,
-                "udds_tractive_kw": epa.points[0].tractive_kw,
-                "udds_battery_kw": epa.points[0].battery_kw,
-                "hwfet_tractive_kw": epa.points[1].tractive_kw,
-                "hwfet_battery_kw": epa.points[1].battery_kw,
-                "thesis ME [%]": 100 * vehicle.preset.marginal_efficiency,
-                "thesis offset [W]": vehicle.preset.offset_w,
-                "thesis accessory [W]": vehicle.preset.accessory_w,
-                "thesis RF [%]": 100 * vehicle.preset.regen_fraction,
-                "fit ME [%]": 100 * fit_.params.marginal_efficiency,
-                "fit offset [W]": fit_.params.offset_w,
-                "fit accessory [W]": fit_.params.accessory_w,
-                "fit RF [%]": 100 * fit_.params.regen_fraction,
-                "fit plausible": fit_.plausible,
-            }
-        )
-    return pd.DataFrame(rows)
+        fitted, plausible = fit_.params, fit_.plausible
+    except FitError:
+        fitted, plausible = None, False
+    source = "thesis" if vehicle.thesis_values else ("custom" if vehicle.vehicle_id == "custom" else "EPA catalogue")
+
+    def fit(name, factor=1.0):
+        return math.nan if fitted is None else factor * getattr(fitted, name)
+
+    return {
+        "vehicle_id": vehicle.vehicle_id,
+        "vehicle": vehicle.name,
+        "source": source,
+        "test mass [kg]": vehicle.test_mass_kg,
+        "ME_net [%]": 100 * epa.marginal_efficiency_net,
+        "offset_net [kW]": epa.offset_net_kw,
+        "slope": epa.slope,
+        "udds_tractive_kw": epa.points[0].tractive_kw,
+        "udds_battery_kw": epa.points[0].battery_kw,
+        "hwfet_tractive_kw": epa.points[1].tractive_kw,
+        "hwfet_battery_kw": epa.points[1].battery_kw,
+        "preset ME [%]": 100 * vehicle.preset.marginal_efficiency,
+        "preset offset [W]": vehicle.preset.offset_w,
+        "preset accessory load [W]": vehicle.preset.accessory_w,
+        "preset RF [%]": 100 * vehicle.preset.regen_fraction,
+        "fitted ME [%]": fit("marginal_efficiency", 100.0),
+        "fitted offset [W]": fit("offset_w"),
+        "fitted accessory load [W]": fit("accessory_w"),
+        "fitted RF [%]": fit("regen_fraction", 100.0),
+        "plausible fit": plausible,
+    }
+
+
+@st.cache_data(show_spinner=False, max_entries=2000)
+def _cached_compare_row(vehicle) -> dict:
+    return compare_row(vehicle)
+
+
+def compare_rows(vehicles) -> pd.DataFrame:
+    """:func:`compare_row` of each vehicle (cached per vehicle: tens of milliseconds each the first time)."""
+    return pd.DataFrame([_cached_compare_row(v) for v in vehicles])
+
+
+def fleet_fits() -> pd.DataFrame:
+    """Net lines, presets and auto-fits of the eight thesis vehicles."""
+    return compare_rows([load_vehicle(vid) for vid in vehicle_ids()])
 
 
 def compare_lines(df: pd.DataFrame, per_tonne: bool) -> list[dict]:
     """Net lines of the compared vehicles, optionally per tonne of test mass."""
     lines = []
+    repeated = set(df["vehicle"][df["vehicle"].duplicated()])
     for _, row in df.iterrows():
-        scale = 1000.0 / row["test_mass_kg"] if per_tonne else 1.0
+        scale = 1000.0 / row["test mass [kg]"] if per_tonne else 1.0
         xs = np.array([row["udds_tractive_kw"], row["hwfet_tractive_kw"]]) * scale
         ys = np.array([row["udds_battery_kw"], row["hwfet_battery_kw"]]) * scale
         x_line = np.array([0.0, 1.15 * xs.max()])
         lines.append(
             {
-                "name": row["vehicle"],
+                "name": f"{row['vehicle']} ({row['vehicle_id']})" if row["vehicle"] in repeated else row["vehicle"],
                 "x": x_line,
                 "y": row["slope"] * x_line + row["offset_net [kW]"] * scale,
                 "points_x": xs,
