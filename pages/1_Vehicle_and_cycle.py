@@ -5,7 +5,7 @@ import math
 import pandas as pd
 import streamlit as st
 
-from ui import components, figures, model, state
+from ui import components, figures, labels, model, state
 from willans_core import CycleDataError, cycle_from_csv, cycle_ids
 from willans_core.catalogue import search_rows
 from willans_core.cycles import BUILT_IN_CYCLES, MAX_SAMPLES
@@ -50,6 +50,7 @@ with left:
             step=0.01,
             format="%.3f",
             key="w_charge_eff",
+            help=labels.help_text("charge_efficiency"),
             on_change=lambda: state.set_charge_efficiency(st.session_state["w_charge_eff"]),
         )
     with st.expander("Custom vehicle", expanded=state.vehicle_id() == state.CUSTOM_ID):
@@ -61,10 +62,37 @@ with left:
         with st.form("custom_vehicle"):
             st.text_input("name", max_chars=80, key="w_custom_name")
             c1, c2, c3 = st.columns(3)
-            c1.number_input("A [lbf]", min_value=-50.0, max_value=500.0, format="%.3f", key="w_custom_a_lbf")
-            c2.number_input("B [lbf/mph]", min_value=-5.0, max_value=10.0, format="%.5f", key="w_custom_b_lbf_per_mph")
-            c3.number_input("C [lbf/mph²]", min_value=0.0, max_value=1.0, format="%.6f", key="w_custom_c_lbf_per_mph2")
-            st.number_input("test mass (EPA ETW) [kg]", min_value=300.0, max_value=10000.0, key="w_custom_test_mass_kg")
+            c1.number_input(
+                "A [lbf]",
+                min_value=-50.0,
+                max_value=500.0,
+                format="%.3f",
+                key="w_custom_a_lbf",
+                help=labels.help_text("a_lbf"),
+            )
+            c2.number_input(
+                "B [lbf/mph]",
+                min_value=-5.0,
+                max_value=10.0,
+                format="%.5f",
+                key="w_custom_b_lbf_per_mph",
+                help=labels.help_text("b_lbf_per_mph"),
+            )
+            c3.number_input(
+                "C [lbf/mph²]",
+                min_value=0.0,
+                max_value=1.0,
+                format="%.6f",
+                key="w_custom_c_lbf_per_mph2",
+                help=labels.help_text("c_lbf_per_mph2"),
+            )
+            st.number_input(
+                "test mass (EPA ETW) [kg]",
+                min_value=300.0,
+                max_value=10000.0,
+                key="w_custom_test_mass_kg",
+                help=labels.help_text("test_mass_kg"),
+            )
             st.radio(
                 "EPA energy given as",
                 ["MPGe", "Wh/mi"],
@@ -90,6 +118,7 @@ with left:
                 max_value=1.0,
                 format="%.3f",
                 key="w_custom_charge_efficiency",
+                help=labels.help_text("charge_efficiency"),
             )
             c7.number_input("usable battery [kWh]", min_value=0.0, max_value=500.0, key="w_custom_usable_kwh")
             c8.number_input("AC recharge [kWh]", min_value=0.0, max_value=600.0, key="w_custom_recharge_ac_kwh")

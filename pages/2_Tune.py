@@ -5,7 +5,7 @@ import math
 import pandas as pd
 import streamlit as st
 
-from ui import components, export, figures, model, state, tunings
+from ui import components, export, figures, labels, model, state, tunings
 from willans_core import HARD_LIMITS, TUNED_PARAMETERS, ParameterError, load_cycle, vehicle_ids
 from willans_core.epa import cycles_with_epa_data
 from willans_core.units import MPS_PER_MPH
@@ -59,9 +59,8 @@ def _autofit() -> None:
     bounds = "; ".join(result.binding_bounds)
     if bounds and bounds not in result.message:
         text += f" Bounds: {bounds}."
-    for name, label in components.LOCK_LABELS.items():  # the core names parameters as the CLI does
-        text = text.replace(f"{name} ", f"{label} ")
-    st.session_state[state.FIT_MESSAGE] = (kind, text)
+    # The core names parameters and cycles as the CLI does, with fractions: the page's words and percent.
+    st.session_state[state.FIT_MESSAGE] = (kind, labels.readable_message(text))
 
 
 def _reset() -> None:
@@ -115,7 +114,7 @@ with controls:
         st.session_state[nkey] = round(value, 9)
         st.session_state[lkey] = name in state.locks()
         head, lock = st.columns([3, 2])
-        head.markdown(f"**{label}** [{unit}]")
+        head.markdown(f"**{label}** [{unit}]", help=labels.help_text(name))
         lock.toggle("lock", key=lkey, on_change=_toggle_lock, args=(name,), help="Auto-fit keeps a locked value")
         s_col, n_col = st.columns([3, 2])
         s_col.slider(
@@ -146,6 +145,7 @@ with controls:
         st.session_state["w_pmax"] = 100.0 if math.isinf(params.max_regen_w) else params.max_regen_w / 1000.0
         st.number_input(
             "regen low-speed cutoff [mph]",
+            help=labels.help_text("cutoff_mph"),
             min_value=0.0,
             max_value=HARD_LIMITS["cutoff_mps"][1] / MPS_PER_MPH,
             step=0.5,
@@ -155,6 +155,7 @@ with controls:
         st.checkbox("no regen power limit", key="w_nolimit", on_change=_set_advanced)
         st.number_input(
             "maximum regen power [kW]",
+            help=labels.help_text("max_regen_kw"),
             min_value=1.0,
             max_value=2000.0,
             step=5.0,
