@@ -82,8 +82,8 @@ def tables(vehicle, cycle, params) -> dict:
     }
 
 
-#: Pages whose figures do not depend on the current vehicle, cycle or parameters.
-VIEW_INDEPENDENT_PAGES = ("compare", "fleet", "home")
+#: Pages (and figures) that do not depend on the current vehicle, cycle or parameters.
+VIEW_INDEPENDENT_PAGES = ("compare", "fleet", "learn/willans_line")
 
 
 def html(vehicle, cycle, params) -> str:
@@ -106,7 +106,7 @@ def page_figures(vehicle, cycle, params, *, view_independent: bool = True) -> di
     the calls are the ones the pages make. ``view_independent=False`` leaves out the pages of
     ``VIEW_INDEPENDENT_PAGES`` (the same for every view).
     """
-    from willans_core import cycle_ids, fit_line
+    from willans_core import cycle_ids, epa_net_line, fit_line
     from willans_core.catalogue import fleet_results
     from willans_core.efficiency import willans_efficiency, willans_input_w
     from willans_core.epa import cycles_with_epa_data
@@ -137,6 +137,7 @@ def page_figures(vehicle, cycle, params, *, view_independent: bool = True) -> di
     have = [c for c in three if c in cycles_with_epa_data(vehicle)]
     epa_line = fit_line(epa_points(vehicle, three if len(have) == 3 else ["udds", "hwfet"]))
     out["validate/netline_3pt"] = figures.net_line(epa_line, model_line, "Three-point net Willans line (least squares)")
+    out["learn/net_line"] = figures.learn_net_line(epa_net_line(vehicle), f"The EPA net Willans line: {vehicle.name}")
     if not view_independent:
         return out
     df = model.fleet_fits()
@@ -159,7 +160,7 @@ def page_figures(vehicle, cycle, params, *, view_independent: bool = True) -> di
     import numpy as np
 
     p_out = np.linspace(0.0, 20.0, 200)
-    out["home/primer"] = figures.primer(
+    out["learn/willans_line"] = figures.primer(
         p_out, willans_input_w(p_out, 2.5, 1.0), willans_efficiency(p_out, 2.5, 1.0), 2.5, 1.0
     )
     return out
