@@ -20,7 +20,7 @@ x_range = (0, 505) if view.startswith("first") else None
 fig, df = figures.power_trace(traces, f"Speed and battery power: {vehicle.name} on {cycle.name}", x_range)
 components.chart(fig, df, "power_trace")
 
-fig, df = figures.cumulative(traces, f"Cumulative energy over {cycle.name}")
+fig, df = figures.cumulative(traces, f"Cumulative energy: {vehicle.name} on {cycle.name}")
 components.chart(fig, df, "cumulative")
 
 fig, df = figures.sankey(*model.sankey_args(result, cycle.name))

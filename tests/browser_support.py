@@ -44,8 +44,8 @@ def _menu_labels() -> list[str]:
 
 
 PAGES = [(label.split()[0].lower(), label) for label in _menu_labels()]
-#: Pages with no Plotly chart of their own (the Report page offers downloads and tables).
-PAGES_WITHOUT_CHARTS = {"report"}
+#: Pages with no Plotly chart of their own (Home links to Learn; the Report page offers downloads and tables).
+PAGES_WITHOUT_CHARTS = {"home", "report"}
 MENU_LINKS = '[data-testid="stSidebar"] a[href]'
 
 CHROMIUM_ARGS = [
@@ -279,19 +279,42 @@ def screenshot(page, name: str, folder: Path = SCREENSHOT_DIR) -> Path:
     return path
 
 
-def save_all_screenshots(server: Server, browser, folder: Path = SCREENSHOT_DIR) -> list[Path]:
-    """Visit every page with the default selection and save ``folder/<page>.png``."""
-    context = new_context(browser)
+def save_all_screenshots(
+    server: Server,
+    browser,
+    folder: Path = SCREENSHOT_DIR,
+    *,
+    viewport: dict | None = None,
+    pages: list[str] | None = None,
+    suffix: str = "",
+    full_page: bool = True,
+) -> list[Path]:
+    """Visit every page (or those named in ``pages``) with the default selection and save ``folder/<page><suffix>.png``.
+
+    ``viewport`` is the browser window (default ``VIEWPORT``); ``full_page=False`` saves only what the window
+    shows (a laptop's 1366 x 768, for example).
+    """
+    context = browser.new_context(viewport=viewport or VIEWPORT, accept_downloads=True)
     try:
         page = context.new_page()
         paths = page_paths(page, server)
         out = []
         for name, _label in PAGES:
+            if pages is not None and name not in pages:
+                continue
             open_page(page, server, paths[name], charts=name not in PAGES_WITHOUT_CHARTS)
             problems = exceptions(page)
             if problems:
                 raise RuntimeError(f"page {name!r} shows an exception: {problems[0][:500]}")
-            out.append(screenshot(page, name, folder))
+            if full_page:
+                out.append(screenshot(page, name + suffix, folder))
+            else:
+                folder.mkdir(parents=True, exist_ok=True)
+                path = folder / f"{name}{suffix}.png"
+                wait_for_quiet_dom(page)
+                page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+                page.screenshot(path=str(path))
+                out.append(path)
         return out
     finally:
         context.close()

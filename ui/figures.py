@@ -106,6 +106,8 @@ def style(
     if subtitle is None and ": " in title:
         title, subtitle = title.split(": ", 1)
     layout = {"title": {"text": title, "subtitle": {"text": subtitle or ""}}, "height": height}
+    if not subtitle:
+        layout["margin"] = {"t": 56}  # no subtitle line to make room for
     if x_title:
         layout["xaxis"] = {"title": {"text": x_title}}
     if y_title:
@@ -167,7 +169,7 @@ def net_line(epa, model, title: str = "Net Willans line"):
                 y=[p.battery_kw for p in line.points],
                 mode="markers+text",
                 marker={"color": COLORS[key], "size": 12, "symbol": "circle" if key == "epa" else "x"},
-                text=[p.cycle for p in line.points],
+                text=[labels.cycle_label(p.cycle) for p in line.points],
                 textposition="top left" if key == "epa" else "bottom right",
                 name=f"{label} points",
             )
@@ -239,7 +241,8 @@ def bidirectional(traces: dict, lines: dict, avg_points: list[dict], title: str)
                 y=[point["battery_kw"]],
                 mode="markers",
                 marker={"color": COLORS[point["source"]], "size": 14, "symbol": "diamond", "line": {"color": "white"}},
-                name=f"{ {'epa': 'EPA', 'model': 'Model'}[point['source']] } cycle average ({point['cycle']})",
+                name=f"{ {'epa': 'EPA', 'model': 'Model'}[point['source']] } cycle average "
+                f"({labels.cycle_label(point['cycle'])})",
             )
         )
     style(fig, title, "tractive power P_TR [kW]", "battery power P_bat [kW]", height=560)

@@ -126,7 +126,7 @@ def plot_traces(result) -> dict:
 def sankey_args(result, cycle_name: str) -> tuple[list, str, str]:
     """(flows, title, unit) for the energy-flow diagram."""
     flows_, unit = energy_flows(result)
-    return flows_, f"Energy flow on {cycle_name} [{unit}]", unit
+    return flows_, f"Energy flow [{unit}]: {cycle_name}", unit
 
 
 def efficiency(vehicle, params):

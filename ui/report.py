@@ -44,7 +44,7 @@ def all_figures(vehicle, cycle, params) -> dict:
     out["speed_trace"] = figures.speed_trace(cycle, cycle.speed_mps / MPS_PER_MPH)
     plot_traces = model.plot_traces(result)
     out["power_trace"] = figures.power_trace(plot_traces, f"Speed and battery power: {vehicle.name} on {cycle.name}")
-    out["cumulative"] = figures.cumulative(plot_traces, f"Cumulative energy over {cycle.name}")
+    out["cumulative"] = figures.cumulative(plot_traces, f"Cumulative energy: {vehicle.name} on {cycle.name}")
     out["sankey"] = figures.sankey(*model.sankey_args(result, cycle.name))
     out["efficiency"] = figures.efficiency(
         model.efficiency(vehicle, params), params.marginal_efficiency, "Powertrain efficiency"
