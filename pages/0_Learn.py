@@ -139,7 +139,8 @@ rows = [
     ("η_chrg", "charge_efficiency", f"{100 * vehicle.charge_efficiency:.1f} % ({vehicle.name})"),
 ]
 for symbol, name, value in rows:
-    st.markdown(f"**{symbol}**, {labels.label(name, with_unit=False)}: {labels.help_text(name)} *Here: {value}.*")
+    words = labels.label(name, with_unit=False).removesuffix(f" {symbol}")
+    st.markdown(f"**{symbol}**, the {words}: {labels.help_text(name)} *Here: {value}.*")
 st.caption(
     "With them the cycle-average battery power is one formula (Eq. 4.3): "
     "P_bat = P̄_TR+/ME + α·RF·P̄_TR−·ME + β·offset + P_accy, where P̄_TR+ and P̄_TR− are the cycle-average "

@@ -507,7 +507,8 @@ def efficiency(curves: dict, me: float, title: str):
         y=100 * me,
         line={"dash": "dot", "color": "#444"},
         annotation_text=f"ME = {100 * me:.1f} %",
-        annotation_position="bottom right",
+        # Above the line (the curves approach it from below) while the label fits under 100 %.
+        annotation_position="top right" if me <= 0.93 else "bottom right",
     )
     style(fig, title, "power at the wheel [kW] (output when propelling, input when regenerating)", "efficiency [%]")
     fig.update_yaxes(range=[0, 100])
@@ -725,7 +726,7 @@ def primer(p_out_kw: np.ndarray, p_in_kw: np.ndarray, eff: np.ndarray, slope: fl
         row=1,
         col=2,
         annotation_text=f"marginal efficiency 1/slope = {100 / slope:.1f} %",
-        annotation_position="bottom right",
+        annotation_position="top right" if slope >= 1 / 0.93 else "bottom right",
     )
     style(fig, f"A generic Willans line: slope {slope:g}, offset {offset_kw:g} kW", None, None, height=480)
     fig.update_layout(margin={"t": 100})
