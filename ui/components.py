@@ -29,7 +29,8 @@ LOCK_LABELS = {
 PAGE_CSS = """<style>
 .plotly-notifier { top: 8px !important; right: 180px !important; max-width: 460px !important;
   pointer-events: none; font-size: 12px !important; }
-.plotly-notifier .notifier-note { padding: 6px 10px !important; margin: 0 0 4px 0 !important; }
+.plotly-notifier .notifier-note { padding: 4px 10px !important; margin: 0 0 4px 0 !important;
+  max-width: 460px !important; white-space: nowrap; overflow: hidden; text-overflow: ellipsis; }
 </style>"""
 
 
