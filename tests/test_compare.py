@@ -38,7 +38,7 @@ def test_the_thesis_vehicles_come_first_and_a_catalogue_vehicle_can_be_added():
     assert_clean(at)
     row = table(at).iloc[-1]
     assert row["vehicle"] == "2022 Hyundai Ioniq 5" and row["source"] == "EPA catalogue"
-    # The EPA net line of the core, to the table's 2 decimals (MODEL.md §4).
+    # The EPA net line of the core, to the table's 2 decimals (METHOD.md §4).
     assert row["ME_net [%]"] == pytest.approx(100 * epa_net_line(load_vehicle(IONIQ)).marginal_efficiency_net, abs=0.01)
 
 

@@ -29,7 +29,7 @@ def _sensitivity(vehicle, name):
 
 
 def test_me_net_is_drawn_flat_against_the_accessory_load_with_a_note(bmw):
-    """ME_net does not depend on the accessory load (it adds the same power to both EPA points, MODEL.md §5):
+    """ME_net does not depend on the accessory load (it adds the same power to both EPA points, METHOD.md §5):
     its panel gets an axis of its value ± 1 % with plain ticks, not Plotly's autoscale of float noise."""
     fig = _sensitivity(bmw, "accessory_w")
     me_net = next(t for t in fig.data if t.name == "ME_net")
@@ -72,7 +72,7 @@ def test_report_headings_are_words_and_percentages_never_read_minus_zero():
     headings = re.findall(r"<h2>(.*?)</h2>", html)
     assert headings and all("_" not in h for h in headings), headings
     assert "sensitivity offset w" not in html.lower()
-    assert "Sensitivity to the powertrain offset" in headings
+    assert "Sensitivity to the offset" in headings
     assert not re.search(r"[-\u2212]0\.0+ %", html)
 
 

@@ -1,6 +1,6 @@
 """Tests for willans_core.fitting: auto-fit of the four parameters and the family of exact fits (issue 3).
 
-Sources: MODEL.md = /work/shared/docs/MODEL.md §5 (tuning: four unknowns, two EPA points,
+Sources: docs/METHOD.md §5 (tuning: four unknowns, two EPA points,
 plausible ranges, the 2×2 solve for offset and accessory at fixed ME and RF) and §9
 (Table 4.2's EPA data).
 
@@ -91,7 +91,7 @@ def test_autofit_recovers_known_parameters(known, locked):
 
 @pytest.mark.parametrize("like", IDS)
 def test_autofit_recovers_offset_and_accessory_for_every_road_load(like):
-    # Lock ME and RF: offset and accessory are then the exact 2×2 solve of MODEL.md §5.
+    # Lock ME and RF: offset and accessory are then the exact 2×2 solve of docs/METHOD.md §5.
     vehicle, truth = synthetic_vehicle(KNOWN[0], like=like)
     result = autofit(
         vehicle, locks={"marginal_efficiency": truth.marginal_efficiency, "regen_fraction": truth.regen_fraction}
@@ -119,7 +119,7 @@ def test_autofit_thesis_vehicles(vehicle_id):
         epa = vehicle.dc_wh_per_mi(cycle_id)
         assert model == pytest.approx(epa, rel=0.001)
         assert (model - epa) / epa * 100.0 == pytest.approx(result.residual_pct[cycle_id], abs=1e-6)
-    # "plausible" means every parameter inside its MODEL.md §5 range.
+    # "plausible" means every parameter inside its docs/METHOD.md §5 range.
     inside = all(
         PLAUSIBLE_RANGES[n][0] - 1e-9 <= getattr(result.params, n) <= PLAUSIBLE_RANGES[n][1] + 1e-9
         for n in TUNED_PARAMETERS
@@ -147,7 +147,7 @@ def test_autofit_tesla_reports_why_it_is_not_plausible(tesla):
     assert not result.plausible
     assert result.family.count == 0
     assert result.binding_bounds
-    text = "; ".join(result.binding_bounds)
+    text = "; ".join(map(str, result.binding_bounds))
     assert "marginal_efficiency above its plausible range" in text
     assert "regen_fraction below its plausible range" in text
     assert result.params.marginal_efficiency > PLAUSIBLE_RANGES["marginal_efficiency"][1]
@@ -181,7 +181,7 @@ def test_locked_values_are_unchanged(bmw, locks):
     assert result.exact
     assert all(abs(r) < EXACT_TOLERANCE_PCT for r in result.residual_pct.values())
     # A locked parameter is never reported as a binding bound.
-    assert not any(b.startswith(tuple(locks)) for b in result.binding_bounds)
+    assert not any(b.parameter in locks for b in result.binding_bounds)
 
 
 def test_lock_outside_the_plausible_range(bmw):
@@ -192,21 +192,23 @@ def test_lock_outside_the_plausible_range(bmw):
     assert not result.exact
     assert not result.plausible
     assert result.binding_bounds
-    assert not any(b.startswith("marginal_efficiency") for b in result.binding_bounds)
+    assert not any(b.parameter == "marginal_efficiency" for b in result.binding_bounds)
     assert "no exact fit" in result.message
     family = exact_fit_family(bmw, marginal_efficiency=[0.7], regen_fraction=np.linspace(0.0, 1.0, 11))
     assert np.all(family.offset_w < 0.0)
 
 
-def test_all_four_locked_is_a_simulation(bmw):
+def test_all_four_locked_is_refused(bmw):
+    # Nothing is left to fit: the library says so (issue 15: degenerate fits get a FitError saying what to change).
     p = bmw.preset
     locks = {n: getattr(p, n) for n in TUNED_PARAMETERS}
-    result = autofit(bmw, locks=locks)
-    assert result.params == p
-    for cycle_id in CITY_HWY:
-        epa = bmw.dc_wh_per_mi(cycle_id)
-        expected = (model_dc_wh_per_mi(bmw, p, cycle_id) - epa) / epa * 100.0
-        assert result.residual_pct[cycle_id] == pytest.approx(expected, abs=1e-9)
+    with pytest.raises(FitError, match="unlock at least one"):
+        autofit(bmw, locks=locks)
+
+
+def test_repeated_cycles_are_refused(bmw):
+    with pytest.raises(FitError, match="each cycle may appear once"):
+        autofit(bmw, cycles=("udds", "udds"))
 
 
 @pytest.mark.parametrize(
@@ -231,7 +233,7 @@ def test_fit_needs_two_cycles_with_data(bmw):
 
 
 def test_three_point_fit_for_the_tesla(tesla):
-    # MODEL.md §8: re-fit with the whole US06 as a third point (least squares, no exact family).
+    # docs/METHOD.md §8: re-fit with the whole US06 as a third point (least squares, no exact family).
     result = autofit(tesla, cycles=("udds", "hwfet", "us06"))
     assert result.cycles == ("udds", "hwfet", "us06")
     assert result.family is None
@@ -357,7 +359,7 @@ def test_family_plausible_flags_follow_the_ranges(vehicle_id):
 
 
 def test_family_is_linear_in_offset_and_accessory(bmw):
-    # MODEL.md §5: at fixed (ME, RF) the two EPA points fix (offset, accessory) uniquely; a custom
+    # docs/METHOD.md §5: at fixed (ME, RF) the two EPA points fix (offset, accessory) uniquely; a custom
     # grid gives the same numbers as the default grid at shared nodes.
     family = exact_fit_family(bmw, marginal_efficiency=[0.9, 0.92], regen_fraction=[0.94])
     assert family.offset_w.shape == (2, 1)
@@ -377,17 +379,25 @@ def test_family_needs_exactly_two_cycles(tesla):
         exact_fit_family(tesla, cycles=("udds", "hwfet", "us06"))
 
 
-def test_as_dict_layout(bmw):
-    d = autofit(bmw).as_dict()
+def test_to_dict_layout(bmw, tesla):
+    d = autofit(bmw).to_dict()
     assert set(d) == {
         "params",
         "cycles",
         "residual_pct",
         "plausible",
         "exact",
+        "status",
         "binding_bounds",
         "locked",
         "family",
         "message",
     }
     assert set(d["family"]) == {"plausible_count", "grid_points", *TUNED_PARAMETERS}
+    assert d["status"] == "exact"
+    # Diagnostics are records, not sentences: the Tesla's fit names its parameters, kinds and limits.
+    bounds = autofit(tesla).to_dict()["binding_bounds"]
+    assert {(b["parameter"], b["kind"], b["limit"]) for b in bounds} == {
+        ("marginal_efficiency", "above-plausible", PLAUSIBLE_RANGES["marginal_efficiency"][1]),
+        ("regen_fraction", "below-plausible", PLAUSIBLE_RANGES["regen_fraction"][0]),
+    }

@@ -35,7 +35,7 @@ def text(at: AppTest) -> str:
 
 @pytest.mark.parametrize("vehicle_id", ["bmw-i3-2017", "epa-2022-hyx-ne-u168ea135r-0"])
 def test_the_net_line_step_states_the_slope_as_rise_over_run_and_me_net_as_its_inverse(vehicle_id):
-    """slope = ΔP_bat/ΔP_TR and ME_net = 1/slope (MODEL.md §4), with the numbers of the core's EPA net line."""
+    """slope = ΔP_bat/ΔP_TR and ME_net = 1/slope (METHOD.md §4), with the numbers of the core's EPA net line."""
     at = learn({"vehicle": vehicle_id})
     line = epa_net_line(load_vehicle(vehicle_id))
     shown = text(at)

@@ -1,14 +1,17 @@
 """Words for people: cycle names, parameter labels with a one-sentence definition, column names with units.
 
 One place for the text every page shows (tooltips ``help=``, chart legends, table headers), so a
-parameter is called and explained the same way everywhere. The definitions follow MODEL.md §2–§7
-and the thesis's equation numbers. (The lead's parameter registry ``willans_core/params.py`` is to
-take over ``PARAMETERS``' labels and help once it lands; this dict is the list to move.)
+parameter is called and explained the same way everywhere. The definitions follow METHOD.md §2–§7
+and the thesis's equation numbers. The powertrain parameters' labels and definitions are the core's
+registry's (``willans_core.params.REGISTRY``); ``PARAMETERS`` holds the other quantities' until the
+registry covers them.
 """
 
 from __future__ import annotations
 
 import re
+
+from willans_core.params import REGISTRY
 
 #: What a reader calls each built-in cycle (titles and legends keep the official name nearby).
 CYCLE_LABELS = {
@@ -29,44 +32,12 @@ def cycle_label(cycle_id: str, name: str | None = None) -> str:
     return CYCLE_LABELS.get(cycle_id, name or cycle_id)
 
 
-#: Every parameter a user sets or reads: label (with symbol), unit as shown, one-sentence definition.
+#: The powertrain parameters' labels, units and definitions come from the core's registry (one place).
+_REGISTRY = {**{p.name: p for p in REGISTRY}, **{p.public_name: p for p in REGISTRY}}
+
+#: Every other quantity a page names: label (with symbol), unit as shown, one-sentence definition.
+#: (Candidates for the registry when it grows beyond the powertrain parameters.)
 PARAMETERS = {
-    "marginal_efficiency": {
-        "label": "marginal efficiency ME",
-        "unit": "%",
-        "help": "The share of each extra kilowatt that gets through the powertrain, the same in both directions: "
-        "propelling draws P_TR/ME from the battery, regen returns P_regen·ME (Eq. 3.10–3.11).",
-    },
-    "offset_w": {
-        "label": "powertrain offset",
-        "unit": "W",
-        "help": "A constant loss of the motor and inverter in every second the car moves, whatever the power "
-        "(the Willans line's intercept, Eq. 3.12 and 3.15).",
-    },
-    "accessory_w": {
-        "label": "accessory load P_accy",
-        "unit": "W",
-        "help": "The always-on electrical load (controls, pumps, lights, climate) drawn in every second, "
-        "standing or moving (Eq. 3.13, 3.16, 3.17).",
-    },
-    "regen_fraction": {
-        "label": "regen fraction RF",
-        "unit": "%",
-        "help": "The share of the braking power at the wheels that goes to the motor for regeneration above the "
-        "cutoff speed; friction brakes take the rest (Eq. 3.14).",
-    },
-    "cutoff_mph": {
-        "label": "regen cutoff speed",
-        "unit": "mph",
-        "help": "At or below this speed there is no regeneration: the friction brakes stop the car (5 mph in the "
-        "thesis, Eq. 3.14).",
-    },
-    "max_regen_kw": {
-        "label": "regen power limit",
-        "unit": "kW",
-        "help": "The largest braking power at the wheels the motor takes for regeneration; more braking goes to the "
-        "friction brakes (Eq. 3.14).",
-    },
     "charge_efficiency": {
         "label": "charging efficiency η_chrg",
         "unit": "%",
@@ -122,14 +93,18 @@ PARAMETERS = {
 
 
 def label(name: str, with_unit: bool = True) -> str:
-    """A parameter's label, with its unit in brackets unless it has none."""
-    entry = PARAMETERS[name]
-    return f"{entry['label']} [{entry['unit']}]" if with_unit and entry["unit"] else entry["label"]
+    """A parameter's label, with its unit in brackets unless it has none ("marginal efficiency ME [%]")."""
+    if name in _REGISTRY:
+        spec = _REGISTRY[name]
+        text, unit = spec.display_label, spec.display_unit
+    else:
+        text, unit = PARAMETERS[name]["label"], PARAMETERS[name]["unit"]
+    return f"{text} [{unit}]" if with_unit and unit else text
 
 
 def help_text(name: str) -> str:
     """A parameter's one-sentence definition (for ``help=``)."""
-    return PARAMETERS[name]["help"]
+    return _REGISTRY[name].help if name in _REGISTRY else PARAMETERS[name]["help"]
 
 
 #: Column names in words with units, for tables people read (the CSV keeps the same words).

@@ -2,11 +2,17 @@
 
 from __future__ import annotations
 
+import math
+
 import pandas as pd
 
-from ui import export, figures, labels, model
+from ui import export, figures, label_figures, label_view, labels, model
 from willans_core import TUNED_PARAMETERS, load_cycle
+from willans_core.cold import cold_fit
+from willans_core.label import vehicle_label
+from willans_core.params import REGISTRY
 from willans_core.units import MPS_PER_MPH
+from willans_core.whatif import TORNADO_FRACTION, accessory_curve, tornado
 
 #: Headings of the report's figures and tables, in words (never the file-name slugs).
 HEADINGS = {
@@ -22,6 +28,9 @@ HEADINGS = {
     "parameters": "Parameters",
     "energy_table": "Energy by phase (Table 4.4 layout)",
     "transfer_function": "Transfer function (Eq. 4.3) and derivatives (Eq. 4.5–4.8)",
+    "label_values": "Label values and range",
+    "label_tornado": "Label range: ±10 % of each input",
+    "label_accessory_range": "Label range against the accessory load",
 }
 
 
@@ -53,7 +62,53 @@ def all_figures(vehicle, cycle, params) -> dict:
     for name in TUNED_PARAMETERS:
         label, unit, factor = model.DISPLAY[name]
         out[f"sensitivity_{name}"] = figures.sensitivity(sweeps[name], getattr(params, name), label, factor, unit)
+    out.update(label_report_figures(vehicle, params))
     return out
+
+
+def _usable(vehicle):
+    return vehicle.usable_kwh if math.isfinite(vehicle.usable_kwh) else None
+
+
+def label_report_figures(vehicle, params) -> dict:
+    """The Label & range page's tornado and range-per-accessory figures (the vehicle's own usable energy)."""
+    usable = _usable(vehicle)
+    rows = tornado(vehicle, params, usable_kwh=usable)
+    curve = accessory_curve(vehicle, params, usable_kwh=usable)
+    return {
+        "label_tornado": label_figures.tornado(
+            label_view.tornado_table(rows),
+            usable is not None,
+            TORNADO_FRACTION,
+            f"±10 % of each input → Δ range: {vehicle.name}",
+        ),
+        "label_accessory_range": label_figures.accessory_range(
+            curve, usable is not None, f"Label range against accessory load: {vehicle.name}"
+        ),
+    }
+
+
+def label_items(vehicle, params) -> list:
+    """The HTML report's "Label values and range" section: method, label table, cold-weather result."""
+    result = vehicle_label(vehicle, params, usable_kwh=_usable(vehicle))
+    items = [
+        f"EPA label from the model's City and Highway energy ({result.method}; combined 55/45 on energy per mile; "
+        f"kWh/100 mi at the wall plug with charging efficiency {result.charge_efficiency:.3f}). "
+        + (
+            "Range uses the thesis's usable energy."
+            if result.range_mi is not None
+            else "Usable energy unknown: no range."
+        ),
+        label_view.label_table(result),
+    ]
+    if label_view.has_cold_result(vehicle):
+        fit = cold_fit(vehicle)
+        items.append(
+            f"20 °F FTP: {fit.cold_kwh_per_100mi:.1f} kWh/100 mi against the warm model's "
+            f"{fit.warm_ftp_kwh_per_100mi:.1f} on FTP-75 ({fit.increase_pct:+.1f} %); fitted heating load "
+            f"{fit.heating_w:.0f} W with the auto-fitted warm tuning ({fit.test.reason})."
+        )
+    return items
 
 
 def tables(vehicle, cycle, params) -> dict:
@@ -61,15 +116,9 @@ def tables(vehicle, cycle, params) -> dict:
     if cycle.cycle_id not in results:
         results[cycle.cycle_id] = model.run(vehicle, cycle, params)
     residuals = model.residuals_pct(vehicle, params)
-    p = params
     param_df = pd.DataFrame(
         [
-            ("marginal efficiency ME", f"{100 * p.marginal_efficiency:.3f} %"),
-            ("offset", f"{p.offset_w:.1f} W"),
-            ("accessory load", f"{p.accessory_w:.1f} W"),
-            ("regen fraction RF", f"{100 * p.regen_fraction:.2f} %"),
-            ("regen cutoff", f"{p.cutoff_mph:.2f} mph"),
-            ("regen power limit", "none" if p.max_regen_w == float("inf") else f"{p.max_regen_w / 1000:.1f} kW"),
+            *((spec.display_label, spec.format_display(getattr(params, spec.name))) for spec in REGISTRY),
             ("City residual", labels.signed_pct(residuals["udds"], 3)),
             ("Highway residual", labels.signed_pct(residuals["hwfet"], 3)),
         ],
@@ -79,6 +128,7 @@ def tables(vehicle, cycle, params) -> dict:
         "parameters": param_df,
         "energy_table": model.energy_table(results),
         "transfer_function": model.transfer_table(vehicle, params),
+        "label_values": label_view.label_table(vehicle_label(vehicle, params, usable_kwh=_usable(vehicle))),
     }
 
 
@@ -94,6 +144,7 @@ def html(vehicle, cycle, params) -> str:
         (heading("parameters"), [tabs["parameters"], export.params_json(params, vehicle.vehicle_id)]),
         (heading("energy_table"), [tabs["energy_table"]]),
         (heading("transfer_function"), [tabs["transfer_function"]]),
+        (heading("label_values"), label_items(vehicle, params)),
     ]
     sections += [(heading(name), [fig]) for name, (fig, _df) in figs.items()]
     return export.html_report(f"Willans EV Lab report: {vehicle.name} on {cycle.name}", sections)
@@ -106,11 +157,9 @@ def page_figures(vehicle, cycle, params, *, view_independent: bool = True) -> di
     the calls are the ones the pages make. ``view_independent=False`` leaves out the pages of
     ``VIEW_INDEPENDENT_PAGES`` (the same for every view).
     """
-    from willans_core import cycle_ids, epa_net_line, fit_line
+    from willans_core import cycle_ids, epa_net_line
     from willans_core.catalogue import fleet_results
     from willans_core.efficiency import willans_efficiency, willans_input_w
-    from willans_core.epa import cycles_with_epa_data
-    from willans_core.netline import epa_points, model_points
 
     out = {f"report/{name}": item for name, item in all_figures(vehicle, cycle, params).items()}
     out["tune/family_offset"] = figures.family_heatmap(model.family(vehicle, params), params.as_dict(), "offset_w")
@@ -132,10 +181,7 @@ def page_figures(vehicle, cycle, params, *, view_independent: bool = True) -> di
     extra = None if cycle.built_in else cycle
     rows = model.validation_rows(vehicle, params, cycle_ids(), extra)
     out["validate/validation"] = figures.validation_bars(rows, f"Predicted and measured DC energy: {vehicle.name}")
-    three = ["udds", "hwfet", "us06"]
-    model_line = fit_line(model_points(vehicle, params, three))
-    have = [c for c in three if c in cycles_with_epa_data(vehicle)]
-    epa_line = fit_line(epa_points(vehicle, three if len(have) == 3 else ["udds", "hwfet"]))
+    epa_line, model_line, _full = model.three_point_lines(vehicle, params)
     out["validate/netline_3pt"] = figures.net_line(epa_line, model_line, "Three-point net Willans line (least squares)")
     out["learn/net_line"] = figures.learn_net_line(epa_net_line(vehicle), f"The EPA net Willans line: {vehicle.name}")
     if not view_independent:
