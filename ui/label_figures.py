@@ -147,8 +147,7 @@ def accessory_range(curve, in_miles: bool, title: str):
         annotation_position="top right",
     )
     y_title = "label range [mi]" if in_miles else "label range vs now [%]"
-    fig.update_layout(legend={"orientation": "h", "yanchor": "top", "y": -0.2, "xanchor": "left", "x": 0.0})
-    fig.update_layout(margin={"b": 120})
+    # The legend sits below the plot by the report template (ui.figures), with room made for it.
     return _style(fig, title, "accessory load [W]", y_title, height=480), df
 
 
@@ -213,8 +212,7 @@ def label_check_scatter(table: pd.DataFrame, current_id: str | None, title: str)
                 name="this vehicle",
             )
         )
-    fig.update_layout(legend={"orientation": "h", "yanchor": "top", "y": -0.18, "xanchor": "left", "x": 0.0})
-    fig.update_layout(margin={"b": 140})
+    # The legend sits below the plot by the report template (ui.figures), with room made for it.
     df = table[
         [
             "vehicle_id",
