@@ -2,7 +2,7 @@
 
 import streamlit as st
 
-from ui import components, figures, model
+from ui import components, figures, labels, model
 from willans_core import CycleDataError, ParameterError, cycle_ids
 from willans_core.cycles import cycle_from_csv
 
@@ -49,7 +49,7 @@ if len(measured) > 2:
     beyond = measured[~measured.cycle.isin(["udds", "hwfet"])]
     st.markdown(
         "Beyond City and Highway: "
-        + ", ".join(f"**{r.cycle}** {r.pct_diff:+.1f} %" for r in beyond.itertuples())
+        + ", ".join(f"**{labels.cycle_label(r.cycle, r.name)}** {r.pct_diff:+.1f} %" for r in beyond.itertuples())
         + " (model minus measured, % of measured)."
     )
 else:
