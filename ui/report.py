@@ -184,6 +184,13 @@ def page_figures(vehicle, cycle, params, *, view_independent: bool = True) -> di
     epa_line, model_line, _full = model.three_point_lines(vehicle, params)
     out["validate/netline_3pt"] = figures.net_line(epa_line, model_line, "Three-point net Willans line (least squares)")
     out["learn/net_line"] = figures.learn_net_line(epa_net_line(vehicle), f"The EPA net Willans line: {vehicle.name}")
+    current = label_view.catalogue_id_of(vehicle)
+    out["label/heating"] = label_figures.heating_bars(
+        label_view.cold_fits_table(), current, "Fitted heating load at 20 °F, every vehicle with a result"
+    )
+    out["label/label_check"] = label_figures.label_check_scatter(
+        label_view.label_check_table(), current, "Combined label: model against fueleconomy.gov"
+    )
     if not view_independent:
         return out
     df = model.fleet_fits()
