@@ -4,7 +4,8 @@ import streamlit as st
 
 from ui import components, figures, model, state
 from willans_core import load_vehicle, vehicle_ids
-from willans_core.catalogue import catalogue_vehicle, search_rows
+from willans_core.catalogue import catalogue_vehicle
+from willans_core.search import search_rows
 
 current, _cycle, _params = components.page("Compare")
 st.title("Compare")

@@ -8,6 +8,7 @@ zero, readable report headings and signed percentages.
 from __future__ import annotations
 
 import re
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -65,9 +66,10 @@ def test_report_headings_are_words_and_percentages_never_read_minus_zero():
     """An exact Auto-fit leaves residuals of ±1e-13 %; the report showed "-0.000 %" and slugs such as
     "sensitivity offset w" as headings."""
     vehicle = load_vehicle("nissan-leaf-2016")
-    params = autofit(vehicle).params
+    exact = autofit(vehicle).params
+    params = replace(exact, accessory_w=exact.accessory_w - 1e-3)  # 1 mW less: the residuals go just below zero
     residuals = model.residuals_pct(vehicle, params)
-    assert min(residuals.values()) < 0  # the case that printed "-0.000 %"
+    assert all(-1e-3 < r < 0 for r in residuals.values()), residuals  # the case that printed "-0.000 %"
     html = report.html(vehicle, load_cycle("udds"), params)
     headings = re.findall(r"<h2>(.*?)</h2>", html)
     assert headings and all("_" not in h for h in headings), headings

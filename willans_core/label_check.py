@@ -33,8 +33,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from .catalogue import catalogue_row, catalogue_vehicles, fleet_results
+from .catalogue import catalogue_row, catalogue_vehicles
 from .errors import AssetError
+from .fleet import fleet_results
 from .label import CAP_FACTOR, LabelResult, vehicle_label
 from .vehicles import VEHICLES_DIR, Vehicle
 
