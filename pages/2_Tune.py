@@ -10,7 +10,7 @@ import math
 
 import streamlit as st
 
-from ui import components, export, figures, model, state, text, tune_component, tunings_panel, uncertainty_view
+from ui import components, export, figures, labels, model, state, text, tune_component, tunings_panel, uncertainty_view
 from willans_core import HARD_LIMITS, TUNED_PARAMETERS, ParameterError, load_cycle, vehicle_ids
 from willans_core.epa import cycles_with_epa_data
 from willans_core.units import MPS_PER_MPH
@@ -44,9 +44,8 @@ def _autofit() -> None:
     bounds = "; ".join(map(str, result.binding_bounds))
     if bounds and bounds not in result.message:
         text += f" Bounds: {bounds}."
-    for name, label in components.LOCK_LABELS.items():  # the core names parameters as the CLI does
-        text = text.replace(f"{name} ", f"{label} ")
-    st.session_state[state.FIT_MESSAGE] = (kind, text)
+    # The core names parameters and cycles as the CLI does, with fractions: the page's words and percent.
+    st.session_state[state.FIT_MESSAGE] = (kind, labels.readable_message(text))
 
 
 def _reset() -> None:
@@ -109,6 +108,7 @@ with st.container(horizontal=True, gap="small", vertical_alignment="center"):
         )
         st.number_input(
             "regen low-speed cutoff [mph]",
+            help=labels.help_text("cutoff_mph"),
             min_value=0.0,
             max_value=HARD_LIMITS["cutoff_mps"][1] / MPS_PER_MPH,
             step=0.5,
@@ -119,6 +119,7 @@ with st.container(horizontal=True, gap="small", vertical_alignment="center"):
         st.checkbox("no regen power limit", key="w_nolimit", on_change=_set_advanced)
         st.number_input(
             "maximum regen power [kW]",
+            help=labels.help_text("max_regen_kw"),
             min_value=1.0,
             max_value=2000.0,
             step=1.0,

@@ -12,8 +12,10 @@ import numpy as np
 import pandas as pd
 import streamlit as st
 
+from ui import labels
 from willans_core import (
     TUNED_PARAMETERS,
+    FitError,
     autofit,
     epa_net_line,
     exact_fit_family,
@@ -60,7 +62,7 @@ def residuals_pct(vehicle, params) -> dict:
 def energy_table(results: dict) -> pd.DataFrame:
     """Table 4.4 layout: per-phase tractive and battery energy [Wh/mi] per cycle."""
     rows = []
-    labels = [
+    quantities = [
         ("net tractive energy", "tractive", "net"),
         ("propel tractive energy", "tractive", "propel"),
         ("brake tractive energy", "tractive", "brake"),
@@ -70,12 +72,12 @@ def energy_table(results: dict) -> pd.DataFrame:
         ("idle accessory energy", "battery", "idle"),
         ("net battery energy", "battery", "net"),
     ]
-    for label, kind, key in labels:
-        row = {"quantity [Wh/mi]": label}
+    for label, kind, key in quantities:
+        row = {"quantity": label}
         for cycle_id, result in results.items():
             e = result.energies
             table = e.tractive_wh_per_mi if kind == "tractive" else e.battery_wh_per_mi
-            row[cycle_id] = float(table[key])
+            row[f"{labels.cycle_label(cycle_id, result.cycle.name)} [Wh/mi]"] = float(table[key])
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -120,7 +122,7 @@ def plot_traces(result) -> dict:
 def sankey_args(result, cycle_name: str) -> tuple[list, str, str]:
     """(flows, title, unit) for the energy-flow diagram."""
     flows_, unit = energy_flows(result)
-    return flows_, f"Energy flow on {cycle_name} [{unit}]", unit
+    return flows_, f"Energy flow [{unit}]: {cycle_name}", unit
 
 
 def efficiency(vehicle, params):
@@ -154,7 +156,7 @@ def transfer_table(vehicle, params) -> pd.DataFrame:
         d = tf.derivatives(params)
         rows.append(
             {
-                "cycle": cycle_id,
+                "cycle": labels.cycle_label(cycle_id),
                 "P̄_TR+ [kW]": tf.propel_kw,
                 "P̄_TR- [kW]": tf.brake_kw,
                 "α": tf.alpha,
@@ -204,56 +206,91 @@ def three_point_lines(vehicle, params):
     return epa_line, model_line, full
 
 
-@st.cache_data(show_spinner=False)
-def fleet_fits() -> pd.DataFrame:
-    """Auto-fit and net lines of the eight thesis vehicles (cached: about 0.1 s)."""
-    rows = []
-    for vid in vehicle_ids():
-        vehicle = load_vehicle(vid)
-        epa, model = net_lines(vehicle, vehicle.preset)
+def compare_row(vehicle) -> dict:
+    """One vehicle's EPA net line, preset and auto-fit, for the Compare page (columns in words with units).
+
+    The preset is thesis Table 4.6 for a thesis vehicle and the middle of the plausible ranges otherwise.
+    A vehicle without an exact fit keeps its net line and gets empty fit columns.
+    """
+    epa = epa_net_line(vehicle)
+    try:
         fit_ = autofit(vehicle, with_family=False)
-        rows.append(
-            {
-                "vehicle_id": vid,
-                "vehicle": vehicle.name,
-                "test_mass_kg": vehicle.test_mass_kg,
-                "ME_net [%]": 100 * epa.marginal_efficiency_net,
-                "offset_net [kW]": epa.offset_net_kw,
-                "slope": epa.slope,
-                "udds_tractive_kw": epa.points[0].tractive_kw,
-                "udds_battery_kw": epa.points[0].battery_kw,
-                "hwfet_tractive_kw": epa.points[1].tractive_kw,
-                "hwfet_battery_kw": epa.points[1].battery_kw,
-                "thesis ME [%]": 100 * vehicle.preset.marginal_efficiency,
-                "thesis offset [W]": vehicle.preset.offset_w,
-                "thesis accessory [W]": vehicle.preset.accessory_w,
-                "thesis RF [%]": 100 * vehicle.preset.regen_fraction,
-                "fit ME [%]": 100 * fit_.params.marginal_efficiency,
-                "fit offset [W]": fit_.params.offset_w,
-                "fit accessory [W]": fit_.params.accessory_w,
-                "fit RF [%]": 100 * fit_.params.regen_fraction,
-                "fit plausible": fit_.plausible,
-            }
-        )
-    return pd.DataFrame(rows)
+        fitted, plausible = fit_.params, fit_.plausible
+    except FitError:
+        fitted, plausible = None, False
+    source = "thesis" if vehicle.thesis_values else ("custom" if vehicle.vehicle_id == "custom" else "EPA catalogue")
+
+    def fit(name, factor=1.0):
+        return math.nan if fitted is None else factor * getattr(fitted, name)
+
+    return {
+        "vehicle_id": vehicle.vehicle_id,
+        "vehicle": vehicle.name,
+        "source": source,
+        "test mass [kg]": vehicle.test_mass_kg,
+        "ME_net [%]": 100 * epa.marginal_efficiency_net,
+        "offset_net [kW]": epa.offset_net_kw,
+        "slope": epa.slope,
+        "udds_tractive_kw": epa.points[0].tractive_kw,
+        "udds_battery_kw": epa.points[0].battery_kw,
+        "hwfet_tractive_kw": epa.points[1].tractive_kw,
+        "hwfet_battery_kw": epa.points[1].battery_kw,
+        "preset ME [%]": 100 * vehicle.preset.marginal_efficiency,
+        "preset offset [W]": vehicle.preset.offset_w,
+        "preset accessory load [W]": vehicle.preset.accessory_w,
+        "preset RF [%]": 100 * vehicle.preset.regen_fraction,
+        "fitted ME [%]": fit("marginal_efficiency", 100.0),
+        "fitted offset [W]": fit("offset_w"),
+        "fitted accessory load [W]": fit("accessory_w"),
+        "fitted RF [%]": fit("regen_fraction", 100.0),
+        "plausible fit": plausible,
+    }
+
+
+@st.cache_data(show_spinner=False, max_entries=2000)
+def _cached_compare_row(vehicle) -> dict:
+    return compare_row(vehicle)
+
+
+def compare_rows(vehicles) -> pd.DataFrame:
+    """:func:`compare_row` of each vehicle (cached per vehicle: tens of milliseconds each the first time)."""
+    return pd.DataFrame([_cached_compare_row(v) for v in vehicles])
+
+
+def fleet_fits() -> pd.DataFrame:
+    """Net lines, presets and auto-fits of the eight thesis vehicles."""
+    return compare_rows([load_vehicle(vid) for vid in vehicle_ids()])
 
 
 def compare_lines(df: pd.DataFrame, per_tonne: bool) -> list[dict]:
     """Net lines of the compared vehicles, optionally per tonne of test mass."""
     lines = []
+    repeated = set(df["vehicle"][df["vehicle"].duplicated()])
     for _, row in df.iterrows():
-        scale = 1000.0 / row["test_mass_kg"] if per_tonne else 1.0
+        scale = 1000.0 / row["test mass [kg]"] if per_tonne else 1.0
         xs = np.array([row["udds_tractive_kw"], row["hwfet_tractive_kw"]]) * scale
         ys = np.array([row["udds_battery_kw"], row["hwfet_battery_kw"]]) * scale
         x_line = np.array([0.0, 1.15 * xs.max()])
         lines.append(
             {
-                "name": row["vehicle"],
+                "name": f"{row['vehicle']} ({row['vehicle_id']})" if row["vehicle"] in repeated else row["vehicle"],
                 "x": x_line,
                 "y": row["slope"] * x_line + row["offset_net [kW]"] * scale,
                 "points_x": xs,
                 "points_y": ys,
-                "points_label": ["udds", "hwfet"],
+                "points_label": [labels.cycle_label("udds"), labels.cycle_label("hwfet")],
             }
         )
     return lines
+
+
+def net_line_by_regen_fraction(vehicle, params, fractions) -> pd.DataFrame:
+    """The model net line's ME_net and offset_net at each regen fraction (the others held) [%, kW]."""
+    result = sweep(vehicle, "regen_fraction", np.asarray(fractions, dtype=float), params)
+    return pd.DataFrame(
+        {
+            "regen fraction RF [%]": 100 * result.values,
+            "model ME_net [%]": 100 * result.marginal_efficiency_net,
+            "model offset_net [kW]": result.offset_net_kw,
+        }
+    )
