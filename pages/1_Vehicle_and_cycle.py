@@ -21,17 +21,17 @@ VEHICLE_NAMES[state.CUSTOM_ID] = "Custom vehicle (your own A, B, C and EPA resul
 
 
 def _on_vehicle():
-    state.set_vehicle(st.session_state["w_vehicle"])
+    state.set_vehicle(state.widget("w_vehicle"))
 
 
 def _on_cycle():
-    state.set_cycle(st.session_state["w_cycle"])
+    state.set_cycle(state.widget("w_cycle"))
 
 
 left, right = st.columns(2)
 with left:
     st.subheader("Vehicle")
-    st.session_state["w_vehicle"] = state.vehicle_id()
+    state.set_widget("w_vehicle", state.vehicle_id())
     if state.vehicle_id() not in VEHICLE_NAMES:
         VEHICLE_NAMES[state.vehicle_id()] = state.current_vehicle().name
     query = st.text_input(
@@ -58,7 +58,7 @@ with left:
         on_change=_on_vehicle,
     )
     if state.is_catalogue(state.vehicle_id()):
-        st.session_state["w_charge_eff"] = st.session_state[state.CHARGE]
+        state.set_widget("w_charge_eff", state.charge_efficiency())
         st.number_input(
             "charging efficiency for EPA catalogue vehicles [fraction] (the Test Car List gives none; 0.88 by default)",
             min_value=state.CHARGE_RANGE[0],
@@ -67,7 +67,7 @@ with left:
             format="%.3f",
             key="w_charge_eff",
             help=labels.help_text("charge_efficiency"),
-            on_change=lambda: state.set_charge_efficiency(st.session_state["w_charge_eff"]),
+            on_change=lambda: state.set_charge_efficiency(state.widget("w_charge_eff")),
         )
     custom_error = state.custom_error()
     with st.expander("Custom vehicle", expanded=state.vehicle_id() == state.CUSTOM_ID or custom_error is not None):
@@ -75,7 +75,7 @@ with left:
         # Stable keys, filled from the stored inputs only when missing: a correction after an invalid submit
         # is never lost (a widget's value= changing between runs would give it a new identity).
         for field_name, value in custom.items():
-            st.session_state.setdefault(f"w_custom_{field_name}", value)
+            state.default_widget(f"w_custom_{field_name}", value)
         with st.form("custom_vehicle"):
             st.text_input("name", max_chars=80, key="w_custom_name")
             c1, c2, c3 = st.columns(3)
@@ -117,7 +117,7 @@ with left:
                 horizontal=True,
                 key="w_custom_energy_unit",
             )
-            unit = "MPGe" if st.session_state["w_custom_energy_unit"] == "MPGe" else "DC Wh/mi"
+            unit = "MPGe" if state.widget("w_custom_energy_unit") == "MPGe" else "DC Wh/mi"
             c4, c5 = st.columns(2)
             c4.number_input(f"City (UDDS) [{unit}]", min_value=0.0, max_value=2000.0, key="w_custom_city")
             c5.number_input(f"Highway (HWFET) [{unit}]", min_value=0.0, max_value=2000.0, key="w_custom_highway")
@@ -142,7 +142,7 @@ with left:
             submitted = st.form_submit_button("Use this vehicle", type="primary")
         if submitted:
             # Invalid inputs change nothing in use; the form keeps every typed value (its widgets hold them).
-            inputs = {field_name: st.session_state[f"w_custom_{field_name}"] for field_name in custom}
+            inputs = {field_name: state.widget(f"w_custom_{field_name}") for field_name in custom}
             if state.submit_custom(inputs) is None:
                 st.rerun()
             custom_error = state.custom_error()
@@ -155,11 +155,11 @@ with left:
 
 with right:
     st.subheader("Drive cycle")
-    options = cycle_ids() + ([state.UPLOAD_ID] if st.session_state.get(state.UPLOAD) else [])
+    options = cycle_ids() + ([state.UPLOAD_ID] if state.uploaded_cycle() else [])
     names = {cid: BUILT_IN_CYCLES[cid].name for cid in cycle_ids()}
-    if st.session_state.get(state.UPLOAD):
-        names[state.UPLOAD_ID] = f"Uploaded: {st.session_state[state.UPLOAD][0]}"
-    st.session_state["w_cycle"] = state.cycle_id() if state.cycle_id() in options else "udds"
+    if state.uploaded_cycle():
+        names[state.UPLOAD_ID] = f"Uploaded: {state.uploaded_cycle()[0]}"
+    state.set_widget("w_cycle", state.cycle_id() if state.cycle_id() in options else "udds")
     st.selectbox("cycle", options=options, format_func=names.get, key="w_cycle", on_change=_on_cycle)
     upload = st.file_uploader(
         f"or upload a CSV: a time column in seconds and a speed column naming its unit (mph, km/h or m/s), at most {MAX_SAMPLES} rows",
@@ -173,8 +173,8 @@ with right:
         except CycleDataError as exc:
             st.error(f"This file was not loaded: {text.plain(exc)}")
         else:
-            if st.session_state.get(state.UPLOAD) != (upload.name, data):
-                st.session_state[state.UPLOAD] = (upload.name, data)
+            if state.uploaded_cycle() != (upload.name, data):
+                state.set_uploaded_cycle(upload.name, data)
                 state.set_cycle(state.UPLOAD_ID)
                 st.rerun()
             for note in new_cycle.notes:

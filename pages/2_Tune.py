@@ -29,12 +29,12 @@ st.caption(
 
 def _autofit() -> None:
     if len(state.locks()) == len(TUNED_PARAMETERS):
-        st.session_state[state.FIT_MESSAGE] = (
+        state.set_message(
             "info",
             "All four parameters are locked; unlock one for Auto-fit to fit.",
         )
         return
-    use_us06 = st.session_state.get("w_fit_us06", False)
+    use_us06 = state.widget("w_fit_us06", False)
     cycles = ("udds", "hwfet", "us06") if use_us06 else ("udds", "hwfet")
     result = model.fit(state.current_vehicle(), state.current_params(), state.locked_values(), cycles)
     state.set_params(result.params)
@@ -45,13 +45,13 @@ def _autofit() -> None:
     if bounds and bounds not in result.message:
         text += f" Bounds: {bounds}."
     # The core names parameters and cycles as the CLI does, with fractions: the page's words and percent.
-    st.session_state[state.FIT_MESSAGE] = (kind, labels.readable_message(text))
+    state.set_message(kind, labels.readable_message(text))
 
 
 def _reset() -> None:
     state.set_params(state.current_vehicle().preset)
     thesis = state.vehicle_id() in vehicle_ids()
-    st.session_state[state.FIT_MESSAGE] = (
+    state.set_message(
         "info",
         "Parameters reset to the thesis values (Table 4.6)." if thesis else "Parameters reset to the preset.",
     )
@@ -59,7 +59,7 @@ def _reset() -> None:
 
 def _restored_limit_kw() -> float:
     """The finite regen limit that "no regen power limit" replaced: the last one used, else the preset's, else the motor's."""
-    last = st.session_state.get(state.LAST_REGEN_LIMIT)
+    last = state.widget(state.LAST_REGEN_LIMIT)
     if last is not None:
         return last / 1000.0
     preset = state.current_vehicle().preset.max_regen_w
@@ -71,21 +71,21 @@ def _restored_limit_kw() -> float:
 
 def _set_advanced() -> None:
     try:
-        cutoff = st.session_state["w_cutoff"] * MPS_PER_MPH
-        if st.session_state["w_nolimit"]:
+        cutoff = state.widget("w_cutoff") * MPS_PER_MPH
+        if state.widget("w_nolimit"):
             limit = math.inf
         elif math.isinf(state.current_params().max_regen_w):  # the limit comes back: the one it replaced
             limit = _restored_limit_kw() * 1000.0
         else:
-            limit = st.session_state["w_pmax"] * 1000.0
+            limit = state.widget("w_pmax") * 1000.0
         state.update_param("cutoff_mps", cutoff)
         state.update_param("max_regen_w", limit)
     except ParameterError as exc:
-        st.session_state[state.FIT_MESSAGE] = ("error", str(exc))
+        state.set_message("error", str(exc))
 
 
 if math.isfinite(params.max_regen_w):
-    st.session_state[state.LAST_REGEN_LIMIT] = params.max_regen_w
+    state.set_widget(state.LAST_REGEN_LIMIT, params.max_regen_w)
 
 thesis = vehicle.vehicle_id in vehicle_ids()
 with st.container(horizontal=True, gap="small", vertical_alignment="center"):
@@ -101,10 +101,10 @@ with st.container(horizontal=True, gap="small", vertical_alignment="center"):
         st.checkbox("fit to City, Highway and US06 (least squares)", key="w_fit_us06")
     limit_text = "no limit" if math.isinf(params.max_regen_w) else f"{params.max_regen_w / 1000:.1f} kW"
     with st.popover(f"Regen cutoff {params.cutoff_mph:.1f} mph · limit {limit_text}", icon=":material/tune:"):
-        st.session_state["w_cutoff"] = params.cutoff_mph
-        st.session_state["w_nolimit"] = math.isinf(params.max_regen_w)
-        st.session_state["w_pmax"] = (
-            _restored_limit_kw() if math.isinf(params.max_regen_w) else params.max_regen_w / 1000
+        state.set_widget("w_cutoff", params.cutoff_mph)
+        state.set_widget("w_nolimit", math.isinf(params.max_regen_w))
+        state.set_widget(
+            "w_pmax", _restored_limit_kw() if math.isinf(params.max_regen_w) else params.max_regen_w / 1000
         )
         st.number_input(
             "regen low-speed cutoff [mph]",
@@ -128,7 +128,7 @@ with st.container(horizontal=True, gap="small", vertical_alignment="center"):
             on_change=_set_advanced,
             disabled=math.isinf(params.max_regen_w),
         )
-message = st.session_state.get(state.FIT_MESSAGE)
+message = state.message()
 with st.container():  # always one element here, so the panel below keeps its place (and its iframe)
     if message:
         getattr(st, message[0])(text.plain(message[1]))

@@ -21,13 +21,13 @@ for vid in vehicle_ids():
     NAMES[vid] = load_vehicle(vid).name
 if state.vehicle_id() not in NAMES:
     NAMES[state.vehicle_id()] = f"{current.name} (custom)"
-if "w_compare_vehicles" not in st.session_state:
+if not state.has_widget("w_compare_vehicles"):
     default = list(vehicle_ids())
     if state.vehicle_id() not in default:
         default.append(state.vehicle_id())
-    st.session_state["w_compare_vehicles"] = default
+    state.set_widget("w_compare_vehicles", default)
 else:  # a custom vehicle that is no longer current cannot be rebuilt here
-    st.session_state["w_compare_vehicles"] = [v for v in st.session_state["w_compare_vehicles"] if v in NAMES]
+    state.set_widget("w_compare_vehicles", [v for v in state.widget("w_compare_vehicles") if v in NAMES])
 
 chosen = st.multiselect(
     "vehicles to compare",
@@ -47,7 +47,7 @@ def _vehicle(vehicle_id: str):
     if vehicle_id == state.vehicle_id():
         return current
     if state.is_catalogue(vehicle_id):
-        return catalogue_vehicle(vehicle_id, charge_efficiency=st.session_state[state.CHARGE])
+        return catalogue_vehicle(vehicle_id, charge_efficiency=state.charge_efficiency())
     return load_vehicle(vehicle_id)
 
 

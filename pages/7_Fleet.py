@@ -36,7 +36,7 @@ def make_models(make: str) -> pd.DataFrame:
     return pd.DataFrame(models_by_year(make))
 
 
-charge = st.session_state[state.CHARGE]
+charge = state.charge_efficiency()
 df, platforms = fleet_data(charge)
 facets = catalogue_facets()
 c1, c2, c3, c4 = st.columns([2, 3, 2, 3])
@@ -124,7 +124,7 @@ def _open(vehicle_id: str, open_id: str | None = None) -> None:
             regen_fraction=float(row.fit_regen_fraction),
         )
     )
-    st.session_state[state.FIT_MESSAGE] = (
+    state.set_message(
         "info",
         f"Opened from the Fleet page with its auto-fit parameters ({open_id or vehicle_id}; {row.fit_class_text}, "
         f"η window {row.eta_window}).",

@@ -454,3 +454,53 @@ def locked_values() -> dict:
 def slug() -> str:
     """File-name part naming the current vehicle and cycle."""
     return f"{vehicle_id()}_{cycle_id()}".replace("/", "-")
+
+
+# ---- widget values and page messages: pages read and write session state only through these ----------------------
+
+
+def widget(key: str, default=None):
+    """A widget's (or a page's own) value in the session, or ``default``."""
+    return st.session_state.get(key, default)
+
+
+def set_widget(key: str, value) -> None:
+    """Set a widget's value before it is drawn (or a page's own session value)."""
+    st.session_state[key] = value
+
+
+def default_widget(key: str, value) -> None:
+    """Give a widget its first value; a value the user typed is kept."""
+    st.session_state.setdefault(key, value)
+
+
+def has_widget(key: str) -> bool:
+    return key in st.session_state
+
+
+def pop_value(key: str, default=None):
+    """Take a one-time value (a pending confirmation, an undo) out of the session."""
+    return st.session_state.pop(key, default)
+
+
+def message():
+    """The (kind, text) message of the last Auto-fit, reset or refused input, or None."""
+    return st.session_state.get(FIT_MESSAGE)
+
+
+def set_message(kind: str, text: str) -> None:
+    st.session_state[FIT_MESSAGE] = (kind, text)
+
+
+def charge_efficiency() -> float:
+    """Charging efficiency used for EPA catalogue vehicles."""
+    return st.session_state[CHARGE]
+
+
+def uploaded_cycle():
+    """(file name, bytes) of the uploaded cycle, or None."""
+    return st.session_state.get(UPLOAD)
+
+
+def set_uploaded_cycle(name: str, data: bytes) -> None:
+    st.session_state[UPLOAD] = (name, data)

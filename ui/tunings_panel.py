@@ -25,15 +25,15 @@ SHARED_NOTE = (
 
 
 def _flash(kind: str, message: str) -> None:
-    st.session_state[FLASH] = (kind, message)
+    state.set_widget(FLASH, (kind, message))
 
 
 def _save(store: tunings.TuningStore, vehicle_id: str, name: str, params: PowertrainParams, overwrite: bool) -> None:
-    st.session_state.pop(PENDING, None)
+    state.pop_value(PENDING)
     try:
         stored = store.save(vehicle_id, name, params, overwrite=overwrite)
     except tunings.NameTakenError:
-        st.session_state[PENDING] = (vehicle_id, tunings.check_name(name), params.as_dict())
+        state.set_widget(PENDING, (vehicle_id, tunings.check_name(name), params.as_dict()))
         return
     except (ParameterError, tunings.StoreError) as exc:
         _flash("error", str(exc))
@@ -42,11 +42,11 @@ def _save(store: tunings.TuningStore, vehicle_id: str, name: str, params: Powert
 
 
 def _on_save(store, vehicle_id: str, params: PowertrainParams) -> None:
-    _save(store, vehicle_id, st.session_state.get("w_tuning_name", ""), params, overwrite=False)
+    _save(store, vehicle_id, state.widget("w_tuning_name", ""), params, overwrite=False)
 
 
 def _resolve(store, choice: str) -> None:
-    pending = st.session_state.pop(PENDING, None)
+    pending = state.pop_value(PENDING)
     if pending is None or choice == "cancel":
         return
     vehicle_id, name, values = pending
@@ -68,11 +68,11 @@ def _delete(store, tuning: tunings.Tuning) -> None:
     except tunings.StoreError as exc:
         _flash("error", str(exc))
         return
-    st.session_state[UNDO] = (tuning.id, tuning.name)
+    state.set_widget(UNDO, (tuning.id, tuning.name))
 
 
 def _undo(store) -> None:
-    undo = st.session_state.pop(UNDO, None)
+    undo = state.pop_value(UNDO)
     if undo is None:
         return
     try:
@@ -110,17 +110,17 @@ def show(vehicle, params: PowertrainParams) -> None:
         disabled=not store.writable,
         icon=":material/save:",
     )
-    pending = st.session_state.get(PENDING)
+    pending = state.widget(PENDING)
     if pending is not None and pending[0] == vehicle.vehicle_id:
         st.warning(f"A tuning named '{text.plain(pending[1])}' exists for this vehicle. Replace it, or keep both?")
         row = st.container(horizontal=True, gap="small")
         row.button("Replace it", key="w_tuning_overwrite", on_click=_resolve, args=(store, "overwrite"))
         row.button("Keep both", key="w_tuning_keep_both", on_click=_resolve, args=(store, "keep"))
         row.button("Cancel", key="w_tuning_cancel", on_click=_resolve, args=(store, "cancel"))
-    flash = st.session_state.pop(FLASH, None)
+    flash = state.pop_value(FLASH)
     if flash is not None:
         getattr(st, flash[0])(text.plain(flash[1]))
-    undo = st.session_state.get(UNDO)
+    undo = state.widget(UNDO)
     if undo is not None:
         row = st.container(horizontal=True, gap="small", vertical_alignment="center")
         row.caption(f"Deleted '{text.plain(undo[1])}'.")
