@@ -1,6 +1,6 @@
 """EPA catalogue cases for benchmarks/bench.py (imported through its registration point).
 
-``fleet_catalogue``: :func:`willans_core.catalogue.fleet_results` on the whole catalogue, i.e. for
+``fleet_catalogue``: :func:`willans_core.fleet.fleet_results` on the whole catalogue, i.e. for
 every vehicle a UDDS and an HWFET simulation, the EPA net Willans line and the auto-fit (the same
 rule and grid as ``fitting.autofit``). Target: 1 s. The catalogue's vehicles are loaded once,
 untimed; ``fleet_catalogue_load`` (for information) times that load from the CSV.
@@ -21,12 +21,12 @@ _STATE: dict = {}
 
 
 def _setup_fleet(settings):
-    from willans_core import catalogue
+    from willans_core import catalogue_vehicles, fleet_results
 
-    vehicles = catalogue.catalogue_vehicles()
-    result = catalogue.fleet_results(vehicles)  # warm caches and check, untimed
+    vehicles = catalogue_vehicles()
+    result = fleet_results(vehicles)  # warm caches and check, untimed
     _STATE.update(vehicles=len(vehicles), counts=result.counts())
-    return lambda: catalogue.fleet_results(vehicles)
+    return lambda: fleet_results(vehicles)
 
 
 def _notes_fleet(result) -> list[str]:
@@ -88,7 +88,7 @@ def register(cases) -> None:
             setup=_setup_fleet,
             target_s=1.0,
             unit="ms",
-            description="catalogue.fleet_results(): every EPA catalogue vehicle, UDDS + HWFET, EPA net line, auto-fit",
+            description="fleet.fleet_results(): every EPA catalogue vehicle, UDDS + HWFET, EPA net line, auto-fit",
             notes=_notes_fleet,
             group="core",
             warmup=1,
@@ -114,7 +114,7 @@ def register(cases) -> None:
             setup=_setup_load,
             target_s=None,
             unit="ms",
-            description="catalogue.catalogue_vehicles() from the CSV (caches cleared): 310 validated Vehicles",
+            description="catalogue.catalogue_vehicles() from the CSV (caches cleared): every row as a validated Vehicle",
             counted=False,
             group="core",
         )

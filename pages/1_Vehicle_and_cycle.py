@@ -5,11 +5,11 @@ import math
 import pandas as pd
 import streamlit as st
 
-from ui import components, figures, model, state
+from ui import components, figures, labels, model, state, text
 from willans_core import CycleDataError, cycle_from_csv, cycle_ids
-from willans_core.catalogue import search_rows
 from willans_core.cycles import BUILT_IN_CYCLES, MAX_SAMPLES
 from willans_core.epa import epa_dc_wh_per_mi
+from willans_core.search import search, search_rows
 from willans_core.units import MPS_PER_MPH
 
 components.page("Vehicle & cycle")
@@ -21,28 +21,44 @@ VEHICLE_NAMES[state.CUSTOM_ID] = "Custom vehicle (your own A, B, C and EPA resul
 
 
 def _on_vehicle():
-    state.set_vehicle(st.session_state["w_vehicle"])
+    state.set_vehicle(state.widget("w_vehicle"))
 
 
 def _on_cycle():
-    state.set_cycle(st.session_state["w_cycle"])
+    state.set_cycle(state.widget("w_cycle"))
 
 
 left, right = st.columns(2)
 with left:
     st.subheader("Vehicle")
-    st.session_state["w_vehicle"] = state.vehicle_id()
+    state.set_widget("w_vehicle", state.vehicle_id())
     if state.vehicle_id() not in VEHICLE_NAMES:
         VEHICLE_NAMES[state.vehicle_id()] = state.current_vehicle().name
+    query = st.text_input(
+        "find a vehicle (any model year EPA listed it under; spaces, punctuation and nicknames such as chevy or vw "
+        "do not matter)",
+        key="w_vehicle_search",
+        placeholder="e.g. ioniq5, 2023 model y, chevy bolt",
+    )
+    options = list(VEHICLE_NAMES)
+    if query.strip():
+        found = search(query, limit=None)
+        for note in found.notes(query):
+            st.caption(text.plain(note))
+        if found.vehicles:
+            options = [v.vehicle_id for v in found.vehicles]
+            st.caption(f"{len(options)} vehicle(s) match; pick one below.")
+        if state.vehicle_id() not in options:
+            options.insert(0, state.vehicle_id())
     st.selectbox(
         f"vehicle: type part of a make, model or year to search {len(VEHICLE_NAMES) - 1} vehicles",
-        options=list(VEHICLE_NAMES),
+        options=options,
         format_func=VEHICLE_NAMES.get,
         key="w_vehicle",
         on_change=_on_vehicle,
     )
     if state.is_catalogue(state.vehicle_id()):
-        st.session_state["w_charge_eff"] = st.session_state[state.CHARGE]
+        state.set_widget("w_charge_eff", state.charge_efficiency())
         st.number_input(
             "charging efficiency for EPA catalogue vehicles [fraction] (the Test Car List gives none; 0.88 by default)",
             min_value=state.CHARGE_RANGE[0],
@@ -50,7 +66,8 @@ with left:
             step=0.01,
             format="%.3f",
             key="w_charge_eff",
-            on_change=lambda: state.set_charge_efficiency(st.session_state["w_charge_eff"]),
+            help=labels.help_text("charge_efficiency"),
+            on_change=lambda: state.set_charge_efficiency(state.widget("w_charge_eff")),
         )
     custom_error = state.custom_error()
     with st.expander("Custom vehicle", expanded=state.vehicle_id() == state.CUSTOM_ID or custom_error is not None):
@@ -58,14 +75,41 @@ with left:
         # Stable keys, filled from the stored inputs only when missing: a correction after an invalid submit
         # is never lost (a widget's value= changing between runs would give it a new identity).
         for field_name, value in custom.items():
-            st.session_state.setdefault(f"w_custom_{field_name}", value)
+            state.default_widget(f"w_custom_{field_name}", value)
         with st.form("custom_vehicle"):
             st.text_input("name", max_chars=80, key="w_custom_name")
             c1, c2, c3 = st.columns(3)
-            c1.number_input("A [lbf]", min_value=-50.0, max_value=500.0, format="%.3f", key="w_custom_a_lbf")
-            c2.number_input("B [lbf/mph]", min_value=-5.0, max_value=10.0, format="%.5f", key="w_custom_b_lbf_per_mph")
-            c3.number_input("C [lbf/mph²]", min_value=0.0, max_value=1.0, format="%.6f", key="w_custom_c_lbf_per_mph2")
-            st.number_input("test mass (EPA ETW) [kg]", min_value=300.0, max_value=10000.0, key="w_custom_test_mass_kg")
+            c1.number_input(
+                "A [lbf]",
+                min_value=-50.0,
+                max_value=500.0,
+                format="%.3f",
+                key="w_custom_a_lbf",
+                help=labels.help_text("a_lbf"),
+            )
+            c2.number_input(
+                "B [lbf/mph]",
+                min_value=-5.0,
+                max_value=10.0,
+                format="%.5f",
+                key="w_custom_b_lbf_per_mph",
+                help=labels.help_text("b_lbf_per_mph"),
+            )
+            c3.number_input(
+                "C [lbf/mph²]",
+                min_value=0.0,
+                max_value=1.0,
+                format="%.6f",
+                key="w_custom_c_lbf_per_mph2",
+                help=labels.help_text("c_lbf_per_mph2"),
+            )
+            st.number_input(
+                "test mass (EPA ETW) [kg]",
+                min_value=300.0,
+                max_value=10000.0,
+                key="w_custom_test_mass_kg",
+                help=labels.help_text("test_mass_kg"),
+            )
             st.radio(
                 "EPA energy given as",
                 ["MPGe", "Wh/mi"],
@@ -73,7 +117,7 @@ with left:
                 horizontal=True,
                 key="w_custom_energy_unit",
             )
-            unit = "MPGe" if st.session_state["w_custom_energy_unit"] == "MPGe" else "DC Wh/mi"
+            unit = "MPGe" if state.widget("w_custom_energy_unit") == "MPGe" else "DC Wh/mi"
             c4, c5 = st.columns(2)
             c4.number_input(f"City (UDDS) [{unit}]", min_value=0.0, max_value=2000.0, key="w_custom_city")
             c5.number_input(f"Highway (HWFET) [{unit}]", min_value=0.0, max_value=2000.0, key="w_custom_highway")
@@ -91,29 +135,31 @@ with left:
                 max_value=1.0,
                 format="%.3f",
                 key="w_custom_charge_efficiency",
+                help=labels.help_text("charge_efficiency"),
             )
             c7.number_input("usable battery [kWh]", min_value=0.0, max_value=500.0, key="w_custom_usable_kwh")
             c8.number_input("AC recharge [kWh]", min_value=0.0, max_value=600.0, key="w_custom_recharge_ac_kwh")
             submitted = st.form_submit_button("Use this vehicle", type="primary")
         if submitted:
             # Invalid inputs change nothing in use; the form keeps every typed value (its widgets hold them).
-            inputs = {field_name: st.session_state[f"w_custom_{field_name}"] for field_name in custom}
+            inputs = {field_name: state.widget(f"w_custom_{field_name}") for field_name in custom}
             if state.submit_custom(inputs) is None:
                 st.rerun()
             custom_error = state.custom_error()
         if custom_error is not None:
             st.error(
-                f"Custom vehicle not used: {custom_error}. Still using {state.current_vehicle().name}; "
+                f"Custom vehicle not used: {text.plain(custom_error)}. "
+                f"Still using {text.plain(state.current_vehicle().name)}; "
                 "correct the value above and press 'Use this vehicle' again."
             )
 
 with right:
     st.subheader("Drive cycle")
-    options = cycle_ids() + ([state.UPLOAD_ID] if st.session_state.get(state.UPLOAD) else [])
+    options = cycle_ids() + ([state.UPLOAD_ID] if state.uploaded_cycle() else [])
     names = {cid: BUILT_IN_CYCLES[cid].name for cid in cycle_ids()}
-    if st.session_state.get(state.UPLOAD):
-        names[state.UPLOAD_ID] = f"Uploaded: {st.session_state[state.UPLOAD][0]}"
-    st.session_state["w_cycle"] = state.cycle_id() if state.cycle_id() in options else "udds"
+    if state.uploaded_cycle():
+        names[state.UPLOAD_ID] = f"Uploaded: {state.uploaded_cycle()[0]}"
+    state.set_widget("w_cycle", state.cycle_id() if state.cycle_id() in options else "udds")
     st.selectbox("cycle", options=options, format_func=names.get, key="w_cycle", on_change=_on_cycle)
     upload = st.file_uploader(
         f"or upload a CSV: a time column in seconds and a speed column naming its unit (mph, km/h or m/s), at most {MAX_SAMPLES} rows",
@@ -125,14 +171,14 @@ with right:
         try:
             new_cycle = cycle_from_csv(data, name=upload.name)
         except CycleDataError as exc:
-            st.error(f"This file was not loaded: {exc}")
+            st.error(f"This file was not loaded: {text.plain(exc)}")
         else:
-            if st.session_state.get(state.UPLOAD) != (upload.name, data):
-                st.session_state[state.UPLOAD] = (upload.name, data)
+            if state.uploaded_cycle() != (upload.name, data):
+                state.set_uploaded_cycle(upload.name, data)
                 state.set_cycle(state.UPLOAD_ID)
                 st.rerun()
             for note in new_cycle.notes:
-                st.info(f"{upload.name}: {note}")
+                st.info(f"{text.plain(upload.name)}: {text.plain(note)}")
 
 vehicle = state.current_vehicle()
 cycle = state.current_cycle()
@@ -141,7 +187,7 @@ params = state.current_params()
 st.divider()
 c1, c2 = st.columns(2)
 with c1:
-    st.subheader(vehicle.name)
+    st.subheader(text.plain(vehicle.name))
     a_n, b_n, c_n = vehicle.road_load_si
     rows = [
         ("test mass (EPA ETW)", f"{vehicle.test_mass_kg:.1f} kg"),
@@ -175,7 +221,7 @@ with c1:
         )
 
 with c2:
-    st.subheader(cycle.name)
+    st.subheader(text.plain(cycle.name))
     s = cycle.stats
     sdf = pd.DataFrame(
         [
@@ -192,7 +238,7 @@ with c2:
     )
     components.table(sdf, "cycle_stats", key="cycle_stats")
     for note in cycle.notes:
-        st.caption(f"Note: {note}")
+        st.caption(f"Note: {text.plain(note)}")
     if cycle.cycle_id in ("us06-city", "us06-highway"):
         st.caption(
             "US06 parts count only their own steps of one run of the whole US06 (docs/METHOD.md §1); the trace shows all of US06."
@@ -204,7 +250,7 @@ components.chart(fig, df, "speed_trace")
 result = model.run(vehicle, cycle, params)
 if result.energies.distance_m <= 0:
     st.info(
-        f"{cycle.name} covers no distance, so energy per mile is undefined; the vehicle only draws its accessory load."
+        f"{text.plain(cycle.name)} covers no distance, so energy per mile is undefined; the vehicle only draws its accessory load."
     )
 else:
     split = result.energies.tractive_wh_per_mi
@@ -218,6 +264,6 @@ else:
     )
     components.chart(fig, df, "tractive_split")
     st.caption(
-        f"Tractive energy on {cycle.name}: propel {float(split['propel']):.1f}, brake {float(split['brake']):.1f}, "
+        f"Tractive energy on {text.plain(cycle.name)}: propel {float(split['propel']):.1f}, brake {float(split['brake']):.1f}, "
         f"net {float(split['net']):.1f} Wh/mi (Eq. 3.8–3.9)."
     )

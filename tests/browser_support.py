@@ -46,8 +46,8 @@ def _menu_labels() -> list[str]:
 
 
 PAGES = [(label.split()[0].lower(), label) for label in _menu_labels()]
-#: Pages with no Plotly chart of their own (the Report page offers downloads and tables).
-PAGES_WITHOUT_CHARTS = {"report"}
+#: Pages with no Plotly chart of their own (Home links to Learn; the Report page offers downloads and tables).
+PAGES_WITHOUT_CHARTS = {"home", "report"}
 MENU_LINKS = '[data-testid="stSidebar"] a[href]'
 
 CHROMIUM_ARGS = [
@@ -332,23 +332,28 @@ def wait_for_quiet_dom(page, quiet_ms: int = 250, timeout: float = 30_000) -> No
     )
 
 
-def wait_for_charts(page, minimum: int = 1, timeout: float = WAIT_MS) -> int:
-    """Wait until the run is over and at least ``minimum`` Plotly charts have drawn; returns how many there are.
+#: The Tune page's in-browser panel (ui/tune_component): an iframe that draws its own Plotly charts.
+TUNE_PANEL = 'iframe[src*="willans_tune"]'
+_CHART_COUNT = """() => {
+    const plots = Array.from(document.querySelectorAll('[data-testid="stPlotlyChart"] .js-plotly-plot'));
+    if (!plots.every(p => p.querySelector('svg.main-svg') !== null)) return -1;
+    const panel = document.querySelector('iframe[src*="willans_tune"]');
+    if (!panel) return plots.length;
+    const w = panel.contentWindow;
+    if (!w || !w.willansTune || !w.willansTune.lastRender) return -1;
+    const inPanel = Array.from(w.document.querySelectorAll('.js-plotly-plot'));
+    return inPanel.every(p => p.querySelector('svg.main-svg') !== null) ? plots.length + inPanel.length : -1;
+}"""
 
-    Plotly draws after Streamlit has rendered the element: a chart has drawn once its plot area holds its
-    SVG layers and every trace of its data (``.trace`` groups, or the heat map's image).
+
+def wait_for_charts(page, minimum: int = 1, timeout: float = WAIT_MS) -> int:
+    """Wait until at least ``minimum`` Plotly charts have drawn their SVG; returns how many are on the page.
+
+    Charts drawn by the Tune page's in-browser panel count too.
     """
-    wait_for_app(page, timeout)
-    page.wait_for_function(
-        """(minimum) => {
-            const plots = document.querySelectorAll('[data-testid="stPlotlyChart"] .js-plotly-plot');
-            if (plots.length < minimum) return false;
-            return Array.from(plots).every(p => p.querySelector('svg.main-svg') !== null && p._fullLayout);
-        }""",
-        arg=minimum,
-        timeout=timeout,
-    )
-    return page.locator(CHART).count()
+    page.wait_for_function(f"(minimum) => ({_CHART_COUNT})() >= minimum", arg=minimum, timeout=timeout)
+    wait_for_app(page, timeout)  # the run is over and nothing is stale
+    return page.evaluate(_CHART_COUNT)
 
 
 def exceptions(page) -> list[str]:
@@ -380,19 +385,42 @@ def screenshot(page, name: str, folder: Path) -> Path:
     return path
 
 
-def save_all_screenshots(server: Server, browser, folder: Path = SCREENSHOT_DIR) -> list[Path]:
-    """Visit every page with the default selection and save ``folder/<page>.png``."""
-    context = new_context(browser)
+def save_all_screenshots(
+    server: Server,
+    browser,
+    folder: Path = SCREENSHOT_DIR,
+    *,
+    viewport: dict | None = None,
+    pages: list[str] | None = None,
+    suffix: str = "",
+    full_page: bool = True,
+) -> list[Path]:
+    """Visit every page (or those named in ``pages``) with the default selection and save ``folder/<page><suffix>.png``.
+
+    ``viewport`` is the browser window (default ``VIEWPORT``); ``full_page=False`` saves only what the window
+    shows (a laptop's 1366 x 768, for example).
+    """
+    context = browser.new_context(viewport=viewport or VIEWPORT, accept_downloads=True)
     try:
         page = context.new_page()
         paths = page_paths(page, server)
         out = []
         for name, _label in PAGES:
+            if pages is not None and name not in pages:
+                continue
             open_page(page, server, paths[name], charts=name not in PAGES_WITHOUT_CHARTS)
             problems = exceptions(page)
             if problems:
                 raise RuntimeError(f"page {name!r} shows an exception: {problems[0][:500]}")
-            out.append(screenshot(page, name, folder))
+            if full_page:
+                out.append(screenshot(page, name + suffix, folder))
+            else:
+                folder.mkdir(parents=True, exist_ok=True)
+                path = folder / f"{name}{suffix}.png"
+                wait_for_quiet_dom(page)
+                page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+                page.screenshot(path=str(path))
+                out.append(path)
         return out
     finally:
         context.close()

@@ -122,11 +122,14 @@ def test_an_invalid_edit_of_the_custom_vehicle_in_use_keeps_it(field, value, why
 
 def test_a_catalogue_vehicle_opens_auto_fitted():
     # Issue 14, "defaults that start near the truth": the Ioniq 5 and Model 3 opened 24 % from EPA.
-    from willans_core.catalogue import search_rows
+    from willans_core.search import search_rows
 
     [row] = search_rows("ioniq 5 2022", limit=1)
     at = run(TUNE, {"vehicle": row["id"]})
-    residuals = [float(m.value.rstrip(" %").replace("−", "-")) for m in at.metric if "residual" in m.label]
+    from test_pages import panel_readout  # the residuals the Tune panel shows, from the state and the core
+
+    readout = panel_readout(at)
+    residuals = [float(readout[k].rstrip(" %")) for k in ("City residual", "Highway residual")]
     assert len(residuals) == 2 and all(abs(r) < 1.0 for r in residuals), residuals  # the preset was +23.7 %
     [message] = [m.value for m in (*at.info, *at.warning)]
     assert message.startswith(("Opened at Auto-fit", "Opened at the closest fit"))

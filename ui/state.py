@@ -47,6 +47,13 @@ NOTICES = "wl_notices"  # messages to show once (URL fallbacks)
 INITIALISED = "wl_initialised"
 FIT_MESSAGE = "wl_fit_message"
 CHARGE = "wl_catalogue_charge_efficiency"  # charging efficiency used for EPA catalogue vehicles
+# The Tune page's in-browser panel (ui/tune_component): its widget key, and what it was sent and shows.
+TUNE_WIDGET = "w_tune"
+TUNE_LIVE = "wl_tune_live"  # the panel has sent a value this page visit
+TUNE_APPLIED = "wl_tune_applied_seq"  # seq of the last value applied
+TUNE_SENT = "wl_tune_sent"  # parameters, locks and revision in the panel's arguments
+TUNE_SHOWN = "wl_tune_shown"  # (parameters, locks) the panel shows
+LAST_REGEN_LIMIT = "wl_last_regen_limit_w"  # the finite regen limit "no regen power limit" replaced
 
 DEFAULT_VEHICLE = "bmw-i3-2017"
 DEFAULT_CYCLE = "udds"
@@ -447,3 +454,53 @@ def locked_values() -> dict:
 def slug() -> str:
     """File-name part naming the current vehicle and cycle."""
     return f"{vehicle_id()}_{cycle_id()}".replace("/", "-")
+
+
+# ---- widget values and page messages: pages read and write session state only through these ----------------------
+
+
+def widget(key: str, default=None):
+    """A widget's (or a page's own) value in the session, or ``default``."""
+    return st.session_state.get(key, default)
+
+
+def set_widget(key: str, value) -> None:
+    """Set a widget's value before it is drawn (or a page's own session value)."""
+    st.session_state[key] = value
+
+
+def default_widget(key: str, value) -> None:
+    """Give a widget its first value; a value the user typed is kept."""
+    st.session_state.setdefault(key, value)
+
+
+def has_widget(key: str) -> bool:
+    return key in st.session_state
+
+
+def pop_value(key: str, default=None):
+    """Take a one-time value (a pending confirmation, an undo) out of the session."""
+    return st.session_state.pop(key, default)
+
+
+def message():
+    """The (kind, text) message of the last Auto-fit, reset or refused input, or None."""
+    return st.session_state.get(FIT_MESSAGE)
+
+
+def set_message(kind: str, text: str) -> None:
+    st.session_state[FIT_MESSAGE] = (kind, text)
+
+
+def charge_efficiency() -> float:
+    """Charging efficiency used for EPA catalogue vehicles."""
+    return st.session_state[CHARGE]
+
+
+def uploaded_cycle():
+    """(file name, bytes) of the uploaded cycle, or None."""
+    return st.session_state.get(UPLOAD)
+
+
+def set_uploaded_cycle(name: str, data: bytes) -> None:
+    st.session_state[UPLOAD] = (name, data)

@@ -16,19 +16,25 @@ import sys
 from dataclasses import replace
 from typing import Any
 
-from .catalogue import FLEET_COLUMNS, catalogue_facets, catalogue_ids, fleet_results, search_rows
+from . import uncertainty as unc
+from .catalogue import catalogue_facets, catalogue_ids
+from .cold import LABEL_IMPLIED, cold_fit, cold_tests, label_implied_usable_kwh
 from .cycles import BUILT_IN_CYCLES, load_cycle, load_cycle_or_file
 from .epa import epa_dc_wh_per_mi
 from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
 from .fitting import autofit
+from .fleet import FIT_CLASSES, FLEET_COLUMNS, fleet_results
+from .label import METHODS, label_from_unadjusted, vehicle_label
 from .netline import epa_points, fit_line, model_points
 from .params import NO_LIMIT, REGISTRY, from_public
 from .powertrain import TUNED_PARAMETERS, PowertrainParams
 from .roadload import GRADE_LIMITS_PCT
+from .search import search, vehicle_row
 from .sensitivity import sweep
 from .simulation import params_to_public, simulate
 from .validation import predict
 from .vehicles import DEFAULT_CHARGE_EFFICIENCY, all_vehicles, load_vehicle
+from .whatif import TORNADO_FRACTION, WhatIf, accessory_curve, tornado, whatif_label
 
 
 class UsageError(Exception):
@@ -141,6 +147,97 @@ def _locks(items: list[str]) -> dict[str, float]:
     return locks
 
 
+def _add_uncertainty_flags(parser: argparse.ArgumentParser, what: str) -> None:
+    group = parser.add_argument_group('uncertainty (docs/METHOD.md "Uncertainty")')
+    group.add_argument("--uncertainty", action="store_true", help=what)
+    group.add_argument(
+        "--level", type=_float_arg, default=None, help="interval level, a fraction (default 0.9; allowed 0.5 to 0.99)"
+    )
+    group.add_argument(
+        "--spread-pct",
+        metavar="CITY,HIGHWAY",
+        help="test-to-test spread of one EPA test [%%] (default: measured, City 2.31, Highway 1.47)",
+    )
+    group.add_argument("--samples", type=_positive_int, help="Monte Carlo draws per vehicle")
+    group.add_argument("--seed", type=_seed_arg, default=0, help="random seed (default 0; results repeat for a seed)")
+
+
+def _seed_arg(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be 0 or more")
+    return value
+
+
+def _uncertainty_options(args) -> dict:
+    """Checked keyword arguments for willans_core.uncertainty from the flags (only with --uncertainty)."""
+    given = [
+        f
+        for f, v in (("--level", args.level), ("--spread-pct", args.spread_pct), ("--samples", args.samples))
+        if v is not None
+    ]
+    if not args.uncertainty:
+        if given or args.seed != 0:
+            raise UsageError(f"{(given or ['--seed'])[0]} applies to --uncertainty; add --uncertainty")
+        return {}
+    out: dict = {"seed": args.seed}
+    if args.level is not None:
+        low, high = unc.LEVEL_LIMITS
+        if not low <= args.level <= high:
+            raise UsageError(
+                f"--level {args.level:g} is out of range; allowed {low:g} to {high:g} (a fraction, not percent)"
+            )
+        out["level"] = args.level
+    if args.samples is not None:
+        low, high = unc.SAMPLE_LIMITS
+        if not low <= args.samples <= high:
+            raise UsageError(f"--samples {args.samples} is out of range; allowed {low:,} to {high:,}")
+        out["samples"] = args.samples
+    if args.spread_pct is not None:
+        parts = [p.strip() for p in args.spread_pct.split(",")]
+        try:
+            city, highway = (float(p) for p in parts)
+        except ValueError:
+            raise UsageError(
+                f"--spread-pct {args.spread_pct!r}: give two percentages CITY,HIGHWAY, e.g. 2.3,1.5"
+            ) from None
+        low, high = unc.SPREAD_LIMITS_PCT
+        if not all(math.isfinite(x) and low <= x <= high for x in (city, highway)):
+            raise UsageError(f"--spread-pct {args.spread_pct!r} is out of range; each allowed {low:g} to {high:g} (%)")
+        measured = unc.measured_spread()
+        out["spread"] = unc.Spread(
+            city_pct=city, highway_pct=highway, correlation=measured.correlation, source="command line (--spread-pct)"
+        )
+    return out
+
+
+def _interval_lines(result) -> list[str]:
+    if not result.identified:
+        return [
+            f"uncertainty: too few plausible exact fits within the spread ({result.accepted} of {result.samples:,} "
+            "draws kept); no intervals"
+        ]
+    level = f"{result.level * 100:g} %"
+    lines = [
+        f"{level} intervals (EPA test spread City {result.spread.city_pct:.2f} %, Highway "
+        f"{result.spread.highway_pct:.2f} %"
+        + (
+            f"; charging efficiency {result.charge_efficiency_band[0]:.3f}-{result.charge_efficiency_band[1]:.3f}"
+            if result.charge_efficiency_band
+            else ""
+        )
+        + (f"; with {', '.join(result.extra_cycles)}" if result.extra_cycles else "")
+        + f"; {result.accepted:,} of {result.samples:,} draws kept, seed {result.seed}):"
+    ]
+    for name in unc.QUANTITIES:
+        low, high = result.intervals[name]
+        lines.append(f"  {unc.LABELS[name]:<16} {low:.4g} to {high:.4g} (median {result.medians[name]:.4g})")
+    return lines
+
+
 # ---- commands -----------------------------------------------------------------------------------------------------
 
 
@@ -151,11 +248,15 @@ def cmd_vehicles(args):
     if args.search is not None:
         if not any(ch.isalnum() for ch in args.search):
             raise UsageError("--search needs some text, e.g. --search 'model 3' or --search leaf")
-        rows = search_rows(args.search, limit=args.limit)
-        text = _table(rows, ["id", "name", "drive", "test_mass_kg", "city_mpge", "highway_mpge", "source"])
+        found = search(args.search, limit=args.limit)
+        rows = [vehicle_row(v) for v in found.vehicles]
+        shown = [{**row, "model_years": ";".join(str(y) for y in row["model_years"])} for row in rows]
+        columns = ["id", "name", "model_years", "drive", "test_mass_kg", "city_mpge", "highway_mpge", "source"]
+        text = _table(shown, columns)
         if not rows:
             text = f"no vehicle matches {args.search!r}; try part of a make, model, year or id (e.g. 'tesla 2019')"
-        return rows, text
+        notes = found.notes(args.search)
+        return rows, "\n".join([*notes, text] if rows else [text, *notes])
     if args.limit is not None:
         raise UsageError("--limit applies to --search; use --search TEXT --limit N")
     rows = [
@@ -190,6 +291,8 @@ _FLEET_TABLE = [
     ("fit_accessory_w", "fit_acc_w"),
     ("fit_regen_fraction", "fit_RF"),
     ("fit_status", "fit"),
+    ("eta_window", "eta_window"),
+    ("fit_class", "class"),
 ]
 
 
@@ -199,13 +302,29 @@ def cmd_fleet(args):
     eta = args.charge_efficiency
     if eta is not None and not 0.5 <= eta <= 1.0:
         raise UsageError(f"--charge-efficiency {eta:g} is out of range; allowed 0.5 to 1 (a fraction, not percent)")
+    options = _uncertainty_options(args)
     result = fleet_results(year=args.year, make=args.make, drive=args.drive, charge_efficiency=eta)
     rows = result.rows()
+    columns = list(FLEET_COLUMNS)
+    spread_note = ""
+    if args.uncertainty:
+        fleet_unc = unc.fleet_uncertainty(result.vehicles, **options)
+        extra = [k for k in fleet_unc.rows()[0] if k not in ("vehicle_id", "name")] if rows else []
+        for row, extra_row in zip(rows, fleet_unc.rows(), strict=True):
+            row.update({k: extra_row[k] for k in extra})
+        columns += extra
+        spread_note = (
+            f"; {fleet_unc.level * 100:g} % intervals for {int(fleet_unc.identified.sum())} vehicles "
+            f"(EPA test spread City {fleet_unc.spread.city_pct:.2f} %, Highway {fleet_unc.spread.highway_pct:.2f} %)"
+        )
     if args.csv:
         buffer = io.StringIO()
-        writer = csv.DictWriter(buffer, fieldnames=list(FLEET_COLUMNS), lineterminator="\n")
+        writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n")
         writer.writeheader()
-        writer.writerows(rows)
+        writer.writerows(
+            {k: ";".join(map(str, v)) if isinstance(v, list) else "" if v is None else v for k, v in row.items()}
+            for row in rows
+        )
         return rows, buffer.getvalue().rstrip("\n")
     table_rows = []
     for row in rows:
@@ -213,15 +332,24 @@ def cmd_fleet(args):
         for key, label in _FLEET_TABLE:
             value = row[key]
             short[label] = round(value, 4 if abs(value) < 10 else 1) if isinstance(value, float) else value
+        if args.uncertainty:
+            for key, label, fmt in (
+                ("marginal_efficiency", "ME_int", "{:.3f}-{:.3f}"),
+                ("offset_net_kw", "offset_net_int", "{:.2f}-{:.2f}"),
+            ):
+                low, high = row[f"{key}_low"], row[f"{key}_high"]
+                short[label] = "" if low is None else fmt.format(low, high)
         table_rows.append(short)
     counts = result.counts()
     eta_text = f"{DEFAULT_CHARGE_EFFICIENCY:g} (default)" if eta is None else f"{eta:g}"
     summary = (
         f"{counts['vehicles']} vehicles: {counts['plausible_exact']} with a plausible exact fit, "
         f"{counts['without_plausible_exact']} without; charging efficiency {eta_text}; "
-        "--json or --csv for every column"
+        f"--json or --csv for every column{spread_note}\nclasses: "
+        + ", ".join(f"{FIT_CLASSES[k]} {n}" for k, n in counts["classes"].items())
     )
-    return rows, _table(table_rows, [label for _, label in _FLEET_TABLE]) + "\n" + summary
+    labels = [label for _, label in _FLEET_TABLE] + (["ME_int", "offset_net_int"] if args.uncertainty else [])
+    return rows, _table(table_rows, labels) + "\n" + summary
 
 
 def cmd_cycles(args):
@@ -317,6 +445,16 @@ def cmd_fit(args):
     vehicle = load_vehicle(args.vehicle)
     base = _params_from(args, vehicle)
     cycles = _cycle_list(args.points)
+    options = _uncertainty_options(args)
+    if args.uncertainty:
+        if args.lock:
+            raise UsageError(
+                "--uncertainty does not take --lock: it draws all four parameters from their plausible ranges"
+            )
+        if cycles[:2] != ["udds", "hwfet"]:
+            raise UsageError(
+                "--uncertainty needs --points to start with udds,hwfet (further cycles narrow the intervals)"
+            )
     result = autofit(vehicle, cycles=cycles, locks=_locks(args.lock), base=base, grade_pct=_grade(args))
     out = {"vehicle": vehicle.vehicle_id, **result.to_dict()}
     p = out["params"]
@@ -336,6 +474,15 @@ def cmd_fit(args):
         for name, rng in fam.ranges.items():
             if rng is not None:
                 lines.append(f"  {name}: {rng[0]:.4g} to {rng[1]:.4g}")
+    if args.uncertainty:
+        u = unc.fit_uncertainty(vehicle, extra_cycles=tuple(cycles[2:]), base=base, grade_pct=_grade(args), **options)
+        details = u.to_dict()
+        out["intervals"] = details.pop("intervals")
+        out["level"] = details.pop("level")
+        out["spread_pct"] = details.pop("spread_pct")
+        out["correlation"] = details.pop("correlation")
+        out["uncertainty"] = details
+        lines += _interval_lines(u)
     return out, "\n".join(lines)
 
 
@@ -367,6 +514,7 @@ def cmd_sensitivity(args):
 def cmd_predict(args):
     vehicle = load_vehicle(args.vehicle)
     cycle = load_cycle_or_file(args.cycle)
+    options = _uncertainty_options(args)
     result = predict(vehicle, cycle, _params_from(args, vehicle), grade_pct=_grade(args))
     out = {**result.to_dict(), "params": params_to_public(_params_from(args, vehicle), _grade(args))}
     text = f"{vehicle.name} on {cycle.name}: predicted {result.battery_wh_per_mi:.1f} Wh/mi"
@@ -374,6 +522,177 @@ def cmd_predict(args):
         text += "; no measured data for this cycle"
     else:
         text += f", measured {result.measured_wh_per_mi:.1f} Wh/mi ({result.pct_diff:+.2f} %)"
+    if args.uncertainty:
+        u = unc.fit_uncertainty(vehicle, base=_params_from(args, vehicle), grade_pct=_grade(args), **options)
+        interval = unc.predict_interval(u, cycle)
+        out["prediction_interval"] = interval.as_dict()
+        out["uncertainty"] = u.to_dict()
+        lo, hi = interval.interval
+        mlo, mhi = interval.measurement_interval
+        text += (
+            f"\n{interval.level * 100:g} % interval from the fit's uncertainty (City + Highway, EPA test spread): "
+            f"{lo:.1f} to {hi:.1f} Wh/mi (median {interval.median_wh_per_mi:.1f}); a single measurement: "
+            f"{mlo:.1f} to {mhi:.1f} Wh/mi"
+        )
+        if interval.measured_within is not None:
+            text += f"; the measured value is {'inside' if interval.measured_within else 'outside'} it"
+    return out, text
+
+
+def _usable_kwh(args) -> float | None:
+    value = getattr(args, "usable_kwh", None)
+    if value is not None and not 0.0 < value <= 1000.0:
+        raise UsageError(f"--usable-kwh {value:g} is out of range; allowed above 0 up to 1000 kWh")
+    return value
+
+
+#: label what-if flags: flag dest -> WhatIf field
+_WHATIF_FLAGS = {
+    "mass_delta_kg": ("--mass-delta-kg", "added test mass [kg] (negative removes mass; A scales with it)"),
+    "scale_a": ("--scale-a", "factor on road-load A"),
+    "scale_b": ("--scale-b", "factor on road-load B"),
+    "scale_c": ("--scale-c", "factor on road-load C"),
+    "cda_delta_m2": ("--cda-delta-m2", "change of drag area Cd·A [m²]"),
+    "extra_load_w": ("--extra-load-w", "what-if heating or cooling load on top of the accessory load [W]"),
+}
+
+
+def _label_text(name: str, result: dict) -> list[str]:
+    lines = [f"{'':<10}{'unadj MPGe':>12}{'label MPGe':>12}{'kWh/100mi':>11}{'range mi':>10}"]
+    for part in ("city", "highway", "combined"):
+        r = result[part]
+        rng = "" if r["range_mi"] is None else f"{r['range_mi']:.1f}"
+        lines.append(
+            f"{part:<10}{r['unadjusted_mpge']:>12.1f}{r['label_mpge']:>12.1f}{r['label_kwh_per_100mi']:>11.2f}{rng:>10}"
+        )
+    return lines
+
+
+def cmd_label(args):
+    vehicle = load_vehicle(args.vehicle)
+    params = _params_from(args, vehicle)
+    usable = _usable_kwh(args)
+    changes = {dest: getattr(args, dest) for dest in _WHATIF_FLAGS if getattr(args, dest) is not None}
+    base = vehicle_label(vehicle, params, usable_kwh=usable, method=args.method)
+    out = {"vehicle": vehicle.vehicle_id, "params": params_to_public(params), **base.to_dict()}
+    lines = [f"{vehicle.name}: label values ({base.method})"]
+    if not changes:
+        lines += _label_text(vehicle.name, out)
+    else:
+        try:
+            whatif = WhatIf(**changes)
+        except ParameterError as exc:
+            message = str(exc)
+            for dest, (flag, _) in _WHATIF_FLAGS.items():
+                message = message.replace(f"{dest} =", f"{flag}")
+            raise UsageError(message) from None
+        result = whatif_label(vehicle, params, whatif, usable_kwh=usable, method=args.method)
+        out = {
+            "vehicle": vehicle.vehicle_id,
+            "params": params_to_public(params),
+            **result.changed.to_dict(),
+            "what_if": {k: v for k, v in changes.items()},
+            "what_if_note": "a what-if on the model, not a measurement",
+            "baseline": result.baseline.to_dict(),
+            "delta": result.deltas(),
+        }
+        lines[0] = f"{vehicle.name}: label values with the what-if " + ", ".join(
+            f"{_WHATIF_FLAGS[k][0]} {v:g}" for k, v in changes.items()
+        )
+        lines += _label_text(vehicle.name, out)
+        d = out["delta"]["combined"]
+        rng = "" if d["range_mi"] is None else f", range {d['range_mi']:+.1f} mi"
+        lines.append(
+            f"combined change: {d['label_mpge']:+.2f} MPGe, {d['label_kwh_per_100mi']:+.3f} kWh/100 mi{rng} "
+            f"({d['range_pct']:+.2f} % range); a what-if, not a measurement"
+        )
+    if out["range_mi"] is None:
+        lines.append("range: unknown usable battery energy; give --usable-kwh")
+    city_mpge, highway_mpge = vehicle.mpge("udds"), vehicle.mpge("hwfet")
+    if city_mpge is not None and highway_mpge is not None:
+        measured = label_from_unadjusted(
+            city_mpge, highway_mpge, charge_efficiency=vehicle.charge_efficiency, method=args.method
+        )
+        out["epa_measured_label_mpge"] = {p: getattr(measured, p).label_mpge for p in ("city", "highway", "combined")}
+        miss = {
+            p: 100.0 * (getattr(base, p).dc_wh_per_mi / getattr(measured, p).dc_wh_per_mi - 1.0)
+            for p in ("city", "highway")
+        }
+        if max(abs(v) for v in miss.values()) > 1.0:
+            out["note"] = (
+                f"the parameters miss EPA's City and Highway energy by {miss['city']:+.1f} % and "
+                f"{miss['highway']:+.1f} %; fit them first (`fit --vehicle ID`) and pass the fitted values as flags"
+            )
+            lines.append(
+                f"note: {out['note']}. EPA's own unadjusted values give "
+                + " / ".join(f"{v:.0f}" for v in out["epa_measured_label_mpge"].values())
+                + " MPGe."
+            )
+    if args.tornado:
+        rows = tornado(vehicle, params, usable_kwh=usable)
+        curve = accessory_curve(vehicle, params, usable_kwh=usable)
+        out["tornado"] = [r.to_dict() for r in rows]
+        out["accessory_per_100w"] = {"range_mi": curve.per_100w_mi, "range_pct": curve.per_100w_pct}
+        per = curve.per_100w_mi if curve.per_100w_mi is not None else curve.per_100w_pct
+        in_mi = curve.per_100w_mi is not None
+        unit = "mi" if in_mi else "%"
+        pct = 100 * TORNADO_FRACTION
+        lines.append(f"tornado: Δ combined range [{unit}] at −{pct:.0f} % / +{pct:.0f} % of each input")
+        for r in rows:
+            low = r.delta_range_mi_low if in_mi and r.delta_range_mi_low is not None else r.delta_range_pct_low
+            high = r.delta_range_mi_high if in_mi and r.delta_range_mi_high is not None else r.delta_range_pct_high
+            clipped = " (clipped at its limit)" if r.clipped else ""
+            lines.append(f"  {r.label:<22}{low:+9.2f}{high:+9.2f}{clipped}")
+        lines.append(
+            f"+100 W of accessory load: {per['city']:+.2f} {unit} City, {per['highway']:+.2f} {unit} Highway, "
+            f"{per['combined']:+.2f} {unit} combined"
+        )
+    return out, "\n".join(lines)
+
+
+def cmd_cold(args):
+    if args.vehicle is None:
+        if args.usable_kwh is not None:
+            raise UsageError("--usable-kwh applies to one vehicle; use --vehicle ID --usable-kwh X")
+        rows = [t.to_dict() for t in cold_tests()]
+        table = [
+            {
+                "id": r["catalogue_id"] or "",
+                "name": r["name"],
+                "printed": r["printed_value"],
+                "reading": r["reading"] or "",
+                "cold_kwh_per_100mi": r["cold_kwh_per_100mi"],
+                "used": "yes" if r["used"] else "no",
+                "reason": r["reason"],
+            }
+            for r in rows
+        ]
+        used = sum(1 for r in rows if r["used"])
+        text = _table(table, ["id", "name", "printed", "reading", "cold_kwh_per_100mi", "used", "reason"])
+        return rows, text + f"\n{used} of {len(rows)} 20 °F FTP tests used; fit one with `cold --vehicle ID`"
+    vehicle = load_vehicle(args.vehicle)
+    usable, source = _usable_kwh(args), None
+    if usable is None and not math.isfinite(vehicle.usable_kwh):
+        usable = label_implied_usable_kwh(vehicle)
+        source = LABEL_IMPLIED if usable is not None else None
+    fit = cold_fit(vehicle, usable_kwh=usable, usable_source=source)
+    out = fit.to_dict()
+    rng = (
+        "range: unknown usable battery energy; give --usable-kwh"
+        if fit.cold_range_mi is None
+        else f"range (FTP-75, unadjusted): cold {fit.cold_range_mi:.0f} mi, warm model {fit.warm_ftp_range_mi:.0f} mi "
+        f"(usable {fit.usable_kwh:.1f} kWh, {fit.usable_source})"
+    )
+    text = "\n".join(
+        [
+            f"{fit.name}: 20 °F FTP {fit.test.printed_value:g} printed ({fit.test.printed_unit}), {fit.test.reason}",
+            f"cold {fit.cold_kwh_per_100mi:.2f} kWh/100 mi against the warm model's {fit.warm_ftp_kwh_per_100mi:.2f} "
+            f"on FTP-75 ({fit.increase_pct:+.1f} %)",
+            f"fitted heating load {fit.heating_w:.0f} W, keeping the warm tuning (ME {fit.params.marginal_efficiency:.4f}, "
+            f"offset {fit.params.offset_w:.0f} W, accessory {fit.params.accessory_w:.0f} W, RF {fit.params.regen_fraction:.3f})",
+            rng,
+        ]
+    )
     return out, text
 
 
@@ -420,6 +739,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=_float_arg,
         help="charging efficiency for every vehicle, a fraction (default 0.88, the catalogue's documented default)",
     )
+    _add_uncertainty_flags(p, "add each vehicle's intervals (ME, offset, accessory, RF, ME_net, offset_net)")
     add("cycles", cmd_cycles, "list the built-in drive cycles")
     p = add("simulate", cmd_simulate, "simulate one vehicle on one cycle")
     p.add_argument("--vehicle", required=True, help="vehicle id (see 'vehicles')")
@@ -434,6 +754,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--lock", action="append", metavar="NAME=VALUE", help="hold a parameter (repeatable)")
     p.add_argument("--points", default="udds,hwfet", help="cycles to fit, comma separated (default udds,hwfet)")
     _add_param_flags(p)
+    _add_uncertainty_flags(p, "add intervals, spread and correlation of the parameters (extra --points narrow them)")
     p = add("sensitivity", cmd_sensitivity, "sweep one parameter, the others held")
     p.add_argument("--vehicle", required=True)
     p.add_argument("--param", required=True, help=f"one of {', '.join(TUNED_PARAMETERS)}")
@@ -443,6 +764,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vehicle", required=True)
     p.add_argument("--cycle", required=True, help="cycle id or path of a CSV file")
     _add_param_flags(p)
+    _add_uncertainty_flags(p, "add the prediction interval from the fit's uncertainty (City + Highway)")
+    p = add("label", cmd_label, "EPA label values (MPGe, kWh/100 mi) and range, with design what-ifs")
+    p.add_argument("--vehicle", required=True, help="vehicle id (see 'vehicles')")
+    p.add_argument("--usable-kwh", dest="usable_kwh", type=_float_arg, help="usable battery energy [kWh] for the range")
+    p.add_argument("--method", default="auto", choices=METHODS, help="label formula (default auto: EPA's rule)")
+    p.add_argument(
+        "--tornado", action="store_true", help="add the ±10 %% tornado and the range per 100 W of accessory load"
+    )
+    _add_param_flags(p, grade=False)
+    group = p.add_argument_group("what-ifs (a what-if on the model, not a measurement)")
+    for dest, (flag, help_text) in _WHATIF_FLAGS.items():
+        group.add_argument(flag, dest=dest, type=_float_arg, help=help_text)
+    p = add("cold", cmd_cold, "20 °F FTP results and the heating load the model needs; lists them without --vehicle")
+    p.add_argument("--vehicle", help="vehicle id with a 20 °F result (see 'cold')")
+    p.add_argument("--usable-kwh", dest="usable_kwh", type=_float_arg, help="usable battery energy [kWh] for the range")
     return parser
 
 
