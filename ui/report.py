@@ -158,8 +158,8 @@ def page_figures(vehicle, cycle, params, *, view_independent: bool = True) -> di
     ``VIEW_INDEPENDENT_PAGES`` (the same for every view).
     """
     from willans_core import cycle_ids, epa_net_line
-    from willans_core.catalogue import fleet_results
     from willans_core.efficiency import willans_efficiency, willans_input_w
+    from willans_core.fleet import fleet_results
 
     out = {f"report/{name}": item for name, item in all_figures(vehicle, cycle, params).items()}
     out["tune/family_offset"] = figures.family_heatmap(model.family(vehicle, params), params.as_dict(), "offset_w")
@@ -205,7 +205,7 @@ def page_figures(vehicle, cycle, params, *, view_independent: bool = True) -> di
         plot,
         "fit_offset_w",
         "fit_me_pct",
-        "model_year",
+        "fit_class_text",
         "Auto-fit: ME against offset (× = not plausible)",
         "fitted offset [W]",
         "fitted ME [%]",
