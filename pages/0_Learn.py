@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 import streamlit as st
 
-from ui import components, figures, labels, model, state
+from ui import components, figures, labels, model, state, text
 from willans_core import HARD_LIMITS, epa_net_line
 from willans_core.efficiency import willans_efficiency, willans_input_w
 from willans_core.roadload import ROTATING_INERTIA_FACTOR
@@ -85,7 +85,7 @@ st.header("2. The net Willans line of a real car")
 line = epa_net_line(vehicle)
 city, highway = line.points
 st.markdown(
-    f"EPA tests **{vehicle.name}** on two drive cycles, **City** and **Highway**, and publishes the energy it took "
+    f"EPA tests **{text.plain(vehicle.name)}** on two drive cycles, **City** and **Highway**, and publishes the energy it took "
     "from the wall. The method turns each result into one point: the cycle-average power at the wheels "
     "$P_{TR}$ (from the road-load coefficients and the speed trace) against the cycle-average power from the "
     "battery $P_{bat}$ (from EPA's energy and the charging efficiency). Two points make a line: the **net Willans "
@@ -140,7 +140,9 @@ rows = [
 ]
 for symbol, name, value in rows:
     words = labels.label(name, with_unit=False).removesuffix(f" {symbol}")
-    st.markdown(f"**{symbol}**, the {words}: {labels.help_text(name)} *Here: {value}.*")
+    st.markdown(
+        f"**{text.plain(symbol)}**, the {text.plain(words)}: {text.plain(labels.help_text(name))} *Here: {text.plain(value)}.*"
+    )
 st.caption(
     "With them the cycle-average battery power is one formula (Eq. 4.3): "
     "P_bat = P̄_TR+/ME + α·RF·P̄_TR−·ME + β·offset + P_accy, where P̄_TR+ and P̄_TR− are the cycle-average "

@@ -4,7 +4,7 @@ import math
 
 import streamlit as st
 
-from ui import components, label_figures, label_view, model
+from ui import components, label_figures, label_view, model, text
 from willans_core import ParameterError
 from willans_core.cold import COLD_RATIO_BAND, cold_fit
 from willans_core.label import vehicle_label
@@ -69,13 +69,13 @@ m[1].metric("Highway label", f"{base.highway.label_mpge:.0f} MPGe")
 m[2].metric("Combined label", f"{base.combined.label_mpge:.0f} MPGe")
 m[3].metric("Combined [kWh/100 mi]", f"{base.combined.label_kwh_per_100mi:.1f}")
 m[4].metric("Range", "unknown" if base.range_mi is None else f"{base.range_mi:.0f} mi")
-st.caption(f"Method used: **{base.method}**; charging efficiency {base.charge_efficiency:.3f}.")
+st.caption(f"Method used: **{text.plain(base.method)}**; charging efficiency {base.charge_efficiency:.3f}.")
 components.table(label_view.label_table(base), "label_values", decimals=2, no_data=("range [mi]",))
 printed = label_view.printed_label(vehicle)
 if printed is not None:
     st.caption(
-        f"fueleconomy.gov prints for {printed['year']} {printed['make']} {printed['model']} "
-        f"(id {printed['fueleconomy_gov_id']}): {printed['city_label_mpge']:.0f} / {printed['highway_label_mpge']:.0f} / "
+        f"fueleconomy.gov prints for {printed['year']:d} {text.plain(printed['make'])} {text.plain(printed['model'])} "
+        f"(id {text.plain(printed['fueleconomy_gov_id'])}): {printed['city_label_mpge']:.0f} / {printed['highway_label_mpge']:.0f} / "
         f"{printed['comb_label_mpge']:.0f} MPGe, {printed['comb_kwh_per_100mi']:.0f} kWh/100 mi, "
         f"{printed['range_mi']:.0f} mi, from {printed['ucity_unadj_mpge']:.1f} / {printed['uhighway_unadj_mpge']:.1f} "
         f"unadjusted (label factor {printed['city_label_mpge'] / printed['ucity_unadj_mpge']:.3f} City)."
@@ -128,7 +128,7 @@ try:
     )
     result = whatif_label(vehicle, params, whatif, usable_kwh=usable)
 except ParameterError as exc:
-    st.error(f"This what-if cannot be computed: {exc}")
+    st.error(f"This what-if cannot be computed: {text.plain(exc)}")
 
 if result is not None:
     d = result.deltas()["combined"]
@@ -155,7 +155,7 @@ if result is not None:
         st.info(f"The {extra:.0f} W heating or cooling load is a what-if on the model, not a measurement.")
     table = label_view.whatif_table(result)
     components.table(table, "whatif", decimals=3, no_data=("baseline", "what-if", "Δ"))
-    fig, df = label_figures.label_compare(table, f"Label MPGe, baseline and what-if: {vehicle.name}")
+    fig, df = label_figures.label_compare(table, f"Label MPGe, baseline and what-if: {text.chart(vehicle.name)}")
     components.chart(fig, df, "whatif_label")
 
 in_miles = usable is not None
@@ -167,7 +167,10 @@ st.caption(
 )
 rows = tornado(vehicle, params, usable_kwh=usable)
 fig, df = label_figures.tornado(
-    label_view.tornado_table(rows), in_miles, TORNADO_FRACTION, f"What ±10 % of each input is worth: {vehicle.name}"
+    label_view.tornado_table(rows),
+    in_miles,
+    TORNADO_FRACTION,
+    f"What ±10 % of each input is worth: {text.chart(vehicle.name)}",
 )
 components.chart(fig, df, "tornado")
 
@@ -176,10 +179,12 @@ curve = accessory_curve(vehicle, params, usable_kwh=usable)
 per = curve.per_100w_mi if in_miles else curve.per_100w_pct
 unit = "mi" if in_miles else "%"
 st.caption(
-    f"+100 W of always-on load costs {per['city']:+.2f} {unit} City, {per['highway']:+.2f} {unit} Highway and "
-    f"{per['combined']:+.2f} {unit} combined: the slower the cycle, the longer each mile draws it."
+    f"+100 W of always-on load costs {per['city']:+.2f} {text.plain(unit)} City, {per['highway']:+.2f} {text.plain(unit)} Highway and "
+    f"{per['combined']:+.2f} {text.plain(unit)} combined: the slower the cycle, the longer each mile draws it."
 )
-fig, df = label_figures.accessory_range(curve, in_miles, f"Label range against accessory load: {vehicle.name}")
+fig, df = label_figures.accessory_range(
+    curve, in_miles, f"Label range against accessory load: {text.chart(vehicle.name)}"
+)
 components.chart(fig, df, "accessory_range")
 
 # ---- cold weather -------------------------------------------------------------------------------------------------
@@ -206,7 +211,9 @@ if label_view.has_cold_result(vehicle):
     k[3].metric(
         "cold range (FTP-75, unadjusted)", "unknown" if fit.cold_range_mi is None else f"{fit.cold_range_mi:.0f} mi"
     )
-    st.caption(f"Printed {fit.test.printed_value:g} ({fit.test.printed_unit}): {fit.test.reason}.")
+    st.caption(
+        f"Printed {fit.test.printed_value:g} ({text.plain(fit.test.printed_unit)}): {text.plain(fit.test.reason)}."
+    )
     if fit.test.catalogue_id != vehicle.vehicle_id:
         st.caption(
             "This thesis vehicle keeps its own charging efficiency and usable energy here; the chart below uses "
@@ -214,7 +221,7 @@ if label_view.has_cold_result(vehicle):
         )
 else:
     st.info(
-        f"{vehicle.name} has no confirmed 20 °F result. Try a heating load on it in the what-ifs above "
+        f"{text.plain(vehicle.name)} has no confirmed 20 °F result. Try a heating load on it in the what-ifs above "
         "(a what-if, not a measurement), or pick one of the vehicles below."
     )
 fits = label_view.cold_fits_table()
@@ -244,12 +251,12 @@ check = label_view.label_check_table()
 summary_cap = error_summary([r for r in label_check() if r.fueleconomy_method == "0.7 cap"])
 summary_all = error_summary()
 st.caption(
-    f"{len(check)} catalogue vehicles match a fueleconomy.gov row (same year, make, base model and unadjusted values "
+    f"{len(check):d} catalogue vehicles match a fueleconomy.gov row (same year, make, base model and unadjusted values "
     f"within 1 %), each with its auto-fitted parameters. Where the printed label is 0.7 × unadjusted "
-    f"({summary_cap['count']}), the combined error has median {summary_cap['median_pct']:+.2f} % and p90 "
+    f"({summary_cap['count']:d}), the combined error has median {summary_cap['median_pct']:+.2f} % and p90 "
     f"{summary_cap['p90_abs_pct']:.2f} % (EPA prints whole MPGe). Over all, median {summary_all['median_pct']:+.2f} %, "
     f"p90 {summary_all['p90_abs_pct']:.1f} %, worst {summary_all['worst']['error_pct']:+.1f} % "
-    f"({summary_all['worst']['name']}): makers that ran the full 5-cycle tests (many Teslas) print more than 0.7×."
+    f"({text.plain(summary_all['worst']['name'])}): makers that ran the full 5-cycle tests (many Teslas) print more than 0.7×."
 )
 fig, df = label_figures.label_check_scatter(check, current, "Combined label: model against fueleconomy.gov")
 components.chart(fig, df, "label_check")

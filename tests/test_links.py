@@ -126,7 +126,10 @@ def test_a_catalogue_vehicle_opens_auto_fitted():
 
     [row] = search_rows("ioniq 5 2022", limit=1)
     at = run(TUNE, {"vehicle": row["id"]})
-    residuals = [float(m.value.rstrip(" %").replace("−", "-")) for m in at.metric if "residual" in m.label]
+    from test_pages import panel_readout  # the residuals the Tune panel shows, from the state and the core
+
+    readout = panel_readout(at)
+    residuals = [float(readout[k].rstrip(" %")) for k in ("City residual", "Highway residual")]
     assert len(residuals) == 2 and all(abs(r) < 1.0 for r in residuals), residuals  # the preset was +23.7 %
     [message] = [m.value for m in (*at.info, *at.warning)]
     assert message.startswith(("Opened at Auto-fit", "Opened at the closest fit"))

@@ -15,7 +15,7 @@ import plotly.io as pio
 from plotly import colors as px_colors
 from plotly.subplots import make_subplots
 
-from ui import labels
+from ui import labels, text
 
 COLORS = {
     "epa": "#D62728",
@@ -124,7 +124,7 @@ def speed_trace(cycle, speed_mph: np.ndarray):
     fig = go.Figure(
         go.Scatter(x=df.time_s, y=df.speed_mph, mode="lines", line={"color": COLORS["speed"]}, name="speed")
     )
-    style(fig, f"Speed trace: {cycle.name}", "time [s]", "speed [mph]", height=380)
+    style(fig, f"Speed trace: {text.chart(cycle.name)}", "time [s]", "speed [mph]", height=380)
     return fig, df
 
 
@@ -642,11 +642,18 @@ def validation_bars(rows: list[dict], title: str):
     df = pd.DataFrame(rows)
     names = [_wrap(labels.cycle_label(c, n), 9) for c, n in zip(df.cycle, df.name, strict=True)]
     fig = go.Figure()
-    fig.add_trace(go.Bar(x=names, y=df.predicted_wh_per_mi, name="model prediction", marker_color=COLORS["model"]))
+    fig.add_trace(
+        go.Bar(
+            x=[text.chart(n) for n in names],
+            y=df.predicted_wh_per_mi,
+            name="model prediction",
+            marker_color=COLORS["model"],
+        )
+    )
     measured = df.measured_wh_per_mi.notna().to_numpy()
     fig.add_trace(
         go.Bar(
-            x=[n for n, m in zip(names, measured, strict=True) if m],
+            x=[text.chart(n) for n, m in zip(names, measured, strict=True) if m],
             y=df.measured_wh_per_mi[measured],
             name="measured",
             marker_color=COLORS["epa"],

@@ -6,7 +6,7 @@ import math
 
 import pandas as pd
 
-from ui import export, figures, label_figures, label_view, labels, model
+from ui import export, figures, label_figures, label_view, labels, model, text, uncertainty_view
 from willans_core import TUNED_PARAMETERS, load_cycle
 from willans_core.cold import cold_fit
 from willans_core.label import vehicle_label
@@ -16,6 +16,7 @@ from willans_core.whatif import TORNADO_FRACTION, accessory_curve, tornado
 
 #: Headings of the report's figures and tables, in words (never the file-name slugs).
 HEADINGS = {
+    "uncertainty_intervals": "Uncertainty: 90 % intervals from EPA's test-to-test spread",
     "net_line": "Net Willans line (EPA and model)",
     "bidirectional": "Bi-directional Willans line",
     "family": "Family of exact fits",
@@ -42,19 +43,20 @@ def heading(name: str) -> str:
 def all_figures(vehicle, cycle, params) -> dict:
     """Name -> (figure, data frame) for the current vehicle, cycle and parameters."""
     out = {}
+    vehicle_name, cycle_name = text.chart(vehicle.name), text.chart(cycle.name)  # Plotly reads its text as HTML
     epa_line, model_line = model.net_lines(vehicle, params)
-    out["net_line"] = figures.net_line(epa_line, model_line, f"Net Willans line: {vehicle.name}")
+    out["net_line"] = figures.net_line(epa_line, model_line, f"Net Willans line: {vehicle_name}")
     result = model.run(vehicle, cycle, params)
     traces, lines, points = model.bidirectional_inputs(result, vehicle, params)
     out["bidirectional"] = figures.bidirectional(
-        traces, lines, points, f"Bi-directional Willans line: {vehicle.name} on {cycle.name}"
+        traces, lines, points, f"Bi-directional Willans line: {vehicle_name} on {cycle_name}"
     )
     out["family"] = figures.family_heatmap(model.family(vehicle, params), params.as_dict())
     out["speed_trace"] = figures.speed_trace(cycle, cycle.speed_mps / MPS_PER_MPH)
     plot_traces = model.plot_traces(result)
-    out["power_trace"] = figures.power_trace(plot_traces, f"Speed and battery power: {vehicle.name} on {cycle.name}")
-    out["cumulative"] = figures.cumulative(plot_traces, f"Cumulative energy: {vehicle.name} on {cycle.name}")
-    out["sankey"] = figures.sankey(*model.sankey_args(result, cycle.name))
+    out["power_trace"] = figures.power_trace(plot_traces, f"Speed and battery power: {vehicle_name} on {cycle_name}")
+    out["cumulative"] = figures.cumulative(plot_traces, f"Cumulative energy: {vehicle_name} on {cycle_name}")
+    out["sankey"] = figures.sankey(*model.sankey_args(result, cycle_name))
     out["efficiency"] = figures.efficiency(
         model.efficiency(vehicle, params), params.marginal_efficiency, "Powertrain efficiency"
     )
@@ -62,6 +64,7 @@ def all_figures(vehicle, cycle, params) -> dict:
     for name in TUNED_PARAMETERS:
         label, unit, factor = model.DISPLAY[name]
         out[f"sensitivity_{name}"] = figures.sensitivity(sweeps[name], getattr(params, name), label, factor, unit)
+    out.update(uncertainty_view.report_figures(vehicle, params))  # issue 13
     out.update(label_report_figures(vehicle, params))
     return out
 
@@ -80,10 +83,10 @@ def label_report_figures(vehicle, params) -> dict:
             label_view.tornado_table(rows),
             usable is not None,
             TORNADO_FRACTION,
-            f"±10 % of each input → Δ range: {vehicle.name}",
+            f"±10 % of each input → Δ range: {text.chart(vehicle.name)}",
         ),
         "label_accessory_range": label_figures.accessory_range(
-            curve, usable is not None, f"Label range against accessory load: {vehicle.name}"
+            curve, usable is not None, f"Label range against accessory load: {text.chart(vehicle.name)}"
         ),
     }
 
@@ -128,6 +131,7 @@ def tables(vehicle, cycle, params) -> dict:
         "parameters": param_df,
         "energy_table": model.energy_table(results),
         "transfer_function": model.transfer_table(vehicle, params),
+        "uncertainty_intervals": uncertainty_view.report_table(vehicle, params),  # issue 13
         "label_values": label_view.label_table(vehicle_label(vehicle, params, usable_kwh=_usable(vehicle))),
     }
 
@@ -144,6 +148,7 @@ def html(vehicle, cycle, params) -> str:
         (heading("parameters"), [tabs["parameters"], export.params_json(params, vehicle.vehicle_id)]),
         (heading("energy_table"), [tabs["energy_table"]]),
         (heading("transfer_function"), [tabs["transfer_function"]]),
+        (heading("uncertainty_intervals"), [tabs["uncertainty_intervals"]]),
         (heading("label_values"), label_items(vehicle, params)),
     ]
     sections += [(heading(name), [fig]) for name, (fig, _df) in figs.items()]

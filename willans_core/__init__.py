@@ -6,13 +6,22 @@ at import time. See docs/METHOD.md (the method) and the README (the glossary).
 
 from .catalogue import catalogue_vehicles
 from .cycles import Cycle, CycleStats, cycle_from_csv, cycle_ids, load_cycle, load_cycle_or_file
-from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
+from .errors import (
+    AssetError,
+    CycleDataError,
+    FitError,
+    MissingDataError,
+    ParameterError,
+    UnknownIdError,
+    WillansError,
+)
 from .fitting import BoundHit, FitFamily, FitProblem, FitResult, autofit, exact_fit_family, fit_vehicles
 from .fleet import FleetResults, fleet_results
 from .netline import NetLine, NetPoint, epa_net_line, fit_line, model_net_line
 from .powertrain import HARD_LIMITS, PLAUSIBLE_RANGES, SWEEP_RANGES, TUNED_PARAMETERS, PowertrainParams
 from .search import search_vehicles
 from .simulation import CycleSums, Energies, SimulationResult, simulate, simulate_batch
+from .uncertainty import ParameterUncertainty, Spread, fit_uncertainty, predict_interval
 from .vehicles import Vehicle, all_vehicles, custom_vehicle, load_vehicle, vehicle_ids
 
 __version__ = "0.1.0"
@@ -34,13 +43,17 @@ __all__ = [
     "FitProblem",
     "FitResult",
     "FleetResults",
+    "MissingDataError",
     "NetLine",
     "NetPoint",
     "ParameterError",
+    "ParameterUncertainty",
     "PowertrainParams",
     "SimulationResult",
+    "Spread",
     "UnknownIdError",
     "Vehicle",
+    "WillansError",
     "all_vehicles",
     "autofit",
     "catalogue_vehicles",
@@ -50,12 +63,14 @@ __all__ = [
     "epa_net_line",
     "exact_fit_family",
     "fit_line",
+    "fit_uncertainty",
     "fit_vehicles",
     "fleet_results",
     "load_cycle",
     "load_cycle_or_file",
     "load_vehicle",
     "model_net_line",
+    "predict_interval",
     "search_vehicles",
     "simulate",
     "simulate_batch",
