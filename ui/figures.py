@@ -640,11 +640,12 @@ def sensitivity(sweep, current_value: float, label: str, scale: float, unit: str
 
 def validation_bars(rows: list[dict], title: str):
     df = pd.DataFrame(rows)
-    names = [_wrap(labels.cycle_label(c, n), 9) for c, n in zip(df.cycle, df.name, strict=True)]
+    # Escaped first (an uploaded file's name is the user's text), then broken into lines with Plotly's <br>.
+    names = [_wrap(text.chart(labels.cycle_label(c, n)), 9) for c, n in zip(df.cycle, df.name, strict=True)]
     fig = go.Figure()
     fig.add_trace(
         go.Bar(
-            x=[text.chart(n) for n in names],
+            x=names,
             y=df.predicted_wh_per_mi,
             name="model prediction",
             marker_color=COLORS["model"],
@@ -653,7 +654,7 @@ def validation_bars(rows: list[dict], title: str):
     measured = df.measured_wh_per_mi.notna().to_numpy()
     fig.add_trace(
         go.Bar(
-            x=[text.chart(n) for n, m in zip(names, measured, strict=True) if m],
+            x=[n for n, m in zip(names, measured, strict=True) if m],
             y=df.measured_wh_per_mi[measured],
             name="measured",
             marker_color=COLORS["epa"],

@@ -130,8 +130,6 @@ def family_cloud(family, result, current: dict):
     fig.update_layout(
         xaxis={"range": [p_me_lo * 100 - 0.5, p_me_hi * 100 + 0.5]},
         yaxis={"range": [p_rf_lo * 100 - 1, p_rf_hi * 100 + 1]},
-        legend={"orientation": "h", "yanchor": "top", "y": -0.16, "xanchor": "left", "x": 0.0},
-        margin={"b": 130},
     )
     return fig, df
 
@@ -219,9 +217,7 @@ def net_line_band(epa_line, model_line, result, band: dict):
     fig.update_yaxes(title_text="battery power P_bat [kW]", row=1, col=1)
     fig.update_yaxes(title_text="minus EPA line [kW]", row=2, col=1)
     fig.update_xaxes(title_text="cycle-average net tractive power P_TR [kW]", row=2, col=1)
-    fig.update_layout(
-        legend={"orientation": "h", "yanchor": "top", "y": -0.12, "xanchor": "left", "x": 0.0}, margin={"b": 150}
-    )
+    # The legend sits below the plot by the report template (ui.figures), with room made for it.
     band_df = pd.DataFrame(
         {
             "kind": "net line band",
@@ -371,7 +367,5 @@ def prediction_intervals(rows: list[dict], title: str):
         )
     )
     style(fig, title, "cycle", "DC battery energy [Wh/mi]", height=460)
-    fig.update_layout(
-        legend={"orientation": "h", "yanchor": "top", "y": -0.2, "xanchor": "left", "x": 0.0}, margin={"b": 120}
-    )
+    # The legend sits below the plot by the report template (ui.figures), with room made for it.
     return fig, df
