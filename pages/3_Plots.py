@@ -22,7 +22,7 @@ fig, df = figures.power_trace(
 )
 components.chart(fig, df, "power_trace")
 
-fig, df = figures.cumulative(traces, f"Cumulative energy over {text.chart(cycle.name)}")
+fig, df = figures.cumulative(traces, f"Cumulative energy: {text.chart(vehicle.name)} on {text.chart(cycle.name)}")
 components.chart(fig, df, "cumulative")
 
 fig, df = figures.sankey(*model.sankey_args(result, text.chart(cycle.name)))

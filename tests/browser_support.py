@@ -8,9 +8,11 @@ browser that Playwright downloads.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -44,8 +46,8 @@ def _menu_labels() -> list[str]:
 
 
 PAGES = [(label.split()[0].lower(), label) for label in _menu_labels()]
-#: Pages with no Plotly chart of their own (the Report page offers downloads and tables).
-PAGES_WITHOUT_CHARTS = {"report"}
+#: Pages with no Plotly chart of their own (Home links to Learn; the Report page offers downloads and tables).
+PAGES_WITHOUT_CHARTS = {"home", "report"}
 MENU_LINKS = '[data-testid="stSidebar"] a[href]'
 
 CHROMIUM_ARGS = [
@@ -88,13 +90,20 @@ class Server:
             return ""
 
 
+class PortTaken(RuntimeError):
+    """The port picked by free_port() was taken by another process before streamlit bound it."""
+
+
 def _wait_healthy(url: str, process: subprocess.Popen, log_path: Path, timeout: float) -> None:
+    """Poll /_stcore/health until it answers ``ok`` (the server serves pages from then on)."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if process.poll() is not None:
+            log = log_path.read_text(errors="replace")
+            if "already in use" in log:
+                raise PortTaken(log[-500:])
             raise RuntimeError(
-                f"streamlit exited with code {process.returncode} before it was healthy:\n"
-                + log_path.read_text(errors="replace")[-4000:]
+                f"streamlit exited with code {process.returncode} before it was healthy:\n" + log[-4000:]
             )
         try:
             with urllib.request.urlopen(f"{url}/_stcore/health", timeout=2) as response:
@@ -106,58 +115,110 @@ def _wait_healthy(url: str, process: subprocess.Popen, log_path: Path, timeout: 
     raise RuntimeError(f"streamlit was not healthy at {url} after {timeout:.0f} s:\n" + log_path.read_text()[-4000:])
 
 
+#: Servers started here and not yet stopped: stopped at interpreter exit too (a benchmark case abandoned
+#: after its timeout leaves its thread, never its server).
+_RUNNING: set[subprocess.Popen] = set()
+
+
 def _stop(process: subprocess.Popen) -> None:
-    """Stop the server this module started (its own process only, by its handle)."""
+    """Stop a server this module started, and what it started (kaleido's chromium for figure export).
+
+    The server is the leader of a process group of its own (``start_new_session``, so the group's id is
+    the server's pid); while the server has not been reaped that group is ours, and it is signalled by
+    that id and nothing else: SIGTERM, then SIGKILL for the server after 10 s and for anything left in
+    its group.
+    """
+    _RUNNING.discard(process)
     if process.poll() is not None:
         return
-    process.terminate()
+    group = process.pid
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(group, signal.SIGTERM)
     try:
         process.wait(timeout=10)
     except subprocess.TimeoutExpired:
         process.kill()
         process.wait(timeout=10)
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(group, signal.SIGKILL)  # children the server left behind (there should be none)
+
+
+@atexit.register
+def _stop_all() -> None:
+    for process in list(_RUNNING):
+        _stop(process)
 
 
 @contextlib.contextmanager
-def running_app(workdir: Path | None = None, timeout: float = 60.0, app_dir: Path = ROOT) -> Iterator[Server]:
-    """``streamlit run app.py`` on a free port, healthy on entry, stopped on exit.
+def running_app(
+    workdir: Path | None = None, timeout: float = 120.0, app_dir: Path = ROOT, port: int | None = None
+) -> Iterator[Server]:
+    """``streamlit run app.py`` on a free port (or ``port``), healthy on entry, stopped on exit.
 
     The saved-tunings database lives in ``workdir`` (a temporary folder if not
     given), so a run never touches the user's own tunings. ``app_dir`` is the folder holding
-    app.py (this repository by default).
+    app.py (this repository by default). The server's output goes to ``workdir/streamlit.log``.
     """
     with contextlib.ExitStack() as stack:
         if workdir is None:
             workdir = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="willans-browser-")))
         workdir.mkdir(parents=True, exist_ok=True)
-        port = free_port()
-        url = f"http://127.0.0.1:{port}"
         env = dict(os.environ)
         env["WILLANS_TUNINGS_DB"] = str(workdir / "tunings.sqlite")
         env["STREAMLIT_BROWSER_GATHER_USAGE_STATS"] = "false"
         log_path = workdir / "streamlit.log"
-        log = stack.enter_context(open(log_path, "wb"))
-        cmd = [
-            sys.executable,
-            "-m",
-            "streamlit",
-            "run",
-            "app.py",
-            "--server.port",
-            str(port),
-            "--server.address",
-            "127.0.0.1",
-            "--server.headless",
-            "true",
-            "--server.fileWatcherType",
-            "none",
-            "--browser.gatherUsageStats",
-            "false",
-        ]
-        process = subprocess.Popen(cmd, cwd=app_dir, env=env, stdout=log, stderr=subprocess.STDOUT)
+        # free_port() leaves a moment between finding a port and streamlit binding it; another process on
+        # the machine can take it in between, and then streamlit exits at once saying so. That (and only
+        # that) is met with a new port, at most three times; every other failure to start is raised.
+        attempts = 1 if port else 3  # a port the caller chose is not swapped for another
+        for attempt in range(attempts):
+            chosen = port or free_port()
+            url = f"http://127.0.0.1:{chosen}"
+            with open(log_path, "wb") as log:
+                process = subprocess.Popen(
+                    _streamlit_cmd(chosen),
+                    cwd=app_dir,
+                    env=env,
+                    stdout=log,
+                    stderr=subprocess.STDOUT,
+                    start_new_session=True,
+                )
+            _RUNNING.add(process)
+            try:
+                _wait_healthy(url, process, log_path, timeout)
+            except PortTaken:
+                _stop(process)
+                if attempt == attempts - 1:
+                    raise
+                continue
+            except BaseException:
+                _stop(process)
+                raise
+            break
         stack.callback(_stop, process)
-        _wait_healthy(url, process, log_path, timeout)
         yield Server(url=url, process=process, log_path=log_path, tunings_db=workdir / "tunings.sqlite")
+
+
+def _streamlit_cmd(port: int) -> list[str]:
+    return [
+        sys.executable,
+        "-m",
+        "streamlit",
+        "run",
+        "app.py",
+        "--server.port",
+        str(port),
+        "--server.address",
+        "127.0.0.1",
+        "--server.headless",
+        "true",
+        "--server.fileWatcherType",
+        "none",
+        "--server.runOnSave",
+        "false",
+        "--browser.gatherUsageStats",
+        "false",
+    ]
 
 
 @contextlib.contextmanager
@@ -176,8 +237,15 @@ def chromium_browser() -> Iterator:
             browser.close()
 
 
+#: Upper bound of every wait on the page [ms]. A bound, not a pause: waits end as soon as their condition holds.
+#: Generous because a loaded 2-core machine can take tens of seconds to draw the Tune page's charts.
+WAIT_MS = 180_000
+
+
 def new_context(browser, **kwargs):
-    return browser.new_context(viewport=VIEWPORT, accept_downloads=True, **kwargs)
+    context = browser.new_context(viewport=VIEWPORT, accept_downloads=True, **kwargs)
+    context.set_default_timeout(WAIT_MS)
+    return context
 
 
 def page_paths(page, server: Server) -> dict[str, str]:
@@ -186,7 +254,7 @@ def page_paths(page, server: Server) -> dict[str, str]:
         return server.paths
     page.goto(server.url + "/", wait_until="domcontentloaded")
     wait_for_app(page)
-    page.wait_for_selector(MENU_LINKS, timeout=30_000)
+    page.wait_for_selector(MENU_LINKS, timeout=WAIT_MS)
     found = {}
     for link in page.locator(MENU_LINKS).all():
         label = link.inner_text().strip().splitlines()[-1].strip()  # the icon's ligature name comes first
@@ -204,26 +272,50 @@ def page_url(server: Server, path: str, query: str = "") -> str:
     return f"{url}?{query}" if query else url
 
 
-def wait_for_app(page, timeout: float = 30_000) -> None:
+#: True once the app's script has run at least once and is not running now, and nothing on the page is stale:
+#: Streamlit's own state on its root element (data-test-script-state: initial, running, rerunRequested,
+#: notRunning), the marks it puts on elements from an older run (data-stale), and its loading skeletons.
+IDLE_JS = """() => {
+    const app = document.querySelector('[data-testid="stApp"]');
+    if (!app || app.getAttribute('data-test-script-state') !== 'notRunning') return false;
+    if (app.getAttribute('data-test-connection-state') !== 'CONNECTED') return false;
+    if (document.querySelector('[data-stale="true"]')) return false;
+    if (document.querySelector('[data-testid="stSkeleton"]')) return false;
+    const frames = document.querySelectorAll('[data-testid="stDataFrame"]');
+    return Array.from(frames).every(f => f.querySelector('[data-testid="data-grid-canvas"]'));
+}"""
+
+
+def wait_for_app(page, timeout: float = WAIT_MS) -> None:
     """Wait until the script run is over and its output is drawn.
 
-    The page has its title (every page calls st.title), no element is marked stale, the status
-    widget does not say the app is running, every data frame has drawn its grid, and the DOM has
-    been quiet for a moment (a condition, not a fixed sleep).
+    The page has its title (every page calls st.title), Streamlit says the script is not running and
+    no element is stale (``IDLE_JS``), and every data frame has drawn its grid: conditions on the
+    page's own state, never a fixed wait.
     """
     page.wait_for_selector('[data-testid="stMain"] h1', timeout=timeout)
-    page.wait_for_function(
+    try:
+        page.wait_for_function(IDLE_JS, timeout=timeout, polling=100)
+    except Exception as exc:  # say what the page was waiting on
+        raise AssertionError(f"the app did not settle within {timeout / 1000:.0f} s: {page_state(page)}") from exc
+
+
+def page_state(page) -> dict:
+    """What IDLE_JS looks at, for a failure message."""
+    return page.evaluate(
         """() => {
-            const status = document.querySelector('[data-testid="stStatusWidget"]');
-            if (status && /running/i.test(status.innerText || '')) return false;
-            if (document.querySelector('[data-stale="true"]')) return false;
-            if (document.querySelector('[data-testid="stSkeleton"]')) return false;
-            const frames = document.querySelectorAll('[data-testid="stDataFrame"]');
-            return Array.from(frames).every(f => f.querySelector('[data-testid="data-grid-canvas"]'));
-        }""",
-        timeout=timeout,
+            const app = document.querySelector('[data-testid="stApp"]');
+            return {
+                url: location.href,
+                script: app && app.getAttribute('data-test-script-state'),
+                connection: app && app.getAttribute('data-test-connection-state'),
+                stale: document.querySelectorAll('[data-stale="true"]').length,
+                skeletons: document.querySelectorAll('[data-testid="stSkeleton"]').length,
+                frames_without_grid: Array.from(document.querySelectorAll('[data-testid="stDataFrame"]'))
+                    .filter(f => !f.querySelector('[data-testid="data-grid-canvas"]')).length,
+            };
+        }"""
     )
-    wait_for_quiet_dom(page, timeout=timeout)
 
 
 def wait_for_quiet_dom(page, quiet_ms: int = 250, timeout: float = 30_000) -> None:
@@ -254,13 +346,13 @@ _CHART_COUNT = """() => {
 }"""
 
 
-def wait_for_charts(page, minimum: int = 1, timeout: float = 30_000) -> int:
+def wait_for_charts(page, minimum: int = 1, timeout: float = WAIT_MS) -> int:
     """Wait until at least ``minimum`` Plotly charts have drawn their SVG; returns how many are on the page.
 
     Charts drawn by the Tune page's in-browser panel count too.
     """
     page.wait_for_function(f"(minimum) => ({_CHART_COUNT})() >= minimum", arg=minimum, timeout=timeout)
-    wait_for_app(page, timeout)  # includes a quiet DOM: the charts are drawn, not only started
+    wait_for_app(page, timeout)  # the run is over and nothing is stale
     return page.evaluate(_CHART_COUNT)
 
 
@@ -277,30 +369,58 @@ def open_page(page, server: Server, path: str, query: str = "", charts: bool = T
     return 0
 
 
-def screenshot(page, name: str, folder: Path = SCREENSHOT_DIR) -> Path:
-    """A full-page PNG of what the browser shows, after the charts have drawn."""
+def screenshot(page, name: str, folder: Path) -> Path:
+    """A full-page PNG of what the browser shows, after the charts have drawn, as ``folder/<name>.png``.
+
+    There is no default folder: tests pass their ``tmp_path``; only scripts/screenshots.py writes the
+    README's pictures (docs/screenshots).
+    """
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{name}.png"
-    # Plotly and the data grids draw on animation frames: let two frames pass after the DOM settled.
+    # A picture, not a test: let Plotly's transitions and the grids' animation frames finish, so the PNG
+    # does not catch a half-drawn chart (the DOM quiet for a moment, then two frames).
     wait_for_quiet_dom(page)
     page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
     page.screenshot(path=str(path), full_page=True)
     return path
 
 
-def save_all_screenshots(server: Server, browser, folder: Path = SCREENSHOT_DIR) -> list[Path]:
-    """Visit every page with the default selection and save ``folder/<page>.png``."""
-    context = new_context(browser)
+def save_all_screenshots(
+    server: Server,
+    browser,
+    folder: Path = SCREENSHOT_DIR,
+    *,
+    viewport: dict | None = None,
+    pages: list[str] | None = None,
+    suffix: str = "",
+    full_page: bool = True,
+) -> list[Path]:
+    """Visit every page (or those named in ``pages``) with the default selection and save ``folder/<page><suffix>.png``.
+
+    ``viewport`` is the browser window (default ``VIEWPORT``); ``full_page=False`` saves only what the window
+    shows (a laptop's 1366 x 768, for example).
+    """
+    context = browser.new_context(viewport=viewport or VIEWPORT, accept_downloads=True)
     try:
         page = context.new_page()
         paths = page_paths(page, server)
         out = []
         for name, _label in PAGES:
+            if pages is not None and name not in pages:
+                continue
             open_page(page, server, paths[name], charts=name not in PAGES_WITHOUT_CHARTS)
             problems = exceptions(page)
             if problems:
                 raise RuntimeError(f"page {name!r} shows an exception: {problems[0][:500]}")
-            out.append(screenshot(page, name, folder))
+            if full_page:
+                out.append(screenshot(page, name + suffix, folder))
+            else:
+                folder.mkdir(parents=True, exist_ok=True)
+                path = folder / f"{name}{suffix}.png"
+                wait_for_quiet_dom(page)
+                page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+                page.screenshot(path=str(path))
+                out.append(path)
         return out
     finally:
         context.close()

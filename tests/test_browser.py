@@ -3,8 +3,13 @@ page's slider and number input redraw the chart, downloads give files that parse
 reproduces the view, and a deep link works on a fresh server.
 
 A session-scoped fixture starts ``streamlit run app.py`` on a free port with a temporary saved-tunings
-database; the browser is the system chromium through Playwright. Every page's screenshot is saved to
-docs/screenshots/<page>.png (regenerate them alone with ``python scripts/screenshots.py``).
+database; the browser is the system chromium through Playwright. Every wait is on the page's own state
+(Streamlit's script-run state, stale elements, drawn charts, the awaited text), never a fixed sleep, and
+nothing is retried. Tests take no screenshots: ``python scripts/screenshots.py`` is the only writer of
+docs/screenshots.
+
+Every test opens its own page, i.e. its own Streamlit session (a session is one websocket, one page
+load); the pages share one browser context, so the app's JavaScript is fetched and compiled once.
 """
 
 from __future__ import annotations
@@ -20,13 +25,14 @@ from browser_support import (
     CHART,
     PAGES,
     PAGES_WITHOUT_CHARTS,
+    WAIT_MS,
     chromium_path,
     exceptions,
     new_context,
     open_page,
     page_paths,
     running_app,
-    screenshot,
+    wait_for_app,
     wait_for_charts,
 )
 
@@ -44,6 +50,9 @@ if chromium_path() is None:
     )
 sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed (requirements-dev.txt)")
 expect = sync_api.expect
+# Assertions wait until their condition holds, up to this bound (Playwright's 5 s default is too short for a page
+# that redraws its charts on a loaded 2-core machine).
+expect.set_options(timeout=WAIT_MS)
 
 ERROR_ALERT = '[data-testid="stAlertContentError"]'
 SIDEBAR = '[data-testid="stSidebar"]'
@@ -74,15 +83,21 @@ def paths(server, browser) -> dict[str, str]:
         context.close()
 
 
-@pytest.fixture
-def page(browser):
-    """A fresh browser context (a new Streamlit session) and its page; JS errors are collected."""
+@pytest.fixture(scope="session")
+def shared_context(browser):
     context = new_context(browser)
-    pg = context.new_page()
+    yield context
+    context.close()
+
+
+@pytest.fixture
+def page(shared_context):
+    """A new page (a new Streamlit session) in the shared context; JS errors are collected."""
+    pg = shared_context.new_page()
     pg.js_errors = []
     pg.on("pageerror", lambda exc: pg.js_errors.append(str(exc)))
     yield pg
-    context.close()
+    pg.close()
 
 
 def assert_healthy(page) -> None:
@@ -107,6 +122,13 @@ def panel_text(page, element_id: str) -> str:
     return tune_panel(page).locator(f"#{element_id}").inner_text()
 
 
+def exact_label(name: str) -> str:
+    """The Tune page's exact-value input of a tuned parameter: its registry label and display unit."""
+    from willans_core.params import PARAMS
+
+    return f"{PARAMS[name].display_label} exact [{PARAMS[name].display_unit}]"
+
+
 def query(page) -> dict[str, str]:
     return dict(urllib.parse.parse_qsl(urllib.parse.urlparse(page.url).query))
 
@@ -128,7 +150,6 @@ def test_every_page_draws_its_charts_without_errors(page, server, paths, name, l
     assert page.locator("h1").first.inner_text().strip(), "the page has a title"
     assert "Current selection" in sidebar(page)
     assert_healthy(page)
-    screenshot(page, name)
 
 
 def test_a_deep_link_works_on_a_fresh_servers_first_session(browser, paths, tmp_path):
@@ -160,6 +181,7 @@ def test_the_sidebar_menu_moves_between_pages_and_keeps_the_vehicle(page, server
         page.wait_for_url(re.compile(rf"/{re.escape(paths[name])}(\?|$)"))
         expect(page).to_have_title(re.compile("^" + re.escape(label)))
         expect(page.locator(SIDEBAR)).to_contain_text("2016 Nissan Leaf")
+        wait_for_app(page)
         assert query(page).get("vehicle") == "nissan-leaf-2016", name
         assert_healthy(page)
 
@@ -179,6 +201,7 @@ def test_the_me_slider_moves_the_model_line_and_not_the_epa_line(page, server, p
     # Step 0.1 % per key press: evaluated in the browser at once, and the server learns each value.
     slider = frame.get_by_role("slider", name="marginal efficiency ME [%]")
     for step in range(1, 4):
+        wait_for_app(page)
         slider.focus()
         page.keyboard.press("ArrowRight")
         expect(page.locator(SIDEBAR)).to_contain_text(f"ME {92 + step / 10:.2f} %")
@@ -190,6 +213,7 @@ def test_the_me_slider_moves_the_model_line_and_not_the_epa_line(page, server, p
     assert_healthy(page)
 
     # Auto-fit: the model line meets EPA's.
+    wait_for_app(page)
     page.get_by_role("button", name="Auto-fit").click()
     expect(page.locator('[data-testid="stAlertContentSuccess"]')).to_contain_text("Auto-fit")
     wait_for_charts(page)
@@ -218,6 +242,7 @@ def test_chart_csv_and_parameters_json_downloads_parse(page, server, paths):
     float(data[0][header.index("battery_kw")])
 
     # The parameters as JSON, inside their expander.
+    wait_for_app(page)
     page.get_by_text("Parameters as JSON").first.click()
     button = page.get_by_role("button", name="Download parameters (JSON)")
     expect(button).to_be_visible()
@@ -280,13 +305,13 @@ def test_a_bad_link_shows_a_notice_in_the_browser(page, server, paths):
 def test_report_downloads_an_html_report_and_a_zip_of_png_and_svg_figures(page, server, paths):
     open_page(page, server, paths["report"], "vehicle=tesla-model-x-lr-2019&cycle=us06", charts=False)
 
-    with page.expect_download(timeout=120_000) as info:
+    with page.expect_download(timeout=WAIT_MS) as info:
         page.get_by_role("button", name="HTML report (interactive figures)").click()
     html = open(info.value.path(), encoding="utf-8").read()
     assert "2019 Tesla Model X Long Range" in html and html.count("plotly-graph-div") >= 10
 
     # Rendered on the server with kaleido in a deferred callable (which runs outside the session).
-    with page.expect_download(timeout=180_000) as info:
+    with page.expect_download(timeout=2 * WAIT_MS) as info:
         page.get_by_role("button", name="All figures as PNG and SVG (ZIP)").click()
     download = info.value
     assert download.suggested_filename.endswith(".zip") and "tesla-model-x-lr-2019_us06" in download.suggested_filename
