@@ -414,7 +414,14 @@ def current_cycle():
 def repair() -> None:
     """Bring stored selections back to valid ones (the single writer; getters only read)."""
     ss = st.session_state
-    if ss[CYCLE] not in BUILT_IN_CYCLES and not (ss[CYCLE] == UPLOAD_ID and ss.get(UPLOAD)):
+    if ss[CYCLE] == UPLOAD_ID and ss.get(UPLOAD):
+        name, data = ss[UPLOAD]
+        try:
+            cycle_from_csv(data, name=name)
+        except CycleDataError:
+            ss[CYCLE] = DEFAULT_CYCLE
+            ss[NOTICES].append(f"The uploaded cycle can no longer be read; showing {DEFAULT_CYCLE} instead.")
+    elif ss[CYCLE] not in BUILT_IN_CYCLES:
         ss[CYCLE] = DEFAULT_CYCLE
     try:
         PowertrainParams(**ss[PARAMS])

@@ -116,9 +116,13 @@ class Param:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ParameterError(f"{where} must be a finite number, got {value!r:.40}; allowed {self.allowed_text}")
         value = float(value)
+        if not math.isfinite(value):
+            raise ParameterError(f"{where} must be a finite number, got {value!r}; allowed {self.allowed_text}")
+        if self.none_is_inf and value <= 0:
+            raise ParameterError(f"{where} must be positive, got {value:g}; allowed {self.allowed_text}")
         si = value / self.public_factor
         low, high = self.hard
-        ok = math.isfinite(value) and low <= si <= high and (si > 0 or not self.none_is_inf)
+        ok = low <= si <= high
         if not ok:
             raise ParameterError(f"{where} = {value:g} is out of range; allowed {self.allowed_text}")
         return si
