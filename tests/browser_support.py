@@ -281,8 +281,10 @@ IDLE_JS = """() => {
     if (app.getAttribute('data-test-connection-state') !== 'CONNECTED') return false;
     if (document.querySelector('[data-stale="true"]')) return false;
     if (document.querySelector('[data-testid="stSkeleton"]')) return false;
-    const frames = document.querySelectorAll('[data-testid="stDataFrame"]');
-    return Array.from(frames).every(f => f.querySelector('[data-testid="data-grid-canvas"]'));
+    // Data frames on screen have drawn their grid (one inside a collapsed expander or a hidden tab never draws).
+    const frames = Array.from(document.querySelectorAll('[data-testid="stDataFrame"]')).filter(
+        f => f.offsetParent !== null && !f.closest('details:not([open])') && f.getBoundingClientRect().height > 0);
+    return frames.every(f => f.querySelector('[data-testid="data-grid-canvas"]'));
 }"""
 
 
@@ -312,6 +314,7 @@ def page_state(page) -> dict:
                 stale: document.querySelectorAll('[data-stale="true"]').length,
                 skeletons: document.querySelectorAll('[data-testid="stSkeleton"]').length,
                 frames_without_grid: Array.from(document.querySelectorAll('[data-testid="stDataFrame"]'))
+                    .filter(f => f.offsetParent !== null && !f.closest('details:not([open])') && f.getBoundingClientRect().height > 0)
                     .filter(f => !f.querySelector('[data-testid="data-grid-canvas"]')).length,
             };
         }"""
