@@ -37,6 +37,16 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "willans"))
 
 
 @pytest.fixture(scope="session")
+def browser():
+    """One headless system Chromium for the whole run: Playwright's sync API runs one instance at a time,
+    so every browser test module shares this one (each test opens its own context and page)."""
+    from browser_support import chromium_browser
+
+    with chromium_browser() as b:
+        yield b
+
+
+@pytest.fixture(scope="session")
 def bmw():
     """The 2017 BMW i3, the thesis's worked example (Tables 4.3, 4.4)."""
     return load_vehicle("bmw-i3-2017")

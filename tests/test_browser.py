@@ -67,14 +67,6 @@ def server(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
-def browser():
-    from browser_support import chromium_browser
-
-    with chromium_browser() as b:
-        yield b
-
-
-@pytest.fixture(scope="session")
 def paths(server, browser) -> dict[str, str]:
     context = new_context(browser)
     try:

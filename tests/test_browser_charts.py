@@ -8,7 +8,6 @@ from __future__ import annotations
 import pytest
 from browser_support import (
     MENU_LINKS,
-    chromium_browser,
     exceptions,
     open_page,
     page_paths,
@@ -31,8 +30,8 @@ MAIN_TEXT_BOXES_JS = """() => Array.from(document.querySelectorAll(
 
 
 @pytest.fixture(scope="module")
-def app(tmp_path_factory):
-    with running_app(tmp_path_factory.mktemp("charts-app")) as server, chromium_browser() as browser:
+def app(tmp_path_factory, browser):
+    with running_app(tmp_path_factory.mktemp("charts-app")) as server:
         context = browser.new_context(viewport=LAPTOP, accept_downloads=True)
         page = context.new_page()
         yield server, page, page_paths(page, server)

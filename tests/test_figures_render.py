@@ -168,17 +168,20 @@ def gallery():
     return figures
 
 
-def test_every_figure_has_sane_ticks_and_no_overlapping_text(gallery):
+def test_every_figure_has_sane_ticks_and_no_overlapping_text(gallery, request):
     if browser_support.chromium_path() is None:
         pytest.skip("chromium is not on PATH")
+    browser = request.getfixturevalue("browser")  # the run's one Chromium (tests/conftest.py)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "gallery.html"
         path.write_text(_gallery_html(gallery), encoding="utf-8")
-        with browser_support.chromium_browser() as browser:
-            page = browser.new_page(viewport={"width": 1600, "height": 1000})
+        page = browser.new_page(viewport={"width": 1600, "height": 1000})
+        try:
             page.goto(path.as_uri(), wait_until="load")
             page.evaluate("() => window.DRAWN")
             drawn = page.evaluate("() => document.querySelectorAll('.fig .main-svg').length")
             problems = page.evaluate(CHECKS_JS)
+        finally:
+            page.close()
     assert drawn >= len(gallery) * len(SIZES), f"only {drawn} of {len(gallery) * len(SIZES)} figures were drawn"
     assert not problems, f"{len(problems)} problem(s):\n" + "\n".join(problems[:80])

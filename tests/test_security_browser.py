@@ -98,14 +98,6 @@ def app(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def browser():
-    from browser_support import chromium_browser
-
-    with chromium_browser() as b:
-        yield b
-
-
-@pytest.fixture(scope="module")
 def paths(app, browser):
     context = new_context(browser)
     try:

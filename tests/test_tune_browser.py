@@ -62,14 +62,6 @@ def server(tmp_path_factory):
         assert "Traceback" not in app.log(), app.log()[-4000:]
 
 
-@pytest.fixture(scope="module")
-def browser():
-    from browser_support import chromium_browser
-
-    with chromium_browser() as b:
-        yield b
-
-
 @pytest.fixture
 def context(browser):
     ctx = browser.new_context(viewport={"width": 1366, "height": 768})
