@@ -206,6 +206,7 @@ class CycleSums:
     tractive_propel_j: np.ndarray | float  # E_TR+ [J]
     tractive_brake_j: np.ndarray | float  # E_TR- [J] (negative)
     regen_active_brake_j: np.ndarray | float  # Σ P_TR·Δt over regen-active braking steps [J]
+    brake_peak_w: np.ndarray | float = 0.0  # most negative braking P_TR [W] (0 with none)
     cycle: Cycle = field(repr=False)
     coefficients: np.ndarray = field(repr=False)  # S + (4,): P_TR = coefficients @ cycle.kinematic_basis
 
@@ -247,12 +248,11 @@ class CycleSums:
             tractive_propel_j=np.asarray(self.tractive_propel_j)[rows],
             tractive_brake_j=np.asarray(self.tractive_brake_j)[rows],
             regen_active_brake_j=np.asarray(self.regen_active_brake_j)[rows],
+            brake_peak_w=np.asarray(self.brake_peak_w)[rows],
             cycle=self.cycle,
             coefficients=self.coefficients[rows],
         )
         cache = self.__dict__
-        if "regen_peak_w" in cache:
-            sub.__dict__["regen_peak_w"] = cache["regen_peak_w"][rows]
         if "_sorted" in cache:
             sub.__dict__["_sorted"] = tuple(x[rows] for x in cache["_sorted"])
         return sub
@@ -265,10 +265,12 @@ class CycleSums:
         active = (cycle.step_speed_mps > cutoff) & (cycle.step_weight_s > 0)
         return np.where(active, p, 0.0)
 
-    @cached_property
-    def regen_peak_w(self) -> np.ndarray:
-        """Most negative regen-active braking power [W] (0 with none): a limit binds where ``RF·P_peak < -P_max``."""
-        return _readonly(self._active_brake_power_w().min(axis=-1))
+    @property
+    def regen_peak_w(self):
+        """Most negative braking power [W] (0 with none), found with the other sums: a limit can bind only
+        where ``RF·P_peak < -P_max`` (conservative: it counts braking steps below the cutoff too; the
+        exact clipped sum then decides)."""
+        return self.brake_peak_w
 
     @cached_property
     def _sorted(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -281,6 +283,27 @@ class CycleSums:
         cum_pw = np.concatenate([zeros, np.cumsum(p_sorted * w_sorted, axis=-1)], axis=-1)
         cum_w = np.concatenate([zeros, np.cumsum(w_sorted, axis=-1)], axis=-1)
         return tuple(_readonly(x) for x in (p_sorted, w_sorted, cum_pw, cum_w))  # type: ignore[return-value]
+
+    def _row_sorted(self, j: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Sorted regen-active braking powers and prefix sums of vehicle ``j`` of a batch (cached per row)."""
+        if "_sorted" in self.__dict__:
+            p, _, cum_pw, cum_w = (x.reshape(-1, x.shape[-1]) for x in self.__dict__["_sorted"])
+            return p[j], cum_pw[j], cum_w[j]
+        cache = self.__dict__.setdefault("_rows_sorted", {})
+        if j not in cache:
+            cycle = self.cycle
+            coeffs = np.asarray(self.coefficients).reshape(-1, 4)[j]
+            cut = self.cutoff_mps if np.ndim(self.cutoff_mps) == 0 else np.asarray(self.cutoff_mps).reshape(-1)[j]
+            p_tr = np.minimum(coeffs @ cycle.kinematic_basis, 0.0)
+            active = (cycle.step_speed_mps > float(cut)) & (cycle.step_weight_s > 0)
+            p_act = np.where(active, p_tr, 0.0)
+            order = np.argsort(p_act, kind="stable")
+            p_sorted = p_act[order]
+            w_sorted = cycle.step_weight_s[order] * (p_sorted < 0)
+            cum_pw = np.concatenate([[0.0], np.cumsum(p_sorted * w_sorted)])
+            cum_w = np.concatenate([[0.0], np.cumsum(w_sorted)])
+            cache[j] = (p_sorted, cum_pw, cum_w)
+        return cache[j]
 
     @property
     def regen_power_w(self) -> np.ndarray:
@@ -322,20 +345,20 @@ class CycleSums:
             threshold = np.where(rf > 0, -pmax / np.where(rf > 0, rf, 1.0), -np.inf)  # steps below are clipped
         shape = np.broadcast_shapes(rf.shape, pmax.shape, np.shape(total))
         threshold = np.broadcast_to(threshold, shape)
-        p, _, cum_pw_all, cum_w_all = self._sorted
-        if p.ndim == 1:
+        if len(self.shape) == 0:
+            p, _, cum_pw_all, cum_w_all = self._sorted
             k = np.searchsorted(p, threshold, side="right")
             cum_pw, cum_w = cum_pw_all[k], cum_w_all[k]
-        else:  # a vehicle batch along the trailing axes: one sorted row per vehicle
+        else:  # a vehicle batch along the trailing axes: sorted steps only for the vehicles where a limit binds
             n_s = int(np.prod(self.shape))
             thr = threshold.reshape(-1, n_s)
-            k = np.empty(thr.shape, dtype=np.intp)
-            flat_p = p.reshape(n_s, -1)
-            for j in range(n_s):
-                k[:, j] = np.searchsorted(flat_p[j], thr[:, j], side="right")
-            rows = np.broadcast_to(np.arange(n_s), thr.shape)
-            cum_pw = cum_pw_all.reshape(n_s, -1)[rows, k].reshape(shape)
-            cum_w = cum_w_all.reshape(n_s, -1)[rows, k].reshape(shape)
+            bind_rows = np.flatnonzero(np.broadcast_to(binds, shape).reshape(-1, n_s).any(axis=0))
+            cum_pw2, cum_w2 = np.zeros(thr.shape), np.zeros(thr.shape)
+            for j in bind_rows.tolist():
+                p_j, cpw_j, cw_j = self._row_sorted(j)
+                k = np.searchsorted(p_j, thr[:, j], side="right")
+                cum_pw2[:, j], cum_w2[:, j] = cpw_j[k], cw_j[k]
+            cum_pw, cum_w = cum_pw2.reshape(shape), cum_w2.reshape(shape)
         clipped = rf * (total - cum_pw) - np.where(np.isinf(pmax), 0.0, pmax) * cum_w
         return np.where(binds, clipped, linear)
 
@@ -355,6 +378,35 @@ class CycleSums:
             self.duration_s * 1000.0
         )
 
+    def _energies_one(self, me: float, off: float, acc: float, rf: float, pmax: float) -> Energies:
+        """:meth:`CycleSums.energies` for one vehicle and one parameter set, in plain floats (the same sums)."""
+        e_pos, e_neg = float(self.tractive_propel_j), float(self.tractive_brake_j)
+        linear = rf * float(self.regen_active_brake_j)
+        e_regen = (
+            linear if math.isinf(pmax) or not rf * float(self.brake_peak_w) < -pmax else float(self.regen_j(rf, pmax))
+        )
+        t_brake = float(self.brake_s)
+        t_propel = self.moving_s - t_brake
+        parts: dict = dict(
+            distance_m=self.distance_m,
+            duration_s=self.duration_s,
+            idle_s=self.idle_s,
+            propel_s=t_propel,
+            brake_s=t_brake,
+            tractive_propel_j=e_pos,
+            tractive_brake_j=e_neg,
+            tractive_regen_j=e_regen,
+            battery_propel_j=e_pos / me + (off + acc) * t_propel,  # Eq. (3.12)-(3.13)
+            battery_brake_j=e_regen * me + (off + acc) * t_brake,  # Eq. (3.15)-(3.16)
+            battery_idle_j=acc * self.idle_s,  # Eq. (3.17)
+            propel_loss_j=e_pos * (1.0 / me - 1.0) + off * t_propel,
+            brake_offset_j=off * t_brake,
+            accessory_j=acc * self.duration_s,
+            regen_loss_j=-e_regen * (1.0 - me),
+            regen_fraction=rf,
+        )
+        return Energies(**parts)
+
     def energies(
         self, *, marginal_efficiency, offset_w, accessory_w, regen_fraction, max_regen_w=math.inf, **_ignored
     ) -> Energies:
@@ -363,6 +415,9 @@ class CycleSums:
         ``cutoff_mps`` (in ``_ignored``, from ``PowertrainParams.as_dict()``) is the
         one these sums were built with.
         """
+        scalars = (marginal_efficiency, offset_w, accessory_w, regen_fraction, max_regen_w)
+        if not self.shape and all(isinstance(x, (float, int)) for x in scalars):
+            return self._energies_one(*(float(x) for x in scalars))  # one vehicle, one set: plain floats
         me = np.asarray(marginal_efficiency, dtype=float)
         off = np.asarray(offset_w, dtype=float)
         acc = np.asarray(accessory_w, dtype=float)
@@ -421,7 +476,7 @@ def cycle_sums(
         if cutoff.ndim:
             cutoff = np.broadcast_to(cutoff, shape)
         sums = [x.reshape(shape) for x in _blocked_step_sums(cycle, coeffs.reshape(-1, 4), cutoff.reshape(-1))]
-    e_net, e_neg, t_brake, e_active = sums
+    e_net, e_neg, t_brake, e_active, peak = sums
     return CycleSums(
         duration_s=cycle.duration_s,
         distance_m=cycle.distance_m,
@@ -431,13 +486,14 @@ def cycle_sums(
         tractive_propel_j=e_net - e_neg,
         tractive_brake_j=e_neg,
         regen_active_brake_j=e_active,
+        brake_peak_w=peak,
         cycle=cycle,
         coefficients=_readonly(np.array(coeffs)),
     )
 
 
 def _step_sums(cycle: Cycle, p: np.ndarray, cutoff_mps):
-    """``E_TR,net, E_TR-, t_brake, E_TR,active`` from tractive power ``p`` (shape R + (N,), overwritten).
+    """``E_TR,net, E_TR-, t_brake, E_TR,active`` and the most negative braking power from tractive power ``p`` (shape R + (N,), overwritten).
 
     ``cutoff_mps`` is a float or has shape R.
     """
@@ -454,7 +510,7 @@ def _step_sums(cycle: Cycle, p: np.ndarray, cutoff_mps):
         t_brake = np.add.reduce(p < 0.0, axis=-1, dtype=np.int64).astype(float)
     else:
         t_brake = (p < 0.0) @ weight
-    return e_net, e_neg, t_brake, e_active
+    return e_net, e_neg, t_brake, e_active, p.min(axis=-1)
 
 
 def _blocked_step_sums(cycle: Cycle, coeffs: np.ndarray, cutoff: np.ndarray):
@@ -462,7 +518,7 @@ def _blocked_step_sums(cycle: Cycle, coeffs: np.ndarray, cutoff: np.ndarray):
     basis = cycle.kinematic_basis
     total, n = coeffs.shape[0], basis.shape[1]
     rows = max(1, min(total, _BLOCK_ELEMENTS // max(n, 1)))
-    out = [np.empty(total) for _ in range(4)]
+    out = [np.empty(total) for _ in range(5)]
     work = np.empty((rows, n))
     for i in range(0, total, rows):
         j = min(total, i + rows)
