@@ -22,6 +22,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, fields
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -257,12 +258,15 @@ class CycleSums:
             sub.__dict__["_sorted"] = tuple(x[rows] for x in cache["_sorted"])
         return sub
 
-    def _active_brake_power_w(self) -> np.ndarray:
-        """``P_TR`` of the regen-active braking steps, 0 elsewhere, shape S + (N,)."""
+    def _active_brake_power_w(self, row: int | None = None) -> np.ndarray:
+        """``P_TR`` of the regen-active braking steps, 0 elsewhere: shape S + (N,), or (N,) for one flat ``row``."""
         cycle = self.cycle
-        p = np.minimum(self.coefficients @ cycle.kinematic_basis, 0.0)
-        cutoff = np.asarray(self.cutoff_mps, dtype=float)[..., None]
-        active = (cycle.step_speed_mps > cutoff) & (cycle.step_weight_s > 0)
+        coeffs, cutoff = self.coefficients, np.asarray(self.cutoff_mps, dtype=float)
+        if row is not None:
+            coeffs = np.asarray(coeffs).reshape(-1, 4)[row]
+            cutoff = cutoff if cutoff.ndim == 0 else cutoff.reshape(-1)[row]
+        p = np.minimum(coeffs @ cycle.kinematic_basis, 0.0)
+        active = (cycle.step_speed_mps > cutoff[..., None]) & (cycle.step_weight_s > 0)
         return np.where(active, p, 0.0)
 
     @property
@@ -274,34 +278,16 @@ class CycleSums:
 
     @cached_property
     def _sorted(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        p_active = self._active_brake_power_w()
-        order = np.argsort(p_active, axis=-1, kind="stable")
-        p_sorted = np.take_along_axis(p_active, order, axis=-1)
-        w = np.broadcast_to(self.cycle.step_weight_s, p_active.shape)
-        w_sorted = np.take_along_axis(w, order, axis=-1) * (p_sorted < 0)
-        zeros = np.zeros(p_sorted.shape[:-1] + (1,))
-        cum_pw = np.concatenate([zeros, np.cumsum(p_sorted * w_sorted, axis=-1)], axis=-1)
-        cum_w = np.concatenate([zeros, np.cumsum(w_sorted, axis=-1)], axis=-1)
-        return tuple(_readonly(x) for x in (p_sorted, w_sorted, cum_pw, cum_w))  # type: ignore[return-value]
+        return _sorted_regen(self._active_brake_power_w(), self.cycle.step_weight_s)
 
     def _row_sorted(self, j: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Sorted regen-active braking powers and prefix sums of vehicle ``j`` of a batch (cached per row)."""
+        """Sorted regen-active braking powers and prefix sums of vehicle ``j`` (flat) of a batch, cached per row."""
         if "_sorted" in self.__dict__:
             p, _, cum_pw, cum_w = (x.reshape(-1, x.shape[-1]) for x in self.__dict__["_sorted"])
             return p[j], cum_pw[j], cum_w[j]
         cache = self.__dict__.setdefault("_rows_sorted", {})
         if j not in cache:
-            cycle = self.cycle
-            coeffs = np.asarray(self.coefficients).reshape(-1, 4)[j]
-            cut = self.cutoff_mps if np.ndim(self.cutoff_mps) == 0 else np.asarray(self.cutoff_mps).reshape(-1)[j]
-            p_tr = np.minimum(coeffs @ cycle.kinematic_basis, 0.0)
-            active = (cycle.step_speed_mps > float(cut)) & (cycle.step_weight_s > 0)
-            p_act = np.where(active, p_tr, 0.0)
-            order = np.argsort(p_act, kind="stable")
-            p_sorted = p_act[order]
-            w_sorted = cycle.step_weight_s[order] * (p_sorted < 0)
-            cum_pw = np.concatenate([[0.0], np.cumsum(p_sorted * w_sorted)])
-            cum_w = np.concatenate([[0.0], np.cumsum(w_sorted)])
+            p_sorted, _, cum_pw, cum_w = _sorted_regen(self._active_brake_power_w(j), self.cycle.step_weight_s)
             cache[j] = (p_sorted, cum_pw, cum_w)
         return cache[j]
 
@@ -332,6 +318,10 @@ class CycleSums:
         ``S`` by NumPy's rules (trailing axes), so a grid of RF values for one
         vehicle is any shape, and for a batch of vehicles it ends in ``S``.
         """
+        if not self.shape and isinstance(regen_fraction, float) and isinstance(max_regen_w, (float, int)):
+            linear_one = regen_fraction * float(self.regen_active_brake_j)  # one vehicle, one value: floats
+            if math.isinf(max_regen_w) or not regen_fraction * float(self.brake_peak_w) < -max_regen_w:
+                return linear_one
         rf = np.asarray(regen_fraction, dtype=float)
         pmax = np.asarray(max_regen_w, dtype=float)
         total = self.regen_active_brake_j
@@ -378,35 +368,6 @@ class CycleSums:
             self.duration_s * 1000.0
         )
 
-    def _energies_one(self, me: float, off: float, acc: float, rf: float, pmax: float) -> Energies:
-        """:meth:`CycleSums.energies` for one vehicle and one parameter set, in plain floats (the same sums)."""
-        e_pos, e_neg = float(self.tractive_propel_j), float(self.tractive_brake_j)
-        linear = rf * float(self.regen_active_brake_j)
-        e_regen = (
-            linear if math.isinf(pmax) or not rf * float(self.brake_peak_w) < -pmax else float(self.regen_j(rf, pmax))
-        )
-        t_brake = float(self.brake_s)
-        t_propel = self.moving_s - t_brake
-        parts: dict = dict(
-            distance_m=self.distance_m,
-            duration_s=self.duration_s,
-            idle_s=self.idle_s,
-            propel_s=t_propel,
-            brake_s=t_brake,
-            tractive_propel_j=e_pos,
-            tractive_brake_j=e_neg,
-            tractive_regen_j=e_regen,
-            battery_propel_j=e_pos / me + (off + acc) * t_propel,  # Eq. (3.12)-(3.13)
-            battery_brake_j=e_regen * me + (off + acc) * t_brake,  # Eq. (3.15)-(3.16)
-            battery_idle_j=acc * self.idle_s,  # Eq. (3.17)
-            propel_loss_j=e_pos * (1.0 / me - 1.0) + off * t_propel,
-            brake_offset_j=off * t_brake,
-            accessory_j=acc * self.duration_s,
-            regen_loss_j=-e_regen * (1.0 - me),
-            regen_fraction=rf,
-        )
-        return Energies(**parts)
-
     def energies(
         self, *, marginal_efficiency, offset_w, accessory_w, regen_fraction, max_regen_w=math.inf, **_ignored
     ) -> Energies:
@@ -416,12 +377,14 @@ class CycleSums:
         one these sums were built with.
         """
         scalars = (marginal_efficiency, offset_w, accessory_w, regen_fraction, max_regen_w)
-        if not self.shape and all(isinstance(x, (float, int)) for x in scalars):
-            return self._energies_one(*(float(x) for x in scalars))  # one vehicle, one set: plain floats
-        me = np.asarray(marginal_efficiency, dtype=float)
-        off = np.asarray(offset_w, dtype=float)
-        acc = np.asarray(accessory_w, dtype=float)
-        rf = np.asarray(regen_fraction, dtype=float)
+        me: Any
+        off: Any
+        acc: Any
+        rf: Any
+        if not self.shape and all(isinstance(x, (float, int)) for x in scalars):  # one vehicle, one set: floats
+            me, off, acc, rf = (float(x) for x in scalars[:4])
+        else:
+            me, off, acc, rf = (np.asarray(x, dtype=float) for x in scalars[:4])
         e_pos, e_neg = self.tractive_propel_j, self.tractive_brake_j
         e_regen = self.regen_j(rf, max_regen_w)
         t_brake = self.brake_s
@@ -441,12 +404,27 @@ class CycleSums:
             "regen_loss_j": -e_regen * (1.0 - me),
             "regen_fraction": rf,
         }
-        if all(np.ndim(v) == 0 for v in fields_.values()):
+        if all(isinstance(v, float) for v in fields_.values()):
+            pass  # plain floats already
+        elif all(np.ndim(v) == 0 for v in fields_.values()):
             fields_ = {k: float(v) for k, v in fields_.items()}
         else:  # a batch: every field on the common shape, as read-only views
             shape = np.broadcast_shapes(*(np.shape(v) for v in fields_.values()))
             fields_ = {k: np.broadcast_to(v, shape) for k, v in fields_.items()}
         return Energies(distance_m=self.distance_m, duration_s=self.duration_s, idle_s=self.idle_s, **fields_)
+
+
+def _sorted_regen(p_active: np.ndarray, weight: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Regen-active braking powers sorted ascending along the last axis, their Δt, and the prefix sums
+    ``Σ P·Δt`` and ``Σ Δt`` from the most negative (with a leading 0): what the exact power limit needs."""
+    order = np.argsort(p_active, axis=-1, kind="stable")
+    p_sorted = np.take_along_axis(p_active, order, axis=-1)
+    w = np.broadcast_to(weight, p_active.shape)
+    w_sorted = np.take_along_axis(w, order, axis=-1) * (p_sorted < 0)
+    zeros = np.zeros(p_sorted.shape[:-1] + (1,))
+    cum_pw = np.concatenate([zeros, np.cumsum(p_sorted * w_sorted, axis=-1)], axis=-1)
+    cum_w = np.concatenate([zeros, np.cumsum(w_sorted, axis=-1)], axis=-1)
+    return _readonly(p_sorted), _readonly(w_sorted), _readonly(cum_pw), _readonly(cum_w)
 
 
 def cycle_sums(
