@@ -556,8 +556,7 @@ def check_locks(locks: Mapping[str, float]) -> dict[str, float]:
         if not (math.isfinite(value) and low <= value <= high):
             raise ParameterError(f"locked {name} = {value:g} is out of range; allowed {low:g} to {high:g}")
         clean[name] = value
-    if len(clean) == len(TUNED_PARAMETERS):
-        raise FitError("all four parameters are locked, so there is nothing to fit; unlock at least one")
+    _guards.check_not_all_locked(clean, TUNED_PARAMETERS)
     return clean
 
 
@@ -674,9 +673,6 @@ def autofit(
     if base is not None:
         _guards.check_type(base, PowertrainParams, "base")
     locks = check_locks(locks or {})
-    cycles = tuple(cycles)
-    if len(set(cycles)) != len(cycles):
-        raise FitError(f"each cycle may appear once in a fit, got {list(cycles)}")
     base = vehicle.preset if base is None else base
     problem = FitProblem.for_vehicles([vehicle], cycles, base=base, grade_pct=grade_pct)
     fit = fit_problem(problem, locks=locks, preferred_regen_fraction=preferred_regen_fraction)
