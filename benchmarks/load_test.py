@@ -9,13 +9,18 @@ Run from the repository root::
 It starts ``streamlit run app.py`` on a free local port (loopback only) and drives it two ways:
 
 * **protocol sessions** (most of them) speak Streamlit's own websocket protocol, as the browser does:
-  they open ``/_stcore/stream``, send ``BackMsg.rerun_script`` with the page, the link's query string
+  they open ``/_stcore/stream``, send ``BackMsg.rerun_script`` with the page, the page's query string
   and the widget states (``streamlit.proto``), and read the ``ForwardMsg`` stream until
-  ``script_finished``. A slider *release* is one rerun carrying the slider's new value (the browser
-  sends nothing while a slider is dragged); *Auto-fit* is one rerun with the button's trigger. The
-  time from sending to ``script_finished`` is the **server-side interaction latency**: what a user
-  on their own computer waits for, before their own browser draws, with no browser rendering of this
-  shared 2-core machine in it.
+  ``script_finished``. The Tune sliders are the in-browser panel (ui/tune_component): a slider move is
+  evaluated in the browser, which sends the server the panel's value (``{"seq", "params", "locks"}``, a
+  JSON widget state of the component's widget id) at most four times a second while dragging and once
+  on release; the panel lives in a fragment, so that rerun names the fragment (``fragment_id``), as the
+  browser's does. A protocol session sends exactly that: a drag is one to three such values 250 ms
+  apart, a release the last one. *Auto-fit* is one rerun with the button's trigger. Like a browser it
+  sends back every widget value it holds and the hashes of the messages it has (the server then sends
+  references). The time from sending to ``script_finished`` is the **server-side interaction latency**:
+  what a user on their own computer waits for, before their own browser draws, with no browser
+  rendering of this shared 2-core machine in it.
 * **browser sessions** (``--browsers``, default 3) are real headless Chromium pages doing the same
   with the keyboard and the Auto-fit button; their latency (key press to the page redrawn, page idle)
   includes drawing on this machine and is reported apart, as a check that real pages keep working
@@ -40,6 +45,7 @@ import re
 import statistics
 import sys
 import time
+import urllib.parse
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -62,13 +68,13 @@ def _browser_support():
 
 
 SLIDER_LABEL = "marginal efficiency ME [%]"
-SLIDER_KEY = "w_marginal_efficiency_slider"
+PANEL_KEY = "w_tune"  # the Tune panel's widget key (ui.state.TUNE_WIDGET)
 AUTOFIT_KEY = "w_autofit"
-ME_LOW, ME_HIGH, ME_STEP = 60.0, 100.0, 0.1  # the Tune page's ME slider [%]
+ME_LOW, ME_HIGH, ME_STEP = 60.0, 100.0, 0.1  # the Tune panel's ME slider [%]
+SEND_INTERVAL_S = 0.25  # the panel sends at most four values a second while a slider is dragged
 SIDEBAR_ME = re.compile(r"ME \*\*(\d+\.\d\d) %\*\*")
 # Browser pages.
-SLIDER = '[data-testid="stSlider"] input[type="range"]'
-THUMB = '[data-testid="stSlider"] [data-testid="stSliderThumbValue"] >> xpath=..'
+PANEL_FRAME = 'iframe[src*="willans_tune"]'
 SIDEBAR = '[data-testid="stSidebar"]'
 EXCEPTION = '[data-testid="stException"]'
 #: Every wait on the server or a page gives up after this long and is reported as an error.
@@ -176,10 +182,16 @@ class ProtocolSession:
         self.query = query
         self.page_script_hash = ""
         self.ws = None
-        self.widgets: dict[str, object] = {}  # user key -> element proto (slider, button)
+        self.widgets: dict[str, object] = {}  # user key -> element proto (button, component)
+        self.fragments: dict[str, str] = {}  # user key -> id of the fragment the widget is drawn in ("" if none)
+        self.values: dict[str, object] = {}  # widget id -> the last value sent (a browser keeps sending it)
+        self.panel_changed = False  # the panel's arguments came again in full (a change made on the server)
         self.sidebar: dict[tuple, str] = {}
         self.exceptions: list[str] = []
         self.alerts: list[str] = []
+        # Hashes of the cacheable messages received: a browser keeps those messages and lists their hashes in
+        # each rerun request, and the server then sends a reference instead of a message the browser has.
+        self.cached_hashes: set[str] = set()
 
     async def connect(self) -> None:
         import websockets
@@ -200,8 +212,8 @@ class ProtocolSession:
         if self.ws is not None:
             await self.ws.close()
 
-    async def rerun(self, widget_states: list | None = None, first: bool = False) -> float:
-        """Send one rerun and read until the script has finished; returns the seconds that took.
+    async def rerun(self, widget_states: list | None = None, first: bool = False, fragment_id: str = "") -> float:
+        """Send one rerun (of ``fragment_id`` alone, if given) and read until it has finished; returns the seconds.
 
         ``first``: the session's first page, which may wait up to FIRST_PAGE_S (every session opens at once).
         """
@@ -213,9 +225,16 @@ class ProtocolSession:
         cs.query_string = self.query
         cs.page_name = self.page if not self.page_script_hash else ""
         cs.page_script_hash = self.page_script_hash
+        cs.fragment_id = fragment_id
+        cs.cached_message_hashes.extend(sorted(self.cached_hashes))
+        sent = dict(self.values)
         for state in widget_states or []:
-            cs.widget_states.widgets.append(state)
-        self.sidebar.clear()
+            sent[state.id] = state
+            if state.WhichOneof("value") != "trigger_value":  # a trigger is sent once; a value stays
+                self.values[state.id] = state
+        cs.widget_states.widgets.extend(sent.values())
+        if not fragment_id:  # a full run draws the whole sidebar again; a fragment's run only what it owns
+            self.sidebar.clear()
         self.exceptions.clear()
         self.alerts.clear()
         started = time.perf_counter()
@@ -230,15 +249,19 @@ class ProtocolSession:
             fwd = ForwardMsg()
             fwd.ParseFromString(data)
             kind = fwd.WhichOneof("type")
-            if kind == "new_session":
-                self.page_script_hash = fwd.new_session.page_script_hash or self.page_script_hash
+            if fwd.metadata.cacheable and fwd.hash:
+                self.cached_hashes.add(fwd.hash)
+            if kind == "navigation":  # the page that ran (new_session names the main script)
+                self.page_script_hash = fwd.navigation.page_script_hash or self.page_script_hash
+            elif kind == "page_info_changed":  # the page's URL, which a browser sends back on its next rerun
+                self.query = fwd.page_info_changed.query_string
             elif kind == "delta":
                 self._delta(fwd)
             elif kind == "page_not_found":
                 raise RuntimeError(f"page {self.page!r} not found")
             elif kind == "script_finished":
                 status = fwd.script_finished
-                if status == ForwardMsg.FINISHED_SUCCESSFULLY:
+                if status in (ForwardMsg.FINISHED_SUCCESSFULLY, ForwardMsg.FINISHED_FRAGMENT_RUN_SUCCESSFULLY):
                     return time.perf_counter() - started
                 if status == ForwardMsg.FINISHED_WITH_COMPILE_ERROR:
                     raise RuntimeError("the page did not compile")
@@ -251,10 +274,12 @@ class ProtocolSession:
         element = delta.new_element
         which = element.WhichOneof("type")
         path = tuple(fwd.metadata.delta_path)
-        if which in ("slider", "button"):
+        if which in ("button", "component_instance"):
             proto = getattr(element, which)
             key = proto.id.rsplit("-", 1)[-1] if "-" in proto.id else proto.id
             self.widgets[key] = proto
+            self.fragments[key] = delta.fragment_id
+            self.panel_changed |= which == "component_instance"
         elif which == "markdown" and path[:1] == (1,):  # RootContainer.SIDEBAR
             self.sidebar[path] = element.markdown.body
         elif which == "exception":
@@ -276,12 +301,17 @@ class ProtocolSession:
         return proto
 
 
-def _slider_state(widget_id: str, value: float):
+def _panel_state(widget_id: str, seq: str, params: dict, locks: list[str]):
+    """The Tune panel's value as its frontend sends it (``setComponentValue`` with ``dataType: "json"``)."""
     from streamlit.proto.WidgetStates_pb2 import WidgetState
 
-    state = WidgetState(id=widget_id)
-    state.double_array_value.data.append(value)
-    return state
+    value = {"seq": seq, "params": params, "locks": locks}
+    return WidgetState(id=widget_id, json_value=json.dumps(value, separators=(",", ":")))
+
+
+def _panel_params(proto) -> dict:
+    """The four tuned values (SI) the server last gave the panel (its ``params`` argument)."""
+    return dict(json.loads(proto.json_args)["params"])
 
 
 def _trigger_state(widget_id: str):
@@ -290,50 +320,81 @@ def _trigger_state(widget_id: str):
     return WidgetState(id=widget_id, trigger_value=True)
 
 
+def _own_url(session: ProtocolSession, vehicle_id: str, me: str | None) -> bool:
+    """The URL the server last gave this session names its own vehicle (and, if given, its ME as a fraction)."""
+    query = urllib.parse.parse_qs(session.query)
+    if query.get("vehicle") != [vehicle_id]:
+        return False
+    return me is None or abs(float(query.get("me", ["nan"])[0]) - float(me) / 100) < 5e-7
+
+
 async def _protocol_session(
     base_url: str, page: str, vehicle, start, duration_s: float, think, rng: random.Random, report: SessionReport
 ) -> None:
     session = ProtocolSession(base_url, page, f"vehicle={vehicle.vehicle_id}")
+    mount = f"load{rng.randrange(16**8):08x}"  # the panel instance's name in its values' seq, as the frontend's
     try:
         await session.connect()
         await session.rerun(first=True)
         if vehicle.name not in session.sidebar_text():
             raise RuntimeError(f"the first page shows {session.sidebar_text()[:200]!r}, not {vehicle.name}")
-        slider = session.widget(SLIDER_KEY)
+        panel = session.widget(PANEL_KEY)
+        fragment = session.fragments[PANEL_KEY]
         button = session.widget(AUTOFIT_KEY)
+        params = _panel_params(panel)
+        session.panel_changed = False
         deadline = await start(duration_s)
-        step = 0
+        step = seq = 0
         while time.monotonic() < deadline:
             await asyncio.sleep(think())
             if time.monotonic() >= deadline:
                 break
             step += 1
-            if step % 5 == 0:  # every fifth interaction is Auto-fit, the others slider releases
+            if step % 5 == 0:  # every fifth interaction is Auto-fit, the others slider drags and releases
                 latency = await session.rerun([_trigger_state(button.id)])
                 report.autofit_s.append(latency)
                 expected = None  # the fit decides the value; it must still be this session's vehicle
             else:
-                current = float(session.shown_me() or vehicle.preset.marginal_efficiency * 100)
-                moved = round(current + ME_STEP * rng.choice([-20, -10, -5, -1, 1, 5, 10, 20]), 1)
-                moved = min(ME_HIGH, max(ME_LOW, moved))
-                latency = await session.rerun([_slider_state(slider.id, moved)])
-                report.slider_s.append(latency)
-                expected = f"{moved:.2f}"
+                # The panel's current values: its arguments after a server-side change, else what it sent last.
+                if session.panel_changed:
+                    panel = session.widgets[PANEL_KEY]
+                    params = _panel_params(panel)
+                    session.panel_changed = False
+                current = round(100 * params["marginal_efficiency"], 1)
+                direction = rng.choice([-1, 1])
+                for _ in range(rng.choice([1, 1, 2, 3])):  # values sent while dragging, the last one on release
+                    moved = min(ME_HIGH, max(ME_LOW, round(current + direction * ME_STEP * rng.choice([1, 5, 10]), 1)))
+                    current = moved
+                    params["marginal_efficiency"] = round(moved / 100, 6)
+                    seq += 1
+                    sent_at = time.perf_counter()
+                    state = _panel_state(panel.id, f"{mount}:{seq}", params, [])
+                    report.slider_s.append(await session.rerun([state], fragment_id=fragment))
+                    await asyncio.sleep(max(0.0, SEND_INTERVAL_S - (time.perf_counter() - sent_at)))
+                expected = f"{current:.2f}"
             if session.exceptions:
                 report.errors.append(f"{vehicle.vehicle_id}: {session.exceptions[0][:300]}")
                 break
             text = session.sidebar_text()
-            if vehicle.name not in text or (expected is not None and session.shown_me() != expected):
+            if (
+                vehicle.name not in text
+                or (expected is not None and session.shown_me() != expected)
+                or not _own_url(session, vehicle.vehicle_id, expected)
+            ):
                 report.leaked = True
                 report.errors.append(
-                    f"{vehicle.vehicle_id}: after an interaction the sidebar says {text[:200]!r} "
-                    f"(expected {vehicle.name}" + (f" at ME {expected} %)" if expected else ")")
+                    f"{vehicle.vehicle_id}: after an interaction the sidebar says {text[:200]!r} and the URL "
+                    f"{session.query[:120]!r} (expected {vehicle.name}" + (f" at ME {expected} %)" if expected else ")")
                 )
                 break
-        # A last rerun with no change: the session still shows its own vehicle and value.
+        # A last full rerun with no change: the session still shows its own vehicle and value.
         before = session.shown_me()
         await session.rerun()
-        if vehicle.name not in session.sidebar_text() or session.shown_me() != before:
+        if (
+            vehicle.name not in session.sidebar_text()
+            or session.shown_me() != before
+            or not _own_url(session, vehicle.vehicle_id, before)
+        ):
             report.leaked = True
             report.errors.append(f"{vehicle.vehicle_id}: at the end the sidebar says {session.sidebar_text()[:200]!r}")
     except Exception as exc:  # noqa: BLE001 - a failed session is reported, not raised
@@ -349,6 +410,10 @@ async def _protocol_session(
 async def _idle(page) -> None:
     """Streamlit's own state: the script has run and is not running, nothing on the page is stale."""
     await page.wait_for_function(_browser_support().IDLE_JS, timeout=WAIT_S * 1000)
+
+
+def _panel_frame(page):
+    return next((f for f in page.frames if "willans_tune" in f.url), None)
 
 
 async def _browser_session(
@@ -369,9 +434,10 @@ async def _browser_session(
             timeout=FIRST_PAGE_S * 1000,
         )
         await page.wait_for_function(_browser_support().IDLE_JS, timeout=FIRST_PAGE_S * 1000)
-        await page.locator(SLIDER).first.wait_for(state="attached", timeout=WAIT_S * 1000)
-        thumb = page.locator(THUMB).first
-        slider = page.locator(SLIDER).first
+        await page.locator(PANEL_FRAME).wait_for(state="attached", timeout=WAIT_S * 1000)
+        frame = _panel_frame(page)
+        slider = frame.get_by_role("slider", name=SLIDER_LABEL)
+        await slider.wait_for(state="attached", timeout=FIRST_PAGE_S * 1000)
         autofit = page.get_by_role("button", name="Auto-fit")
         deadline = await start(duration_s)  # every session is on its page before the clock starts
         direction, step = 1, 0
@@ -394,12 +460,10 @@ async def _browser_session(
                 continue
             if step % 4 == 0:
                 direction = -direction
-            await thumb.click()  # focus the slider (a click on the thumb does not move it)
-            await _idle(page)
             started = time.perf_counter()
-            await page.keyboard.press("ArrowRight" if direction > 0 else "ArrowLeft")
-            wanted = await slider.get_attribute("aria-valuetext")  # the slider's own (client-side) value
-            if wanted == shown:
+            await slider.press("ArrowRight" if direction > 0 else "ArrowLeft")
+            wanted = f"{float(await slider.input_value()):.2f}"  # the panel's own (client-side) value
+            if wanted == shown:  # at an end of the range
                 direction = -direction
                 continue
             await page.wait_for_function(

@@ -16,7 +16,7 @@ from willans_core.epa import cycles_with_epa_data
 from willans_core.units import MPS_PER_MPH
 
 tune_component.apply_pending()  # a value the browser sent is the state everything below shows
-vehicle, cycle, params = components.page("Tune")
+vehicle, cycle, params, selection_slot = components.page("Tune", live_selection=True)
 
 # Less space above the title, so that Tune's four controls and the net line fit a 1366×768 screen.
 st.html('<style>[data-testid="stMainBlockContainer"]{padding-top:2.5rem}</style>')
@@ -128,40 +128,32 @@ with st.container(horizontal=True, gap="small", vertical_alignment="center"):
             on_change=_set_advanced,
             disabled=math.isinf(params.max_regen_w),
         )
-message = state.message()
-with st.container():  # always one element here, so the panel below keeps its place (and its iframe)
-    if message:
-        getattr(st, message[0])(text.plain(message[1]))
-    else:
-        st.empty()
-
-tune_component.panel(vehicle, cycle, params, state.locks(), key=state.TUNE_WIDGET)
 
 
-# ---- downloads: built when clicked, from the parameters of this run ------------------------------------------------
+# ---- downloads: built when clicked, from the parameters of the run that drew the button ----------------------------
 
 
-def _net_line(v=vehicle, p=params):
+def _net_line(v, c, p):
     epa_line, model_line = model.net_lines(v, p)
     return figures.net_line(epa_line, model_line, f"Net Willans line: {v.name}")
 
 
-def _bidirectional(v=vehicle, c=cycle, p=params):
+def _bidirectional(v, c, p):
     result = model.run(v, c, p)
     traces, lines, points = model.bidirectional_inputs(result, v, p)
     return figures.bidirectional(traces, lines, points, f"Bi-directional Willans line: {v.name} on {c.name}")
 
 
-def _efficiency(v=vehicle, p=params):
+def _efficiency(v, c, p):
     title = "Powertrain efficiency over the power range of City and Highway"
     return figures.efficiency(model.efficiency(v, p), p.marginal_efficiency, title)
 
 
-def _family(v=vehicle, p=params):
+def _family(v, c, p):
     return figures.family_heatmap(model.family(v, p), p.as_dict(), "accessory_w")
 
 
-def _energy_table(v=vehicle, c=cycle, p=params):
+def _energy_table(v, c, p):
     results = {cid: model.run(v, load_cycle(cid), p) for cid in ("udds", "hwfet")}
     if c.cycle_id not in results:
         results[c.cycle_id] = model.run(v, c, p)
@@ -175,17 +167,23 @@ DOWNLOADS = {
     "energy_table": ("Energy table", _energy_table),
     "family": ("Exact fits", _family),
 }
-slug = state.slug()
-svg_ok = export.chromium_available()
-# The buttons exist only while asked for: a slider step's rerun then builds none of them.
-if st.toggle("Downloads: chart data (CSV) and images (SVG); PNG from each chart's camera icon", key="w_downloads"):
+
+
+def _downloads(v, c, p) -> None:
+    slug = state.slug()
+    svg_ok = export.chromium_available()
+    # The buttons exist only while asked for: a slider step's rerun then builds none of them.
+    if not st.toggle(
+        "Downloads: chart data (CSV) and images (SVG); PNG from each chart's camera icon", key="w_downloads"
+    ):
+        return
     for name, (label, build) in DOWNLOADS.items():
         stem = components.file_stem(name, slug)
         row = st.container(horizontal=True, gap="small", vertical_alignment="center")
         row.markdown(f"**{text.plain(label)}**", width=160)
         row.download_button(
             "CSV data",
-            data=lambda build=build: export.csv_bytes(build()[1]),
+            data=lambda build=build: export.csv_bytes(build(v, c, p)[1]),
             file_name=f"{stem}.csv",
             mime="text/csv",
             key=f"csv_{name}",
@@ -197,7 +195,7 @@ if st.toggle("Downloads: chart data (CSV) and images (SVG); PNG from each chart'
         if svg_ok:
             row.download_button(
                 "SVG image",
-                data=lambda build=build: export.figure_image(build()[0], "svg"),
+                data=lambda build=build: export.figure_image(build(v, c, p)[0], "svg"),
                 file_name=f"{stem}.svg",
                 mime="image/svg+xml",
                 key=f"svg_{name}",
@@ -208,11 +206,10 @@ if st.toggle("Downloads: chart data (CSV) and images (SVG); PNG from each chart'
             row.button("SVG image", disabled=True, key=f"svg_{name}", help="Server-side export needs Chromium")
 
 
-@st.fragment
-def _params_json() -> None:
-    """Download or load a parameter file; only this panel reruns until a loaded file is applied."""
+def _params_json(v) -> None:
+    """Download or load a parameter file."""
     p = state.current_params()
-    components.params_json_button(st, vehicle, p, key="w_params_json")
+    components.params_json_button(st, v, p, key="w_params_json")
     upload = st.file_uploader("load a parameter JSON file", type=["json"], key="w_params_upload")
     if upload is None:
         return
@@ -228,11 +225,39 @@ def _params_json() -> None:
         st.rerun()  # the whole page: panel, sidebar and URL show the loaded values
 
 
-with st.expander("Parameters as JSON: download or load"):
-    _params_json()
+@st.fragment
+def _tuned(v, c, slot, below) -> None:
+    """Everything the four tuned values show: the message above the panel, the panel, its downloads and
+    parameter file, and (in ``below``) the uncertainty block.
 
+    A value the panel sends reruns only this fragment (not the menu, the header, the regen popover, the
+    saved tunings): the value is applied, and the URL and the sidebar's parameter lines (``slot``) are
+    brought up to date with it.
+    """
+    tune_component.apply_pending()  # on the fragment's own rerun; on a full run the page top applied it already
+    p = state.current_params()
+    state.sync_url()
+    components.selection(slot, p)
+    message = state.message()
+    with st.container():  # always one element here, so the panel below keeps its place (and its iframe)
+        if message:
+            getattr(st, message[0])(text.plain(message[1]))
+        else:
+            st.empty()
+    tune_component.panel(v, c, p, state.locks(), key=state.TUNE_WIDGET)
+    _downloads(v, c, p)
+    with st.expander("Parameters as JSON: download or load"):
+        _params_json(v)
+    with below:
+        # Uncertainty from EPA's test-to-test spread (issue 13): a self-contained, cached block below the charts.
+        uncertainty_view.tune_section(v, p)
+
+
+tuned_box = st.container()
+# Saved tunings read the store (SQLite) and change only by their own buttons: outside the fragment. Save stores
+# the parameters current when it is pressed.
 with st.expander("Saved tunings (shared on this server)"):
-    tunings_panel.show(vehicle, params)
-
-# Uncertainty from EPA's test-to-test spread (issue 13): a self-contained, cached block below the charts.
-uncertainty_view.tune_section(vehicle, params)
+    tunings_panel.show(vehicle)
+uncertainty_box = st.container()
+with tuned_box:
+    _tuned(vehicle, cycle, selection_slot, uncertainty_box)

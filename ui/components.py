@@ -40,10 +40,12 @@ PAGE_CSS = """<style>
 </style>"""
 
 
-def page(title: str, icon: str = "🔋"):
+def page(title: str, icon: str = "🔋", *, live_selection: bool = False):
     """Page config, state from the URL, notices, the sidebar; stops with a clear error if assets are broken.
 
-    Returns the current (vehicle, cycle, params).
+    Returns the current (vehicle, cycle, params). With ``live_selection`` the sidebar's parameter lines
+    are left to the page, which draws them with :func:`selection` into the slot returned as a fourth
+    value (the Tune page: its panel's fragment reruns alone and keeps them current).
     """
     st.set_page_config(page_title=f"{title} · Willans EV Lab", page_icon=icon, layout="wide")
     install_error_handler()
@@ -62,8 +64,8 @@ def page(title: str, icon: str = "🔋"):
     state.sync_url()
     for notice in state.pop_notices():
         st.warning(text.plain(notice), icon="⚠️")
-    sidebar(vehicle, cycle, params)
-    return vehicle, cycle, params
+    slot = sidebar(vehicle, cycle, params, live_selection=live_selection)
+    return (vehicle, cycle, params, slot) if live_selection else (vehicle, cycle, params)
 
 
 def error_reference(exc: BaseException) -> str:
@@ -113,7 +115,8 @@ def check_assets() -> None:
     catalogue_ids()
 
 
-def sidebar(vehicle, cycle, params) -> None:
+def sidebar(vehicle, cycle, params, *, live_selection: bool = False):
+    """The menu and the current selection; returns the slot of the parameter lines (filled unless ``live_selection``)."""
     with st.sidebar:
         try:
             for path, label, icon in NAVIGATION:
@@ -123,16 +126,26 @@ def sidebar(vehicle, cycle, params) -> None:
             pass  # a page run on its own (as in a unit test) has no menu: app.py is not its entry point
         st.markdown("### Current selection")
         st.markdown(f"**Vehicle:** {text.plain(vehicle.name)}  \n**Cycle:** {text.plain(cycle.name)}")
-        pmax = "none" if math.isinf(params.max_regen_w) else f"{params.max_regen_w / 1000:.0f} kW"
-        st.markdown(
-            f"ME **{100 * params.marginal_efficiency:.2f} %** · offset **{params.offset_w:.0f} W**  \n"
-            f"accessory **{params.accessory_w:.0f} W** · RF **{100 * params.regen_fraction:.1f} %**  \n"
-            f"cutoff {params.cutoff_mph:.1f} mph · regen limit {text.plain(pmax)}"
-        )
-        locked = sorted(state.locks())
-        if locked:
-            st.caption("Locked: " + ", ".join(text.plain(LOCK_LABELS.get(name, name)) for name in locked))
+        slot = st.empty()
         st.caption("The page's URL holds this selection: copy it to share the view.")
+    if not live_selection:
+        selection(slot, params)
+    return slot
+
+
+def selection(slot, params) -> None:
+    """The sidebar's parameter lines (and the locked parameters) in ``slot``, from :func:`page`."""
+    pmax = "none" if math.isinf(params.max_regen_w) else f"{params.max_regen_w / 1000:.0f} kW"
+    lines = (
+        f"ME **{100 * params.marginal_efficiency:.2f} %** · offset **{params.offset_w:.0f} W**  \n"
+        f"accessory **{params.accessory_w:.0f} W** · RF **{100 * params.regen_fraction:.1f} %**  \n"
+        f"cutoff {params.cutoff_mph:.1f} mph · regen limit {text.plain(pmax)}"
+    )
+    locked = sorted(state.locks())
+    box = slot.container()
+    box.markdown(lines)
+    if locked:
+        box.caption("Locked: " + ", ".join(text.plain(LOCK_LABELS.get(name, name)) for name in locked))
 
 
 def file_stem(name: str, slug: str | None = None) -> str:

@@ -41,8 +41,9 @@ def _save(store: tunings.TuningStore, vehicle_id: str, name: str, params: Powert
     _flash("success", f"Saved '{stored}'." if not overwrite else f"Saved '{stored}' (replacing the earlier one).")
 
 
-def _on_save(store, vehicle_id: str, params: PowertrainParams) -> None:
-    _save(store, vehicle_id, state.widget("w_tuning_name", ""), params, overwrite=False)
+def _on_save(store, vehicle_id: str) -> None:
+    """Save the parameters current when Save is pressed (the Tune panel may have moved them since this drew)."""
+    _save(store, vehicle_id, state.widget("w_tuning_name", ""), state.current_params(), overwrite=False)
 
 
 def _resolve(store, choice: str) -> None:
@@ -95,7 +96,7 @@ def _summary(p: PowertrainParams) -> str:
     )
 
 
-def show(vehicle, params: PowertrainParams) -> None:
+def show(vehicle) -> None:
     """The panel's content (inside the page's expander)."""
     store = tunings.TuningStore()
     st.caption(SHARED_NOTE)
@@ -106,7 +107,7 @@ def show(vehicle, params: PowertrainParams) -> None:
         "Save",
         key="w_tuning_save",
         on_click=_on_save,
-        args=(store, vehicle.vehicle_id, params),
+        args=(store, vehicle.vehicle_id),
         disabled=not store.writable,
         icon=":material/save:",
     )
