@@ -311,7 +311,8 @@ def _panel_state(widget_id: str, seq: str, params: dict, locks: list[str]):
 
 def _panel_params(proto) -> dict:
     """The four tuned values (SI) the server last gave the panel (its ``params`` argument)."""
-    return dict(json.loads(proto.json_args)["params"])
+    params = json.loads(proto.json_args)["params"]
+    return dict(json.loads(params) if isinstance(params, str) else params)  # JSON text (ui/tune_component)
 
 
 def _trigger_state(widget_id: str):

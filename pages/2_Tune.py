@@ -10,7 +10,7 @@ import math
 
 import streamlit as st
 
-from ui import components, export, figures, labels, model, state, text, tune_component, tunings_panel, uncertainty_view
+from ui import components, export, labels, model, state, text, tune_component, tunings_panel, uncertainty_view
 from willans_core import HARD_LIMITS, TUNED_PARAMETERS, ParameterError, load_cycle, vehicle_ids
 from willans_core.epa import cycles_with_epa_data
 from willans_core.units import MPS_PER_MPH
@@ -134,22 +134,30 @@ with st.container(horizontal=True, gap="small", vertical_alignment="center"):
 
 
 def _net_line(v, c, p):
+    from ui import figures  # the plotting stack only for a download (the panel draws in the browser)
+
     epa_line, model_line = model.net_lines(v, p)
     return figures.net_line(epa_line, model_line, f"Net Willans line: {v.name}")
 
 
 def _bidirectional(v, c, p):
+    from ui import figures
+
     result = model.run(v, c, p)
     traces, lines, points = model.bidirectional_inputs(result, v, p)
     return figures.bidirectional(traces, lines, points, f"Bi-directional Willans line: {v.name} on {c.name}")
 
 
 def _efficiency(v, c, p):
+    from ui import figures
+
     title = "Powertrain efficiency over the power range of City and Highway"
     return figures.efficiency(model.efficiency(v, p), p.marginal_efficiency, title)
 
 
 def _family(v, c, p):
+    from ui import figures
+
     return figures.family_heatmap(model.family(v, p), p.as_dict(), "accessory_w")
 
 

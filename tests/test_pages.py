@@ -132,7 +132,10 @@ _SEQ = {"n": 0}
 def panel_args(at: AppTest) -> dict:
     """The arguments the page gave the Tune panel (ui/tune_component): parameters, locks, revision."""
     [element] = at.get("component_instance")
-    return json.loads(element.proto.json_args)
+    args = json.loads(element.proto.json_args)
+    for key in ("params", "locks"):  # sent as JSON text (ui/tune_component/__init__.py says why)
+        args[key] = json.loads(args[key])
+    return args
 
 
 def panel_value(at: AppTest, name: str) -> float:

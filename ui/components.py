@@ -40,7 +40,7 @@ PAGE_CSS = """<style>
 </style>"""
 
 
-def page(title: str, icon: str = "🔋", *, live_selection: bool = False):
+def page(title: str, icon: str = ":material/battery_charging_full:", *, live_selection: bool = False):
     """Page config, state from the URL, notices, the sidebar; stops with a clear error if assets are broken.
 
     Returns the current (vehicle, cycle, params). With ``live_selection`` the sidebar's parameter lines

@@ -9,15 +9,18 @@ import shutil
 import tempfile
 import zipfile
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 import plotly.graph_objects as go
 import plotly.io as pio
 
 from ui import text
 from willans_core import ParameterError, PowertrainParams
 from willans_core.params import REGISTRY, from_public
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: Report resolution of exported images.
 IMAGE_WIDTH, IMAGE_HEIGHT, IMAGE_SCALE = 1200, 700, 3
@@ -54,6 +57,8 @@ def figure_image(fig: go.Figure, fmt: str) -> bytes:
 
 def csv_bytes(df: pd.DataFrame) -> bytes:
     """CSV of a chart's or table's data; refuses NaN/inf silently reaching a file."""
+    import pandas as pd  # here, not at the top: pages that build no CSV never import pandas for it
+
     numeric = df.select_dtypes(include=[np.number])
     if numeric.size and not np.isfinite(numeric.to_numpy(dtype=float)).all():
         df = df.copy()
@@ -155,6 +160,8 @@ def html_report(title: str, sections: list[tuple[str, list]]) -> str:
         "</head><body>",
         f"<h1>{html.escape(title)}</h1>",
     ]
+    import pandas as pd
+
     first_fig = True
     for heading, items in sections:
         parts.append(f"<h2>{html.escape(heading)}</h2>")

@@ -626,9 +626,26 @@ def sensitivity(sweep, current_value: float, label: str, scale: float, unit: str
                 row=2,
                 col=col,
             )
-    for r in (1, 2):
-        for c in (1, 2):
-            fig.add_vline(x=current_value * scale, line={"color": "#444", "dash": "dot"}, row=r, col=c)
+    # The current value on each panel: one layout update (add_vline per panel re-walks the subplot grid: a fifth
+    # of the Plots page's server time went to it).
+    x_now = current_value * scale
+    line = {"color": "#444", "dash": "dot"}
+    fig.update_layout(
+        shapes=list(fig.layout.shapes)
+        + [
+            {
+                "type": "line",
+                "xref": f"x{k}",
+                "yref": f"y{k} domain",
+                "x0": x_now,
+                "x1": x_now,
+                "y0": 0,
+                "y1": 1,
+                "line": line,
+            }
+            for k in ("", "2", "3", "4")
+        ]
+    )
     style(fig, f"Sensitivity to the {label}", None, None, height=660, subtitle="each input swept, the others held")
     fig.update_xaxes(title_text=f"{label} [{unit}]", row=2)
     fig.update_layout(margin={"t": 96})

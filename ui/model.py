@@ -7,9 +7,9 @@ plain core objects or pandas frames with units in the column names.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 import streamlit as st
 
 from ui import labels
@@ -34,6 +34,9 @@ from willans_core.powertrain import willans_lines_kw
 from willans_core.sensitivity import default_sweep_values, sweep, transfer_function
 from willans_core.units import MPS_PER_MPH
 from willans_core.validation import predict
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: How each tuned parameter is shown: label, display unit, factor from SI to display (from the registry).
 DISPLAY = {p.name: (p.display_label, p.display_unit, p.display_factor) for p in REGISTRY if p.tuned}
@@ -61,6 +64,8 @@ def residuals_pct(vehicle, params) -> dict:
 
 def energy_table(results: dict) -> pd.DataFrame:
     """Table 4.4 layout: per-phase tractive and battery energy [Wh/mi] per cycle."""
+    import pandas as pd  # where a frame is built (the Tune page's first run builds none)
+
     rows = []
     quantities = [
         ("net tractive energy", "tractive", "net"),
@@ -150,6 +155,8 @@ def opening_fit(vehicle):
 
 
 def transfer_table(vehicle, params) -> pd.DataFrame:
+    import pandas as pd  # where a frame is built (the Tune page's first run builds none)
+
     rows = []
     for cycle_id in CITY_HIGHWAY:
         tf = transfer_function(vehicle, cycle_id, params)
@@ -254,6 +261,8 @@ def _cached_compare_row(vehicle) -> dict:
 
 def compare_rows(vehicles) -> pd.DataFrame:
     """:func:`compare_row` of each vehicle (cached per vehicle: tens of milliseconds each the first time)."""
+    import pandas as pd  # where a frame is built (the Tune page's first run builds none)
+
     return pd.DataFrame([_cached_compare_row(v) for v in vehicles])
 
 
@@ -286,6 +295,8 @@ def compare_lines(df: pd.DataFrame, per_tonne: bool) -> list[dict]:
 
 def net_line_by_regen_fraction(vehicle, params, fractions) -> pd.DataFrame:
     """The model net line's ME_net and offset_net at each regen fraction (the others held) [%, kW]."""
+    import pandas as pd  # where a frame is built (the Tune page's first run builds none)
+
     result = sweep(vehicle, "regen_fraction", np.asarray(fractions, dtype=float), params)
     return pd.DataFrame(
         {

@@ -6,7 +6,6 @@ panel says so. Every name is shown as text (``ui.text.plain``).
 
 from __future__ import annotations
 
-import pandas as pd
 import streamlit as st
 
 from ui import components, model, state, text, tunings
@@ -145,6 +144,8 @@ def show(vehicle) -> None:
             icon=":material/delete:",
         )
     if len(saved) >= 2:
+        import pandas as pd  # only for the comparison table
+
         rows = []
         for t in saved:
             res = model.residuals_pct(vehicle, t.params)

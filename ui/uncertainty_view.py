@@ -8,12 +8,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
-import pandas as pd
 import streamlit as st
 
 from ui import components, model, text
-from ui import uncertainty_figures as uf
 from willans_core import FitError, ParameterError, UnknownIdError, cycle_ids, load_cycle, model_net_line
 from willans_core.epa import epa_dc_wh_per_mi
 from willans_core.uncertainty import (
@@ -25,6 +24,9 @@ from willans_core.uncertainty import (
     spread_table,
     three_point_comparison,
 )
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 LEVELS = (0.8, 0.9, 0.95)
 #: Session key of the Tune page's "show the uncertainty" toggle.
@@ -171,6 +173,8 @@ def tune_section(vehicle, params) -> None:
             "Switch on to see how far each parameter can move."
         )
         return
+    from ui import uncertainty_figures as uf  # with its plotting stack, only where a figure is drawn
+
     with st.container(border=True):
         st.markdown(EXPLANATION_HEAD + text.plain(_spread_sentence()) + EXPLANATION_TAIL)
         level = st.radio(
@@ -224,6 +228,10 @@ def tune_section(vehicle, params) -> None:
 
 def validate_section(vehicle, params) -> None:
     """The Validate page's block: predictions with intervals on every built-in cycle next to the measured values."""
+    import pandas as pd
+
+    from ui import uncertainty_figures as uf  # with its plotting stack, only where a figure is drawn
+
     st.subheader("Predictions with their uncertainty")
     result = _result_or_message(vehicle, params)
     if result is None:
@@ -275,6 +283,10 @@ def validate_section(vehicle, params) -> None:
 
 def report_table(vehicle, params) -> pd.DataFrame:
     """The intervals table for the HTML report (a one-row note when there are none)."""
+    import pandas as pd
+
+    from ui import uncertainty_figures as uf  # with its plotting stack, only where a figure is drawn
+
     try:
         result = posterior(vehicle, params.cutoff_mps, params.max_regen_w)
     except (FitError, UnknownIdError, ParameterError) as exc:
@@ -292,6 +304,8 @@ def report_table(vehicle, params) -> pd.DataFrame:
 
 def report_figures(vehicle, params) -> dict:
     """Name -> (figure, data frame) of the uncertainty figures, for the report (empty without intervals)."""
+    from ui import uncertainty_figures as uf  # with its plotting stack, only where a figure is drawn
+
     try:
         result = posterior(vehicle, params.cutoff_mps, params.max_regen_w)
     except (FitError, UnknownIdError, ParameterError):

@@ -225,11 +225,13 @@ def panel(vehicle, cycle, params: PowertrainParams, locks: set, *, key: str):
             sent = {"params": current[0], "locks": current[1], "rev": (sent["rev"] + 1) if sent else 1}
             ss[state.TUNE_SENT] = sent
         ss[state.TUNE_SHOWN] = current
+    # Parameters and locks go as JSON text: Streamlit checks every dict or list argument for being a data
+    # frame, and that check imports pandas and pyarrow (a second of the first page's cold start).
     return _component(
         data=data,
         data_id=data_id,
-        params=sent["params"],
-        locks=sent["locks"],
+        params=json.dumps(sent["params"]),
+        locks=json.dumps(sent["locks"]),
         rev=sent["rev"],
         key=key,
         default=None,

@@ -414,6 +414,8 @@ function render(eventTime) {
 
 // ---- render messages from the server -------------------------------------------------------------------------------
 function onRender(args) {
+  // Parameters and locks come as JSON text (ui/tune_component/__init__.py says why).
+  if (typeof args.params === "string") args = Object.assign({}, args, { params: JSON.parse(args.params), locks: JSON.parse(args.locks) });
   if (window.willansTune.firstArgsAt === undefined) window.willansTune.firstArgsAt = performance.now();
   if (args.data_id !== S.dataId) {
     const bytes = args.data;
