@@ -609,6 +609,48 @@ def run_load_test(
     )
 
 
+def panel_value_cpu(app_dir: Path | None = None, values: int = 40, vehicle_id: str = "bmw-i3-2017") -> dict:
+    """Server CPU per Tune panel value, over the protocol (no browser on this machine in the figure).
+
+    One protocol session opens the Tune page, then sends ``values`` panel values (ME moved 0.1 % at a
+    time, as a slider drag does) one after another, each waiting for its run to finish. The streamlit
+    process's CPU time (``/proc``, user + system, every thread) over all of them, divided by their
+    number, is the CPU per value; the wall times are the server-side latencies. A tree whose page has
+    no panel (the old server-side sliders) is reported as such (``None``).
+    """
+    bs = _browser_support()
+
+    async def drive(url: str, pid: int) -> dict:
+        session = ProtocolSession(url, "Tune", f"vehicle={vehicle_id}")
+        await session.connect()
+        try:
+            await session.rerun(first=True)
+            await session.rerun()  # the first run's one-off work (imports, caches) is not an interaction
+            if PANEL_KEY not in session.widgets:
+                return {"cpu_per_value_s": None, "wall_s": [], "fragment": None}
+            panel = session.widget(PANEL_KEY)
+            fragment = session.fragments[PANEL_KEY]
+            params = _panel_params(panel)
+            me = round(100 * params["marginal_efficiency"], 1)
+            walls = []
+            cpu0 = _process_cpu_s(pid)
+            for k in range(values):
+                params["marginal_efficiency"] = round((me + (0.1 if k % 10 < 5 else -0.1) * (k % 5 + 1)) / 100, 6)
+                state = _panel_state(panel.id, f"cpu:{k + 1}", params, [])
+                walls.append(await session.rerun([state], fragment_id=fragment))
+                if session.exceptions:
+                    raise RuntimeError(session.exceptions[0][:300])
+            await asyncio.sleep(0.3)  # what the last run sent is written out
+            cpu1 = _process_cpu_s(pid)
+            per = (cpu1 - cpu0) / values if cpu0 is not None and cpu1 is not None else None
+            return {"cpu_per_value_s": per, "wall_s": walls, "fragment": bool(fragment)}
+        finally:
+            await session.close()
+
+    with bs.running_app(app_dir=app_dir or bs.ROOT) as server, ThreadPoolExecutor(max_workers=1) as pool:
+        return pool.submit(asyncio.run, drive(server.url, server.process.pid)).result(timeout=20 * WAIT_S)
+
+
 def cold_start_s(app_dir: Path | None = None) -> float:
     """Seconds from ``streamlit run app.py`` to the Tune page's first drawn chart in Chromium."""
     bs = _browser_support()

@@ -189,7 +189,9 @@ _RESULT: dict = {}
 
 def _run(settings) -> dict:
     if "result" not in _RESULT:
-        _RESULT["result"] = measure(steps=8 if settings.quick else 20)
+        from benchmarks.ui_cases import _code_root  # bench.py --root / --baseline: the tree to measure
+
+        _RESULT["result"] = measure(app_dir=_code_root(), steps=8 if settings.quick else 20)
     return _RESULT["result"]
 
 
@@ -197,9 +199,39 @@ def _notes(_result) -> list[str]:
     return summary(_RESULT["result"]).splitlines() if "result" in _RESULT else []
 
 
+def _protocol_cpu(settings) -> dict:
+    """Server CPU per panel value over the protocol, one figure per round of values (no browser); wall: the
+    round's median server-side latency."""
+    import statistics
+
+    from benchmarks.bench import CaseSkipped
+    from benchmarks.load_test import panel_value_cpu
+    from benchmarks.ui_cases import _code_root
+
+    cpu, wall = [], []
+    for _ in range(2 if settings.quick else 3):
+        result = panel_value_cpu(_code_root(), values=20 if settings.quick else 40)
+        if result["cpu_per_value_s"] is None:
+            raise CaseSkipped("this tree's Tune page has no in-browser panel to send values to")
+        cpu.append(result["cpu_per_value_s"])
+        wall.append(statistics.median(result["wall_s"]))
+    return {"cpu": cpu, "wall": wall, "notes": [f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores"]}
+
+
 def register(cases):
     from benchmarks.bench import Case
 
+    cases.append(
+        Case(
+            "tune_server_cpu_protocol",
+            collect=_protocol_cpu,
+            target_s=0.030,
+            unit="ms",
+            description="Tune: server CPU per panel value sent over Streamlit's protocol (40 values a round, no browser)",
+            group="tune",
+            warmup=0,
+        )
+    )
     if not shutil.which("chromium") or os.environ.get("WILLANS_BENCH_NO_BROWSER"):
         print("benchmarks/tune_cases.py: browser cases left out (no chromium, or WILLANS_BENCH_NO_BROWSER set)")
         return
