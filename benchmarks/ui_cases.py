@@ -47,10 +47,19 @@ def _rerun_stepper(script: Path, key: str, values: list[float]):
     if at.exception:
         raise RuntimeError(at.exception[0].value)
     state = {"i": 0}
+    sliders = {s.key for s in at.slider}
 
     def step():
         state["i"] += 1
-        at.slider(key=key).set_value(values[state["i"] % len(values)]).run()
+        value = values[state["i"] % len(values)]
+        if key in sliders:
+            at.slider(key=key).set_value(value).run()
+        else:  # the Tune page's in-browser panel (ui/tune_component): the value its frontend sends, ME in %
+            params = dict(at.session_state["wl_params"])
+            tuned = {n: params[n] for n in ("marginal_efficiency", "offset_w", "accessory_w", "regen_fraction")}
+            tuned["marginal_efficiency"] = value / 100
+            at.session_state["w_tune"] = {"seq": f"bench:{state['i']}", "params": tuned, "locks": []}
+            at.run()
         if at.exception:
             raise RuntimeError(at.exception[0].value)
 
