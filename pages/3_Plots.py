@@ -39,13 +39,25 @@ st.caption(
     "Solid: the full 1 Hz model; dotted: the transfer function Eq. (4.3) with α held at its current value. "
     "The dotted vertical line marks the current value."
 )
-sweeps = model.sweeps(vehicle, params)
-tabs = st.tabs([model.DISPLAY[n][0] for n in TUNED_PARAMETERS])
-for tab, name in zip(tabs, TUNED_PARAMETERS, strict=True):
+
+
+@st.fragment
+def _sensitivity(v, p) -> None:
+    """One input's sweep at a time (picking another reruns only this): the page draws one chart, not four."""
+    name = st.segmented_control(
+        "input swept",
+        TUNED_PARAMETERS,
+        format_func=lambda n: model.DISPLAY[n][0],
+        default=TUNED_PARAMETERS[0],
+        required=True,
+        key="w_plots_sweep",
+    )
     label, unit, factor = model.DISPLAY[name]
-    with tab:
-        fig, df = figures.sensitivity(sweeps[name], getattr(params, name), label, factor, unit)
-        components.chart(fig, df, f"sensitivity_{name}")
+    fig, df = figures.sensitivity(model.sweep_one(v, p, name), getattr(p, name), label, factor, unit)
+    components.chart(fig, df, f"sensitivity_{name}")
+
+
+_sensitivity(vehicle, params)
 
 st.subheader("Transfer function (Eq. 4.3) and derivatives (Eq. 4.5–4.8)")
 components.table(model.transfer_table(vehicle, params), "transfer_function", key="transfer")

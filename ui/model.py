@@ -139,6 +139,11 @@ def sweeps(vehicle, params, points: int = 61) -> dict:
     return {name: sweep(vehicle, name, default_sweep_values(name, points), params) for name in TUNED_PARAMETERS}
 
 
+def sweep_one(vehicle, params, name: str, points: int = 61):
+    """The sweep of one tuned parameter over its docs/METHOD.md §7 range (:func:`sweeps` for one)."""
+    return sweep(vehicle, name, default_sweep_values(name, points), params)
+
+
 def family(vehicle, params):
     return exact_fit_family(vehicle, base=params)
 
