@@ -130,6 +130,9 @@ class LoadReport:
     server_autofit: Stats
     browser: Stats  # browser sessions, rendering included
     server_cpu_s: float | None  # CPU the streamlit process used during the timed part
+    server_rss_mb: (
+        tuple[float, float] | None
+    )  # the streamlit process's resident memory when the clock started, at the end
     per_session: list[dict]
 
     @property
@@ -495,6 +498,17 @@ async def _browser_session(
 # --------------------------------------------------------------------------- orchestration
 
 
+def _process_rss_mb(pid: int) -> float | None:
+    """Resident memory of a process [MB], from /proc (None where there is no /proc)."""
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    except (OSError, IndexError, ValueError):
+        return None
+    return None
+
+
 def _process_cpu_s(pid: int) -> float | None:
     """CPU seconds (user + system) a process has used, from /proc (None where there is no /proc)."""
     try:
@@ -509,7 +523,7 @@ async def _run(base_url: str, pid: int, vehicles: list, browsers: int, duration_
         SessionReport(vehicle_id=v.vehicle_id, kind="browser" if i < browsers else "protocol")
         for i, v in enumerate(vehicles)
     ]
-    ready = {"count": 0, "deadline": None, "cpu0": None}
+    ready = {"count": 0, "deadline": None, "cpu0": None, "rss0": None}
     all_ready = asyncio.Event()
 
     async def start(duration: float, failed: bool = False) -> float:
@@ -518,6 +532,7 @@ async def _run(base_url: str, pid: int, vehicles: list, browsers: int, duration_
         if ready["count"] == len(vehicles):
             ready["deadline"] = time.monotonic() + duration
             ready["cpu0"] = _process_cpu_s(pid)
+            ready["rss0"] = _process_rss_mb(pid)
             all_ready.set()
         if not failed:
             await asyncio.wait_for(all_ready.wait(), 10 * WAIT_S)
@@ -555,7 +570,9 @@ async def _run(base_url: str, pid: int, vehicles: list, browsers: int, duration_
             await playwright.stop()
     cpu1 = _process_cpu_s(pid)
     cpu = cpu1 - ready["cpu0"] if cpu1 is not None and ready["cpu0"] is not None else None
-    return reports, cpu
+    rss1 = _process_rss_mb(pid)
+    rss = (ready["rss0"], rss1) if ready["rss0"] is not None and rss1 is not None else None
+    return reports, cpu, rss
 
 
 def run_load_test(
@@ -574,7 +591,7 @@ def run_load_test(
     browsers = min(browsers, sessions)
     with bs.running_app(app_dir=app_dir or bs.ROOT) as server, ThreadPoolExecutor(max_workers=1) as pool:
         # Its own thread and event loop: the caller may already run one (Playwright's sync API does).
-        reports, cpu = pool.submit(
+        reports, cpu, rss = pool.submit(
             asyncio.run, _run(server.url, server.process.pid, vehicles, browsers, duration_s, think_s, seed)
         ).result(timeout=duration_s + 20 * WAIT_S)
         log = server.log()
@@ -595,6 +612,7 @@ def run_load_test(
         server_autofit=Stats.of([x for r in protocol for x in r.autofit_s]),
         browser=Stats.of([x for r in in_browser for x in r.slider_s + r.autofit_s]),
         server_cpu_s=cpu,
+        server_rss_mb=rss,
         per_session=[
             {
                 "vehicle": r.vehicle_id,
@@ -678,7 +696,7 @@ def format_report(report: LoadReport) -> str:
         f"  interactions {report.interactions} ({report.interactions / report.duration_s:.1f} per second), "
         f"errors {len(report.errors)}, state leaks {len(report.leaks)}",
         f"  server-side interaction latency (protocol sessions): {report.server.text()}",
-        f"    slider releases: {report.server_slider.text()}",
+        f"    panel values (drags, releases): {report.server_slider.text()}",
         f"    Auto-fit:        {report.server_autofit.text()}",
         f"  in Chromium on this machine (drawing included): {report.browser.text()}",
     ]
@@ -686,6 +704,11 @@ def format_report(report: LoadReport) -> str:
         lines.append(
             f"  streamlit process CPU during the run: {report.server_cpu_s:.1f} s of {report.duration_s:.0f} s "
             f"({report.server_cpu_s / report.duration_s:.2f} cores){per_interaction}"
+        )
+    if report.server_rss_mb is not None:
+        lines.append(
+            f"  streamlit process memory (RSS): {report.server_rss_mb[0]:.0f} MB when the clock started, "
+            f"{report.server_rss_mb[1]:.0f} MB at the end"
         )
     if hasattr(os, "getloadavg"):
         lines.append(f"  machine load average at the end (1 min): {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
