@@ -17,8 +17,10 @@ fi
 
 python -m pip install -r requirements-dev.txt
 
+# Two workers (pytest-xdist): one core's worth of browser drawing waits on the other core's server, so
+# the run takes about half the time of one process. PYTEST_WORKERS=0 runs in this process.
 status=0
-python -m pytest "$@" || status=$?
+python -m pytest -n "${PYTEST_WORKERS:-2}" --dist loadgroup "$@" || status=$?
 if [ "$status" -eq 5 ]; then
     echo "setup_test.sh: pytest collected no tests; treating that as a failure" >&2
     exit 1

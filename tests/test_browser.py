@@ -128,19 +128,18 @@ def query(page) -> dict[str, str]:
 # ---- every page -----------------------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize(("name", "label"), PAGES, ids=[name for name, _ in PAGES])
-def test_every_page_draws_its_charts_without_errors(page, server, paths, name, label):
-    charts = open_page(page, server, paths[name], charts=name not in PAGES_WITHOUT_CHARTS)
+def assert_page_drew(page, name: str) -> None:
+    """The page has its title and the sidebar's selection, every chart on it has drawn (Plotly adds its SVG once
+    the data are plotted; the Tune page's charts are in its in-browser panel), and nothing went wrong."""
     if name not in PAGES_WITHOUT_CHARTS:
-        assert charts >= 1
-        # Every chart on the page has drawn (Plotly adds its SVG once the data are plotted); the Tune page's
-        # charts are in its in-browser panel.
+        charts = wait_for_charts(page)
+        assert charts >= 1, name
         frame = tune_panel(page)
         drawn = page.locator(f"{CHART} svg.main-svg").count()
         drawn += frame.locator(".js-plotly-plot svg.main-svg").count() if frame else 0
-        assert drawn >= charts
-    assert page.locator("h1").first.inner_text().strip(), "the page has a title"
-    assert "Current selection" in sidebar(page)
+        assert drawn >= charts, name
+    assert page.locator("h1").first.inner_text().strip(), f"{name}: the page has a title"
+    assert "Current selection" in sidebar(page), name
     assert_healthy(page)
 
 
@@ -159,8 +158,11 @@ def test_a_deep_link_works_on_a_fresh_servers_first_session(browser, paths, tmp_
             context.close()
 
 
-def test_the_sidebar_menu_moves_between_pages_and_keeps_the_vehicle(page, server, paths):
+def test_every_page_from_the_sidebar_menu_draws_its_charts_and_keeps_the_vehicle(page, server, paths):
+    """One tour of the app as a person makes it: a vehicle chosen in the select box, then every page of the
+    sidebar menu in turn. Each page draws every chart without an error, and keeps the vehicle and the link."""
     open_page(page, server, paths["vehicle"])
+    assert_page_drew(page, "vehicle")
     # Choose the Leaf in the vehicle select box, as a person would: open it, type, pick the option.
     page.locator('[data-testid="stSelectbox"]').first.click()
     page.keyboard.type("Nissan Leaf")
@@ -175,7 +177,7 @@ def test_the_sidebar_menu_moves_between_pages_and_keeps_the_vehicle(page, server
         expect(page.locator(SIDEBAR)).to_contain_text("2016 Nissan Leaf")
         wait_for_app(page)
         assert query(page).get("vehicle") == "nissan-leaf-2016", name
-        assert_healthy(page)
+        assert_page_drew(page, name)
 
 
 # ---- Tune ---------------------------------------------------------------------------------------------------------

@@ -38,7 +38,8 @@ from browser_support import (
     wait_for_quiet_dom,
 )
 
-pytestmark = pytest.mark.browser
+# One worker runs the whole module: its listener, server and the payload count are the module's.
+pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("security")]
 
 if chromium_path() is None:
     pytest.skip(

@@ -8,6 +8,7 @@ import unicodedata
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
@@ -130,14 +131,31 @@ def _find(query: tuple[str, ...], stacks, limit) -> list[Vehicle]:
     return found
 
 
-def _all_match(query: tuple[str, ...], stack: tuple[tuple[str, ...], tuple[str, ...]]) -> bool:
+class _Stack(NamedTuple):
+    """What one vehicle answers to: its words and its fields compacted (spaces and punctuation removed).
+
+    ``word_set``, ``word_starts`` and ``field_text`` hold the same text for one substring test each:
+    a word begins with ``piece`` when ``SEP + piece`` occurs in ``word_starts``, and a field holds
+    ``piece`` when ``field_text`` does (``SEP`` is in no word, so no match spans two).
+    """
+
+    words: tuple[str, ...]
+    fields: tuple[str, ...]
+    word_set: frozenset[str]
+    word_starts: str
+    field_text: str
+
+
+_SEP = "\x00"
+
+
+def _all_match(query: tuple[str, ...], stack: _Stack) -> bool:
     """Every query word matches, alone or joined with the words after it (``ev`` ``6`` as ``ev6``)."""
-    words, fields = stack
     i = 0
     while i < len(query):
         for j in range(len(query), i, -1):
             piece = "".join(query[i:j])
-            if _matches(piece, words, fields, joined=j - i > 1):
+            if _matches(piece, stack, joined=j - i > 1):
                 i = j
                 break
         else:
@@ -145,14 +163,14 @@ def _all_match(query: tuple[str, ...], stack: tuple[tuple[str, ...], tuple[str, 
     return True
 
 
-def _matches(piece: str, words: tuple[str, ...], fields: tuple[str, ...], *, joined: bool = False) -> bool:
+def _matches(piece: str, stack: _Stack, *, joined: bool = False) -> bool:
     if piece.isdigit() and len(piece) <= 2 and not joined:  # "3" is Model 3, not every id or year holding a 3
-        return piece in words
+        return piece in stack.word_set
     if piece.isdigit():
-        return piece in words or (joined and any(piece in f for f in fields))
-    if len(piece) >= 3 and any(piece in f for f in fields):
+        return piece in stack.word_set or (joined and piece in stack.field_text)
+    if len(piece) >= 3 and piece in stack.field_text:
         return True
-    return any(w.startswith(piece) for w in words)
+    return _SEP + piece in stack.word_starts
 
 
 def _words(text: str) -> tuple[str, ...]:
@@ -171,7 +189,7 @@ def _closest(word: str, vocabulary: tuple[str, ...]) -> str | None:
 
 
 def _vocabulary(stacks) -> tuple[str, ...]:
-    return tuple(sorted({w for _, (words, _) in stacks for w in words if len(w) >= 3 and not w.isdigit()}))
+    return tuple(sorted({w for _, stack in stacks for w in stack.words if len(w) >= 3 and not w.isdigit()}))
 
 
 def _texts(make: str, model: str, extra: str = "") -> list[str]:
@@ -190,9 +208,10 @@ def _texts(make: str, model: str, extra: str = "") -> list[str]:
     return texts
 
 
-def _stack(fields: list[str]) -> tuple[tuple[str, ...], tuple[str, ...]]:
+def _stack(fields: list[str]) -> _Stack:
     words = tuple(dict.fromkeys(w for f in fields for w in _words(f)))
-    return words, tuple(c for c in dict.fromkeys(_compact(f) for f in fields) if c)
+    compact = tuple(c for c in dict.fromkeys(_compact(f) for f in fields) if c)
+    return _Stack(words, compact, frozenset(words), "".join(_SEP + w for w in words), _SEP.join(compact))
 
 
 def _vehicle_fields(v: Vehicle, row: dict | None) -> list[str]:
