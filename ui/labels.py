@@ -119,10 +119,7 @@ COLUMNS = {
     "highway_mpge": "Highway [MPGe]",
     "marginal_efficiency_net": "ME_net [%]",
     "offset_net_kw": "offset_net [kW]",
-    "fit_marginal_efficiency": "fitted ME [%]",
-    "fit_offset_w": "fitted offset [W]",
-    "fit_accessory_w": "fitted accessory load [W]",
-    "fit_regen_fraction": "fitted RF [%]",
+    **{f"fit_{p.name}": f"fitted {p.display_label} [{p.display_unit}]" for p in REGISTRY if p.tuned},
     "fit_status": "fit result",
     "fit_plausible": "plausible fit",
 }

@@ -19,6 +19,7 @@ from .epa import battery_kw_cycle_avg
 from .errors import UnknownIdError
 from .fitting import ME_STEP, RF_STEP, FitProblem, fit_problem
 from .netline import CITY_HIGHWAY, line_through
+from .params import TUNED_PARAMETERS
 from .powertrain import PLAUSIBLE_RANGES, PowertrainParams
 from .search import filter_vehicles
 from .simulation import cycle_sums, vehicle_arrays
@@ -47,10 +48,7 @@ FLEET_COLUMNS = (
     "highway_battery_kw",
     "marginal_efficiency_net",
     "offset_net_kw",
-    "fit_marginal_efficiency",
-    "fit_offset_w",
-    "fit_accessory_w",
-    "fit_regen_fraction",
+    *(f"fit_{name}" for name in TUNED_PARAMETERS),  # the registry's tuned parameters, SI units
     "fit_residual_city_pct",
     "fit_residual_highway_pct",
     "fit_exact",
@@ -244,10 +242,7 @@ class FleetResults:
             "highway_battery_kw": self.battery_kw[:, 1].tolist(),
             "marginal_efficiency_net": self.marginal_efficiency_net.tolist(),
             "offset_net_kw": self.offset_net_kw.tolist(),
-            "fit_marginal_efficiency": self.marginal_efficiency.tolist(),
-            "fit_offset_w": self.offset_w.tolist(),
-            "fit_accessory_w": self.accessory_w.tolist(),
-            "fit_regen_fraction": self.regen_fraction.tolist(),
+            **{f"fit_{name}": getattr(self, name).tolist() for name in TUNED_PARAMETERS},
             "fit_residual_city_pct": self.residual_pct[:, 0].tolist(),
             "fit_residual_highway_pct": self.residual_pct[:, 1].tolist(),
             "fit_exact": self.exact.tolist(),
