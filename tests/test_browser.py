@@ -150,7 +150,8 @@ def test_a_deep_link_works_on_a_fresh_servers_first_session(browser, paths, tmp_
         try:
             pg = context.new_page()
             pg.js_errors = []
-            open_page(pg, fresh, paths["tune"], "vehicle=nissan-leaf-2016&me=0.95")
+            # The page itself is the point (not its charts, which the tour checks): its run is over, no "Page not found".
+            open_page(pg, fresh, paths["tune"], "vehicle=nissan-leaf-2016&me=0.95", charts=False)
             assert pg.locator("h1").first.inner_text().strip() == "Tune"
             assert "2016 Nissan Leaf" in sidebar(pg)
             assert_healthy(pg)
