@@ -2,7 +2,7 @@
 
 Sources: assets/vehicles/CATALOGUE.md (the rules and counts), assets/vehicles/thesis_vehicles.csv
 (the thesis vehicles' EPA road load, copied from the Test Car List), docs/METHOD.md §4, Eq. (3.21)-(3.25).
-The rebuild test needs the project's reference data at ../shared (CI has it beside the repository).
+The rebuild test runs the build on its default inputs, the byte copies in tools/source_data/.
 """
 
 from __future__ import annotations
@@ -32,8 +32,7 @@ from willans_core.vehicles import DEFAULT_CHARGE_EFFICIENCY, all_vehicles, load_
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 BUILD_SCRIPT = REPO_ROOT / "tools" / "build_catalogue.py"
-SHARED_VEHICLES = REPO_ROOT.parent / "shared" / "data" / "vehicles"
-SOURCE = SHARED_VEHICLES / "epa_test_car_ev_configs.csv"
+SOURCE = REPO_ROOT / "tools" / "source_data" / "epa_test_car_ev_configs.csv"
 CATALOGUE_MD = REPO_ROOT / "assets" / "vehicles" / "CATALOGUE.md"
 THESIS_FILE = REPO_ROOT / "assets" / "vehicles" / "thesis_vehicles.csv"
 #: Kept rows, CATALOGUE.md "Exclusion rules and counts".
@@ -151,7 +150,6 @@ def test_thesis_vehicles_in_the_catalogue_carry_the_thesis_road_load(rows):
         assert thesis_vehicle.preset != cat.CATALOGUE_PRESET
 
 
-@pytest.mark.skipif(not SOURCE.is_file(), reason="needs the project's reference data at ../shared")
 def test_rebuild_gives_the_same_bytes(tmp_path, build, capsys):
     out = tmp_path / "epa_catalogue.csv"
     assert build.main(["--source", str(SOURCE), "--out", str(out)]) == 0

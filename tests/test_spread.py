@@ -1,8 +1,7 @@
 """The shipped EPA test-to-test spread (assets/vehicles/epa_repeat_*.csv) and its build script.
 
 The summary is checked against an independent recomputation from the shipped group table
-(always), and both files against a rebuild from the project's reference data when ../shared is
-beside the repository (skipped otherwise). Rules: tools/build_spread.py; method: docs/METHOD.md
+and both files against a rebuild from the EPA rows (the byte copy in tools/source_data/). Rules: tools/build_spread.py; method: docs/METHOD.md
 "Uncertainty".
 """
 
@@ -21,7 +20,7 @@ BUILD_SCRIPT = REPO_ROOT / "tools" / "build_spread.py"
 ASSET_DIR = REPO_ROOT / "assets" / "vehicles"
 GROUPS = ASSET_DIR / "epa_repeat_groups.csv"
 SPREAD = ASSET_DIR / "epa_repeat_spread.csv"
-SOURCE = REPO_ROOT.parent / "shared" / "data" / "vehicles" / "epa_test_car_ev_rows.csv"
+SOURCE = REPO_ROOT / "tools" / "source_data" / "epa_test_car_ev_rows.csv"
 
 
 def read_csv(path: Path) -> list[dict]:
@@ -90,7 +89,6 @@ def test_groups_are_repeats_of_one_setup():
     assert all(float(g["range_pct"]) <= 20.0 for g in rows if not g["excluded"])
 
 
-@pytest.mark.skipif(not SOURCE.is_file(), reason="needs the project's reference data at ../shared")
 def test_rebuild_gives_the_shipped_files(build, tmp_path):
     assert build.main(["--source", str(SOURCE), "--out-dir", str(tmp_path)]) == 0
     for name in (build.GROUPS_FILE, build.SPREAD_FILE):

@@ -1,12 +1,13 @@
 """Build ``assets/vehicles/epa_catalogue.csv`` from the project's EPA Test Car List extract.
 
-Build time only: the product never runs this and never reads ``../shared``. Run from the
+Build time only: the product never runs this. Its default inputs are the byte copies in
+``tools/source_data/`` (and the assets' fueleconomy.gov table), so nothing reads ``../shared``. Run from the
 repository root::
 
     python tools/build_catalogue.py                       # defaults below
     python tools/build_catalogue.py --source PATH --fueleconomy PATH --out PATH
 
-Inputs (see ``../shared/data/vehicles/PROVENANCE.md`` §4):
+Inputs (see ``assets/vehicles/PROVENANCE.md`` §4, a copy of the shared data's provenance):
 
 * ``epa_test_car_ev_configs.csv``: one row per (file year, manufacturer code, Test Vehicle ID,
   configuration, coefficient set, ETW) of the MY2011-2023 EPA Test Car Lists, electricity tests only.
@@ -29,9 +30,9 @@ from collections import Counter
 from pathlib import Path
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
-SHARED_VEHICLES = REPO_ROOT.parent / "shared" / "data" / "vehicles"
-DEFAULT_SOURCE = SHARED_VEHICLES / "epa_test_car_ev_configs.csv"
-DEFAULT_FUELECONOMY = SHARED_VEHICLES / "fueleconomy_gov_ev_vehicles.csv"
+#: Byte copies of the shared extract (tools/source_data/README.md), so a checkout rebuilds on its own.
+DEFAULT_SOURCE = REPO_ROOT / "tools" / "source_data" / "epa_test_car_ev_configs.csv"
+DEFAULT_FUELECONOMY = REPO_ROOT / "assets" / "vehicles" / "fueleconomy_gov_ev_vehicles.csv"
 DEFAULT_OUT = REPO_ROOT / "assets" / "vehicles" / "epa_catalogue.csv"
 #: Written beside ``--out``: one row per excluded test, so search can say which rule excluded a vehicle.
 EXCLUDED_NAME = "epa_excluded.csv"
@@ -596,11 +597,15 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--source", type=Path, default=DEFAULT_SOURCE, help="epa_test_car_ev_configs.csv")
     parser.add_argument(
-        "--fueleconomy", type=Path, default=None, help="fueleconomy_gov_ev_vehicles.csv (default: beside --source)"
+        "--fueleconomy",
+        type=Path,
+        default=None,
+        help="fueleconomy_gov_ev_vehicles.csv (default: beside --source, else the assets copy)",
     )
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="catalogue CSV to write")
     args = parser.parse_args(argv)
-    fueleconomy = args.fueleconomy or args.source.with_name(DEFAULT_FUELECONOMY.name)
+    beside = args.source.with_name(DEFAULT_FUELECONOMY.name)
+    fueleconomy = args.fueleconomy or (beside if beside.is_file() else DEFAULT_FUELECONOMY)
     for path in (args.source, fueleconomy):
         if not path.is_file():
             print(f"build_catalogue: {path} not found", file=sys.stderr)

@@ -1,13 +1,13 @@
 """Build the EPA test-to-test spread tables from repeated Charge Depleting UDDS and HWFET tests.
 
-Build time only: the product never runs this and never reads ``../shared``. Run from the
+Build time only: the product never runs this. Run from the
 repository root::
 
     python tools/build_spread.py                         # defaults below
     python tools/build_spread.py --source PATH --out-dir PATH
 
-Input: ``epa_test_car_ev_rows.csv`` of the project's reference data (``../shared/data/vehicles``,
-PROVENANCE.md §4): one row per electricity test of the MY2011-2023 EPA Test Car Lists.
+Input: ``tools/source_data/epa_test_car_ev_rows.csv``, a byte copy of the project's reference data
+(``assets/vehicles/PROVENANCE.md`` §4): one row per electricity test of the MY2011-2023 EPA Test Car Lists.
 
 Outputs (in ``assets/vehicles``, documented in ``assets/README.md`` and ``docs/METHOD.md``
 "Uncertainty"):
@@ -53,7 +53,7 @@ import sys
 from pathlib import Path
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
-DEFAULT_SOURCE = REPO_ROOT.parent / "shared" / "data" / "vehicles" / "epa_test_car_ev_rows.csv"
+DEFAULT_SOURCE = REPO_ROOT / "tools" / "source_data" / "epa_test_car_ev_rows.csv"  # tools/source_data/README.md
 DEFAULT_OUT_DIR = REPO_ROOT / "assets" / "vehicles"
 GROUPS_FILE = "epa_repeat_groups.csv"
 SPREAD_FILE = "epa_repeat_spread.csv"
