@@ -64,6 +64,22 @@ def vehicles():
     return all_vehicles()
 
 
+@pytest.fixture(scope="module")
+def rows():
+    """The EPA catalogue's rows (assets/vehicles/epa_catalogue.csv), as the loader gives them."""
+    from willans_core import catalogue
+
+    return catalogue.load_catalogue()
+
+
+@pytest.fixture(scope="module")
+def fleet():
+    """The whole catalogue's fleet fit at the default η_chrg (willans_core.fleet.fleet_results)."""
+    from willans_core import fleet
+
+    return fleet.fleet_results()
+
+
 @pytest.fixture(scope="session")
 def udds():
     return load_cycle("udds")

@@ -8,7 +8,6 @@ The rebuild test runs the build on its default inputs, the byte copies in tools/
 from __future__ import annotations
 
 import csv
-import importlib.util
 import io
 import json
 import math
@@ -17,11 +16,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from support import load_tool, read_csv, run_cli
 
 from willans_core import catalogue as cat
 from willans_core import fleet as fl
 from willans_core import search
-from willans_core.cli import main
 from willans_core.cycles import load_cycle
 from willans_core.errors import AssetError, ParameterError, UnknownIdError
 from willans_core.fitting import autofit
@@ -42,33 +41,12 @@ ID_PATTERN = re.compile(r"^epa-(\d{4})-([a-z0-9]+(?:-[a-z0-9]+)*)-(\d)$")
 PHEV_WORDS = re.compile(r"phev|plug-in|\brex\b|energi|e-hybrid|hybrid|\bt8\b|a3 e-tron|volt\b|prius", re.I)
 
 
-def read_csv(path: Path) -> list[dict]:
-    with open(path, newline="", encoding="utf-8") as handle:
-        return list(csv.DictReader(handle))
-
-
 @pytest.fixture(scope="module")
 def build():
-    spec = importlib.util.spec_from_file_location("build_catalogue", BUILD_SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_tool("build_catalogue")
 
 
-@pytest.fixture(scope="module")
-def rows():
-    return cat.load_catalogue()
-
-
-@pytest.fixture(scope="module")
-def fleet():
-    return fl.fleet_results()
-
-
-def run(capsys, *argv):
-    status = main(list(argv))
-    out, err = capsys.readouterr()
-    return status, out, err
+run = run_cli
 
 
 # --------------------------------------------------------------------------------------

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from streamlit.testing.v1 import AppTest
+from support import load_tool
 
 from willans_core import catalogue as cat
 from willans_core import fleet as fl
@@ -29,22 +30,7 @@ if str(ROOT) not in sys.path:  # the Fleet page imports ui from the repository r
 
 @pytest.fixture(scope="module")
 def build_module():
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("build_catalogue", ROOT / "tools" / "build_catalogue.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-@pytest.fixture(scope="module")
-def rows():
-    return cat.load_catalogue()
-
-
-@pytest.fixture(scope="module")
-def fleet():
-    return fl.fleet_results()
+    return load_tool("build_catalogue")
 
 
 def names(text: str) -> list[str]:

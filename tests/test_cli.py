@@ -18,8 +18,8 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
+from support import run_cli, run_cli_json
 
-from willans_core.cli import main
 from willans_core.cycles import cycle_ids, load_cycle
 from willans_core.simulation import simulate
 from willans_core.units import MPS_PER_MPH
@@ -57,18 +57,7 @@ PARAM_KEYS = {
 LINE_KEYS = {"points", "marginal_efficiency_net", "offset_net_kw", "r2"}
 
 
-def run(capsys, *argv):
-    """Run the CLI in-process; return (status, stdout, stderr)."""
-    status = main(list(argv))
-    out, err = capsys.readouterr()
-    return status, out, err
-
-
-def run_json(capsys, *argv):
-    status, out, err = run(capsys, *argv, "--json")
-    assert status == 0, err
-    assert err == ""
-    return json.loads(out)
+run, run_json = run_cli, run_cli_json
 
 
 def all_numbers_finite(value) -> bool:

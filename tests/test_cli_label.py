@@ -6,27 +6,15 @@ the thesis's City/Highway energy within 1 %, so the rounded label agrees); Table
 
 from __future__ import annotations
 
-import json
 import math
 
 import pytest
-
-from willans_core.cli import main
+from support import run_cli, run_cli_json
 
 BMW = "bmw-i3-2017"
 
 
-def run(capsys, *argv):
-    status = main(list(argv))
-    out, err = capsys.readouterr()
-    return status, out, err
-
-
-def run_json(capsys, *argv):
-    status, out, err = run(capsys, *argv, "--json")
-    assert status == 0, err
-    assert err == ""
-    return json.loads(out)
+run, run_json = run_cli, run_cli_json
 
 
 def test_label_json_layout_and_values(capsys):

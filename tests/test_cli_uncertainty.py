@@ -13,18 +13,15 @@ import io
 import json
 
 import pytest
+from support import run_cli
 
-from willans_core.cli import main
 from willans_core.uncertainty import QUANTITIES
 
 BMW = "bmw-i3-2017"
 TESLA = "tesla-model-x-lr-2019"
 
 
-def run(capsys, *argv):
-    code = main(list(argv))
-    out = capsys.readouterr()
-    return code, out.out, out.err
+run = run_cli
 
 
 def test_fit_uncertainty_json_has_the_issue_keys(capsys):

@@ -7,13 +7,12 @@ and both files against a rebuild from the EPA rows (the byte copy in tools/sourc
 
 from __future__ import annotations
 
-import csv
-import importlib.util
 import math
 import statistics
 from pathlib import Path
 
 import pytest
+from support import load_tool, read_csv
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 BUILD_SCRIPT = REPO_ROOT / "tools" / "build_spread.py"
@@ -23,17 +22,9 @@ SPREAD = ASSET_DIR / "epa_repeat_spread.csv"
 SOURCE = REPO_ROOT / "tools" / "source_data" / "epa_test_car_ev_rows.csv"
 
 
-def read_csv(path: Path) -> list[dict]:
-    with open(path, newline="", encoding="utf-8") as handle:
-        return list(csv.DictReader(handle))
-
-
 @pytest.fixture(scope="module")
 def build():
-    spec = importlib.util.spec_from_file_location("build_spread", BUILD_SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_tool("build_spread")
 
 
 def test_summary_matches_the_group_table():

@@ -11,11 +11,11 @@ Sources cited below:
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import math
 
 import pytest
+from support import read_csv
 
 from willans_core.assets import ASSETS_DIR
 from willans_core.errors import ParameterError, UnknownIdError
@@ -59,11 +59,6 @@ MACH_E_ER_XFAIL = pytest.mark.xfail(
     reason="thesis Table 4.1 is inconsistent for the Mach-E ER: 88.5/102 kWh = 86.76 % vs the printed 87.2 % "
     "(recharge energy rounded to 3 s.f.); data rounding, not a core bug",
 )
-
-
-def read_csv(path):
-    with open(path, newline="", encoding="utf-8") as handle:
-        return list(csv.DictReader(handle))
 
 
 # --------------------------------------------------------------------------------------
