@@ -65,6 +65,21 @@ CHART = '[data-testid="stPlotlyChart"] .js-plotly-plot'
 EXCEPTION = '[data-testid="stException"]'
 
 
+def require_browser():
+    """Skip the calling test module when chromium or Playwright is missing; returns ``playwright.sync_api``.
+
+    ``scripts/setup_test.sh`` installs both, so the README's test command never skips these tests.
+    """
+    import pytest
+
+    if chromium_path() is None:
+        pytest.skip(
+            "chromium is not on PATH: the browser tests drive the system chromium (apt-get install chromium)",
+            allow_module_level=True,
+        )
+    return pytest.importorskip("playwright.sync_api", reason="playwright is not installed (requirements-dev.txt)")
+
+
 def chromium_path() -> str | None:
     return shutil.which("chromium")
 

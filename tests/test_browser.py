@@ -26,11 +26,11 @@ from browser_support import (
     PAGES,
     PAGES_WITHOUT_CHARTS,
     WAIT_MS,
-    chromium_path,
     exceptions,
     new_context,
     open_page,
     page_paths,
+    require_browser,
     running_app,
     wait_for_app,
     wait_for_charts,
@@ -43,12 +43,7 @@ pytestmark = pytest.mark.browser
 #: The Tune panel's box for the offset, named as the parameter registry names it.
 OFFSET_BOX = "{} exact [{}]".format(*DISPLAY["offset_w"][:2])
 
-if chromium_path() is None:
-    pytest.skip(
-        "chromium is not on PATH: the browser tests drive the system chromium (apt-get install chromium)",
-        allow_module_level=True,
-    )
-sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed (requirements-dev.txt)")
+sync_api = require_browser()
 expect = sync_api.expect
 # Assertions wait until their condition holds, up to this bound (Playwright's 5 s default is too short for a page
 # that redraws its charts on a loaded 2-core machine).

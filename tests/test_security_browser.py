@@ -27,11 +27,11 @@ import urllib.parse
 import pytest
 from browser_support import (
     PAGES,
-    chromium_path,
     exceptions,
     new_context,
     page_paths,
     page_url,
+    require_browser,
     running_app,
     wait_for_app,
     wait_for_charts,
@@ -41,12 +41,7 @@ from browser_support import (
 # One worker runs the whole module: its listener, server and the payload count are the module's.
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("security")]
 
-if chromium_path() is None:
-    pytest.skip(
-        "chromium is not on PATH: the browser tests drive the system chromium (apt-get install chromium)",
-        allow_module_level=True,
-    )
-pytest.importorskip("playwright.sync_api", reason="playwright is not installed (requirements-dev.txt)")
+require_browser()
 
 SIDEBAR = '[data-testid="stSidebar"]'
 #: Generous waits on conditions (on a loaded 2-core machine a page's first run can take 20 s).

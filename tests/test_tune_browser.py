@@ -12,7 +12,7 @@ import urllib.parse
 
 import numpy as np
 import pytest
-from browser_support import MENU_LINKS, chromium_path, page_url, running_app, wait_for_app
+from browser_support import MENU_LINKS, page_url, require_browser, running_app, wait_for_app
 
 from ui.model import DISPLAY
 from willans_core import PowertrainParams, load_cycle, load_vehicle, model_net_line, simulate
@@ -24,12 +24,7 @@ pytestmark = pytest.mark.browser
 #: The Tune panel's box for the offset, named as the parameter registry names it.
 OFFSET_BOX = "{} exact [{}]".format(*DISPLAY["offset_w"][:2])
 
-if chromium_path() is None:
-    pytest.skip(
-        "chromium is not on PATH: the browser tests drive the system chromium (apt-get install chromium)",
-        allow_module_level=True,
-    )
-pytest.importorskip("playwright.sync_api", reason="playwright is not installed (requirements-dev.txt)")
+require_browser()
 
 ME = "marginal efficiency ME [%]"
 ME_BOX = "marginal efficiency ME exact [%]"
