@@ -19,12 +19,12 @@ the fleet fits in :mod:`willans_core.fleet`. Importing it registers the catalogu
 
 from __future__ import annotations
 
-import csv
 import difflib
 import math
 from functools import lru_cache
 from pathlib import Path
 
+from .assets import read_rows
 from .errors import AssetError, ParameterError, UnknownIdError
 from .fitting import PREFERRED_REGEN_FRACTION
 from .powertrain import PLAUSIBLE_RANGES, PowertrainParams
@@ -112,18 +112,7 @@ def load_catalogue(path: str | Path | None = None) -> tuple[dict, ...]:
 
 @lru_cache(maxsize=4)
 def _load(path: Path) -> tuple[dict, ...]:
-    try:
-        with open(path, newline="", encoding="utf-8") as handle:
-            reader = csv.DictReader(handle)
-            header = reader.fieldnames or []
-            raw = list(reader)
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise AssetError(f"vehicle catalogue {path} cannot be read: {exc}") from exc
-    missing = [c for c in REQUIRED_COLUMNS if c not in header]
-    if missing:
-        raise AssetError(f"vehicle catalogue {path} is corrupt: missing columns {', '.join(missing)}")
-    if not raw:
-        raise AssetError(f"vehicle catalogue {path} has no rows")
+    raw = read_rows(path, "vehicle catalogue", required=REQUIRED_COLUMNS)
     rows, seen = [], set()
     for line, row in enumerate(raw, start=2):
         vid = (row.get("vehicle_id") or "").strip()
@@ -332,11 +321,7 @@ def excluded_tests(path: str | Path | None = None) -> tuple[dict, ...]:
 
 @lru_cache(maxsize=2)
 def _excluded(path: Path) -> tuple[dict, ...]:
-    try:
-        with open(path, newline="", encoding="utf-8") as handle:
-            raw = list(csv.DictReader(handle))
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise AssetError(f"excluded-tests list {path} cannot be read: {exc}") from exc
+    raw = read_rows(path, "excluded-tests list", allow_empty=True)
     out = []
     for line, row in enumerate(raw, start=2):
         rule = row.get("rule") or ""

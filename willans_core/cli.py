@@ -56,14 +56,22 @@ def _float_arg(text: str) -> float:
     return value
 
 
-def _positive_int(text: str) -> int:
+def _whole_number(text: str, minimum: int, words: str) -> int:
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} must be at least 1")
+    if value < minimum:
+        raise argparse.ArgumentTypeError(f"{text!r} must be {words}")
     return value
+
+
+def _positive_int(text: str) -> int:
+    return _whole_number(text, 1, "at least 1")
+
+
+def _seed_arg(text: str) -> int:
+    return _whole_number(text, 0, "0 or more")
 
 
 def _year_arg(text: str) -> int:
@@ -160,16 +168,6 @@ def _add_uncertainty_flags(parser: argparse.ArgumentParser, what: str) -> None:
     )
     group.add_argument("--samples", type=_positive_int, help="Monte Carlo draws per vehicle")
     group.add_argument("--seed", type=_seed_arg, default=0, help="random seed (default 0; results repeat for a seed)")
-
-
-def _seed_arg(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be 0 or more")
-    return value
 
 
 def _uncertainty_options(args) -> dict:

@@ -29,11 +29,11 @@ with ``E_cold,DC = E_cold,AC · η_chrg`` (the test's recharge energy, Eq. 3.22)
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, fields
 from functools import lru_cache
 
+from .assets import read_rows
 from .catalogue import catalogue_row, catalogue_vehicles, thesis_vehicle_ids_in_catalogue
 from .cycles import load_cycle
 from .errors import AssetError, ParameterError, UnknownIdError
@@ -102,14 +102,7 @@ class ColdTest:
 
 
 def _read_rows() -> list[dict]:
-    try:
-        with open(COLD_FILE, newline="", encoding="utf-8") as handle:
-            rows = list(csv.DictReader(handle))
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise AssetError(f"cold-weather data {COLD_FILE} cannot be read: {exc}") from exc
-    if not rows:
-        raise AssetError(f"cold-weather data {COLD_FILE} has no rows")
-    return rows
+    return read_rows(COLD_FILE, "cold-weather data")
 
 
 def _f(row: dict, key: str) -> float:

@@ -25,7 +25,6 @@ rule as :func:`~willans_core.fitting.autofit`).
 
 from __future__ import annotations
 
-import csv
 import math
 import re
 from dataclasses import dataclass
@@ -33,6 +32,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .assets import read_rows
 from .catalogue import catalogue_row, catalogue_vehicles
 from .errors import AssetError
 from .fleet import fleet_results
@@ -62,13 +62,7 @@ _NUMBERS = (
 @lru_cache(maxsize=1)
 def fueleconomy_rows() -> tuple[dict, ...]:
     """fueleconomy.gov's EV rows (numbers as float, ``year`` as int)."""
-    try:
-        with open(FUELECONOMY_FILE, newline="", encoding="utf-8") as handle:
-            raw = list(csv.DictReader(handle))
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise AssetError(f"label data {FUELECONOMY_FILE} cannot be read: {exc}") from exc
-    if not raw:
-        raise AssetError(f"label data {FUELECONOMY_FILE} has no rows")
+    raw = read_rows(FUELECONOMY_FILE, "label data")
     rows = []
     for line, row in enumerate(raw, start=2):
         out = dict(row)

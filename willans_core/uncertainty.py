@@ -28,7 +28,6 @@ given the seed.
 
 from __future__ import annotations
 
-import csv
 import math
 import statistics
 from collections.abc import Sequence
@@ -37,6 +36,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .assets import read_rows
 from .cycles import Cycle, load_cycle
 from .epa import epa_dc_wh_per_mi, require_epa_dc_wh_per_mi
 from .errors import AssetError, FitError, ParameterError
@@ -131,11 +131,7 @@ class Spread:
 @lru_cache(maxsize=1)
 def spread_table() -> tuple[dict, ...]:
     """The shipped spread table (``epa_repeat_spread.csv``), numbers as float/int."""
-    try:
-        with open(SPREAD_FILE, newline="", encoding="utf-8") as handle:
-            rows = list(csv.DictReader(handle))
-    except OSError as exc:
-        raise AssetError(f"spread asset {SPREAD_FILE} cannot be read: {exc}") from exc
+    rows = read_rows(SPREAD_FILE, "spread asset", allow_empty=True)
     out = []
     for line, row in enumerate(rows, start=2):
         try:

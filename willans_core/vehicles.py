@@ -7,13 +7,12 @@ The eight thesis vehicles ship in ``assets/vehicles/thesis_vehicles.csv``
 
 from __future__ import annotations
 
-import csv
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import lru_cache
 
-from .assets import ASSETS_DIR
+from .assets import ASSETS_DIR, read_rows
 from .errors import AssetError, ParameterError, UnknownIdError
 from .powertrain import PowertrainParams
 from .units import KG_PER_LB, MPS_PER_MPH, WH_PER_GALLON_EQUIVALENT, road_load_to_si
@@ -315,14 +314,7 @@ def _thesis_vehicles() -> dict[str, Vehicle]:
 
 
 def _read_csv(path) -> list[dict]:
-    try:
-        with open(path, newline="", encoding="utf-8") as handle:
-            rows = list(csv.DictReader(handle))
-    except OSError as exc:
-        raise AssetError(f"vehicle asset {path} cannot be read: {exc}") from exc
-    if not rows:
-        raise AssetError(f"vehicle asset {path} has no rows")
-    return rows
+    return read_rows(path, "vehicle asset")
 
 
 def _float(row: dict, key: str, path) -> float:
