@@ -2,13 +2,12 @@
 
 Sources: assets/vehicles/CATALOGUE.md (the rules and counts), assets/vehicles/thesis_vehicles.csv
 (the thesis vehicles' EPA road load, copied from the Test Car List), docs/METHOD.md §4, Eq. (3.21)-(3.25).
-The rebuild test needs the project's reference data at ../shared (CI has it beside the repository).
+The rebuild test runs the build on its default inputs, the byte copies in tools/source_data/.
 """
 
 from __future__ import annotations
 
 import csv
-import importlib.util
 import io
 import json
 import math
@@ -17,11 +16,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from support import load_tool, read_csv, run_cli
 
 from willans_core import catalogue as cat
 from willans_core import fleet as fl
 from willans_core import search
-from willans_core.cli import main
 from willans_core.cycles import load_cycle
 from willans_core.errors import AssetError, ParameterError, UnknownIdError
 from willans_core.fitting import autofit
@@ -32,8 +31,7 @@ from willans_core.vehicles import DEFAULT_CHARGE_EFFICIENCY, all_vehicles, load_
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 BUILD_SCRIPT = REPO_ROOT / "tools" / "build_catalogue.py"
-SHARED_VEHICLES = REPO_ROOT.parent / "shared" / "data" / "vehicles"
-SOURCE = SHARED_VEHICLES / "epa_test_car_ev_configs.csv"
+SOURCE = REPO_ROOT / "tools" / "source_data" / "epa_test_car_ev_configs.csv"
 CATALOGUE_MD = REPO_ROOT / "assets" / "vehicles" / "CATALOGUE.md"
 THESIS_FILE = REPO_ROOT / "assets" / "vehicles" / "thesis_vehicles.csv"
 #: Kept rows, CATALOGUE.md "Exclusion rules and counts".
@@ -43,33 +41,12 @@ ID_PATTERN = re.compile(r"^epa-(\d{4})-([a-z0-9]+(?:-[a-z0-9]+)*)-(\d)$")
 PHEV_WORDS = re.compile(r"phev|plug-in|\brex\b|energi|e-hybrid|hybrid|\bt8\b|a3 e-tron|volt\b|prius", re.I)
 
 
-def read_csv(path: Path) -> list[dict]:
-    with open(path, newline="", encoding="utf-8") as handle:
-        return list(csv.DictReader(handle))
-
-
 @pytest.fixture(scope="module")
 def build():
-    spec = importlib.util.spec_from_file_location("build_catalogue", BUILD_SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_tool("build_catalogue")
 
 
-@pytest.fixture(scope="module")
-def rows():
-    return cat.load_catalogue()
-
-
-@pytest.fixture(scope="module")
-def fleet():
-    return fl.fleet_results()
-
-
-def run(capsys, *argv):
-    status = main(list(argv))
-    out, err = capsys.readouterr()
-    return status, out, err
+run = run_cli
 
 
 # --------------------------------------------------------------------------------------
@@ -151,7 +128,6 @@ def test_thesis_vehicles_in_the_catalogue_carry_the_thesis_road_load(rows):
         assert thesis_vehicle.preset != cat.CATALOGUE_PRESET
 
 
-@pytest.mark.skipif(not SOURCE.is_file(), reason="needs the project's reference data at ../shared")
 def test_rebuild_gives_the_same_bytes(tmp_path, build, capsys):
     out = tmp_path / "epa_catalogue.csv"
     assert build.main(["--source", str(SOURCE), "--out", str(out)]) == 0
