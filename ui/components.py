@@ -136,14 +136,13 @@ def sidebar(vehicle, cycle, params, *, live_selection: bool = False):
 def selection(slot, params) -> None:
     """The sidebar's parameter lines (and the locked parameters) in ``slot``, from :func:`page`."""
     pmax = "none" if math.isinf(params.max_regen_w) else f"{params.max_regen_w / 1000:.0f} kW"
-    lines = (
+    locked = sorted(state.locks())
+    box = slot.container()
+    box.markdown(
         f"ME **{100 * params.marginal_efficiency:.2f} %** · offset **{params.offset_w:.0f} W**  \n"
         f"accessory **{params.accessory_w:.0f} W** · RF **{100 * params.regen_fraction:.1f} %**  \n"
         f"cutoff {params.cutoff_mph:.1f} mph · regen limit {text.plain(pmax)}"
     )
-    locked = sorted(state.locks())
-    box = slot.container()
-    box.markdown(lines)
     if locked:
         box.caption("Locked: " + ", ".join(text.plain(LOCK_LABELS.get(name, name)) for name in locked))
 

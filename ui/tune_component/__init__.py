@@ -6,7 +6,9 @@ component (``frontend/``: index.html, tune.js and the plotly.min.js of the insta
 evaluates the core's closed form on them at every slider step and updates the charts with
 ``Plotly.react``. It tells the server the value at most four times a second (the last value always),
 and the page applies it before anything else runs (:func:`apply_pending`), so the URL, the sidebar,
-the other pages, saved tunings, Auto-fit and the exports see it.
+the other pages, saved tunings, Auto-fit and the exports see it. On the Tune page the panel sits in a
+fragment (pages/2_Tune.py ``_tuned``): its value reruns that fragment alone, which applies it again first
+and keeps the URL and the sidebar's parameter lines current.
 
 Bytes on the wire: the panel's arguments (the sums, the family of exact fits, the per-second points)
 change only with vehicle, cycle, cutoff, regen limit, or when the server itself changes the parameters
