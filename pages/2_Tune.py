@@ -28,24 +28,35 @@ st.caption(
 
 
 def _autofit() -> None:
+    """The button's callback only asks: the page body runs the fit, showing that it runs (``_run_autofit``)."""
     if len(state.locks()) == len(TUNED_PARAMETERS):
         state.set_message(
             "info",
             "All four parameters are locked; unlock one for Auto-fit to fit.",
         )
         return
+    state.request_autofit()
+
+
+def _run_autofit() -> None:
+    """Auto-fit under a running state written before the fit starts; then the page runs again with the result."""
     use_us06 = state.widget("w_fit_us06", False)
     cycles = ("udds", "hwfet", "us06") if use_us06 else ("udds", "hwfet")
-    result = model.fit(state.current_vehicle(), state.current_params(), state.locked_values(), cycles)
+    free = [labels.label(n, with_unit=False) for n in TUNED_PARAMETERS if n not in state.locks()]
+    to = "City, Highway and US06" if use_us06 else "City and Highway"
+    with st.status(f"Auto-fit running: fitting {', '.join(free)} to EPA's {to}…", expanded=False) as running:
+        result = model.fit(state.current_vehicle(), state.current_params(), state.locked_values(), cycles)
+        running.update(label="Auto-fit done", state="complete")
     state.set_params(result.params)
     residuals = ", ".join(f"{c} {components.signed_pct(r, 3)}" for c, r in result.residual_pct.items())
     kind = "success" if result.exact and result.plausible else "warning"
-    text = f"Auto-fit: {result.message}. Residuals: {residuals}."
+    message = f"Auto-fit: {result.message}. Residuals: {residuals}."
     bounds = "; ".join(map(str, result.binding_bounds))
     if bounds and bounds not in result.message:
-        text += f" Bounds: {bounds}."
+        message += f" Bounds: {bounds}."
     # The core names parameters and cycles as the CLI does, with fractions: the page's words and percent.
-    state.set_message(kind, labels.readable_message(text))
+    state.set_message(kind, labels.readable_message(message))
+    st.rerun()  # sidebar, URL and panel show the fitted values
 
 
 def _reset() -> None:
@@ -130,7 +141,9 @@ with st.container(horizontal=True, gap="small", vertical_alignment="center"):
         )
 message = state.message()
 with st.container():  # always one element here, so the panel below keeps its place (and its iframe)
-    if message:
+    if state.take_autofit_request():
+        _run_autofit()
+    elif message:
         getattr(st, message[0])(text.plain(message[1]))
     else:
         st.empty()

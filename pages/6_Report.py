@@ -19,11 +19,21 @@ def _html() -> bytes:
 
 
 SLUG = state.slug()  # read now: the deferred download callables run outside the session
+VIEW = state.view_fingerprint()  # a prepared ZIP is offered only for the view it was made from
 
 
-def _zip() -> bytes:
+def _prepare_zip(status) -> tuple[bytes, int]:
+    """Build the figures, then render each as PNG and SVG, with the progress in ``status``."""
+    status.write("Building the figures from the model…")
     figs = report.all_figures(vehicle, cycle, params)
-    return export.figures_zip({components.file_stem(name, SLUG): fig for name, (fig, _df) in figs.items()})
+    named = {components.file_stem(name, SLUG): fig for name, (fig, _df) in figs.items()}
+    bar = status.progress(0.0, text=f"Rendering {len(named)} figures as PNG and SVG…")
+
+    def show(done: int, total: int) -> None:
+        bar.progress(done / total, text=f"{done} of {total} images rendered ({len(named)} figures, PNG and SVG)")
+
+    data = export.figures_zip(named, progress=show)
+    return data, 2 * len(named)
 
 
 c1, c2, c3 = st.columns(3)
@@ -37,20 +47,46 @@ c1.download_button(
     icon=":material/description:",
     type="primary",
 )
-if export.chromium_available():
-    c2.download_button(
-        "All figures as PNG and SVG (ZIP)",
-        data=_zip,
-        file_name=f"{components.file_stem('figures')}.zip",
-        mime="application/zip",
-        key="w_report_zip",
-        on_click="ignore",
-        icon=":material/folder_zip:",
-    )
-else:
-    c2.button("All figures (ZIP)", disabled=True, help="Server-side image export needs Chromium on this machine")
+zip_cell = c2.empty()  # the Prepare button, then (same place) the download of what it prepared
 components.params_json_button(c3, vehicle, params, key="w_report_json", label="Parameters (JSON)")
-st.caption("The ZIP is rendered on the server with kaleido and Chromium; it takes up to half a minute after the click.")
+zip_status = st.empty()  # the ZIP's running state and its result, one element whatever happens
+if export.chromium_available():
+    prepared = state.prepared_zip(VIEW)
+    if prepared is None and zip_cell.button(
+        "Prepare a ZIP of all figures (PNG and SVG)",
+        key="w_report_zip_prepare",
+        icon=":material/folder_zip:",
+        help="Renders every figure on the server with kaleido and Chromium; it can take half a minute.",
+    ):
+        with zip_status.status("Preparing the ZIP of all figures…", state="running", expanded=True) as running:
+            data, images = _prepare_zip(running)
+            running.update(label=f"ZIP ready: {images} images", state="complete", expanded=False)
+        state.set_prepared_zip(VIEW, data, images)
+        prepared = data, images
+    if prepared is not None:
+        data, images = prepared
+        zip_cell.download_button(
+            "Download the ZIP of all figures (PNG and SVG)",
+            data=lambda data=data: data,  # the bytes prepared above for this view: nothing is rendered again
+            file_name=f"{components.file_stem('figures')}.zip",
+            mime="application/zip",
+            key="w_report_zip",
+            on_click="ignore",
+            icon=":material/download:",
+        )
+        zip_status.status(
+            f"ZIP ready: {images} images ({len(data) / 1e6:.1f} MB) for {text.plain(vehicle.name)} on "
+            f"{text.plain(cycle.name)} with the current parameters",
+            state="complete",
+            expanded=False,
+        )
+    else:
+        zip_status.caption(
+            "The ZIP is rendered on the server when asked for (up to half a minute); a change of vehicle, cycle or "
+            "parameters asks for a new one."
+        )
+else:
+    zip_cell.button("All figures (ZIP)", disabled=True, help="Server-side image export needs Chromium on this machine")
 
 for name, df in report.tables(vehicle, cycle, params).items():
     st.subheader(text.plain(report.heading(name)))

@@ -21,7 +21,7 @@ st.caption(
 )
 
 
-@st.cache_data(show_spinner="Fitting every vehicle…")
+@st.cache_data(show_spinner=False)  # the page shows the running state (components.running)
 def fleet_data(charge_efficiency: float) -> tuple[pd.DataFrame, pd.DataFrame]:
     """All catalogue vehicles' results and the platform summary (cached per charging efficiency)."""
     results = fleet_results(charge_efficiency=charge_efficiency)
@@ -37,7 +37,9 @@ def make_models(make: str) -> pd.DataFrame:
 
 
 charge = state.charge_efficiency()
-df, platforms = fleet_data(charge)
+with components.running(f"Fitting every vehicle of the Test Car List at charging efficiency {charge:.3f}…") as done:
+    df, platforms = fleet_data(charge)  # seconds the first time per charging efficiency, then kept
+    done(f"{len(df)} vehicles fitted at charging efficiency {charge:.3f}")
 facets = catalogue_facets()
 c1, c2, c3, c4 = st.columns([2, 3, 2, 3])
 years = c1.slider(

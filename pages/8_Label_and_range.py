@@ -224,7 +224,9 @@ else:
         f"{text.plain(vehicle.name)} has no confirmed 20 °F result. Try a heating load on it in the what-ifs above "
         "(a what-if, not a measurement), or pick one of the vehicles below."
     )
-fits = label_view.cold_fits_table()
+with components.running("Fitting the heating load of every vehicle with a 20 °F result…") as done:
+    fits = label_view.cold_fits_table()
+    done(f"Heating load fitted for {len(fits)} vehicles with a 20 °F result")
 current = label_view.catalogue_id_of(vehicle)
 fig, df = label_figures.heating_bars(fits, current, "Fitted heating load at 20 °F, every vehicle with a result")
 components.chart(
@@ -247,7 +249,9 @@ components.table(label_view.cold_tests_table(), "cold_tests", decimals=2, no_dat
 # ---- how good is the label arithmetic ------------------------------------------------------------------------------
 
 st.subheader("The model's label against fueleconomy.gov")
-check = label_view.label_check_table()
+with components.running("Checking the label of every matching catalogue vehicle…") as done:
+    check = label_view.label_check_table()
+    done(f"Label checked for {len(check)} catalogue vehicles against fueleconomy.gov")
 summary_cap = error_summary([r for r in label_check() if r.fueleconomy_method == "0.7 cap"])
 summary_all = error_summary()
 st.caption(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import secrets
@@ -40,12 +41,22 @@ PAGE_CSS = """<style>
 </style>"""
 
 
+#: The header's menu. With client.toolbarMode = "minimal" Streamlit draws its header toolbar, and with it the
+#: running-status widget (the running figure and Stop, data-testid stStatusWidget), only when the app defines
+#: a menu item: without one the header stayed empty while a page ran (issue 14, defect 8).
+MENU_ITEMS = {
+    "About": "**Willans EV Lab**: EPA test data and the bi-directional Willans line method for an electric "
+    "vehicle's powertrain. While the server works on a page, the top right of the window shows a running figure "
+    "and a Stop button.",
+}
+
+
 def page(title: str, icon: str = "🔋"):
     """Page config, state from the URL, notices, the sidebar; stops with a clear error if assets are broken.
 
     Returns the current (vehicle, cycle, params).
     """
-    st.set_page_config(page_title=f"{title} · Willans EV Lab", page_icon=icon, layout="wide")
+    st.set_page_config(page_title=f"{title} · Willans EV Lab", page_icon=icon, layout="wide", menu_items=MENU_ITEMS)
     install_error_handler()
     st.html(PAGE_CSS)
     try:
@@ -64,6 +75,24 @@ def page(title: str, icon: str = "🔋"):
         st.warning(text.plain(notice), icon="⚠️")
     sidebar(vehicle, cycle, params)
     return vehicle, cycle, params
+
+
+@contextlib.contextmanager
+def running(label: str, where=None):
+    """A visible running state for long work: a status line written before the work starts (a spinner
+    appears only after a delay; this shows at once), marked complete when the work ends.
+
+    Yields ``done(text)``, which sets the label the finished status keeps (``label`` if never called).
+    An error marks the status as failed and propagates.
+    """
+    status = (where or st).status(label, state="running", expanded=False)
+    final = {"label": label}
+    try:
+        yield lambda text: final.update(label=text)
+    except BaseException:
+        status.update(state="error")
+        raise
+    status.update(label=final["label"], state="complete")
 
 
 def error_reference(exc: BaseException) -> str:

@@ -7,6 +7,7 @@ import io
 import json
 import shutil
 import tempfile
+import threading
 import zipfile
 from pathlib import Path
 
@@ -66,25 +67,66 @@ def csv_bytes(df: pd.DataFrame) -> bytes:
     return df.to_csv(index=False, na_rep="").encode("utf-8")
 
 
-def figures_zip(figures: dict[str, go.Figure], formats=("png", "svg")) -> bytes:
-    """A ZIP of every figure in each format, rendered on the server."""
-    buffer = io.BytesIO()
-    with tempfile.TemporaryDirectory() as tmp, zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as zf:
-        for fmt in formats:
-            names = list(figures)
-            safe = _unique_file_names(names)
-            paths = [Path(tmp) / f"{safe[name]}.{fmt}" for name in names]
+def figures_zip(figures: dict[str, go.Figure], formats=("png", "svg"), progress=None) -> bytes:
+    """A ZIP of every figure in each format, rendered on the server in one kaleido call.
+
+    ``progress(done, total)``, if given, is called from the calling thread (a page's script run, so it may
+    draw) as images are written: kaleido renders in a worker thread while the caller watches its output
+    folder. If the caller stops (the user left the page), the worker finishes on its own and removes its
+    folder.
+    """
+    names = list(figures)
+    safe = _unique_file_names(names)
+    folder = Path(tempfile.mkdtemp(prefix="willans-zip-"))
+    jobs = [(figures[n], folder / f"{safe[n]}.{fmt}", fmt) for fmt in formats for n in names]
+    outcome: dict = {"error": None, "finished": False, "abandoned": False}
+    lock = threading.Lock()
+
+    def render() -> None:
+        try:
             pio.write_images(
-                [figures[n] for n in names],
-                paths,
-                format=fmt,
+                [fig for fig, _path, _fmt in jobs],
+                [path for _fig, path, _fmt in jobs],
+                format=[fmt for _fig, _path, fmt in jobs],
                 width=IMAGE_WIDTH,
                 height=IMAGE_HEIGHT,
-                scale=IMAGE_SCALE if fmt == "png" else 1,
+                scale=[IMAGE_SCALE if fmt == "png" else 1 for _fig, _path, fmt in jobs],
             )
-            for path in paths:
+        except BaseException as exc:  # handed to the caller
+            outcome["error"] = exc
+        finally:
+            with lock:
+                outcome["finished"] = True
+                if outcome["abandoned"]:
+                    shutil.rmtree(folder, ignore_errors=True)
+
+    try:
+        if progress is None:
+            render()
+        else:
+            worker = threading.Thread(target=render, name="willans-figures-zip", daemon=True)
+            worker.start()
+            shown = -1
+            while worker.is_alive():
+                done = sum(1 for _fig, path, _fmt in jobs if path.exists())
+                if done != shown:
+                    progress(min(done, len(jobs) - 1), len(jobs))  # all done only once the worker has ended
+                    shown = done
+                worker.join(timeout=0.25)  # how stale the count may get, not a pause: join returns when kaleido ends
+        if outcome["error"] is not None:
+            raise outcome["error"]
+        buffer = io.BytesIO()
+        with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as zf:
+            for _fig, path, _fmt in jobs:
                 zf.write(path, arcname=path.name)
-    return buffer.getvalue()
+        if progress is not None:
+            progress(len(jobs), len(jobs))
+        return buffer.getvalue()
+    finally:
+        with lock:
+            outcome["abandoned"] = True
+            if outcome["finished"]:
+                shutil.rmtree(folder, ignore_errors=True)
 
 
 def _unique_file_names(names) -> dict[str, str]:

@@ -108,7 +108,7 @@ def implied_usable(vehicle) -> float | None:
     return None if row is None else implied_usable_kwh(vehicle, row)
 
 
-@st.cache_data(show_spinner="Checking the label of every matching catalogue vehicle…")
+@st.cache_data(show_spinner=False)  # the page shows the running state (components.running)
 def label_check_table() -> pd.DataFrame:
     """The model's label against fueleconomy.gov's for the 186 matching catalogue vehicles."""
     return pd.DataFrame([r.to_dict() for r in label_check()])
@@ -136,7 +136,7 @@ def cold_tests_table() -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-@st.cache_data(show_spinner="Fitting the heating load of every vehicle with a 20 °F result…")
+@st.cache_data(show_spinner=False)  # the page shows the running state (components.running)
 def cold_fits_table() -> pd.DataFrame:
     """Heating fits (auto-fitted warm tuning) of every vehicle with a confirmed 20 °F result."""
     return pd.DataFrame(

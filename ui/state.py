@@ -9,6 +9,7 @@ view; a malformed value falls back to the default with a visible notice.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from dataclasses import replace
@@ -54,6 +55,8 @@ TUNE_APPLIED = "wl_tune_applied_seq"  # seq of the last value applied
 TUNE_SENT = "wl_tune_sent"  # parameters, locks and revision in the panel's arguments
 TUNE_SHOWN = "wl_tune_shown"  # (parameters, locks) the panel shows
 LAST_REGEN_LIMIT = "wl_last_regen_limit_w"  # the finite regen limit "no regen power limit" replaced
+AUTOFIT_REQUEST = "wl_autofit_requested"  # Auto-fit was clicked: the page body runs it, with a running state
+REPORT_ZIP = "wl_report_zip"  # (view fingerprint, ZIP bytes, image count) of the ZIP prepared on the Report page
 
 DEFAULT_VEHICLE = "bmw-i3-2017"
 DEFAULT_CYCLE = "udds"
@@ -456,6 +459,47 @@ def locks() -> set:
 def locked_values() -> dict:
     p = current_params()
     return {name: getattr(p, name) for name in TUNED_PARAMETERS if name in locks()}
+
+
+def view_fingerprint() -> str:
+    """What the figures of the current view depend on: vehicle (custom inputs, charging efficiency), cycle (an
+    uploaded file's name and bytes) and parameters, as one string. Equal strings mean the same figures."""
+    ss = st.session_state
+    upload = ss.get(UPLOAD) if ss[CYCLE] == UPLOAD_ID else None
+    parts = {
+        "vehicle": ss[VEHICLE],
+        "custom": ss[CUSTOM] if ss[VEHICLE] == CUSTOM_ID else None,
+        "charge": ss[CHARGE] if is_catalogue(ss[VEHICLE]) else None,
+        "cycle": ss[CYCLE],
+        "upload": [upload[0], hashlib.sha256(upload[1]).hexdigest()] if upload else None,
+        "params": current_params().as_dict(),
+    }
+    return json.dumps(parts, sort_keys=True, default=str)
+
+
+def request_autofit() -> None:
+    """Ask for an Auto-fit (from the button's callback); the page body runs it where its running state shows."""
+    st.session_state[AUTOFIT_REQUEST] = True
+
+
+def take_autofit_request() -> bool:
+    """True once after ``request_autofit`` (the request is consumed)."""
+    return bool(st.session_state.pop(AUTOFIT_REQUEST, False))
+
+
+def prepared_zip(fingerprint: str):
+    """(ZIP bytes, image count) prepared for the view ``fingerprint``, or None; a ZIP of another view is dropped."""
+    stored = st.session_state.get(REPORT_ZIP)
+    if stored is None:
+        return None
+    if stored[0] != fingerprint:
+        del st.session_state[REPORT_ZIP]  # never offered for another vehicle, cycle or parameter set
+        return None
+    return stored[1], stored[2]
+
+
+def set_prepared_zip(fingerprint: str, data: bytes, images: int) -> None:
+    st.session_state[REPORT_ZIP] = (fingerprint, data, images)
 
 
 def slug() -> str:
