@@ -15,17 +15,6 @@ from willans_core import HARD_LIMITS, TUNED_PARAMETERS, ParameterError, load_cyc
 from willans_core.epa import cycles_with_epa_data
 from willans_core.units import MPS_PER_MPH
 
-tune_component.apply_pending()  # a value the browser sent is the state everything below shows
-vehicle, cycle, params = components.page("Tune")
-
-# Less space above the title, so that Tune's four controls and the net line fit a 1366×768 screen.
-st.html('<style>[data-testid="stMainBlockContainer"]{padding-top:2.5rem}</style>')
-st.title("Tune")
-st.caption(
-    f"{text.plain(vehicle.name)}: match the model's net Willans line to EPA's City and Highway points. "
-    "Four unknowns and two data points: many parameter sets fit exactly (see the family of exact fits)."
-)
-
 
 def _autofit() -> None:
     """The button's callback only asks: the page body runs the fit, showing that it runs (``_run_autofit``)."""
@@ -39,14 +28,11 @@ def _autofit() -> None:
 
 
 def _run_autofit() -> None:
-    """Auto-fit under a running state written before the fit starts; then the page runs again with the result."""
+    """The Auto-fit that ``_autofit`` asked for, run before the page is built, so that sidebar, URL and panel show
+    the fitted values (the fit takes milliseconds; the page's redraw is what takes seconds: see ``FITTING``)."""
     use_us06 = state.widget("w_fit_us06", False)
     cycles = ("udds", "hwfet", "us06") if use_us06 else ("udds", "hwfet")
-    free = [labels.label(n, with_unit=False) for n in TUNED_PARAMETERS if n not in state.locks()]
-    to = "City, Highway and US06" if use_us06 else "City and Highway"
-    with st.status(f"Auto-fit running: fitting {', '.join(free)} to EPA's {to}…", expanded=False) as running:
-        result = model.fit(state.current_vehicle(), state.current_params(), state.locked_values(), cycles)
-        running.update(label="Auto-fit done", state="complete")
+    result = model.fit(state.current_vehicle(), state.current_params(), state.locked_values(), cycles)
     state.set_params(result.params)
     residuals = ", ".join(f"{c} {components.signed_pct(r, 3)}" for c, r in result.residual_pct.items())
     kind = "success" if result.exact and result.plausible else "warning"
@@ -56,7 +42,6 @@ def _run_autofit() -> None:
         message += f" Bounds: {bounds}."
     # The core names parameters and cycles as the CLI does, with fractions: the page's words and percent.
     state.set_message(kind, labels.readable_message(message))
-    st.rerun()  # sidebar, URL and panel show the fitted values
 
 
 def _reset() -> None:
@@ -93,6 +78,21 @@ def _set_advanced() -> None:
         state.update_param("max_regen_w", limit)
     except ParameterError as exc:
         state.set_message("error", str(exc))
+
+
+tune_component.apply_pending()  # a value the browser sent is the state everything below shows
+FITTING = state.take_autofit_request()  # only after a click, so the session's state exists
+if FITTING:
+    _run_autofit()
+vehicle, cycle, params = components.page("Tune")
+
+# Less space above the title, so that Tune's four controls and the net line fit a 1366×768 screen.
+st.html('<style>[data-testid="stMainBlockContainer"]{padding-top:2.5rem}</style>')
+st.title("Tune")
+st.caption(
+    f"{text.plain(vehicle.name)}: match the model's net Willans line to EPA's City and Highway points. "
+    "Four unknowns and two data points: many parameter sets fit exactly (see the family of exact fits)."
+)
 
 
 if math.isfinite(params.max_regen_w):
@@ -139,14 +139,20 @@ with st.container(horizontal=True, gap="small", vertical_alignment="center"):
             on_change=_set_advanced,
             disabled=math.isinf(params.max_regen_w),
         )
-message = state.message()
-with st.container():  # always one element here, so the panel below keeps its place (and its iframe)
-    if state.take_autofit_request():
-        _run_autofit()
-    elif message:
-        getattr(st, message[0])(text.plain(message[1]))
-    else:
-        st.empty()
+
+
+def _show_message(where) -> None:
+    message = state.message()
+    if message:
+        getattr(where, message[0])(text.plain(message[1]))
+
+
+message_slot = st.empty()  # always one element here, so the panel below keeps its place (and its iframe)
+if FITTING:  # where the user clicked, until the page has drawn the fitted values (then the result replaces it)
+    free = [labels.label(n, with_unit=False) for n in TUNED_PARAMETERS if n not in state.locks()]
+    message_slot.status(f"Auto-fit running: fitting {', '.join(free)} and drawing the result…", expanded=False)
+else:
+    _show_message(message_slot)
 
 tune_component.panel(vehicle, cycle, params, state.locks(), key=state.TUNE_WIDGET)
 
@@ -249,3 +255,5 @@ with st.expander("Saved tunings (shared on this server)"):
 
 # Uncertainty from EPA's test-to-test spread (issue 13): a self-contained, cached block below the charts.
 uncertainty_view.tune_section(vehicle, params)
+if FITTING:
+    _show_message(message_slot)  # the page is drawn: the result replaces the running state

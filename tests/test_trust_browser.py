@@ -1,0 +1,304 @@
+"""Issue 14 in a real browser: defects 4, 5 and 8, which had AppTest tests only (defect 8 none).
+
+- Defect 4: an invalid edit to the custom vehicle in use (usable 80 kWh > AC 70 kWh; City = 5 MPGe) switched
+  the app to the BMW i3 (selectbox, sidebar, tables and charts disagreeing) and hid the error in a collapsed
+  expander.
+- Defect 5: a custom-vehicle link turned into the BMW i3 with the custom fit's parameters; locks were not in links.
+- Defect 8: no sign that anything was happening: Streamlit's header stayed empty during reruns (with
+  ``toolbarMode = "minimal"`` and no menu item Streamlit draws no header toolbar, and its running-status widget
+  is part of that toolbar), Auto-fit ran in its button's callback with no feedback, the ZIP of figures rendered
+  for up to half a minute in a deferred download with none, and the fleet fits showed only a delayed spinner.
+
+Running states are checked without timing: a MutationObserver installed before the click records every status
+line the page writes (a status is written before its work starts, so it is in the DOM while the work runs),
+and the final "done" states stay on the page. Every other wait is on the page's own state, never a sleep.
+One server for the module; pages are batched so the file stays within its time budget.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import urllib.parse
+
+import pytest
+from browser_support import (
+    MENU_LINKS,
+    TUNE_PANEL,
+    WAIT_MS,
+    chromium_path,
+    exceptions,
+    new_context,
+    page_url,
+    running_app,
+    wait_for_app,
+)
+
+pytestmark = pytest.mark.browser
+
+if chromium_path() is None:
+    pytest.skip(
+        "chromium is not on PATH: the browser tests drive the system chromium (apt-get install chromium)",
+        allow_module_level=True,
+    )
+sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed (requirements-dev.txt)")
+expect = sync_api.expect
+expect.set_options(timeout=WAIT_MS)
+
+SIDEBAR = '[data-testid="stSidebar"]'
+MAIN = '[data-testid="stMain"]'
+STATUS = '[data-testid="stExpander"]'  # st.status is an expander with a state icon
+ERROR = '[data-testid="stAlertContentError"]'
+CUSTOM_OPTION = "Custom vehicle (your own A, B, C and EPA results)"
+
+#: Records, from before a click on, every status line (with its state icon), progress text and whether
+#: Streamlit's header running widget appeared. A MutationObserver sees each state the DOM passes through.
+RECORDER = """() => {
+  const seen = window.__seen = {statuses: [], progress: [], header: false};
+  const label = (s) => (s.querySelector('[data-testid="stMarkdownContainer"]') || s).innerText.replace(/\\s+/g, ' ').trim();
+  const add = (list, item) => { if (item && !list.includes(item)) list.push(item); };
+  const look = () => {
+    for (const s of document.querySelectorAll('[data-testid="stExpander"] summary')) {
+      const icon = s.querySelector('[data-testid="stExpanderIconSpinner"]') ? 'running'
+        : s.querySelector('[data-testid="stExpanderIconCheck"]') ? 'complete' : 'plain';
+      add(seen.statuses, icon + ': ' + label(s));
+    }
+    for (const p of document.querySelectorAll('[data-testid="stProgress"]')) add(seen.progress, p.innerText.trim());
+    if (document.querySelector('[data-testid="stHeader"] [data-testid="stStatusWidgetRunningIcon"]')) seen.header = true;
+  };
+  new MutationObserver(look).observe(document.body, {childList: true, subtree: true, characterData: true});
+  look();
+}"""
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    with running_app(tmp_path_factory.mktemp("trust-browser-app")) as app:
+        yield app
+        assert "Traceback" not in app.log(), app.log()[-4000:]
+
+
+@pytest.fixture
+def context(browser):
+    ctx = new_context(browser)
+    yield ctx
+    ctx.close()
+
+
+def open_url(context, url: str):
+    """A new page (a new Streamlit session) at ``url``, once the app has run; JS errors are collected."""
+    page = context.new_page()
+    page.js_errors = []
+    page.on("pageerror", lambda exc: page.js_errors.append(str(exc)))
+    page.goto(url, wait_until="domcontentloaded")
+    wait_for_app(page)
+    return page
+
+
+def open_app(context, server, path: str, query: str = ""):
+    return open_url(context, page_url(server, path, query))
+
+
+def go(page, label: str) -> None:
+    """Move to another page with the sidebar menu (the same session)."""
+    page.locator(MENU_LINKS, has_text=label).first.click()
+    page.wait_for_function(
+        "(label) => document.querySelector('[data-testid=\"stMain\"] h1')?.innerText.startsWith(label)",
+        arg=label.split()[0],
+    )
+    wait_for_app(page)
+
+
+def tune_frame(page):
+    page.wait_for_selector(TUNE_PANEL)
+    frame = next(f for f in page.frames if "willans_tune" in f.url)
+    frame.wait_for_function("() => window.willansTune && window.willansTune.lastRender")
+    return frame
+
+
+def query(page) -> dict[str, str]:
+    return dict(urllib.parse.parse_qsl(urllib.parse.urlparse(page.url).query))
+
+
+def sidebar(page) -> str:
+    return page.locator(SIDEBAR).inner_text()
+
+
+STATUS_LINES = """() => Array.from(document.querySelectorAll('[data-testid="stExpander"] summary'))
+  .filter((s) => s.querySelector('[data-testid^="stExpanderIcon"]:not([data-testid="stExpanderIcon"])'))
+  .map((s) => (s.querySelector('[data-testid="stMarkdownContainer"]') || s).innerText.replace(/\\s+/g, ' ').trim())"""
+
+
+def status_lines(page) -> list[str]:
+    """The labels of the status lines (st.status: an expander with a running, done or failed icon) on the page."""
+    return page.evaluate(STATUS_LINES)
+
+
+def chart_titles(page) -> list[str]:
+    return page.evaluate(
+        """() => Array.from(document.querySelectorAll('[data-testid="stMain"] .js-plotly-plot .gtitle'))
+                 .map((t) => t.textContent)"""
+    )
+
+
+def healthy(page) -> None:
+    assert not exceptions(page), exceptions(page)[0][:2000]
+    assert not page.js_errors, page.js_errors
+
+
+def in_view(page, locator) -> bool:
+    """The element is drawn, not inside a closed expander, and inside the window (where the user is looking)."""
+    if not locator.is_visible() or locator.evaluate("(el) => !!el.closest('details:not([open])')"):
+        return False
+    box = locator.bounding_box()
+    height = page.viewport_size["height"]
+    return box is not None and box["height"] > 0 and box["y"] >= 0 and box["y"] + box["height"] <= height
+
+
+# ---- defect 8: running states -----------------------------------------------------------------------------------
+
+
+def test_autofit_shows_that_it_runs_and_the_header_can_show_streamlits_running_widget(context, server):
+    """Defect 8: Auto-fit ran in its callback with no feedback; the header had no toolbar to show a running state."""
+    page = open_app(context, server, "Tune", "vehicle=nissan-leaf-2016&me=0.85")
+    tune_frame(page)
+    # Streamlit draws its running widget (the running figure and Stop) inside the header toolbar only; the
+    # header's menu button is drawn with it, so its presence says the running widget can appear.
+    expect(page.locator('[data-testid="stHeader"] [data-testid="stMainMenuButton"]')).to_be_visible()
+    page.evaluate(RECORDER)
+    page.get_by_role("button", name="Auto-fit").click()
+    expect(page.locator('[data-testid="stAlert"]', has_text="Auto-fit:")).to_be_visible()
+    wait_for_app(page)
+    seen = page.evaluate("() => window.__seen")
+    running = [s for s in seen["statuses"] if s.startswith("running: Auto-fit running: fitting")]
+    assert running, seen["statuses"]
+    assert "marginal efficiency ME, offset, accessory load, regen fraction RF" in running[0]
+    assert query(page)["me"] != "0.85" and "ME 85.00 %" not in sidebar(page), "the fitted values are shown"
+    assert not status_lines(page), "the running state goes when the result is shown"
+    healthy(page)
+
+
+def test_the_fleet_fit_shows_its_running_state_and_what_it_did(context, server):
+    """Defect 8: the fleet fit showed only a spinner that appears after a delay, and nothing once done. It now
+    writes a status before its work and keeps what it did (Label & range's fleet-wide fits do the same:
+    tests/test_running_states.py)."""
+    page = open_app(context, server, "Fleet")
+    lines = status_lines(page)
+    assert any(re.fullmatch(r"\d{3} vehicles fitted at charging efficiency 0\.880", s) for s in lines), lines
+    expect(page.locator(f"{STATUS} [data-testid='stExpanderIconCheck']")).to_have_count(1)
+    healthy(page)
+
+
+# ---- defects 4 and 5: the custom vehicle ------------------------------------------------------------------------
+
+
+def fill_custom(page, values: dict[str, str]) -> None:
+    for label, value in values.items():
+        page.get_by_label(label, exact=True).fill(value)
+    page.get_by_role("button", name="Use this vehicle").click()
+    wait_for_app(page)
+
+
+def assert_student_ev_everywhere(page) -> None:
+    """Selectbox, sidebar, the vehicle's heading and the charts all name the custom vehicle; none the BMW."""
+    expect(page.get_by_role("combobox", name=re.compile(r"^vehicle: "))).to_have_value(CUSTOM_OPTION)
+    assert "Vehicle: Student EV" in sidebar(page), sidebar(page)
+    expect(page.locator(f"{MAIN} h3", has_text="Student EV")).to_have_count(1)
+    main = page.locator(MAIN).inner_text()
+    titles = chart_titles(page)
+    assert titles and "BMW" not in main and not any("BMW" in t for t in titles), titles
+
+
+def test_an_invalid_edit_of_the_custom_vehicle_in_use_keeps_it_and_shows_the_error_in_view(context, server, browser):
+    """Defect 4 (fixed before this file, guarded here in a browser): after usable 80 kWh > AC 70 kWh the selectbox
+    said "Custom vehicle", the sidebar "Student EV" and tables and charts "2017 BMW i3"; after City = 5 MPGe the
+    selectbox flipped to the BMW and the error hid in a collapsed expander.
+
+    Then defect 5 (fixed before, guarded here): the custom vehicle's link, with a lock, opened in a fresh browser
+    context reproduces the custom vehicle, its parameters and the lock, with no notice.
+    """
+    page = open_app(context, server, "Vehicle_and_cycle")
+    page.locator(f"{STATUS} summary", has_text="Custom vehicle").click()
+    fill_custom(
+        page,
+        {"name": "Student EV", "A [lbf]": "35.5", "City (UDDS) [MPGe]": "140", "Highway (HWFET) [MPGe]": "120"},
+    )
+    assert_student_ev_everywhere(page)
+    used = sidebar(page)
+
+    # Usable 80 kWh with 70 kWh from the wall: a charging efficiency above 100 %.
+    page.get_by_text("usable and AC recharge energy").click()
+    fill_custom(page, {"usable battery [kWh]": "80", "AC recharge [kWh]": "70"})
+    error = page.locator(ERROR)
+    expect(error).to_contain_text("Custom vehicle not used:")
+    expect(error).to_contain_text("Still using Student EV")
+    error.scroll_into_view_if_needed()
+    assert in_view(page, error), "the error shows where the user is looking"
+    assert_student_ev_everywhere(page)
+    assert sidebar(page) == used, "nothing in use changed"
+    assert page.get_by_label("usable battery [kWh]", exact=True).input_value() == "80.00"
+    assert page.get_by_label("AC recharge [kWh]", exact=True).input_value() == "70.00"
+
+    # City = 5 MPGe (below the 10 MPGe the model allows), from a value again.
+    page.get_by_text("a value", exact=True).click()
+    fill_custom(page, {"City (UDDS) [MPGe]": "5"})
+    expect(error).to_contain_text("City")
+    assert in_view(page, error)
+    assert_student_ev_everywhere(page)
+    assert page.get_by_label("City (UDDS) [MPGe]", exact=True).input_value() == "5.00"
+    assert page.get_by_label("A [lbf]", exact=True).input_value() == "35.500"
+    assert page.get_by_label("name", exact=True).input_value() == "Student EV"
+
+    # Defect 5: lock the offset on Tune, then open the link in a fresh browser context.
+    go(page, "Tune")
+    frame = tune_frame(page)
+    offset_before = frame.get_by_label("offset exact [W]").input_value()
+    frame.get_by_label("lock offset").check()
+    page.wait_for_function("() => new URLSearchParams(location.search).get('locks') === 'offset_w'")
+    wait_for_app(page)
+    link = page.url
+    assert query(page)["vehicle"] == "custom" and json.loads(query(page)["custom"])["name"] == "Student EV"
+    shown = sidebar(page)
+    fresh = new_context(browser)
+    try:
+        other = open_url(fresh, link)
+        other_frame = tune_frame(other)
+        wait_for_app(other)
+        assert sidebar(other) == shown, "the same vehicle, parameters and lock"
+        assert "Student EV" in sidebar(other) and "Locked: offset" in sidebar(other)
+        assert not other.locator('[data-testid="stAlertContentWarning"]').all_inner_texts()
+        assert other_frame.get_by_label("lock offset").is_checked()
+        assert other_frame.get_by_label("offset exact [W]").input_value() == offset_before
+        assert query(other) == query(page)
+        healthy(other)
+    finally:
+        fresh.close()
+    healthy(page)
+
+
+# ---- last: the ZIP's rendering is left to the server's teardown --------------------------------------------------
+
+
+def test_zz_the_zip_shows_its_progress_and_streamlits_running_widget_while_it_renders(context, server):
+    """Defect 8: the ZIP of figures rendered for up to half a minute inside a deferred download with no feedback.
+
+    Now nothing renders until asked; a "Prepare" click writes a status before the work starts, a progress bar
+    counts the images as kaleido writes them, and Streamlit's running widget shows in the header. The test ends
+    once images are being counted (the last test of the module: the server's teardown ends the rendering); that
+    the finished ZIP is offered only for its own view is tests/test_running_states.py, what a ZIP holds
+    tests/test_escaping.py and tests/test_browser.py.
+    """
+    page = open_app(context, server, "Report", "vehicle=tesla-model-x-lr-2019&cycle=us06")
+    prepare = page.get_by_role("button", name="Prepare a ZIP of all figures (PNG and SVG)")
+    expect(prepare).to_be_visible()
+    assert page.get_by_role("button", name="Download the ZIP of all figures (PNG and SVG)").count() == 0
+    page.evaluate(RECORDER)
+    prepare.click()
+    # Images are being counted: the progress bar says how many of how many.
+    page.wait_for_function("""() => window.__seen.progress.some((t) => /^[1-9]\\d* of \\d+ images rendered/.test(t))""")
+    expect(page.locator('[data-testid="stHeader"] [data-testid="stStatusWidgetRunningIcon"]')).to_be_visible()
+    seen = page.evaluate("() => window.__seen")
+    assert "running: Preparing the ZIP of all figures…" in seen["statuses"], seen["statuses"]
+    totals = {int(m[1]) for m in (re.match(r"\d+ of (\d+) images rendered", t) for t in seen["progress"]) if m}
+    assert len(totals) == 1 and totals.pop() >= 20, seen["progress"]  # every figure as PNG and SVG
+    healthy(page)
