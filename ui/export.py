@@ -67,13 +67,30 @@ def csv_bytes(df: pd.DataFrame) -> bytes:
     return df.to_csv(index=False, na_rep="").encode("utf-8")
 
 
+#: How a finished image ends: kaleido writes each file in one go, so a file that ends so is complete.
+_IMAGE_ENDS = {"png": b"IEND\xaeB`\x82", "svg": b"</svg>"}
+
+
+def _written(path: Path, fmt: str) -> bool:
+    """True once kaleido has written the whole image at ``path`` (it exists and ends as its format ends)."""
+    try:
+        with path.open("rb") as f:
+            f.seek(0, 2)
+            size = f.tell()
+            f.seek(max(0, size - 64))
+            return f.read().rstrip().endswith(_IMAGE_ENDS[fmt])
+    except OSError:
+        return False
+
+
 def figures_zip(figures: dict[str, go.Figure], formats=("png", "svg"), progress=None) -> bytes:
     """A ZIP of every figure in each format, rendered on the server in one kaleido call.
 
-    ``progress(done, total)``, if given, is called from the calling thread (a page's script run, so it may
-    draw) as images are written: kaleido renders in a worker thread while the caller watches its output
-    folder. If the caller stops (the user left the page), the worker finishes on its own and removes its
-    folder.
+    Kaleido renders in a worker thread while the caller watches its output folder: the ZIP is made as
+    soon as every image is written, without waiting for kaleido to shut its Chromium down (which can take
+    longer than the rendering). ``progress(done, total)``, if given, is called from the calling thread
+    (a page's script run, so it may draw) as images are written. The worker removes its folder when it
+    ends after the caller (who removes it otherwise), also when the caller stops early (the user left).
     """
     names = list(figures)
     safe = _unique_file_names(names)
@@ -101,26 +118,26 @@ def figures_zip(figures: dict[str, go.Figure], formats=("png", "svg"), progress=
                     shutil.rmtree(folder, ignore_errors=True)
 
     try:
-        if progress is None:
-            render()
-        else:
-            worker = threading.Thread(target=render, name="willans-figures-zip", daemon=True)
-            worker.start()
-            shown = -1
-            while worker.is_alive():
-                done = sum(1 for _fig, path, _fmt in jobs if path.exists())
-                if done != shown:
-                    progress(min(done, len(jobs) - 1), len(jobs))  # all done only once the worker has ended
-                    shown = done
-                worker.join(timeout=0.25)  # how stale the count may get, not a pause: join returns when kaleido ends
-        if outcome["error"] is not None:
-            raise outcome["error"]
+        worker = threading.Thread(target=render, name="willans-figures-zip", daemon=True)
+        worker.start()
+        shown = -1
+        while True:
+            alive = worker.is_alive()  # read before the files: once the worker has ended, every file it made is whole
+            done = sum(1 for _fig, path, fmt in jobs if (_written(path, fmt) if alive else path.exists()))
+            if progress is not None and done != shown:
+                progress(done, len(jobs))
+                shown = done
+            if done == len(jobs) or not alive:
+                break
+            worker.join(timeout=0.25)  # how stale the count may get, not a pause: join returns when kaleido ends
+        if done < len(jobs):
+            if outcome["error"] is not None:
+                raise outcome["error"]
+            raise RuntimeError(f"the image export wrote {done} of {len(jobs)} images")
         buffer = io.BytesIO()
         with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as zf:
             for _fig, path, _fmt in jobs:
                 zf.write(path, arcname=path.name)
-        if progress is not None:
-            progress(len(jobs), len(jobs))
         return buffer.getvalue()
     finally:
         with lock:
