@@ -71,6 +71,14 @@ RECORDER = """() => {
 }"""
 
 
+#: A button's label shows whole: not cut (ellipsis or overflow) and on one line.
+WHOLE_LABEL = """(b) => {
+  const t = b.querySelector('[data-testid="stMarkdownContainer"] p') || b;
+  const lineHeight = parseFloat(getComputedStyle(t).lineHeight) || 1.6 * parseFloat(getComputedStyle(t).fontSize);
+  return t.scrollWidth <= t.clientWidth + 1 && t.getBoundingClientRect().height < 1.5 * lineHeight;
+}"""
+
+
 @pytest.fixture(scope="module")
 def server(tmp_path_factory):
     with running_app(tmp_path_factory.mktemp("trust-browser-app")) as app:
@@ -159,7 +167,8 @@ def in_view(page, locator) -> bool:
 
 
 def test_autofit_shows_that_it_runs_and_the_header_can_show_streamlits_running_widget(context, server):
-    """Defect 8: Auto-fit ran in its callback with no feedback; the header had no toolbar to show a running state."""
+    """Defect 8: Auto-fit ran in its callback with no feedback; the header had no toolbar to show a running state.
+    (And defect 3's button labels, on the same page.)"""
     page = open_app(context, server, "Tune", "vehicle=nissan-leaf-2016&me=0.85")
     tune_frame(page)
     # Streamlit draws its running widget (the running figure and Stop) inside the header toolbar only; the
@@ -175,6 +184,16 @@ def test_autofit_shows_that_it_runs_and_the_header_can_show_streamlits_running_w
     assert "marginal efficiency ME, offset, accessory load, regen fraction RF" in running[0]
     assert query(page)["me"] != "0.85" and "ME 85.00 %" not in sidebar(page), "the fitted values are shown"
     assert not status_lines(page), "the running state goes when the result is shown"
+    # Defect 3 (fixed before, guarded here): a saved tuning's Load and Delete rendered as "L." and "D" in
+    # their narrow column. Each label shows whole, on one line.
+    page.locator(f"{STATUS} summary", has_text="Saved tunings").click()
+    page.get_by_label("name for the current parameters").fill("fitted")
+    page.get_by_role("button", name="Save", exact=True).click()
+    wait_for_app(page)
+    for label in ("Load", "Delete"):
+        button = page.get_by_role("button", name=label, exact=True)
+        expect(button).to_be_visible()
+        assert button.evaluate(WHOLE_LABEL), f"{label!r} is cut or wrapped"
     healthy(page)
 
 
