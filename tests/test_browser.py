@@ -26,11 +26,11 @@ from browser_support import (
     PAGES,
     PAGES_WITHOUT_CHARTS,
     WAIT_MS,
-    chromium_path,
     exceptions,
     new_context,
     open_page,
     page_paths,
+    require_browser,
     running_app,
     wait_for_app,
     wait_for_charts,
@@ -43,12 +43,7 @@ pytestmark = pytest.mark.browser
 #: The Tune panel's box for the offset, named as the parameter registry names it.
 OFFSET_BOX = "{} exact [{}]".format(*DISPLAY["offset_w"][:2])
 
-if chromium_path() is None:
-    pytest.skip(
-        "chromium is not on PATH: the browser tests drive the system chromium (apt-get install chromium)",
-        allow_module_level=True,
-    )
-sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed (requirements-dev.txt)")
+sync_api = require_browser()
 expect = sync_api.expect
 # Assertions wait until their condition holds, up to this bound (Playwright's 5 s default is too short for a page
 # that redraws its charts on a loaded 2-core machine).
@@ -128,19 +123,18 @@ def query(page) -> dict[str, str]:
 # ---- every page -----------------------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize(("name", "label"), PAGES, ids=[name for name, _ in PAGES])
-def test_every_page_draws_its_charts_without_errors(page, server, paths, name, label):
-    charts = open_page(page, server, paths[name], charts=name not in PAGES_WITHOUT_CHARTS)
+def assert_page_drew(page, name: str) -> None:
+    """The page has its title and the sidebar's selection, every chart on it has drawn (Plotly adds its SVG once
+    the data are plotted; the Tune page's charts are in its in-browser panel), and nothing went wrong."""
     if name not in PAGES_WITHOUT_CHARTS:
-        assert charts >= 1
-        # Every chart on the page has drawn (Plotly adds its SVG once the data are plotted); the Tune page's
-        # charts are in its in-browser panel.
+        charts = wait_for_charts(page)
+        assert charts >= 1, name
         frame = tune_panel(page)
         drawn = page.locator(f"{CHART} svg.main-svg").count()
         drawn += frame.locator(".js-plotly-plot svg.main-svg").count() if frame else 0
-        assert drawn >= charts
-    assert page.locator("h1").first.inner_text().strip(), "the page has a title"
-    assert "Current selection" in sidebar(page)
+        assert drawn >= charts, name
+    assert page.locator("h1").first.inner_text().strip(), f"{name}: the page has a title"
+    assert "Current selection" in sidebar(page), name
     assert_healthy(page)
 
 
@@ -151,7 +145,8 @@ def test_a_deep_link_works_on_a_fresh_servers_first_session(browser, paths, tmp_
         try:
             pg = context.new_page()
             pg.js_errors = []
-            open_page(pg, fresh, paths["tune"], "vehicle=nissan-leaf-2016&me=0.95")
+            # The page itself is the point (not its charts, which the tour checks): its run is over, no "Page not found".
+            open_page(pg, fresh, paths["tune"], "vehicle=nissan-leaf-2016&me=0.95", charts=False)
             assert pg.locator("h1").first.inner_text().strip() == "Tune"
             assert "2016 Nissan Leaf" in sidebar(pg)
             assert_healthy(pg)
@@ -159,8 +154,11 @@ def test_a_deep_link_works_on_a_fresh_servers_first_session(browser, paths, tmp_
             context.close()
 
 
-def test_the_sidebar_menu_moves_between_pages_and_keeps_the_vehicle(page, server, paths):
+def test_every_page_from_the_sidebar_menu_draws_its_charts_and_keeps_the_vehicle(page, server, paths):
+    """One tour of the app as a person makes it: a vehicle chosen in the select box, then every page of the
+    sidebar menu in turn. Each page draws every chart without an error, and keeps the vehicle and the link."""
     open_page(page, server, paths["vehicle"])
+    assert_page_drew(page, "vehicle")
     # Choose the Leaf in the vehicle select box, as a person would: open it, type, pick the option.
     page.locator('[data-testid="stSelectbox"]').first.click()
     page.keyboard.type("Nissan Leaf")
@@ -175,7 +173,7 @@ def test_the_sidebar_menu_moves_between_pages_and_keeps_the_vehicle(page, server
         expect(page.locator(SIDEBAR)).to_contain_text("2016 Nissan Leaf")
         wait_for_app(page)
         assert query(page).get("vehicle") == "nissan-leaf-2016", name
-        assert_healthy(page)
+        assert_page_drew(page, name)
 
 
 # ---- Tune ---------------------------------------------------------------------------------------------------------
