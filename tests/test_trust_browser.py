@@ -26,22 +26,17 @@ from browser_support import (
     MENU_LINKS,
     TUNE_PANEL,
     WAIT_MS,
-    chromium_path,
     exceptions,
     new_context,
     page_url,
+    require_browser,
     running_app,
     wait_for_app,
 )
 
 pytestmark = pytest.mark.browser
 
-if chromium_path() is None:
-    pytest.skip(
-        "chromium is not on PATH: the browser tests drive the system chromium (apt-get install chromium)",
-        allow_module_level=True,
-    )
-sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed (requirements-dev.txt)")
+sync_api = require_browser()
 expect = sync_api.expect
 expect.set_options(timeout=WAIT_MS)
 
