@@ -32,7 +32,7 @@ LOCK_LABELS = {p.name: p.label for p in REGISTRY if p.tuned}
 
 #: Page-wide CSS. Plotly's toolbar-PNG toasts ("Taking snapshot…", "Snapshot succeeded") are fixed to the top
 #: right of the window and outlive a move to another page (the Report page's text sat under them): they go to
-#: the empty header bar instead, on one line, and let clicks through.
+#: the header bar instead (left of Streamlit's running widget and menu), on one line, and let clicks through.
 PAGE_CSS = """<style>
 .plotly-notifier { top: 8px !important; right: 180px !important; max-width: 460px !important;
   pointer-events: none; font-size: 12px !important; }
