@@ -442,3 +442,23 @@ def save_all_screenshots(
         return out
     finally:
         context.close()
+
+
+#: Records, from before a click on, every status line (with its state icon), progress text and whether
+#: Streamlit's header running widget appeared. A MutationObserver sees each state the DOM passes through.
+RUNNING_RECORDER = """() => {
+  const seen = window.__seen = {statuses: [], progress: [], header: false};
+  const label = (s) => (s.querySelector('[data-testid="stMarkdownContainer"]') || s).innerText.replace(/\\s+/g, ' ').trim();
+  const add = (list, item) => { if (item && !list.includes(item)) list.push(item); };
+  const look = () => {
+    for (const s of document.querySelectorAll('[data-testid="stExpander"] summary')) {
+      const icon = s.querySelector('[data-testid="stExpanderIconSpinner"]') ? 'running'
+        : s.querySelector('[data-testid="stExpanderIconCheck"]') ? 'complete' : 'plain';
+      add(seen.statuses, icon + ': ' + label(s));
+    }
+    for (const p of document.querySelectorAll('[data-testid="stProgress"]')) add(seen.progress, p.innerText.trim());
+    if (document.querySelector('[data-testid="stHeader"] [data-testid="stStatusWidgetRunningIcon"]')) seen.header = true;
+  };
+  new MutationObserver(look).observe(document.body, {childList: true, subtree: true, characterData: true});
+  look();
+}"""

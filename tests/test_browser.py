@@ -25,6 +25,7 @@ from browser_support import (
     CHART,
     PAGES,
     PAGES_WITHOUT_CHARTS,
+    RUNNING_RECORDER,
     WAIT_MS,
     exceptions,
     new_context,
@@ -300,9 +301,20 @@ def test_report_downloads_an_html_report_and_a_zip_of_png_and_svg_figures(page, 
     html = open(info.value.path(), encoding="utf-8").read()
     assert "2019 Tesla Model X Long Range" in html and html.count("plotly-graph-div") >= 10
 
-    # Rendered on the server with kaleido in a deferred callable (which runs outside the session).
-    with page.expect_download(timeout=2 * WAIT_MS) as info:
-        page.get_by_role("button", name="All figures as PNG and SVG (ZIP)").click()
+    # Rendered on the server with kaleido once asked (issue 14 defect 8: it used to render for half a minute in a
+    # deferred download with no feedback). The "Prepare" click writes a running status before the work starts, a
+    # progress bar counts the images, Streamlit's header shows its running widget; then the download is offered.
+    assert page.get_by_role("button", name="Download the ZIP of all figures (PNG and SVG)").count() == 0
+    page.evaluate(RUNNING_RECORDER)
+    page.get_by_role("button", name="Prepare a ZIP of all figures (PNG and SVG)").click()
+    expect(page.locator('[data-testid="stExpander"] summary', has_text="ZIP ready:")).to_be_visible(timeout=2 * WAIT_MS)
+    seen = page.evaluate("() => window.__seen")
+    assert "running: Preparing the ZIP of all figures…" in seen["statuses"], seen["statuses"]
+    assert seen["header"], "Streamlit's running widget showed in the header while the ZIP rendered"
+    totals = {int(m[1]) for m in (re.match(r"\d+ of (\d+) images rendered", t) for t in seen["progress"]) if m}
+    assert len(totals) == 1 and totals.pop() >= 20, seen["progress"]  # every figure as PNG and SVG
+    with page.expect_download(timeout=WAIT_MS) as info:
+        page.get_by_role("button", name="Download the ZIP of all figures (PNG and SVG)").click()
     download = info.value
     assert download.suggested_filename.endswith(".zip") and "tesla-model-x-lr-2019_us06" in download.suggested_filename
     with zipfile.ZipFile(download.path()) as zf:

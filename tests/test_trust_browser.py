@@ -11,7 +11,8 @@
 
 Running states are checked without timing: a MutationObserver installed before the click records every status
 line the page writes (a status is written before its work starts, so it is in the DOM while the work runs),
-and the final "done" states stay on the page. Every other wait is on the page's own state, never a sleep.
+and the final "done" states stay on the page. The ZIP's running state is checked where the whole ZIP is
+rendered and downloaded (tests/test_browser.py, the Report test), so its figures are rendered once per run. Every other wait is on the page's own state, never a sleep.
 One server for the module; pages are batched so the file stays within its time budget.
 """
 
@@ -24,6 +25,7 @@ import urllib.parse
 import pytest
 from browser_support import (
     MENU_LINKS,
+    RUNNING_RECORDER,
     TUNE_PANEL,
     WAIT_MS,
     exceptions,
@@ -45,26 +47,6 @@ MAIN = '[data-testid="stMain"]'
 STATUS = '[data-testid="stExpander"]'  # st.status is an expander with a state icon
 ERROR = '[data-testid="stAlertContentError"]'
 CUSTOM_OPTION = "Custom vehicle (your own A, B, C and EPA results)"
-
-#: Records, from before a click on, every status line (with its state icon), progress text and whether
-#: Streamlit's header running widget appeared. A MutationObserver sees each state the DOM passes through.
-RECORDER = """() => {
-  const seen = window.__seen = {statuses: [], progress: [], header: false};
-  const label = (s) => (s.querySelector('[data-testid="stMarkdownContainer"]') || s).innerText.replace(/\\s+/g, ' ').trim();
-  const add = (list, item) => { if (item && !list.includes(item)) list.push(item); };
-  const look = () => {
-    for (const s of document.querySelectorAll('[data-testid="stExpander"] summary')) {
-      const icon = s.querySelector('[data-testid="stExpanderIconSpinner"]') ? 'running'
-        : s.querySelector('[data-testid="stExpanderIconCheck"]') ? 'complete' : 'plain';
-      add(seen.statuses, icon + ': ' + label(s));
-    }
-    for (const p of document.querySelectorAll('[data-testid="stProgress"]')) add(seen.progress, p.innerText.trim());
-    if (document.querySelector('[data-testid="stHeader"] [data-testid="stStatusWidgetRunningIcon"]')) seen.header = true;
-  };
-  new MutationObserver(look).observe(document.body, {childList: true, subtree: true, characterData: true});
-  look();
-}"""
-
 
 #: A button's label shows whole: not cut (ellipsis or overflow) and on one line.
 WHOLE_LABEL = """(b) => {
@@ -169,7 +151,7 @@ def test_autofit_shows_that_it_runs_and_the_header_can_show_streamlits_running_w
     # Streamlit draws its running widget (the running figure and Stop) inside the header toolbar only; the
     # header's menu button is drawn with it, so its presence says the running widget can appear.
     expect(page.locator('[data-testid="stHeader"] [data-testid="stMainMenuButton"]')).to_be_visible()
-    page.evaluate(RECORDER)
+    page.evaluate(RUNNING_RECORDER)
     page.get_by_role("button", name="Auto-fit").click()
     expect(page.locator('[data-testid="stAlert"]', has_text="Auto-fit:")).to_be_visible()
     wait_for_app(page)
@@ -287,32 +269,4 @@ def test_an_invalid_edit_of_the_custom_vehicle_in_use_keeps_it_and_shows_the_err
         healthy(other)
     finally:
         fresh.close()
-    healthy(page)
-
-
-# ---- last: the ZIP's rendering is left to the server's teardown --------------------------------------------------
-
-
-def test_zz_the_zip_shows_its_progress_and_streamlits_running_widget_while_it_renders(context, server):
-    """Defect 8: the ZIP of figures rendered for up to half a minute inside a deferred download with no feedback.
-
-    Now nothing renders until asked; a "Prepare" click writes a status before the work starts, a progress bar
-    counts the images as kaleido writes them, and Streamlit's running widget shows in the header. The test ends
-    once images are being counted (the last test of the module: the server's teardown ends the rendering); that
-    the finished ZIP is offered only for its own view is tests/test_running_states.py, what a ZIP holds
-    tests/test_escaping.py and tests/test_browser.py.
-    """
-    page = open_app(context, server, "Report", "vehicle=tesla-model-x-lr-2019&cycle=us06")
-    prepare = page.get_by_role("button", name="Prepare a ZIP of all figures (PNG and SVG)")
-    expect(prepare).to_be_visible()
-    assert page.get_by_role("button", name="Download the ZIP of all figures (PNG and SVG)").count() == 0
-    page.evaluate(RECORDER)
-    prepare.click()
-    # Images are being counted: the progress bar says how many of how many.
-    page.wait_for_function("""() => window.__seen.progress.some((t) => /^[1-9]\\d* of \\d+ images rendered/.test(t))""")
-    expect(page.locator('[data-testid="stHeader"] [data-testid="stStatusWidgetRunningIcon"]')).to_be_visible()
-    seen = page.evaluate("() => window.__seen")
-    assert "running: Preparing the ZIP of all figures…" in seen["statuses"], seen["statuses"]
-    totals = {int(m[1]) for m in (re.match(r"\d+ of (\d+) images rendered", t) for t in seen["progress"]) if m}
-    assert len(totals) == 1 and totals.pop() >= 20, seen["progress"]  # every figure as PNG and SVG
     healthy(page)
