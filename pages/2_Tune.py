@@ -15,37 +15,33 @@ from willans_core import HARD_LIMITS, TUNED_PARAMETERS, ParameterError, load_cyc
 from willans_core.epa import cycles_with_epa_data
 from willans_core.units import MPS_PER_MPH
 
-tune_component.apply_pending()  # a value the browser sent is the state everything below shows
-vehicle, cycle, params, selection_slot = components.page("Tune", live_selection=True)
-
-# Less space above the title, so that Tune's four controls and the net line fit a 1366×768 screen.
-st.html('<style>[data-testid="stMainBlockContainer"]{padding-top:2.5rem}</style>')
-st.title("Tune")
-st.caption(
-    f"{text.plain(vehicle.name)}: match the model's net Willans line to EPA's City and Highway points. "
-    "Four unknowns and two data points: many parameter sets fit exactly (see the family of exact fits)."
-)
-
 
 def _autofit() -> None:
+    """The button's callback only asks: the page body runs the fit, showing that it runs (``_run_autofit``)."""
     if len(state.locks()) == len(TUNED_PARAMETERS):
         state.set_message(
             "info",
             "All four parameters are locked; unlock one for Auto-fit to fit.",
         )
         return
+    state.request_autofit()
+
+
+def _run_autofit() -> None:
+    """The Auto-fit that ``_autofit`` asked for, run before the page is built, so that sidebar, URL and panel show
+    the fitted values (the fit takes milliseconds; the page's redraw is what takes seconds: see ``FITTING``)."""
     use_us06 = state.widget("w_fit_us06", False)
     cycles = ("udds", "hwfet", "us06") if use_us06 else ("udds", "hwfet")
     result = model.fit(state.current_vehicle(), state.current_params(), state.locked_values(), cycles)
     state.set_params(result.params)
     residuals = ", ".join(f"{c} {components.signed_pct(r, 3)}" for c, r in result.residual_pct.items())
     kind = "success" if result.exact and result.plausible else "warning"
-    text = f"Auto-fit: {result.message}. Residuals: {residuals}."
+    message = f"Auto-fit: {result.message}. Residuals: {residuals}."
     bounds = "; ".join(map(str, result.binding_bounds))
     if bounds and bounds not in result.message:
-        text += f" Bounds: {bounds}."
+        message += f" Bounds: {bounds}."
     # The core names parameters and cycles as the CLI does, with fractions: the page's words and percent.
-    state.set_message(kind, labels.readable_message(text))
+    state.set_message(kind, labels.readable_message(message))
 
 
 def _reset() -> None:
@@ -82,6 +78,21 @@ def _set_advanced() -> None:
         state.update_param("max_regen_w", limit)
     except ParameterError as exc:
         state.set_message("error", str(exc))
+
+
+tune_component.apply_pending()  # a value the browser sent is the state everything below shows
+FITTING = state.take_autofit_request()  # only after a click, so the session's state exists
+if FITTING:
+    _run_autofit()
+vehicle, cycle, params, selection_slot = components.page("Tune", live_selection=True)
+
+# Less space above the title, so that Tune's four controls and the net line fit a 1366×768 screen.
+st.html('<style>[data-testid="stMainBlockContainer"]{padding-top:2.5rem}</style>')
+st.title("Tune")
+st.caption(
+    f"{text.plain(vehicle.name)}: match the model's net Willans line to EPA's City and Highway points. "
+    "Four unknowns and two data points: many parameter sets fit exactly (see the family of exact fits)."
+)
 
 
 if math.isfinite(params.max_regen_w):
@@ -128,6 +139,12 @@ with st.container(horizontal=True, gap="small", vertical_alignment="center"):
             on_change=_set_advanced,
             disabled=math.isinf(params.max_regen_w),
         )
+
+
+def _show_message(where) -> None:
+    message = state.message()
+    if message:
+        getattr(where, message[0])(text.plain(message[1]))
 
 
 # ---- downloads: built when clicked, from the parameters of the run that drew the button ----------------------------
@@ -234,24 +251,26 @@ def _params_json(v) -> None:
 
 
 @st.fragment
-def _tuned(v, c, slot, below) -> None:
+def _tuned(v, c, slot, below, run: dict) -> None:
     """Everything the four tuned values show: the message above the panel, the panel, its downloads and
     parameter file, and (in ``below``) the uncertainty block.
 
     A value the panel sends reruns only this fragment (not the menu, the header, the regen popover, the
     saved tunings): the value is applied, and the URL and the sidebar's parameter lines (``slot``) are
-    brought up to date with it.
+    brought up to date with it. ``run["fitting"]``: this full run took an Auto-fit request (a fragment rerun,
+    which reuses this call's arguments, finds it taken).
     """
     tune_component.apply_pending()  # on the fragment's own rerun; on a full run the page top applied it already
     p = state.current_params()
     state.sync_url()
     components.selection(slot, p)
-    message = state.message()
-    with st.container():  # always one element here, so the panel below keeps its place (and its iframe)
-        if message:
-            getattr(st, message[0])(text.plain(message[1]))
-        else:
-            st.empty()
+    fitting = run.pop("fitting", False)  # only on the full run that took the Auto-fit request
+    message_slot = st.empty()  # always one element here, so the panel below keeps its place (and its iframe)
+    if fitting:  # where the user clicked, until the page has drawn the fitted values (then the result replaces it)
+        free = [labels.label(n, with_unit=False) for n in TUNED_PARAMETERS if n not in state.locks()]
+        message_slot.status(f"Auto-fit running: fitting {', '.join(free)} and drawing the result…", expanded=False)
+    else:
+        _show_message(message_slot)
     tune_component.panel(v, c, p, state.locks(), key=state.TUNE_WIDGET)
     _downloads(v, c, p)
     with st.expander("Parameters as JSON: download or load"):
@@ -259,6 +278,8 @@ def _tuned(v, c, slot, below) -> None:
     with below:
         # Uncertainty from EPA's test-to-test spread (issue 13): a self-contained, cached block below the charts.
         uncertainty_view.tune_section(v, p)
+    if fitting:
+        _show_message(message_slot)  # the page is drawn: the result replaces the running state
 
 
 tuned_box = st.container()
@@ -268,4 +289,4 @@ with st.expander("Saved tunings (shared on this server)"):
     tunings_panel.show(vehicle)
 uncertainty_box = st.container()
 with tuned_box:
-    _tuned(vehicle, cycle, selection_slot, uncertainty_box)
+    _tuned(vehicle, cycle, selection_slot, uncertainty_box, {"fitting": FITTING})

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import secrets
@@ -31,13 +32,23 @@ LOCK_LABELS = {p.name: p.label for p in REGISTRY if p.tuned}
 
 #: Page-wide CSS. Plotly's toolbar-PNG toasts ("Taking snapshot…", "Snapshot succeeded") are fixed to the top
 #: right of the window and outlive a move to another page (the Report page's text sat under them): they go to
-#: the empty header bar instead, on one line, and let clicks through.
+#: the header bar instead (left of Streamlit's running widget and menu), on one line, and let clicks through.
 PAGE_CSS = """<style>
 .plotly-notifier { top: 8px !important; right: 180px !important; max-width: 460px !important;
   pointer-events: none; font-size: 12px !important; }
 .plotly-notifier .notifier-note { padding: 4px 10px !important; margin: 0 0 4px 0 !important;
   max-width: 460px !important; white-space: nowrap; overflow: hidden; text-overflow: ellipsis; }
 </style>"""
+
+
+#: The header's menu. With client.toolbarMode = "minimal" Streamlit draws its header toolbar, and with it the
+#: running-status widget (the running figure and Stop, data-testid stStatusWidget), only when the app defines
+#: a menu item: without one the header stayed empty while a page ran (issue 14, defect 8).
+MENU_ITEMS = {
+    "About": "**Willans EV Lab**: EPA test data and the bi-directional Willans line method for an electric "
+    "vehicle's powertrain. While the server works on a page, the top right of the window shows a running figure "
+    "and a Stop button.",
+}
 
 
 def page(title: str, icon: str = ":material/battery_charging_full:", *, live_selection: bool = False):
@@ -47,7 +58,7 @@ def page(title: str, icon: str = ":material/battery_charging_full:", *, live_sel
     are left to the page, which draws them with :func:`selection` into the slot returned as a fourth
     value (the Tune page: its panel's fragment reruns alone and keeps them current).
     """
-    st.set_page_config(page_title=f"{title} · Willans EV Lab", page_icon=icon, layout="wide")
+    st.set_page_config(page_title=f"{title} · Willans EV Lab", page_icon=icon, layout="wide", menu_items=MENU_ITEMS)
     install_error_handler()
     st.html(PAGE_CSS)
     try:
@@ -66,6 +77,24 @@ def page(title: str, icon: str = ":material/battery_charging_full:", *, live_sel
         st.warning(text.plain(notice), icon="⚠️")
     slot = sidebar(vehicle, cycle, params, live_selection=live_selection)
     return (vehicle, cycle, params, slot) if live_selection else (vehicle, cycle, params)
+
+
+@contextlib.contextmanager
+def running(label: str, where=None):
+    """A visible running state for long work: a status line written before the work starts (a spinner
+    appears only after a delay; this shows at once), marked complete when the work ends.
+
+    Yields ``done(text)``, which sets the label the finished status keeps (``label`` if never called).
+    An error marks the status as failed and propagates.
+    """
+    status = (where or st).status(label, state="running", expanded=False)
+    final = {"label": label}
+    try:
+        yield lambda text: final.update(label=text)
+    except BaseException:
+        status.update(state="error")
+        raise
+    status.update(label=final["label"], state="complete")
 
 
 def error_reference(exc: BaseException) -> str:

@@ -7,6 +7,7 @@ import io
 import json
 import shutil
 import tempfile
+import threading
 import zipfile
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -71,25 +72,83 @@ def csv_bytes(df: pd.DataFrame) -> bytes:
     return df.to_csv(index=False, na_rep="").encode("utf-8")
 
 
-def figures_zip(figures: dict[str, go.Figure], formats=("png", "svg")) -> bytes:
-    """A ZIP of every figure in each format, rendered on the server."""
-    buffer = io.BytesIO()
-    with tempfile.TemporaryDirectory() as tmp, zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as zf:
-        for fmt in formats:
-            names = list(figures)
-            safe = _unique_file_names(names)
-            paths = [Path(tmp) / f"{safe[name]}.{fmt}" for name in names]
+#: How a finished image ends: kaleido writes each file in one go, so a file that ends so is complete.
+_IMAGE_ENDS = {"png": b"IEND\xaeB`\x82", "svg": b"</svg>"}
+
+
+def _written(path: Path, fmt: str) -> bool:
+    """True once kaleido has written the whole image at ``path`` (it exists and ends as its format ends)."""
+    try:
+        with path.open("rb") as f:
+            f.seek(0, 2)
+            size = f.tell()
+            f.seek(max(0, size - 64))
+            return f.read().rstrip().endswith(_IMAGE_ENDS[fmt])
+    except OSError:
+        return False
+
+
+def figures_zip(figures: dict[str, go.Figure], formats=("png", "svg"), progress=None) -> bytes:
+    """A ZIP of every figure in each format, rendered on the server in one kaleido call.
+
+    Kaleido renders in a worker thread while the caller watches its output folder: the ZIP is made as
+    soon as every image is written, without waiting for kaleido to shut its Chromium down (which can take
+    longer than the rendering). ``progress(done, total)``, if given, is called from the calling thread
+    (a page's script run, so it may draw) as images are written. The worker removes its folder when it
+    ends after the caller (who removes it otherwise), also when the caller stops early (the user left).
+    """
+    names = list(figures)
+    safe = _unique_file_names(names)
+    folder = Path(tempfile.mkdtemp(prefix="willans-zip-"))
+    jobs = [(figures[n], folder / f"{safe[n]}.{fmt}", fmt) for fmt in formats for n in names]
+    outcome: dict = {"error": None, "finished": False, "abandoned": False}
+    lock = threading.Lock()
+
+    def render() -> None:
+        try:
             pio.write_images(
-                [figures[n] for n in names],
-                paths,
-                format=fmt,
+                [fig for fig, _path, _fmt in jobs],
+                [path for _fig, path, _fmt in jobs],
+                format=[fmt for _fig, _path, fmt in jobs],
                 width=IMAGE_WIDTH,
                 height=IMAGE_HEIGHT,
-                scale=IMAGE_SCALE if fmt == "png" else 1,
+                scale=[IMAGE_SCALE if fmt == "png" else 1 for _fig, _path, fmt in jobs],
             )
-            for path in paths:
+        except BaseException as exc:  # handed to the caller
+            outcome["error"] = exc
+        finally:
+            with lock:
+                outcome["finished"] = True
+                if outcome["abandoned"]:
+                    shutil.rmtree(folder, ignore_errors=True)
+
+    try:
+        worker = threading.Thread(target=render, name="willans-figures-zip", daemon=True)
+        worker.start()
+        shown = -1
+        while True:
+            alive = worker.is_alive()  # read before the files: once the worker has ended, every file it made is whole
+            done = sum(1 for _fig, path, fmt in jobs if (_written(path, fmt) if alive else path.exists()))
+            if progress is not None and done != shown:
+                progress(done, len(jobs))
+                shown = done
+            if done == len(jobs) or not alive:
+                break
+            worker.join(timeout=0.25)  # how stale the count may get, not a pause: join returns when kaleido ends
+        if done < len(jobs):
+            if outcome["error"] is not None:
+                raise outcome["error"]
+            raise RuntimeError(f"the image export wrote {done} of {len(jobs)} images")
+        buffer = io.BytesIO()
+        with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as zf:
+            for _fig, path, _fmt in jobs:
                 zf.write(path, arcname=path.name)
-    return buffer.getvalue()
+        return buffer.getvalue()
+    finally:
+        with lock:
+            outcome["abandoned"] = True
+            if outcome["finished"]:
+                shutil.rmtree(folder, ignore_errors=True)
 
 
 def _unique_file_names(names) -> dict[str, str]:
