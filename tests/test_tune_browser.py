@@ -12,7 +12,7 @@ import urllib.parse
 
 import numpy as np
 import pytest
-from browser_support import MENU_LINKS, page_url, require_browser, running_app, wait_for_app
+from browser_support import MENU_LINKS, WAIT_MS, page_url, require_browser, running_app, wait_for_app
 
 from ui.model import DISPLAY
 from willans_core import PowertrainParams, load_cycle, load_vehicle, model_net_line, simulate
@@ -66,9 +66,9 @@ def context(browser):
 
 def panel(page):
     """The panel's frame, once it has drawn every chart."""
-    page.wait_for_selector('iframe[src*="willans_tune"]', timeout=60_000)
+    page.wait_for_selector('iframe[src*="willans_tune"]', timeout=WAIT_MS)
     frame = next(f for f in page.frames if "willans_tune" in f.url)
-    frame.wait_for_function(RENDERED, arg=0, timeout=60_000)
+    frame.wait_for_function(RENDERED, arg=0, timeout=WAIT_MS)
     return frame
 
 
@@ -78,7 +78,7 @@ def open_tune(context, server, query: str = ""):
     page.on("pageerror", lambda exc: page.js_errors.append(str(exc)))
     page.goto(page_url(server, "Tune", query), wait_until="domcontentloaded")
     frame = panel(page)
-    page.wait_for_function(IDLE, timeout=60_000)
+    page.wait_for_function(IDLE, timeout=WAIT_MS)
     return page, frame
 
 
@@ -96,9 +96,9 @@ def url_param(page, key: str) -> str | None:
 
 def wait_url(page, key: str, value: str) -> None:
     page.wait_for_function(
-        "([k, v]) => new URLSearchParams(location.search).get(k) === v", arg=[key, value], timeout=60_000
+        "([k, v]) => new URLSearchParams(location.search).get(k) === v", arg=[key, value], timeout=WAIT_MS
     )
-    page.wait_for_function(IDLE, timeout=60_000)
+    page.wait_for_function(IDLE, timeout=WAIT_MS)
 
 
 def test_moving_a_slider_updates_every_tune_chart(context, server):
@@ -182,10 +182,12 @@ def test_the_url_plots_and_a_saved_tuning_get_the_released_value(context, server
     assert "ME 91.80 %" in sidebar.inner_text()
     # A saved tuning: the saved-tunings block stores the value the server learnt.
     page.locator('[data-testid="stExpander"] summary', has_text="Saved tunings").click()
-    page.get_by_label("name for the current parameters").fill("released")
+    box = page.get_by_label("name for the current parameters")
+    box.fill("released")
+    box.press("Enter")  # the name reaches the server on its own run, not in the same message as the click
+    wait_for_app(page)
     page.get_by_role("button", name="Save", exact=True).click()
-    page.wait_for_function(IDLE, timeout=60_000)
-    page.get_by_text("ME 91.80 %, offset").wait_for(timeout=30_000)
+    page.get_by_text("ME 91.80 %, offset").wait_for(timeout=WAIT_MS)
     # The Plots page.
     page.locator(MENU_LINKS, has_text="Plots").first.click()
     page.wait_for_function("() => document.querySelector('[data-testid=\"stMain\"] h1')?.innerText === 'Plots'")
