@@ -8,6 +8,7 @@ from __future__ import annotations
 import pytest
 from browser_support import (
     MENU_LINKS,
+    WAIT_MS,
     exceptions,
     open_page,
     page_paths,
@@ -47,10 +48,10 @@ def test_a_toolbar_png_toast_does_not_cover_the_report_pages_text(app):
     chart.hover()
     page.locator('.modebar-btn[data-title*="png" i]').first.click()
     note = page.locator(".plotly-notifier .notifier-note").first
-    note.wait_for(state="visible", timeout=10_000)
+    note.wait_for(state="visible", timeout=WAIT_MS)
     toast_html = page.evaluate("() => document.querySelector('.plotly-notifier').outerHTML")
     page.locator(MENU_LINKS, has_text="Report").first.click()
-    page.wait_for_selector('[data-testid="stMain"] h1:has-text("Report")', timeout=30_000)
+    page.wait_for_selector('[data-testid="stMain"] h1:has-text("Report")', timeout=WAIT_MS)
     wait_for_app(page)
     # The toast lasts a few seconds; if it has gone, put the same toast back to see where it would be.
     page.evaluate(
