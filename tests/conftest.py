@@ -47,6 +47,18 @@ def browser():
 
 
 @pytest.fixture(scope="session")
+def server(tmp_path_factory):
+    """One ``streamlit run app.py`` per test process, shared by the browser test modules (its saved tunings in a
+    temporary database). The security test and the deep-link test start their own: one plants hostile names, the
+    other needs a server's first session. A traceback in the server's log fails the run."""
+    from browser_support import running_app
+
+    with running_app(tmp_path_factory.mktemp("browser-app")) as app:
+        yield app
+        assert "Traceback" not in app.log(), app.log()[-4000:]
+
+
+@pytest.fixture(scope="session")
 def bmw():
     """The 2017 BMW i3, the thesis's worked example (Tables 4.3, 4.4)."""
     return load_vehicle("bmw-i3-2017")

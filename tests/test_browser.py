@@ -2,8 +2,8 @@
 page's slider and number input redraw the chart, downloads give files that parse, a copied URL
 reproduces the view, and a deep link works on a fresh server.
 
-A session-scoped fixture starts ``streamlit run app.py`` on a free port with a temporary saved-tunings
-database; the browser is the system chromium through Playwright. Every wait is on the page's own state
+The session fixture ``server`` (tests/conftest.py) starts ``streamlit run app.py`` on a free port with a temporary saved-tunings
+database, shared with the other browser modules; the browser is the system chromium through Playwright. Every wait is on the page's own state
 (Streamlit's script-run state, stale elements, drawn charts, the awaited text), never a fixed sleep, and
 nothing is retried. Tests take no screenshots: ``python scripts/screenshots.py`` is the only writer of
 docs/screenshots.
@@ -52,14 +52,6 @@ expect.set_options(timeout=WAIT_MS)
 
 ERROR_ALERT = '[data-testid="stAlertContentError"]'
 SIDEBAR = '[data-testid="stSidebar"]'
-
-
-@pytest.fixture(scope="session")
-def server(tmp_path_factory):
-    with running_app(tmp_path_factory.mktemp("browser-app")) as app:
-        yield app
-        # A server-side traceback would show in the page too; the log keeps it for the failure report.
-        assert "Traceback" not in app.log(), app.log()[-4000:]
 
 
 @pytest.fixture(scope="session")

@@ -12,7 +12,6 @@ from browser_support import (
     exceptions,
     open_page,
     page_paths,
-    running_app,
     wait_for_app,
 )
 
@@ -31,13 +30,11 @@ MAIN_TEXT_BOXES_JS = """() => Array.from(document.querySelectorAll(
 
 
 @pytest.fixture(scope="module")
-def app(tmp_path_factory, browser):
-    with running_app(tmp_path_factory.mktemp("charts-app")) as server:
-        context = browser.new_context(viewport=LAPTOP, accept_downloads=True)
-        page = context.new_page()
-        yield server, page, page_paths(page, server)
-        context.close()
-        assert "Traceback" not in server.log(), server.log()[-4000:]
+def app(server, browser):
+    context = browser.new_context(viewport=LAPTOP, accept_downloads=True)
+    page = context.new_page()
+    yield server, page, page_paths(page, server)
+    context.close()
 
 
 def test_a_toolbar_png_toast_does_not_cover_the_report_pages_text(app):

@@ -490,9 +490,10 @@ def test_a_bad_link_value_gives_a_notice_and_the_default(query, key, fallback):
     assert not warnings(at)
 
 
-@pytest.mark.parametrize("script", ["app.py", TUNE])
+@pytest.mark.parametrize("script", PAGE_FILES)
 def test_several_bad_link_values_each_get_a_notice(script):
-    # Every page reads the link (the home page too, where a shared link usually lands).
+    # Every page reads the link (the home page too, where a shared link usually lands); the browser's hostile-link
+    # check (tests/test_security_browser.py) relies on this and opens a few of them.
     at = run(script, {"me": "abc", "vehicle": "../../etc", "cycle": "nope", "rf": "5"})
     notices = " ".join(warnings(at))
     for key in ("me", "vehicle", "cycle", "rf"):

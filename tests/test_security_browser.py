@@ -3,7 +3,7 @@
 A local HTTP listener on 127.0.0.1 (loopback only) logs every request. Payloads point at it: Markdown
 images and links, raw HTML (img, a, style, iframe, svg), javascript: URLs, autolinks (<http://...>, a
 bare URL, www.), KaTeX's \\href, a very long string, NUL bytes and right-to-left marks. They go in
-through every input path: link query parameters on every page, an uploaded cycle CSV (file name,
+through every input path: link query parameters (on four pages: all read links alike), an uploaded cycle CSV (file name,
 header, cells) on the Vehicle & cycle and Validate pages, a parameter JSON file (keys and values),
 saved-tuning names (saved, then listed for a second visitor) and the custom vehicle's name (then a tour of
 every page, which shows the cycle's and the vehicle's names in the sidebar, headings and chart titles). After each step the test asserts that the listener got no request, that the page holds no
@@ -199,12 +199,19 @@ def visible_markers(page, markers) -> set[str]:
 LINK_KEYS = ["vehicle", "cycle", "me", "offset_w", "accessory_w", "rf", "cutoff_mph", "max_regen_kw"]
 
 
-def test_links_on_every_page(page, app, paths, listener):
+#: Pages a hostile link is opened on. Every page reads the link through the same ``components.page()`` (whose notices
+#: quote the refused values), and tests/test_pages.py checks that every page shows a bad link's notice; so the
+#: browser opens it on four: the light Home and Report pages, Compare, and Tune, whose in-browser panel is given
+#: the link's values. Four loads of 8 query parameters carry each of the 16 payloads twice.
+LINK_PAGES = ("home", "tune", "compare", "report")
+
+
+def test_links_on_pages(page, app, paths, listener):
     host = f"127.0.0.1:{listener.server_address[1]}"
     items = payloads(host)
     shown: set[str] = set()
     tried = 0
-    for k, (name, _label) in enumerate(PAGES):
+    for k, name in enumerate(LINK_PAGES):
         # Each page load carries one payload per query parameter, rotated so that every payload reaches
         # several pages and every parameter several payloads.
         batch = [items[(k * len(LINK_KEYS) + j) % len(items)] for j in range(len(LINK_KEYS))]
@@ -213,7 +220,7 @@ def test_links_on_every_page(page, app, paths, listener):
         assert_nothing_got_through(page, listener, host, f"link to {name}")
         shown |= visible_markers(page, [m for m, _p in batch])
         tried += len(batch)
-    PAYLOADS_TRIED.append(("links (8 query parameters × every page)", tried))
+    PAYLOADS_TRIED.append((f"links (8 query parameters × {len(LINK_PAGES)} pages)", tried))
     assert shown == {m for m, _p in items}, f"payloads not shown as text: {sorted({m for m, _ in items} - shown)}"
 
 

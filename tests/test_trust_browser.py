@@ -13,7 +13,7 @@ Running states are checked without timing: a MutationObserver installed before t
 line the page writes (a status is written before its work starts, so it is in the DOM while the work runs),
 and the final "done" states stay on the page. The ZIP's running state is checked where the whole ZIP is
 rendered and downloaded (tests/test_browser.py, the Report test), so its figures are rendered once per run. Every other wait is on the page's own state, never a sleep.
-One server for the module; pages are batched so the file stays within its time budget.
+The browser modules' shared server (tests/conftest.py); pages are batched so the file stays within its time budget.
 """
 
 from __future__ import annotations
@@ -32,7 +32,6 @@ from browser_support import (
     new_context,
     page_url,
     require_browser,
-    running_app,
     wait_for_app,
 )
 
@@ -54,13 +53,6 @@ WHOLE_LABEL = """(b) => {
   const lineHeight = parseFloat(getComputedStyle(t).lineHeight) || 1.6 * parseFloat(getComputedStyle(t).fontSize);
   return t.scrollWidth <= t.clientWidth + 1 && t.getBoundingClientRect().height < 1.5 * lineHeight;
 }"""
-
-
-@pytest.fixture(scope="module")
-def server(tmp_path_factory):
-    with running_app(tmp_path_factory.mktemp("trust-browser-app")) as app:
-        yield app
-        assert "Traceback" not in app.log(), app.log()[-4000:]
 
 
 @pytest.fixture
@@ -164,11 +156,14 @@ def test_autofit_shows_that_it_runs_and_the_header_can_show_streamlits_running_w
     # Defect 3 (fixed before, guarded here): a saved tuning's Load and Delete rendered as "L." and "D" in
     # their narrow column. Each label shows whole, on one line.
     page.locator(f"{STATUS} summary", has_text="Saved tunings").click()
-    page.get_by_label("name for the current parameters").fill("fitted")
+    box = page.get_by_label("name for the current parameters")
+    box.fill("fitted")
+    box.press("Enter")  # the name reaches the server on its own run, not in the same message as the click
+    wait_for_app(page)
     page.get_by_role("button", name="Save", exact=True).click()
     wait_for_app(page)
     for label in ("Load", "Delete"):
-        button = page.get_by_role("button", name=label, exact=True)
+        button = page.get_by_role("button", name=label, exact=True).first  # other tests save tunings too
         expect(button).to_be_visible()
         assert button.evaluate(WHOLE_LABEL), f"{label!r} is cut or wrapped"
     healthy(page)

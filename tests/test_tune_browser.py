@@ -1,7 +1,7 @@
 """The Tune page's in-browser panel in a real browser (issue 10 items 1-2, issue 14 defects 1 and 6).
 
-A module-scoped fixture starts ``streamlit run app.py`` on a free port with a temporary saved-tunings
-database; the browser is the system chromium through Playwright. Every wait is for a state of the page
+The browser modules' shared ``server`` (tests/conftest.py) runs ``streamlit run app.py`` on a free port with a temporary
+saved-tunings database; the browser is the system chromium through Playwright. Every wait is for a state of the page
 (the panel's render counter, the URL, Streamlit's script state), never a fixed sleep.
 """
 
@@ -12,7 +12,7 @@ import urllib.parse
 
 import numpy as np
 import pytest
-from browser_support import MENU_LINKS, WAIT_MS, page_url, require_browser, running_app, wait_for_app
+from browser_support import MENU_LINKS, WAIT_MS, page_url, require_browser, wait_for_app
 
 from ui.model import DISPLAY
 from willans_core import PowertrainParams, load_cycle, load_vehicle, model_net_line, simulate
@@ -48,13 +48,6 @@ SNAPSHOT = """() => {
     family_point: star.style.left + ',' + star.style.top,
   };
 }"""
-
-
-@pytest.fixture(scope="module")
-def server(tmp_path_factory):
-    with running_app(tmp_path_factory.mktemp("tune-browser-app")) as app:
-        yield app
-        assert "Traceback" not in app.log(), app.log()[-4000:]
 
 
 @pytest.fixture
@@ -187,7 +180,7 @@ def test_the_url_plots_and_a_saved_tuning_get_the_released_value(context, server
     box.press("Enter")  # the name reaches the server on its own run, not in the same message as the click
     wait_for_app(page)
     page.get_by_role("button", name="Save", exact=True).click()
-    page.get_by_text("ME 91.80 %, offset").wait_for(timeout=WAIT_MS)
+    page.get_by_text("ME 91.80 %, offset").first.wait_for(timeout=WAIT_MS)  # other tests save tunings too
     # The Plots page.
     page.locator(MENU_LINKS, has_text="Plots").first.click()
     page.wait_for_function("() => document.querySelector('[data-testid=\"stMain\"] h1')?.innerText === 'Plots'")
