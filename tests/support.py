@@ -8,6 +8,8 @@ import json
 from pathlib import Path
 from types import ModuleType
 
+from streamlit.testing.v1 import AppTest
+
 from willans_core.cli import main
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -40,3 +42,13 @@ def load_tool(name: str) -> ModuleType:
 def read_csv(path: Path) -> list[dict]:
     with open(path, newline="", encoding="utf-8") as handle:
         return list(csv.DictReader(handle))
+
+
+def run_page(script: str, query: dict | None = None, timeout: float = 120) -> AppTest:
+    """A page run in Streamlit's AppTest with the link ``query``; it must run without an exception."""
+    at = AppTest.from_file(script, default_timeout=timeout)
+    for key, value in (query or {}).items():
+        at.query_params[key] = value
+    at.run()
+    assert not at.exception, [e.message for e in at.exception]
+    return at

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 from streamlit.testing.v1 import AppTest
+from support import run_page
 
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
@@ -31,12 +32,7 @@ def _private_tunings_db(tmp_path, monkeypatch):
 
 
 def run(script: str, query: dict | None = None) -> AppTest:
-    at = AppTest.from_file(script, default_timeout=60)
-    for key, value in (query or {}).items():
-        at.query_params[key] = value
-    at.run()
-    assert not at.exception, [e.message for e in at.exception]
-    return at
+    return run_page(script, query, timeout=60)
 
 
 def by_label(widgets, label):

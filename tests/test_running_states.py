@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 from streamlit.testing.v1 import AppTest
+from support import run_page
 
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
@@ -30,12 +31,7 @@ def _private_tunings_db(tmp_path, monkeypatch):
 
 
 def run(script: str, query: dict | None = None) -> AppTest:
-    at = AppTest.from_file(script, default_timeout=120)
-    for key, value in (query or {}).items():
-        at.query_params[key] = value
-    at.run()
-    assert not at.exception, [e.message for e in at.exception]
-    return at
+    return run_page(script, query, timeout=120)
 
 
 def test_the_label_pages_fleet_wide_fits_keep_what_they_did():
