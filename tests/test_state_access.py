@@ -1,6 +1,7 @@
 """One state module (issue 9, item 7): pages and ui modules reach session state only through ui.state.
 
-The in-browser Tune panel (ui/tune_component) keeps its own component keys, named in ui.state.
+The in-browser Tune panel (ui/tune_component) included: its component keys are named in ui.state and read and
+written through its accessors.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-FILES = [ROOT / "app.py", *sorted((ROOT / "pages").glob("*.py")), *sorted((ROOT / "ui").glob("*.py"))]
+FILES = [ROOT / "app.py", *sorted((ROOT / "pages").glob("*.py")), *sorted((ROOT / "ui").rglob("*.py"))]
 OWNERS = {ROOT / "ui" / "state.py"}
 
 

@@ -27,7 +27,6 @@ from pathlib import Path
 
 import numpy as np
 import plotly
-import streamlit as st
 import streamlit.components.v1 as components
 
 from ui import components as ui_components
@@ -194,39 +193,37 @@ def apply_pending() -> None:
     A value is applied once (its ``seq`` names the panel instance and the step). A value out of range
     is refused with a message, and the panel is sent the server's parameters back.
     """
-    ss = st.session_state
     state.init()
-    value = ss.get(state.TUNE_WIDGET)
-    ss[state.TUNE_LIVE] = value is not None
-    if not isinstance(value, dict) or value.get("seq") in (None, ss.get(state.TUNE_APPLIED)):
+    value = state.widget(state.TUNE_WIDGET)
+    state.set_widget(state.TUNE_LIVE, value is not None)
+    if not isinstance(value, dict) or value.get("seq") in (None, state.widget(state.TUNE_APPLIED)):
         return
-    ss[state.TUNE_APPLIED] = value["seq"]
+    state.set_widget(state.TUNE_APPLIED, value["seq"])
     try:
         sent = {name: float(value["params"][name]) for name in TUNED_PARAMETERS}
         params = PowertrainParams(**{**state.current_params().as_dict(), **sent})
     except (ParameterError, KeyError, TypeError, ValueError) as exc:
-        ss[state.FIT_MESSAGE] = ("error", f"Not applied: {exc}")
-        ss.pop(state.TUNE_SHOWN, None)  # the panel shows what the server refused: send the state back
+        state.set_message("error", f"Not applied: {exc}")
+        state.pop_value(state.TUNE_SHOWN)  # the panel shows what the server refused: send the state back
         return
     locks = {name for name in value.get("locks", []) if name in TUNED_PARAMETERS}
     if params != state.current_params():
         state.set_params(params)
-    ss[state.LOCKS] = locks
-    ss[state.TUNE_SHOWN] = (_tuned(params), sorted(locks))
+    state.set_widget(state.LOCKS, locks)
+    state.set_widget(state.TUNE_SHOWN, (_tuned(params), sorted(locks)))
 
 
 def panel(vehicle, cycle, params: PowertrainParams, locks: set, *, key: str):
     """Draw the panel. Its arguments change only when the data or a server-side change of the state does."""
-    ss = st.session_state
     data, data_id = panel_data(vehicle, cycle, params.cutoff_mps, params.max_regen_w)
     current = (_tuned(params), sorted(locks))
-    sent = ss.get(state.TUNE_SENT)
+    sent = state.widget(state.TUNE_SENT)
     # The panel shows `current` already when its own value made it so (TUNE_SHOWN); then its arguments stay.
-    if sent is None or not ss.get(state.TUNE_LIVE) or ss.get(state.TUNE_SHOWN) != current:
+    if sent is None or not state.widget(state.TUNE_LIVE) or state.widget(state.TUNE_SHOWN) != current:
         if sent is None or (sent["params"], sent["locks"]) != current:
             sent = {"params": current[0], "locks": current[1], "rev": (sent["rev"] + 1) if sent else 1}
-            ss[state.TUNE_SENT] = sent
-        ss[state.TUNE_SHOWN] = current
+            state.set_widget(state.TUNE_SENT, sent)
+        state.set_widget(state.TUNE_SHOWN, current)
     # Parameters and locks go as JSON text: Streamlit checks every dict or list argument for being a data
     # frame, and that check imports pandas and pyarrow (a second of the first page's cold start).
     return _component(
