@@ -462,3 +462,13 @@ RUNNING_RECORDER = """() => {
   new MutationObserver(look).observe(document.body, {childList: true, subtree: true, characterData: true});
   look();
 }"""
+
+
+def sidebar(page) -> str:
+    """The sidebar's text (the current selection and its parameter lines)."""
+    return page.locator('[data-testid="stSidebar"]').inner_text()
+
+
+def query(page) -> dict[str, str]:
+    """The page's link query parameters, as the address bar shows them."""
+    return dict(urllib.parse.parse_qsl(urllib.parse.urlparse(page.url).query))

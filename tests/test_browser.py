@@ -17,7 +17,6 @@ from __future__ import annotations
 import csv
 import json
 import re
-import urllib.parse
 import zipfile
 
 import pytest
@@ -31,8 +30,10 @@ from browser_support import (
     new_context,
     open_page,
     page_paths,
+    query,
     require_browser,
     running_app,
+    sidebar,
     wait_for_app,
     wait_for_charts,
 )
@@ -89,10 +90,6 @@ def assert_healthy(page) -> None:
     assert not page.js_errors, page.js_errors
 
 
-def sidebar(page) -> str:
-    return page.locator(SIDEBAR).inner_text()
-
-
 def tune_panel(page):
     """The frame of the Tune page's in-browser panel, or None on other pages."""
     return next((f for f in page.frames if "willans_tune" in f.url), None)
@@ -107,10 +104,6 @@ def exact_label(name: str) -> str:
     from willans_core.params import PARAMS
 
     return f"{PARAMS[name].display_label} exact [{PARAMS[name].display_unit}]"
-
-
-def query(page) -> dict[str, str]:
-    return dict(urllib.parse.parse_qsl(urllib.parse.urlparse(page.url).query))
 
 
 # ---- every page -----------------------------------------------------------------------------------------------------

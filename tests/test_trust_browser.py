@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import json
 import re
-import urllib.parse
 
 import pytest
 from browser_support import (
@@ -31,7 +30,9 @@ from browser_support import (
     exceptions,
     new_context,
     page_url,
+    query,
     require_browser,
+    sidebar,
     wait_for_app,
 )
 
@@ -91,14 +92,6 @@ def tune_frame(page):
     frame = next(f for f in page.frames if "willans_tune" in f.url)
     frame.wait_for_function("() => window.willansTune && window.willansTune.lastRender")
     return frame
-
-
-def query(page) -> dict[str, str]:
-    return dict(urllib.parse.parse_qsl(urllib.parse.urlparse(page.url).query))
-
-
-def sidebar(page) -> str:
-    return page.locator(SIDEBAR).inner_text()
 
 
 STATUS_LINES = """() => Array.from(document.querySelectorAll('[data-testid="stExpander"] summary'))

@@ -132,15 +132,14 @@ def _find(query: tuple[str, ...], stacks, limit) -> list[Vehicle]:
 
 
 class _Stack(NamedTuple):
-    """What one vehicle answers to: its words and its fields compacted (spaces and punctuation removed).
+    """What one vehicle answers to: its words, and its fields compacted (spaces and punctuation removed).
 
-    ``word_set``, ``word_starts`` and ``field_text`` hold the same text for one substring test each:
-    a word begins with ``piece`` when ``SEP + piece`` occurs in ``word_starts``, and a field holds
-    ``piece`` when ``field_text`` does (``SEP`` is in no word, so no match spans two).
+    ``word_set``, ``word_starts`` and ``field_text`` hold the text for one lookup each: a word begins
+    with ``piece`` when ``SEP + piece`` occurs in ``word_starts``, and a compacted field holds ``piece``
+    when ``field_text`` does (``SEP`` is in no word, so no match spans two).
     """
 
     words: tuple[str, ...]
-    fields: tuple[str, ...]
     word_set: frozenset[str]
     word_starts: str
     field_text: str
@@ -211,7 +210,7 @@ def _texts(make: str, model: str, extra: str = "") -> list[str]:
 def _stack(fields: list[str]) -> _Stack:
     words = tuple(dict.fromkeys(w for f in fields for w in _words(f)))
     compact = tuple(c for c in dict.fromkeys(_compact(f) for f in fields) if c)
-    return _Stack(words, compact, frozenset(words), "".join(_SEP + w for w in words), _SEP.join(compact))
+    return _Stack(words, frozenset(words), "".join(_SEP + w for w in words), _SEP.join(compact))
 
 
 def _vehicle_fields(v: Vehicle, row: dict | None) -> list[str]:
