@@ -128,9 +128,9 @@ def in_view(page, locator) -> bool:
 # ---- defect 8: running states -----------------------------------------------------------------------------------
 
 
-def test_autofit_shows_that_it_runs_and_the_header_can_show_streamlits_running_widget(context, server):
+def test_autofit_shows_that_it_runs_and_the_header_can_show_streamlits_running_widget(context, server, browser):
     """Defect 8: Auto-fit ran in its callback with no feedback; the header had no toolbar to show a running state.
-    (And defect 3's button labels, on the same page.)"""
+    (And defect 3's button labels, and defect 7's report after an exact fit, in the same session.)"""
     page = open_app(context, server, "Tune", "vehicle=nissan-leaf-2016&me=0.85")
     tune_frame(page)
     # Streamlit draws its running widget (the running figure and Stop) inside the header toolbar only; the
@@ -160,6 +160,24 @@ def test_autofit_shows_that_it_runs_and_the_header_can_show_streamlits_running_w
         expect(button).to_be_visible()
         assert button.evaluate(WHOLE_LABEL), f"{label!r} is cut or wrapped"
     healthy(page)
+
+    # Defect 7 (fixed before, guarded here): after an exact Auto-fit (residuals of ±1e-13 %) the report read
+    # "-0.000 %" and had slugs such as "sensitivity offset w" as headings. The downloaded report, drawn in a page.
+    go(page, "Report")
+    with page.expect_download() as info:
+        page.get_by_role("button", name="HTML report (interactive figures)").click()
+    report = browser.new_context(java_script_enabled=False)  # its text, without drawing 20 figures
+    try:
+        shown = report.new_page()
+        shown.set_content(open(info.value.path(), encoding="utf-8").read())
+        headings = [h.strip() for h in shown.locator("h1, h2, h3").all_inner_texts()]
+        body = shown.locator("body").inner_text()
+    finally:
+        report.close()
+    assert "Sensitivity to the offset" in headings, headings
+    assert all("_" not in h for h in headings) and "sensitivity offset w" not in " ".join(headings).lower(), headings
+    assert "Nissan Leaf" in body and re.search(r"[+-]\d\.\d{3} %", body), "the residuals are in the report"
+    assert not re.search(r"[-\u2212]0\.0+ %", body), re.findall(r".{40}[-\u2212]0\.0+ %", body)
 
 
 def test_the_fleet_fit_shows_its_running_state_and_what_it_did(context, server):
@@ -257,4 +275,85 @@ def test_an_invalid_edit_of_the_custom_vehicle_in_use_keeps_it_and_shows_the_err
         healthy(other)
     finally:
         fresh.close()
+    healthy(page)
+
+
+# ---- defects 3 and 6: nothing a user made is lost -------------------------------------------------------------
+
+
+def save_tuning(page, name: str) -> None:
+    box = page.get_by_label("name for the current parameters")
+    box.fill(name)
+    box.press("Enter")  # the name reaches the server on its own run, not in the same message as the click
+    wait_for_app(page)
+    page.get_by_role("button", name="Save", exact=True).click()
+    wait_for_app(page)
+
+
+def saved_names(page) -> list[str]:
+    """The names of the saved tunings listed for this vehicle (each is a bold line "name: summary")."""
+    block = page.locator(STATUS, has=page.locator("summary", has_text="Saved tunings"))
+    return [t.split(":")[0].strip() for t in block.locator("strong").all_inner_texts()]
+
+
+def test_a_taken_name_asks_before_replacing_keeps_both_and_a_delete_can_be_undone(context, server):
+    """Defect 3: saving under an existing name overwrote it silently, and Delete acted at once with no undo."""
+    page = open_app(context, server, "Tune", "vehicle=bmw-i3-2017&me=0.9")
+    tune_frame(page)
+    page.locator(f"{STATUS} summary", has_text="Saved tunings").click()
+    expect(page.get_by_text("Saved tunings are shared")).to_be_visible()
+    save_tuning(page, "class run")
+    expect(page.get_by_text("Saved 'class run'.")).to_be_visible()
+    assert saved_names(page).count("class run") == 1
+
+    # The same name again, with other parameters: the page asks, and nothing is stored until the user says.
+    page.goto(page_url(server, "Tune", "vehicle=bmw-i3-2017&me=0.95"), wait_until="domcontentloaded")
+    wait_for_app(page)
+    page.locator(f"{STATUS} summary", has_text="Saved tunings").click()
+    save_tuning(page, "class run")
+    expect(
+        page.get_by_text("A tuning named 'class run' exists for this vehicle. Replace it, or keep both?")
+    ).to_be_visible()
+    assert "ME 90.00 %" in page.locator(STATUS, has_text="Saved tunings").inner_text(), "the first one is untouched"
+    page.get_by_role("button", name="Keep both").click()
+    wait_for_app(page)
+    expect(page.get_by_text("Saved 'class run (2)'.")).to_be_visible()
+    names = saved_names(page)
+    assert "class run" in names and "class run (2)" in names, names
+    block = page.locator(STATUS, has_text="Saved tunings").inner_text()
+    assert "class run: ME 90.00 %" in block and "class run (2): ME 95.00 %" in block, block
+
+    # Delete the first one, then undo: it comes back under its name with its parameters.
+    row = names.index("class run")
+    page.get_by_role("button", name="Delete", exact=True).nth(row).click()
+    wait_for_app(page)
+    expect(page.get_by_text("Deleted 'class run'.")).to_be_visible()
+    assert "class run" not in saved_names(page)
+    page.get_by_role("button", name="Undo delete").click()
+    wait_for_app(page)
+    expect(page.get_by_text("Restored 'class run'.")).to_be_visible()
+    assert "class run: ME 90.00 %" in page.locator(STATUS, has_text="Saved tunings").inner_text()
+    healthy(page)
+
+
+def test_no_regen_power_limit_off_again_restores_the_limit_it_replaced(context, server):
+    """Defect 6: toggling "no regen power limit" on and off replaced the Model X's 398 kW limit with 100."""
+    page = open_app(context, server, "Tune", "vehicle=tesla-model-x-lr-2019")
+    tune_frame(page)
+    advanced = page.get_by_role("button", name=re.compile(r"^Regen cutoff .* limit 398\.0 kW"))
+    advanced.click()
+    limit_box = page.get_by_role("spinbutton", name="maximum regen power [kW]")
+    expect(limit_box).to_have_value("398.0")
+    page.get_by_text("no regen power limit", exact=True).click()
+    expect(page.get_by_role("button", name=re.compile(r"limit no limit$"))).to_be_visible()
+    wait_for_app(page)
+    assert query(page).get("max_regen_kw") == "none", query(page)
+    expect(limit_box).to_be_disabled()
+    expect(limit_box).to_have_value("398.0")  # the box keeps showing the limit that comes back
+    page.get_by_text("no regen power limit", exact=True).click()
+    expect(page.get_by_role("button", name=re.compile(r"limit 398\.0 kW$"))).to_be_visible()
+    wait_for_app(page)
+    expect(limit_box).to_be_enabled()
+    expect(limit_box).to_have_value("398.0")
+    assert query(page)["max_regen_kw"] == "398", query(page)
     healthy(page)

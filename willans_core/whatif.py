@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields, replace
+from typing import Any
 
 import numpy as np
 
@@ -249,7 +250,8 @@ def _tornado_whatif(vehicle: Vehicle, params: PowertrainParams, name: str, facto
     low, high = HARD_LIMITS[name]
     value = getattr(params, name) * factor
     clipped = min(max(value, low), high)
-    return WhatIf(**{name: clipped}), clipped, clipped != value
+    change: dict[str, Any] = {name: clipped}  # one tuned parameter, named at run time
+    return WhatIf(**change), clipped, clipped != value
 
 
 @dataclass(frozen=True, kw_only=True)
