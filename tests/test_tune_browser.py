@@ -181,10 +181,17 @@ def test_the_url_plots_and_a_saved_tuning_get_the_released_value(context, server
     wait_for_app(page)
     page.get_by_role("button", name="Save", exact=True).click()
     page.get_by_text("ME 91.80 %, offset").first.wait_for(timeout=WAIT_MS)  # other tests save tunings too
-    # The Plots page.
+    # The Plots page. Streamlit's Plotly chart code, which Tune does not use, has loaded once Tune was idle
+    # (ui.components.PRELOAD_SCRIPT), so Plots draws with it instead of fetching it again.
+    page.wait_for_function("() => window.__willansPlotlyPreload === 'done'", timeout=WAIT_MS)
     page.locator(MENU_LINKS, has_text="Plots").first.click()
     page.wait_for_function("() => document.querySelector('[data-testid=\"stMain\"] h1')?.innerText === 'Plots'")
     wait_for_app(page)
+    page.wait_for_selector('[data-testid="stPlotlyChart"] .js-plotly-plot svg.main-svg', timeout=WAIT_MS)
+    chunks = page.evaluate(
+        "() => performance.getEntriesByType('resource').map((e) => e.name).filter((n) => /PlotlyChart\\./.test(n))"
+    )
+    assert len(chunks) == 1, chunks
     assert "ME 91.80 %" in page.locator('[data-testid="stSidebar"]').inner_text()
     assert url_param(page, "me") == "0.918"
     # Back on Tune the panel shows it (a new page visit gets the state, not the panel's old arguments).

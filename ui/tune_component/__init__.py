@@ -2,7 +2,7 @@
 
 The core reduces the vehicle and cycles to the sums the four tuned parameters act on
 (:func:`willans_core.closed_form.tune_sums`, once per vehicle, cycle set, cutoff and regen limit); the
-component (``frontend/``: index.html, tune.js and the plotly.min.js of the installed plotly package)
+component (``frontend/``: index.html, tune.js and plotly.js's cartesian bundle, vendored: frontend/VENDORED.md)
 evaluates the core's closed form on them at every slider step and updates the charts with
 ``Plotly.react``. It tells the server the value at most four times a second (the last value always),
 and the page applies it before anything else runs (:func:`apply_pending`), so the URL, the sidebar,
@@ -20,13 +20,10 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import shutil
 from collections import OrderedDict
 from pathlib import Path
 
 import numpy as np
-import plotly
 import streamlit.components.v1 as components
 
 from ui import components as ui_components
@@ -38,7 +35,6 @@ from willans_core.params import PARAMS
 from willans_core.simulation import simulate
 
 FRONTEND = Path(__file__).resolve().parent / "frontend"
-PLOTLY_JS = Path(plotly.__file__).resolve().parent / "package_data" / "plotly.min.js"
 
 
 def _controls() -> dict:
@@ -77,21 +73,6 @@ TABLE_ROWS = [
 CYCLE_NAMES = {"udds": "City", "hwfet": "Highway"}
 
 
-def _ensure_plotly_js() -> None:
-    """Copy the installed plotly package's plotly.min.js next to index.html (the component serves only its folder)."""
-    target = FRONTEND / "plotly.min.js"
-    try:
-        if target.exists() and target.stat().st_size == PLOTLY_JS.stat().st_size:
-            return
-        tmp = target.with_suffix(f".{os.getpid()}.tmp")
-        shutil.copyfile(PLOTLY_JS, tmp)
-        os.replace(tmp, target)
-    except OSError as exc:  # a read-only install: the file must have been copied at build time
-        if not target.exists():
-            raise RuntimeError(f"cannot copy {PLOTLY_JS} to {target}: {exc}") from exc
-
-
-_ensure_plotly_js()
 _component = components.declare_component("willans_tune", path=str(FRONTEND))
 
 
