@@ -15,7 +15,12 @@ warmer or quieter machine. A figure is the median over the rounds of each run's 
 sides: their ratio shows how much the machine's load moved between runs, i.e. the noise.
 
 Verdict per case, on the CPU ratio REF/this: "better" at 1.10 or more, "same" from 0.90, else
-"WORSE". Cases the other commit does not have (or that fail there) are shown as "n/a". Browser cases
+"WORSE". The ratio is taken on each side's best round (``--verdict-on best``, the default) or on the
+median round (``--verdict-on median``); both are printed. Why the best: on this machine a process's
+speed is bimodal for the microsecond cases. The same numpy control in fresh processes of the same
+tree ran at 32 µs in some and 48-50 µs in others (memory placement, not code), so three rounds'
+median can land on a slow process on one side only; noise only ever adds time, and the best round
+of each side is the code's speed. The control rows show how far the two sides' machines differed. Cases the other commit does not have (or that fail there) are shown as "n/a". Browser cases
 are left out unless ``--browser`` is given (they take minutes per round).
 """
 
@@ -99,8 +104,9 @@ def _fmt(seconds: float | None) -> str:
     return "n/a"
 
 
-def summarise(runs: dict[str, list[dict]]) -> list[dict]:
-    """Per case: median over the rounds of the CPU and wall medians, on each side."""
+def summarise(runs: dict[str, list[dict]], verdict_on: str = "best") -> list[dict]:
+    """Per case and side: the median and the best over the rounds of each run's CPU and wall medians; the
+    verdict from the ratio of the ``verdict_on`` figures."""
     names: list[str] = []
     for side in runs.values():
         for payload in side:
@@ -113,7 +119,10 @@ def summarise(runs: dict[str, list[dict]]) -> list[dict]:
         for side, payloads in runs.items():
             cases = [c for p in payloads for c in p.get("cases", []) if c["name"] == name]
             ok = [c for c in cases if c.get("median_s") is not None and not c.get("error")]
-            row[f"{side}_cpu"] = _median([c.get("median_cpu_s") for c in ok])
+            cpu = [c["median_cpu_s"] for c in ok if c.get("median_cpu_s") is not None]
+            row[f"{side}_cpu_median"] = _median(cpu)
+            row[f"{side}_cpu_best"] = min(cpu) if cpu else None
+            row[f"{side}_cpu"] = row[f"{side}_cpu_{verdict_on}"]
             row[f"{side}_wall"] = _median([c.get("median_s") for c in ok])
             row[f"{side}_runs"] = len(ok)
             errors = [c.get("error") or c.get("skipped") for c in cases if c.get("error") or c.get("skipped")]
@@ -122,6 +131,10 @@ def summarise(runs: dict[str, list[dict]]) -> list[dict]:
             row["group"] = next((c.get("group") for c in cases), "")
         ref, this = row.get("ref_cpu"), row.get("this_cpu")
         row["ratio"] = ref / this if ref and this else None
+        ref_m, this_m = row.get("ref_cpu_median"), row.get("this_cpu_median")
+        row["ratio_median"] = ref_m / this_m if ref_m and this_m else None
+        ref_b, this_b = row.get("ref_cpu_best"), row.get("this_cpu_best")
+        row["ratio_best"] = ref_b / this_b if ref_b and this_b else None
         if row["ratio"] is None:
             row["verdict"] = "n/a"
         elif row["ratio"] >= BETTER:
@@ -134,18 +147,22 @@ def summarise(runs: dict[str, list[dict]]) -> list[dict]:
     return rows
 
 
-def print_table(rows: list[dict], ref_label: str, this_label: str, rounds: int) -> None:
-    print(f"\nside by side, {rounds} alternating round(s); median CPU time (wall in brackets)")
+def print_table(rows: list[dict], ref_label: str, this_label: str, rounds: int, verdict_on: str = "best") -> None:
+    print(
+        f"\nside by side, {rounds} alternating round(s); each run's median CPU time, the {verdict_on} round of "
+        "each side (wall in brackets: median round); REF/this of the best and of the median rounds"
+    )
     print(f"  REF  = {ref_label}\n  this = {this_label}\n")
-    header = f"{'case':<20} {'REF':>22} {'this':>22} {'REF/this':>9}  verdict"
+    header = f"{'case':<20} {'REF':>22} {'this':>22} {'best':>6} {'median':>7}  verdict ({verdict_on})"
     print(header)
     print("-" * len(header))
     for r in rows:
         ref = f"{_fmt(r.get('ref_cpu'))} ({_fmt(r.get('ref_wall'))})" if r.get("ref_cpu") else "n/a"
         this = f"{_fmt(r.get('this_cpu'))} ({_fmt(r.get('this_wall'))})" if r.get("this_cpu") else "n/a"
-        ratio = f"{r['ratio']:.2f}" if r["ratio"] else "-"
+        best = f"{r['ratio_best']:.2f}" if r.get("ratio_best") else "-"
+        median = f"{r['ratio_median']:.2f}" if r.get("ratio_median") else "-"
         verdict = r["verdict"] + (" (control: same code both sides)" if r.get("group") == "baseline" else "")
-        print(f"{r['name']:<20} {ref:>22} {this:>22} {ratio:>9}  {verdict}")
+        print(f"{r['name']:<20} {ref:>22} {this:>22} {best:>6} {median:>7}  {verdict}")
         for side in ("ref", "this"):
             if r.get(f"{side}_error"):
                 print(f"    {side}: {str(r[f'{side}_error'])[:160]}")
@@ -169,6 +186,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--browser", action="store_true", help="include the browser cases (slow)")
     parser.add_argument("--timeout-scale", type=float, default=1.0, help="passed to bench.py")
     parser.add_argument("--json", type=Path, help="also write every run and the summary as JSON")
+    parser.add_argument(
+        "--verdict-on",
+        choices=("best", "median"),
+        default="best",
+        help="judge on each side's best round (default; see above why) or on its median round",
+    )
     args = parser.parse_args(argv)
     if not 1 <= args.rounds <= 20:
         parser.error(f"--rounds {args.rounds} is out of range; allowed 1 to 20")
@@ -198,8 +221,8 @@ def main(argv: list[str] | None = None) -> int:
                 if payload.get("error"):
                     print(f"    {payload['error']}")
                 runs[side].append(payload)
-        rows = summarise(runs)
-        print_table(rows, ref_label, this_label, args.rounds)
+        rows = summarise(runs, args.verdict_on)
+        print_table(rows, ref_label, this_label, args.rounds, args.verdict_on)
         if args.json:
             args.json.parent.mkdir(parents=True, exist_ok=True)
             args.json.write_text(

@@ -160,6 +160,24 @@ def test_every_page_from_the_sidebar_menu_draws_its_charts_and_keeps_the_vehicle
         wait_for_app(page)
         assert query(page).get("vehicle") == "nissan-leaf-2016", name
         assert_page_drew(page, name)
+        if name == "plots":
+            assert_accessory_sweep_is_readable(page)
+
+
+SIG_DIGITS = re.compile(r"\d")
+
+
+def assert_accessory_sweep_is_readable(page) -> None:
+    """Issue 14 defect 2, on the page: the accessory-load sweep's ME_net panel zig-zagged over float noise, with
+    one tick reading 94.73666426700259535. It is drawn flat with a note, and every tick is short."""
+    page.locator('[data-testid="stButtonGroup"] button', has_text="accessory load").first.click()
+    wait_for_app(page)
+    chart = page.locator(CHART, has=page.locator(".gtitle", has_text="accessory load")).first
+    expect(chart.locator(".annotation-text", has_text="ME_net does not depend")).to_have_count(1)
+    ticks = chart.locator(".xtick text, .ytick text").all_text_contents()
+    assert ticks, "the sweep has axes with ticks"
+    long = [t for t in ticks if len(SIG_DIGITS.findall(t.lstrip("0.−-"))) > 6]
+    assert not long, long
 
 
 # ---- Tune ---------------------------------------------------------------------------------------------------------
