@@ -249,6 +249,21 @@ def bidirectional(traces: dict, lines: dict, avg_points: list[dict], title: str)
     return fig, df
 
 
+def plausible_outline(me_pct, rf_pct, family, name: str) -> go.Contour:
+    """The outline of a family of exact fits' plausible region over its (ME, RF) grid [%]."""
+    return go.Contour(
+        x=me_pct,
+        y=rf_pct,
+        z=family.plausible.T.astype(float),
+        contours={"start": 0.5, "end": 0.5, "size": 1, "coloring": "none"},
+        line={"color": COLORS["plausible"], "width": 3},
+        showscale=False,
+        hoverinfo="skip",
+        name=name,
+        showlegend=True,
+    )
+
+
 def family_heatmap(family, current: dict, color_by: str = "accessory_w"):
     """The exact fits over (ME, RF): colour = offset or accessory; plausible region outlined."""
     me = family.marginal_efficiency * 100.0
@@ -280,19 +295,7 @@ def family_heatmap(family, current: dict, color_by: str = "accessory_w"):
             name="plausible exact fits",
         )
     )
-    fig.add_trace(
-        go.Contour(
-            x=me,
-            y=rf,
-            z=family.plausible.T.astype(float),
-            contours={"start": 0.5, "end": 0.5, "size": 1, "coloring": "none"},
-            line={"color": COLORS["plausible"], "width": 3},
-            showscale=False,
-            hoverinfo="skip",
-            name="plausible region",
-            showlegend=True,
-        )
-    )
+    fig.add_trace(plausible_outline(me, rf, family, "plausible region"))
     fig.add_trace(
         go.Scatter(
             x=[current["marginal_efficiency"] * 100.0],

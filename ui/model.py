@@ -62,22 +62,25 @@ def residuals_pct(vehicle, params) -> dict:
     return out
 
 
+#: Rows of the energy table (Table 4.4 layout): label, tractive or battery, phase. The Tune panel draws the same rows.
+ENERGY_ROWS = (
+    ("net tractive energy", "tractive", "net"),
+    ("propel tractive energy", "tractive", "propel"),
+    ("brake tractive energy", "tractive", "brake"),
+    ("regen tractive energy (routed to the motor)", "tractive", "regen"),
+    ("propel battery energy", "battery", "propel"),
+    ("regen battery energy", "battery", "brake"),
+    ("idle accessory energy", "battery", "idle"),
+    ("net battery energy", "battery", "net"),
+)
+
+
 def energy_table(results: dict) -> pd.DataFrame:
     """Table 4.4 layout: per-phase tractive and battery energy [Wh/mi] per cycle."""
     import pandas as pd  # where a frame is built (the Tune page's first run builds none)
 
     rows = []
-    quantities = [
-        ("net tractive energy", "tractive", "net"),
-        ("propel tractive energy", "tractive", "propel"),
-        ("brake tractive energy", "tractive", "brake"),
-        ("regen tractive energy (routed to the motor)", "tractive", "regen"),
-        ("propel battery energy", "battery", "propel"),
-        ("regen battery energy", "battery", "brake"),
-        ("idle accessory energy", "battery", "idle"),
-        ("net battery energy", "battery", "net"),
-    ]
-    for label, kind, key in quantities:
+    for label, kind, key in ENERGY_ROWS:
         row = {"quantity": label}
         for cycle_id, result in results.items():
             e = result.energies

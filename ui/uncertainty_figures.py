@@ -12,7 +12,7 @@ import pandas as pd
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
-from ui.figures import COLORS, style
+from ui.figures import COLORS, plausible_outline, style
 from willans_core.powertrain import PLAUSIBLE_RANGES
 from willans_core.uncertainty import LABELS, QUANTITIES
 
@@ -83,20 +83,13 @@ def family_cloud(family, result, current: dict):
         )
     )
     fig.add_trace(
-        go.Contour(
-            x=me,
-            y=rf,
-            z=family.plausible.T.astype(float),
-            contours={"start": 0.5, "end": 0.5, "size": 1, "coloring": "none"},
-            line={"color": COLORS["plausible"], "width": 3},
-            showscale=False,
-            hoverinfo="skip",
-            name=(
-                "plausible exact fits to EPA's own values"
-                if family.plausible.any()
-                else "EPA's own values: no plausible exact fit (the cloud fits values within the spread)"
-            ),
-            showlegend=True,
+        plausible_outline(
+            me,
+            rf,
+            family,
+            "plausible exact fits to EPA's own values"
+            if family.plausible.any()
+            else "EPA's own values: no plausible exact fit (the cloud fits values within the spread)",
         )
     )
     (me_lo, me_hi), (rf_lo, rf_hi) = result.intervals["marginal_efficiency"], result.intervals["regen_fraction"]

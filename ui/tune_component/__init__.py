@@ -27,7 +27,7 @@ import numpy as np
 import streamlit.components.v1 as components
 
 from ui import components as ui_components
-from ui import export, state, text
+from ui import export, model, state, text
 from willans_core import TUNED_PARAMETERS, ParameterError, PowertrainParams, exact_fit_family, load_cycle
 from willans_core.closed_form import tune_sums
 from willans_core.netline import CITY_HIGHWAY
@@ -59,17 +59,6 @@ def _controls() -> dict:
 
 #: Label, unit, factor SI -> display, range, slider and box steps, decimals and definition of each tuned parameter.
 CONTROLS = _controls()
-#: Rows of the energy table (Table 4.4 layout): label, tractive or battery, phase.
-TABLE_ROWS = [
-    ("net tractive energy", "tractive", "net"),
-    ("propel tractive energy", "tractive", "propel"),
-    ("brake tractive energy", "tractive", "brake"),
-    ("regen tractive energy (routed to the motor)", "tractive", "regen"),
-    ("propel battery energy", "battery", "propel"),
-    ("regen battery energy", "battery", "brake"),
-    ("idle accessory energy", "battery", "idle"),
-    ("net battery energy", "battery", "net"),
-]
 CYCLE_NAMES = {"udds": "City", "hwfet": "Highway"}
 
 
@@ -120,7 +109,7 @@ def panel_data(vehicle, cycle, cutoff_mps: float, max_regen_w: float) -> tuple[b
         "current": cycle.cycle_id,
         "cycle_names": names,
         "table_cycles": [c.cycle_id for c in cycles],
-        "table_rows": TABLE_ROWS,
+        "table_rows": model.ENERGY_ROWS,
         "point_labels": [CYCLE_NAMES[c] for c in CITY_HIGHWAY],
         "titles": {
             "net_line": f"Net Willans line: {text.chart(vehicle.name)}",
