@@ -14,7 +14,8 @@ warmer or quieter machine. A figure is the median over the rounds of each run's 
 (wall time alongside). The per-second numpy baselines (``numpy_*``) run the same code on both
 sides: their ratio shows how much the machine's load moved between runs, i.e. the noise.
 
-Verdict per case, on the CPU ratio REF/this: "better" at 1.10 or more, "same" from 0.90, else
+Verdict per case, on the CPU ratio REF/this (wall time for the browser cases, which time a browser
+and a server, not the harness's own process): "better" at 1.10 or more, "same" from 0.90, else
 "WORSE". The ratio is taken on each side's best round (``--verdict-on best``, the default) or on the
 median round (``--verdict-on median``); both are printed. Why the best: on this machine a process's
 speed is bimodal for the microsecond cases. The same numpy control in fresh processes of the same
@@ -89,6 +90,10 @@ def run_side(root: Path, only: str, quick: bool, timeout_scale: float, browser: 
     return json.loads(out.read_text(encoding="utf-8"))
 
 
+def _finite(value) -> bool:
+    return isinstance(value, (int, float)) and value == value and value not in (float("inf"), float("-inf"))
+
+
 def _median(values: list[float]) -> float | None:
     values = [v for v in values if v is not None]
     return statistics.median(values) if values else None
@@ -119,11 +124,15 @@ def summarise(runs: dict[str, list[dict]], verdict_on: str = "best") -> list[dic
         for side, payloads in runs.items():
             cases = [c for p in payloads for c in p.get("cases", []) if c["name"] == name]
             ok = [c for c in cases if c.get("median_s") is not None and not c.get("error")]
-            cpu = [c["median_cpu_s"] for c in ok if c.get("median_cpu_s") is not None]
+            cpu = [c["median_cpu_s"] for c in ok if _finite(c.get("median_cpu_s"))]
+            row["basis"] = "CPU"
+            if not cpu:  # a browser case times what the browser and server do, not this process: wall time
+                cpu = [c["median_s"] for c in ok if _finite(c.get("median_s"))]
+                row["basis"] = "wall"
             row[f"{side}_cpu_median"] = _median(cpu)
             row[f"{side}_cpu_best"] = min(cpu) if cpu else None
             row[f"{side}_cpu"] = row[f"{side}_cpu_{verdict_on}"]
-            row[f"{side}_wall"] = _median([c.get("median_s") for c in ok])
+            row[f"{side}_wall"] = _median([c.get("median_s") for c in ok if _finite(c.get("median_s"))])
             row[f"{side}_runs"] = len(ok)
             errors = [c.get("error") or c.get("skipped") for c in cases if c.get("error") or c.get("skipped")]
             row[f"{side}_error"] = errors[0] if errors and not ok else None
@@ -162,6 +171,7 @@ def print_table(rows: list[dict], ref_label: str, this_label: str, rounds: int, 
         best = f"{r['ratio_best']:.2f}" if r.get("ratio_best") else "-"
         median = f"{r['ratio_median']:.2f}" if r.get("ratio_median") else "-"
         verdict = r["verdict"] + (" (control: same code both sides)" if r.get("group") == "baseline" else "")
+        verdict += " (on wall time)" if r.get("basis") == "wall" else ""
         print(f"{r['name']:<20} {ref:>22} {this:>22} {best:>6} {median:>7}  {verdict}")
         for side in ("ref", "this"):
             if r.get(f"{side}_error"):
