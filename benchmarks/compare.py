@@ -10,25 +10,28 @@ The other commit's files are exported with ``git archive`` into a temporary fold
 end; the repository and its worktrees are not touched). Each round runs this harness
 (benchmarks/bench.py) twice in fresh subprocesses, once with ``--root`` at the other commit's files
 and once at this tree, swapping the order every round so that neither side always runs on a
-warmer or quieter machine. A figure is the median over the rounds of each run's median CPU time
-(wall time alongside). The per-second numpy baselines (``numpy_*``) run the same code on both
-sides: their ratio shows how much the machine's load moved between runs, i.e. the noise.
+warmer or quieter machine. A figure is each run's median time (CPU; see below for the browser cases),
+then the best (or the median) round of each side. The per-second numpy baselines (``numpy_*``) run the
+same code on both sides: their ratio shows how much the machine moved between runs, i.e. the noise.
 
-Verdict per case, on the CPU ratio REF/this (wall time for the browser cases, which time a browser
-and a server, not the harness's own process): "better" at 1.10 or more, "same" from 0.90, else
-"WORSE". The ratio is taken on each side's best round (``--verdict-on best``, the default) or on the
-median round (``--verdict-on median``); both are printed. Why the best: on this machine a process's
-speed is bimodal for the microsecond cases. The same numpy control in fresh processes of the same
-tree ran at 32 µs in some and 48-50 µs in others (memory placement, not code), so three rounds'
-median can land on a slow process on one side only; noise only ever adds time, and the best round
-of each side is the code's speed. The control rows show how far the two sides' machines differed. Cases the other commit does not have (or that fail there) are shown as "n/a". Browser cases
-are left out unless ``--browser`` is given (they take minutes per round).
+Verdict per case, on the ratio REF/this: "better" at 1.10 or more, "same" from 0.90, else "WORSE". The
+ratio is on CPU time when every run of the case measured it on both sides; else (the browser cases,
+which time a browser and a server rather than this harness's process) on each run's own samples, wall
+time or the server CPU the Tune cases collect, on both sides alike. It is taken on each side's best
+round (``--verdict-on best``, the default) or on its median round (``--verdict-on median``); both are
+printed. Why the best: on this machine a process's speed is bimodal for the microsecond cases. The same
+numpy control in fresh processes of the same tree ran at 32 us in some and 48-50 us in others (memory
+placement, not code), so three rounds' median can land on a slow process on one side only; noise only
+ever adds time, and the best round of each side is the code's speed. Cases the other commit does not
+have (or that fail there) are shown as "n/a". Browser cases are left out unless ``--browser`` is given
+(they take minutes per round); run them apart from the core cases, whose processes they slow down.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import shutil
 import statistics
@@ -91,7 +94,7 @@ def run_side(root: Path, only: str, quick: bool, timeout_scale: float, browser: 
 
 
 def _finite(value) -> bool:
-    return isinstance(value, (int, float)) and value == value and value not in (float("inf"), float("-inf"))
+    return isinstance(value, (int, float)) and math.isfinite(value)
 
 
 def _median(values: list[float]) -> float | None:
@@ -109,9 +112,20 @@ def _fmt(seconds: float | None) -> str:
     return "n/a"
 
 
+def _cpu(case: dict) -> float | None:
+    """A run's median CPU time where it measured one (bench.py's ``compare_s`` rule: finite and above 0)."""
+    value = case.get("median_cpu_s")
+    return value if _finite(value) and value > 0 else None
+
+
 def summarise(runs: dict[str, list[dict]], verdict_on: str = "best") -> list[dict]:
-    """Per case and side: the median and the best over the rounds of each run's CPU and wall medians; the
-    verdict from the ratio of the ``verdict_on`` figures."""
+    """Per case and side: the median and the best over the rounds of each run's time; the verdict from the
+    ratio of the ``verdict_on`` figures.
+
+    One basis per case for both sides (as bench.py's ratios): CPU time when every good run on both sides
+    measured it, else each run's own samples (``median_s``: wall time, or for the Tune cases the server
+    CPU they collect), so a ratio never divides CPU time by wall time.
+    """
     names: list[str] = []
     for side in runs.values():
         for payload in side:
@@ -120,30 +134,29 @@ def summarise(runs: dict[str, list[dict]], verdict_on: str = "best") -> list[dic
                     names.append(case["name"])
     rows = []
     for name in names:
-        row = {"name": name}
+        row: dict = {"name": name}
+        good = {}
         for side, payloads in runs.items():
             cases = [c for p in payloads for c in p.get("cases", []) if c["name"] == name]
-            ok = [c for c in cases if c.get("median_s") is not None and not c.get("error")]
-            cpu = [c["median_cpu_s"] for c in ok if _finite(c.get("median_cpu_s"))]
-            row["basis"] = "CPU"
-            if not cpu:  # a browser case times what the browser and server do, not this process: wall time
-                cpu = [c["median_s"] for c in ok if _finite(c.get("median_s"))]
-                row["basis"] = "wall"
-            row[f"{side}_cpu_median"] = _median(cpu)
-            row[f"{side}_cpu_best"] = min(cpu) if cpu else None
-            row[f"{side}_cpu"] = row[f"{side}_cpu_{verdict_on}"]
-            row[f"{side}_wall"] = _median([c.get("median_s") for c in ok if _finite(c.get("median_s"))])
-            row[f"{side}_runs"] = len(ok)
+            good[side] = [c for c in cases if _finite(c.get("median_s")) and not c.get("error")]
             errors = [c.get("error") or c.get("skipped") for c in cases if c.get("error") or c.get("skipped")]
-            row[f"{side}_error"] = errors[0] if errors and not ok else None
-            row["target_s"] = next((c.get("target_s") for c in cases if c.get("target_s") is not None), None)
-            row["group"] = next((c.get("group") for c in cases), "")
-        ref, this = row.get("ref_cpu"), row.get("this_cpu")
-        row["ratio"] = ref / this if ref and this else None
-        ref_m, this_m = row.get("ref_cpu_median"), row.get("this_cpu_median")
-        row["ratio_median"] = ref_m / this_m if ref_m and this_m else None
-        ref_b, this_b = row.get("ref_cpu_best"), row.get("this_cpu_best")
-        row["ratio_best"] = ref_b / this_b if ref_b and this_b else None
+            row[f"{side}_error"] = errors[0] if errors and not good[side] else None
+            row[f"{side}_runs"] = len(good[side])
+            row["target_s"] = row.get("target_s") or next(
+                (c.get("target_s") for c in cases if c.get("target_s") is not None), None
+            )
+            row["group"] = row.get("group") or next((c.get("group") for c in cases), "")
+        runs_all = [c for side in good.values() for c in side]
+        row["basis"] = "CPU" if runs_all and all(_cpu(c) is not None for c in runs_all) else "samples"
+        for side, ok in good.items():
+            values = [_cpu(c) if row["basis"] == "CPU" else c["median_s"] for c in ok]
+            row[f"{side}_cpu_median"] = _median(values)
+            row[f"{side}_cpu_best"] = min(values) if values else None
+            row[f"{side}_cpu"] = row[f"{side}_cpu_{verdict_on}"]
+            row[f"{side}_wall"] = _median([c["median_s"] for c in ok])
+        for key, suffix in (("ratio", ""), ("ratio_median", "_median"), ("ratio_best", "_best")):
+            ref, this = row.get(f"ref_cpu{suffix}"), row.get(f"this_cpu{suffix}")
+            row[key] = ref / this if ref and this else None
         if row["ratio"] is None:
             row["verdict"] = "n/a"
         elif row["ratio"] >= BETTER:
@@ -171,7 +184,7 @@ def print_table(rows: list[dict], ref_label: str, this_label: str, rounds: int, 
         best = f"{r['ratio_best']:.2f}" if r.get("ratio_best") else "-"
         median = f"{r['ratio_median']:.2f}" if r.get("ratio_median") else "-"
         verdict = r["verdict"] + (" (control: same code both sides)" if r.get("group") == "baseline" else "")
-        verdict += " (on wall time)" if r.get("basis") == "wall" else ""
+        verdict += " (on the case's samples: wall or server time)" if r.get("basis") == "samples" else ""
         print(f"{r['name']:<20} {ref:>22} {this:>22} {best:>6} {median:>7}  {verdict}")
         for side in ("ref", "this"):
             if r.get(f"{side}_error"):

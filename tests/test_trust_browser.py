@@ -1,9 +1,12 @@
-"""Issue 14 in a real browser: defects 4, 5 and 8, which had AppTest tests only (defect 8 none).
+"""Issue 14 in a real browser: defects 3 to 8, which had AppTest tests only (defect 8 none).
 
+- Defect 3: a save under an existing name overwrote it silently; Delete acted at once with no undo.
 - Defect 4: an invalid edit to the custom vehicle in use (usable 80 kWh > AC 70 kWh; City = 5 MPGe) switched
   the app to the BMW i3 (selectbox, sidebar, tables and charts disagreeing) and hid the error in a collapsed
   expander.
 - Defect 5: a custom-vehicle link turned into the BMW i3 with the custom fit's parameters; locks were not in links.
+- Defect 6: toggling "no regen power limit" on and off replaced the Model X's 398 kW limit with 100.
+- Defect 7: the report had slug headings and read "-0.000 %" after an exact fit.
 - Defect 8: no sign that anything was happening: Streamlit's header stayed empty during reruns (with
   ``toolbarMode = "minimal"`` and no menu item Streamlit draws no header toolbar, and its running-status widget
   is part of that toolbar), Auto-fit ran in its button's callback with no feedback, the ZIP of figures rendered
@@ -12,7 +15,8 @@
 Running states are checked without timing: a MutationObserver installed before the click records every status
 line the page writes (a status is written before its work starts, so it is in the DOM while the work runs),
 and the final "done" states stay on the page. The ZIP's running state is checked where the whole ZIP is
-rendered and downloaded (tests/test_browser.py, the Report test), so its figures are rendered once per run. Every other wait is on the page's own state, never a sleep.
+rendered and downloaded (tests/test_browser.py, the Report test), so its figures are rendered once per run.
+Every other wait is on the page's own state, never a sleep.
 The browser modules' shared server (tests/conftest.py); pages are batched so the file stays within its time budget.
 """
 
@@ -20,6 +24,8 @@ from __future__ import annotations
 
 import json
 import re
+import uuid
+from pathlib import Path
 
 import pytest
 from browser_support import (
@@ -169,14 +175,14 @@ def test_autofit_shows_that_it_runs_and_the_header_can_show_streamlits_running_w
     report = browser.new_context(java_script_enabled=False)  # its text, without drawing 20 figures
     try:
         shown = report.new_page()
-        shown.set_content(open(info.value.path(), encoding="utf-8").read())
+        shown.set_content(Path(info.value.path()).read_text(encoding="utf-8"))
         headings = [h.strip() for h in shown.locator("h1, h2, h3").all_inner_texts()]
         body = shown.locator("body").inner_text()
     finally:
         report.close()
     assert "Sensitivity to the offset" in headings, headings
     assert all("_" not in h for h in headings) and "sensitivity offset w" not in " ".join(headings).lower(), headings
-    assert "Nissan Leaf" in body and re.search(r"[+-]\d\.\d{3} %", body), "the residuals are in the report"
+    assert "Nissan Leaf" in body and "+0.000 %" in body, "the exact fit's residuals read +0.000 %"
     assert not re.search(r"[-\u2212]0\.0+ %", body), re.findall(r".{40}[-\u2212]0\.0+ %", body)
 
 
@@ -298,41 +304,50 @@ def saved_names(page) -> list[str]:
 
 def test_a_taken_name_asks_before_replacing_keeps_both_and_a_delete_can_be_undone(context, server):
     """Defect 3: saving under an existing name overwrote it silently, and Delete acted at once with no undo."""
+    name = f"class run {uuid.uuid4().hex[:6]}"  # the worker's server keeps its tunings for the whole run
     page = open_app(context, server, "Tune", "vehicle=bmw-i3-2017&me=0.9")
     tune_frame(page)
     page.locator(f"{STATUS} summary", has_text="Saved tunings").click()
     expect(page.get_by_text("Saved tunings are shared")).to_be_visible()
-    save_tuning(page, "class run")
-    expect(page.get_by_text("Saved 'class run'.")).to_be_visible()
-    assert saved_names(page).count("class run") == 1
+    save_tuning(page, name)
+    expect(page.get_by_text(f"Saved '{name}'.")).to_be_visible()
+    assert saved_names(page).count(name) == 1
+
+    def block() -> str:
+        return page.locator(STATUS, has_text="Saved tunings").inner_text()
 
     # The same name again, with other parameters: the page asks, and nothing is stored until the user says.
     page.goto(page_url(server, "Tune", "vehicle=bmw-i3-2017&me=0.95"), wait_until="domcontentloaded")
     wait_for_app(page)
     page.locator(f"{STATUS} summary", has_text="Saved tunings").click()
-    save_tuning(page, "class run")
-    expect(
-        page.get_by_text("A tuning named 'class run' exists for this vehicle. Replace it, or keep both?")
-    ).to_be_visible()
-    assert "ME 90.00 %" in page.locator(STATUS, has_text="Saved tunings").inner_text(), "the first one is untouched"
+    save_tuning(page, name)
+    asked = f"A tuning named '{name}' exists for this vehicle. Replace it, or keep both?"
+    expect(page.get_by_text(asked)).to_be_visible()
+    assert f"{name}: ME 90.00 %" in block(), "the first one is untouched while the page asks"
     page.get_by_role("button", name="Keep both").click()
     wait_for_app(page)
-    expect(page.get_by_text("Saved 'class run (2)'.")).to_be_visible()
+    expect(page.get_by_text(f"Saved '{name} (2)'.")).to_be_visible()
     names = saved_names(page)
-    assert "class run" in names and "class run (2)" in names, names
-    block = page.locator(STATUS, has_text="Saved tunings").inner_text()
-    assert "class run: ME 90.00 %" in block and "class run (2): ME 95.00 %" in block, block
+    assert name in names and f"{name} (2)" in names, names
+    assert f"{name}: ME 90.00 %" in block() and f"{name} (2): ME 95.00 %" in block(), block()
 
-    # Delete the first one, then undo: it comes back under its name with its parameters.
-    row = names.index("class run")
-    page.get_by_role("button", name="Delete", exact=True).nth(row).click()
+    # Asked again, "Replace it" replaces the one of that name and says so.
+    save_tuning(page, name)
+    expect(page.get_by_text(asked)).to_be_visible()
+    page.get_by_role("button", name="Replace it").click()
     wait_for_app(page)
-    expect(page.get_by_text("Deleted 'class run'.")).to_be_visible()
-    assert "class run" not in saved_names(page)
+    expect(page.get_by_text(f"Saved '{name}' (replacing the earlier one).")).to_be_visible()
+    assert f"{name}: ME 95.00 %" in block() and saved_names(page).count(name) == 1, block()
+
+    # Delete it, then undo: it comes back under its name with its parameters.
+    page.get_by_role("button", name="Delete", exact=True).nth(saved_names(page).index(name)).click()
+    wait_for_app(page)
+    expect(page.get_by_text(f"Deleted '{name}'.")).to_be_visible()
+    assert name not in saved_names(page)
     page.get_by_role("button", name="Undo delete").click()
     wait_for_app(page)
-    expect(page.get_by_text("Restored 'class run'.")).to_be_visible()
-    assert "class run: ME 90.00 %" in page.locator(STATUS, has_text="Saved tunings").inner_text()
+    expect(page.get_by_text(f"Restored '{name}'.")).to_be_visible()
+    assert f"{name}: ME 95.00 %" in block()
     healthy(page)
 
 

@@ -181,23 +181,34 @@ def test_the_url_plots_and_a_saved_tuning_get_the_released_value(context, server
     wait_for_app(page)
     page.get_by_role("button", name="Save", exact=True).click()
     page.get_by_text("ME 91.80 %, offset").first.wait_for(timeout=WAIT_MS)  # other tests save tunings too
-    # The Plots page. Streamlit's Plotly chart code, which Tune does not use, has loaded once Tune was idle
-    # (ui.components.PRELOAD_SCRIPT), so Plots draws with it instead of fetching it again.
-    page.wait_for_function("() => window.__willansPlotlyPreload === 'done'", timeout=WAIT_MS)
+    # The Plots page.
     page.locator(MENU_LINKS, has_text="Plots").first.click()
     page.wait_for_function("() => document.querySelector('[data-testid=\"stMain\"] h1')?.innerText === 'Plots'")
     wait_for_app(page)
-    page.wait_for_selector('[data-testid="stPlotlyChart"] .js-plotly-plot svg.main-svg', timeout=WAIT_MS)
-    chunks = page.evaluate(
-        "() => performance.getEntriesByType('resource').map((e) => e.name).filter((n) => /PlotlyChart\\./.test(n))"
-    )
-    assert len(chunks) == 1, chunks
     assert "ME 91.80 %" in page.locator('[data-testid="stSidebar"]').inner_text()
     assert url_param(page, "me") == "0.918"
     # Back on Tune the panel shows it (a new page visit gets the state, not the panel's old arguments).
     page.locator(MENU_LINKS, has_text="Tune").first.click()
     frame = panel(page)
     assert shown_me(frame) == "91.80"
+
+
+def test_streamlits_plotly_code_loads_once_after_the_panel_has_drawn(context, server):
+    """The first Plotly chart of a session (Plots after Tune, whose panel has its own plotly.js) waited 1.3 s for
+    Streamlit's Plotly chart code. It now loads once the page is idle and the panel has drawn
+    (ui.components.PRELOAD_SCRIPT), and Plots draws with it instead of fetching it again."""
+    page, _frame = open_tune(context, server)
+    page.wait_for_function("() => window.__willansPlotlyPreload === 'done'", timeout=WAIT_MS)
+    assert page.evaluate("() => window.__willansPlotlyPreloadAfterPanel") is True, "the panel drew first"
+    page.locator(MENU_LINKS, has_text="Plots").first.click()
+    page.wait_for_function("() => document.querySelector('[data-testid=\"stMain\"] h1')?.innerText === 'Plots'")
+    wait_for_app(page)
+    page.wait_for_selector('[data-testid="stPlotlyChart"] .js-plotly-plot svg.main-svg', timeout=WAIT_MS)
+    names = page.evaluate("() => performance.getEntriesByType('resource').map((e) => e.name)")
+    assert len(names) < 250, "the resource timing buffer (250 entries) is not full, so the count below is whole"
+    chunks = [n for n in names if "/PlotlyChart." in n]
+    assert len(chunks) == 1, chunks
+    assert not page.js_errors
 
 
 def test_fast_key_steps_are_not_lost_and_the_url_equals_the_view(context, server, browser):

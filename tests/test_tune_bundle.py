@@ -1,4 +1,5 @@
-"""The Tune panel's vendored plotly.js bundle (ui/tune_component/frontend/VENDORED.md): unchanged, and enough."""
+"""The browser code the app ships or reuses: the Tune panel's vendored plotly.js bundle (ui/tune_component/frontend/VENDORED.md),
+unchanged and enough; and Streamlit's own Plotly chunk that every page loads ahead (ui.components.PRELOAD_SCRIPT)."""
 
 from __future__ import annotations
 
@@ -26,3 +27,18 @@ def test_every_trace_type_the_panel_draws_is_in_the_bundle():
     shapes = {"line", "rect", "circle", "path"}  # layout shapes also have a "type"
     used = set(re.findall(r'\btype: "([a-z0-9]+)"', script)) - shapes
     assert used and used <= registered, used - registered
+
+
+def test_the_pages_preload_streamlits_own_plotly_chunk():
+    """ui.components.PRELOAD_SCRIPT imports the chunk Streamlit's index script imports for its Plotly charts
+    (the same file, so the browser runs it once); a Streamlit build without it would leave the script empty."""
+    import streamlit as st
+
+    from ui import components
+
+    chunk = components._PLOTLY_CHUNK
+    assert chunk is not None and components.PRELOAD_SCRIPT, "Streamlit's build has exactly one PlotlyChart chunk"
+    assert f'"{chunk}"' in components.PRELOAD_SCRIPT
+    js = Path(st.__file__).parent / "static" / "static" / "js"
+    index = [p for p in js.glob("index.*.js") if f"./{chunk}" in p.read_text(encoding="utf-8", errors="replace")]
+    assert index, f"no index script of Streamlit imports ./{chunk}"

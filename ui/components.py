@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import json
 import logging
 import math
 import re
@@ -57,41 +58,49 @@ def _plotly_chunk() -> str | None:
     """The file name of Streamlit's Plotly chart code (its web build loads it on a session's first Plotly chart)."""
     found = [p.name for p in (Path(st.__file__).parent / "static" / "static" / "js").glob("PlotlyChart.*.js")]
     ok = [name for name in found if re.fullmatch(r"PlotlyChart\.[A-Za-z0-9_-]+\.js", name)]
-    return ok[0] if len(ok) == 1 else None
+    if len(ok) != 1:
+        _LOG.warning("Streamlit's Plotly chart code not found once (%s): pages will not load it ahead", ok or "none")
+        return None
+    return ok[0]
 
 
-_PLOTLY_CHUNK = _plotly_chunk()
-#: Loads Streamlit's Plotly chart code (4.7 MB) once the page in view has drawn and the browser is idle, so that
-#: the first Plotly chart of a session (the first page visited after Tune, Home or Report, which draw none) does
-#: not wait 1.3 s for it. The import is Streamlit's own chunk at the URL its page would import it from, so the
-#: browser runs it once. Tune's panel is waited for: its own first draw comes first.
-PRELOAD_SCRIPT = (
-    ""
-    if _PLOTLY_CHUNK is None
-    else """<script>
+_PRELOAD_TEMPLATE = """<script>
 (() => {
   const main = document.querySelector('script[src*="static/js/index."]');
   if (!main || window.__willansPlotlyPreload) return;
   window.__willansPlotlyPreload = "waiting";
   const idle = () => {
-    const app = document.querySelector('[data-testid="stApp"]');
-    if (app && app.getAttribute("data-test-script-state") === "running") return false;
-    const panel = document.querySelector('iframe[src*="willans_tune"]');
-    const tune = panel && panel.contentWindow && panel.contentWindow.willansTune;
-    return !panel || !!(tune && tune.lastRender);
+    try {
+      const app = document.querySelector('[data-testid="stApp"]');
+      if (app && app.getAttribute("data-test-script-state") === "running") return false;
+      const panel = document.querySelector('iframe[src*="willans_tune"]');
+      const tune = panel && panel.contentWindow && panel.contentWindow.willansTune;
+      return !panel || !!(tune && tune.lastRender);
+    } catch (err) {
+      return true;  // the panel cannot be read: nothing to wait for
+    }
   };
   const load = () => {
+    const panel = document.querySelector('iframe[src*="willans_tune"]');
+    window.__willansPlotlyPreloadAfterPanel = !panel || !!(panel.contentWindow.willansTune || {}).lastRender;
     window.__willansPlotlyPreload = "loading";
-    import(new URL("CHUNK", main.src).href)
+    import(new URL(CHUNK, main.src).href)
       .then(() => { window.__willansPlotlyPreload = "done"; })
       .catch(() => { window.__willansPlotlyPreload = "failed"; });
   };
   const later = window.requestIdleCallback || ((f) => setTimeout(f, 200));
-  const check = () => (idle() ? later(load, { timeout: 2000 }) : setTimeout(check, 250));
+  const check = () => (idle() ? later(load) : setTimeout(check, 250));
   check();
 })();
-</script>""".replace("CHUNK", _PLOTLY_CHUNK)
-)
+</script>"""
+
+_PLOTLY_CHUNK = _plotly_chunk()
+#: Loads Streamlit's Plotly chart code (4.7 MB) once the page in view has drawn and the browser is idle, so that
+#: the first Plotly chart of a session (the first page visited after Tune, Home or Report, which draw none) does
+#: not wait 1.3 s for it. The import is Streamlit's own chunk at the URL its page would import it from, so the
+#: browser runs it once. Tune's panel is waited for: its own first draw comes first. It relies on Streamlit's
+#: build (the chunk's name, its index script, ``data-test-script-state``); without them it does nothing.
+PRELOAD_SCRIPT = "" if _PLOTLY_CHUNK is None else _PRELOAD_TEMPLATE.replace("CHUNK", json.dumps(_PLOTLY_CHUNK))
 
 
 def page(title: str, icon: str = ":material/battery_charging_full:", *, live_selection: bool = False):
