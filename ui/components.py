@@ -69,27 +69,32 @@ _PRELOAD_TEMPLATE = """<script>
   const main = document.querySelector('script[src*="static/js/index."]');
   if (!main || window.__willansPlotlyPreload) return;
   window.__willansPlotlyPreload = "waiting";
-  const idle = () => {
+  // On Tune (pages/2_Tune.py, URL path "Tune") the panel's first draw comes first. The page is told by its URL,
+  // not by whether the panel's frame is in the document yet: between script runs it may not be.
+  const onTune = () => /\\/Tune$/.test(location.pathname.replace(/\\/+$/, ""));
+  const panelDrawn = () => {
     try {
-      const app = document.querySelector('[data-testid="stApp"]');
-      if (app && app.getAttribute("data-test-script-state") === "running") return false;
       const panel = document.querySelector('iframe[src*="willans_tune"]');
       const tune = panel && panel.contentWindow && panel.contentWindow.willansTune;
-      return !panel || !!(tune && tune.lastRender);
+      return !!(tune && tune.lastRender);
     } catch (err) {
-      return true;  // the panel cannot be read: nothing to wait for
+      return false;  // the panel cannot be read: wait (the chunk loads on the next page)
     }
   };
+  const idle = () => {
+    const app = document.querySelector('[data-testid="stApp"]');
+    if (app && app.getAttribute("data-test-script-state") === "running") return false;
+    return !onTune() || panelDrawn();
+  };
   const load = () => {
-    const panel = document.querySelector('iframe[src*="willans_tune"]');
-    window.__willansPlotlyPreloadAfterPanel = !panel || !!(panel.contentWindow.willansTune || {}).lastRender;
+    window.__willansPlotlyPreloadAfterPanel = !onTune() || panelDrawn();
     window.__willansPlotlyPreload = "loading";
     import(new URL(CHUNK, main.src).href)
       .then(() => { window.__willansPlotlyPreload = "done"; })
       .catch(() => { window.__willansPlotlyPreload = "failed"; });
   };
   const later = window.requestIdleCallback || ((f) => setTimeout(f, 200));
-  const check = () => (idle() ? later(load) : setTimeout(check, 250));
+  const check = () => (idle() ? later(() => (idle() ? load() : check())) : setTimeout(check, 250));
   check();
 })();
 </script>"""
