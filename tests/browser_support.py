@@ -350,6 +350,24 @@ def wait_for_quiet_dom(page, quiet_ms: int = 250, timeout: float = 30_000) -> No
     )
 
 
+#: The most significant digits a chart's tick label may show (issue 14: a tick read 94.73666426700259535).
+MAX_TICK_DIGITS = 6
+#: A JS function: the significant digits of the number a tick label shows (0 if it shows no number). A sign,
+#: thousands separators, an SI or % suffix, an exponent and leading zeros do not count.
+SIG_DIGITS_JS = r"""(s) => {
+    let t = s.replace(/\u2212/g, '-').replace(/[,\u2009\u202f ]/g, '').replace(/^[-+]/, '');
+    t = t.replace(/[kMGTmµunp%]$/, '');
+    if (!/^\d*\.?\d+(e[-+]?\d+)?$/i.test(t)) return 0;
+    t = t.replace(/e.*$/i, '').replace('.', '').replace(/^0+/, '');
+    return t.length;
+  }"""
+#: Tick labels of the charts matched by the locator it is evaluated on (``evaluate_all``) that show more than
+#: MAX_TICK_DIGITS significant digits.
+LONG_TICKS_JS = (
+    f"(charts) => {{ const sigDigits = {SIG_DIGITS_JS}; return charts.flatMap((c) => [...c.querySelectorAll("
+    f"'.xtick text, .ytick text')].map((t) => t.textContent.trim())).filter((s) => sigDigits(s) > {MAX_TICK_DIGITS}); }}"
+)
+
 #: The Tune page's in-browser panel (ui/tune_component): an iframe that draws its own Plotly charts.
 TUNE_PANEL = 'iframe[src*="willans_tune"]'
 _CHART_COUNT = """() => {

@@ -22,6 +22,7 @@ import zipfile
 import pytest
 from browser_support import (
     CHART,
+    LONG_TICKS_JS,
     PAGES,
     PAGES_WITHOUT_CHARTS,
     RUNNING_RECORDER,
@@ -164,9 +165,6 @@ def test_every_page_from_the_sidebar_menu_draws_its_charts_and_keeps_the_vehicle
             assert_accessory_sweep_is_readable(page)
 
 
-SIG_DIGITS = re.compile(r"\d")
-
-
 def assert_accessory_sweep_is_readable(page) -> None:
     """Issue 14 defect 2, on the page: the accessory-load sweep's ME_net panel zig-zagged over float noise, with
     one tick reading 94.73666426700259535. It is drawn flat with a note, and every tick is short."""
@@ -176,7 +174,7 @@ def assert_accessory_sweep_is_readable(page) -> None:
     expect(chart.locator(".annotation-text", has_text="ME_net does not depend")).to_have_count(1)
     ticks = chart.locator(".xtick text, .ytick text").all_text_contents()
     assert ticks, "the sweep has axes with ticks"
-    long = [t for t in ticks if len(SIG_DIGITS.findall(t.lstrip("0.−-"))) > 6]
+    long = chart.evaluate_all(LONG_TICKS_JS)  # the rule tests/test_figures_render.py applies to every figure
     assert not long, long
 
 

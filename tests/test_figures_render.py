@@ -34,8 +34,6 @@ pytestmark = pytest.mark.browser
 SIZES = [("export", 1200, 700), ("column", 640, None)]
 #: How far every text stays from the figure's edge [px].
 EDGE_PX = 4
-#: The most significant digits a tick label may show.
-MAX_DIGITS = 6
 
 
 def _uploaded_cycle():
@@ -60,13 +58,7 @@ def _views():
 CHECKS_JS = r"""
 () => {
   const problems = [];
-  const sigDigits = (s) => {
-    let t = s.replace(/\u2212/g, '-').replace(/[,\u2009\u202f ]/g, '').replace(/^[-+]/, '');
-    t = t.replace(/[kMGTmµunp%]$/, '');
-    if (!/^\d*\.?\d+(e[-+]?\d+)?$/i.test(t)) return 0;
-    t = t.replace(/e.*$/i, '').replace('.', '').replace(/^0+/, '');
-    return t.length;
-  };
+  const sigDigits = SIG_DIGITS_JS;
   const visible = (el) => {
     for (let e = el; e && e.tagName !== 'svg'; e = e.parentElement) {
       const cs = getComputedStyle(e);
@@ -106,7 +98,7 @@ CHECKS_JS = r"""
     }
     const overlap = (a, b, tol) => a.x0 + tol < b.x1 && b.x0 + tol < a.x1 && a.y0 + tol < b.y1 && b.y0 + tol < a.y1;
     for (const b of boxes) {
-      if (b.k === 'tick' && sigDigits(b.s) > 6) problems.push(`${name}: tick "${b.s}" has ${sigDigits(b.s)} significant digits`);
+      if (b.k === 'tick' && sigDigits(b.s) > MAX_TICK_DIGITS) problems.push(`${name}: tick "${b.s}" has ${sigDigits(b.s)} significant digits`);
       const edge = ["tick", "axis title"].includes(b.k) ? 1 : 4;
       if (b.x0 < edge || b.y0 < edge || b.x1 > W - edge || b.y1 > H - edge)
         problems.push(`${name}: ${b.k} "${b.s.slice(0, 60)}" reaches the figure's edge ` +
@@ -128,7 +120,9 @@ CHECKS_JS = r"""
   }
   return problems;
 }
-"""
+""".replace("SIG_DIGITS_JS", browser_support.SIG_DIGITS_JS).replace(
+    "MAX_TICK_DIGITS", str(browser_support.MAX_TICK_DIGITS)
+)
 
 
 def _gallery_html(figures: dict) -> str:

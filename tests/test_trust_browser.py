@@ -154,13 +154,8 @@ def test_autofit_shows_that_it_runs_and_the_header_can_show_streamlits_running_w
     assert not status_lines(page), "the running state goes when the result is shown"
     # Defect 3 (fixed before, guarded here): a saved tuning's Load and Delete rendered as "L." and "D" in
     # their narrow column. Each label shows whole, on one line.
-    page.locator(f"{STATUS} summary", has_text="Saved tunings").click()
-    box = page.get_by_label("name for the current parameters")
-    box.fill("fitted")
-    box.press("Enter")  # the name reaches the server on its own run, not in the same message as the click
-    wait_for_app(page)
-    page.get_by_role("button", name="Save", exact=True).click()
-    wait_for_app(page)
+    saved_block(page).locator("summary").click()
+    save_tuning(page, "fitted")
     for label in ("Load", "Delete"):
         button = page.get_by_role("button", name=label, exact=True).first  # other tests save tunings too
         expect(button).to_be_visible()
@@ -296,10 +291,14 @@ def save_tuning(page, name: str) -> None:
     wait_for_app(page)
 
 
+def saved_block(page):
+    """The Tune page's "Saved tunings" expander."""
+    return page.locator(STATUS, has=page.locator("summary", has_text="Saved tunings"))
+
+
 def saved_names(page) -> list[str]:
     """The names of the saved tunings listed for this vehicle (each is a bold line "name: summary")."""
-    block = page.locator(STATUS, has=page.locator("summary", has_text="Saved tunings"))
-    return [t.split(":")[0].strip() for t in block.locator("strong").all_inner_texts()]
+    return [t.split(":")[0].strip() for t in saved_block(page).locator("strong").all_inner_texts()]
 
 
 def test_a_taken_name_asks_before_replacing_keeps_both_and_a_delete_can_be_undone(context, server):
@@ -307,19 +306,19 @@ def test_a_taken_name_asks_before_replacing_keeps_both_and_a_delete_can_be_undon
     name = f"class run {uuid.uuid4().hex[:6]}"  # the worker's server keeps its tunings for the whole run
     page = open_app(context, server, "Tune", "vehicle=bmw-i3-2017&me=0.9")
     tune_frame(page)
-    page.locator(f"{STATUS} summary", has_text="Saved tunings").click()
+    saved_block(page).locator("summary").click()
     expect(page.get_by_text("Saved tunings are shared")).to_be_visible()
     save_tuning(page, name)
     expect(page.get_by_text(f"Saved '{name}'.")).to_be_visible()
     assert saved_names(page).count(name) == 1
 
     def block() -> str:
-        return page.locator(STATUS, has_text="Saved tunings").inner_text()
+        return saved_block(page).inner_text()
 
     # The same name again, with other parameters: the page asks, and nothing is stored until the user says.
     page.goto(page_url(server, "Tune", "vehicle=bmw-i3-2017&me=0.95"), wait_until="domcontentloaded")
     wait_for_app(page)
-    page.locator(f"{STATUS} summary", has_text="Saved tunings").click()
+    saved_block(page).locator("summary").click()
     save_tuning(page, name)
     asked = f"A tuning named '{name}' exists for this vehicle. Replace it, or keep both?"
     expect(page.get_by_text(asked)).to_be_visible()

@@ -197,9 +197,17 @@ def test_streamlits_plotly_code_loads_once_after_the_panel_has_drawn(context, se
     """The first Plotly chart of a session (Plots after Tune, whose panel has its own plotly.js) waited 1.3 s for
     Streamlit's Plotly chart code. It now loads once the page is idle and the panel has drawn
     (ui.components.PRELOAD_SCRIPT), and Plots draws with it instead of fetching it again."""
-    page, _frame = open_tune(context, server)
+    page, frame = open_tune(context, server)
     page.wait_for_function("() => window.__willansPlotlyPreload === 'done'", timeout=WAIT_MS)
-    assert page.evaluate("() => window.__willansPlotlyPreloadAfterPanel") is True, "the panel drew first"
+    # The browser's own record of when the chunk was requested (Tune draws no Streamlit Plotly chart, so only the
+    # preload asks for it), against the panel's first frame with every chart drawn, on one clock.
+    requested = page.evaluate(
+        "() => { const e = performance.getEntriesByType('resource').find((r) => r.name.includes('/PlotlyChart.'));"
+        " return e ? performance.timeOrigin + e.startTime : null; }"
+    )
+    drawn = frame.evaluate("() => window.willansTune.firstDrawnAt")
+    assert requested is not None and drawn is not None, (requested, drawn)
+    assert requested >= drawn, f"the chunk was requested {drawn - requested:.0f} ms before the panel drew"
     page.locator(MENU_LINKS, has_text="Plots").first.click()
     page.wait_for_function("() => document.querySelector('[data-testid=\"stMain\"] h1')?.innerText === 'Plots'")
     wait_for_app(page)

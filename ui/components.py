@@ -87,7 +87,6 @@ _PRELOAD_TEMPLATE = """<script>
     return !onTune() || panelDrawn();
   };
   const load = () => {
-    window.__willansPlotlyPreloadAfterPanel = !onTune() || panelDrawn();
     window.__willansPlotlyPreload = "loading";
     import(new URL(CHUNK, main.src).href)
       .then(() => { window.__willansPlotlyPreload = "done"; })

@@ -35,7 +35,8 @@ const S = {
   mount: Math.random().toString(36).slice(2, 10), seq: 0, lastSend: 0, timer: null, dirty: false,
   showSeconds: false, familyColor: "accessory_w", built: false,
 };
-// For tests and the benchmark: the last evaluation and the time from an input event to every chart redrawn.
+// For tests and the benchmark: the last evaluation, the time from an input event to every chart redrawn, and
+// when the charts were first drawn (firstDrawnAt: ms since the epoch, comparable with the page's own clock).
 window.willansTune = { renders: 0, lastRender: null, evaluate: null, sums: null, sent: [] };
 
 // ---- the closed form (willans_core/closed_form.py, same arithmetic) ------------------------------------------------
@@ -407,6 +408,7 @@ function render(eventTime) {
   Promise.all(done).then(() => requestAnimationFrame(() => {
     placeStar();
     window.willansTune.lastRender = { n: renders, ms: performance.now() - started, params: Object.assign({}, S.params) };
+    if (window.willansTune.firstDrawnAt === undefined) window.willansTune.firstDrawnAt = performance.timeOrigin + performance.now();
     document.body.dataset.renders = String(renders);
     setFrameHeight();
   }));
