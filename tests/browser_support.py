@@ -487,6 +487,14 @@ def sidebar(page) -> str:
     return page.locator('[data-testid="stSidebar"]').inner_text()
 
 
+def wait_for_param(page, key: str, value: str, timeout: float = WAIT_MS) -> None:
+    """Wait until the address bar's ``key`` parameter is ``value``: the server has run with what a click or an
+    upload sent (a wait for the app to be idle alone can end before that run has started)."""
+    page.wait_for_function(
+        "([k, v]) => new URLSearchParams(location.search).get(k) === v", arg=[key, value], timeout=timeout
+    )
+
+
 def query(page) -> dict[str, str]:
     """The page's link query parameters, as the address bar shows them."""
     return dict(urllib.parse.parse_qsl(urllib.parse.urlparse(page.url).query))

@@ -35,6 +35,7 @@ from browser_support import (
     running_app,
     wait_for_app,
     wait_for_charts,
+    wait_for_param,
     wait_for_quiet_dom,
 )
 
@@ -264,7 +265,13 @@ def test_cycle_csv_uploads_and_their_names_on_every_page(page, app, paths, liste
     # A valid file whose name is a payload: the name becomes the cycle's name on every page.
     marker, payload = items[0]
     file_name = f"{payload} <img src=http://{host}/name.png> {items[3][1]}.csv"
+    before = page.locator(SIDEBAR).inner_text()
     _upload(page, 0, file_name, _csv().encode(), "text/csv")
+    # The run that uses the file has drawn (its cycle's name replaces the last one in the sidebar), not the page as
+    # it was before: an idle wait alone can end before that run has started.
+    page.wait_for_function(
+        "([sel, before]) => document.querySelector(sel).innerText !== before", arg=[SIDEBAR, before], timeout=WAIT_MS
+    )
     wait_for_charts(page, timeout=WAIT_MS)
     assert_nothing_got_through(page, listener, host, "uploaded cycle name")
     assert marker in page.locator(SIDEBAR).inner_text(), "the cycle's name is shown as text"
@@ -274,6 +281,7 @@ def test_cycle_csv_uploads_and_their_names_on_every_page(page, app, paths, liste
     page.locator('[data-testid="stExpander"] summary', has_text="Custom vehicle").first.click()
     page.get_by_label("name", exact=True).fill(vehicle_payload)
     page.get_by_role("button", name="Use this vehicle").click()
+    wait_for_param(page, "vehicle", "custom")  # the run that uses it, not the page as it was before the click
     wait_for_charts(page, timeout=WAIT_MS)
     assert_nothing_got_through(page, listener, host, "custom vehicle name")
     assert {"XA05", "XA11"} <= visible_markers(page, ["XA05", "XA11"])

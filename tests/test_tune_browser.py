@@ -12,7 +12,7 @@ import urllib.parse
 
 import numpy as np
 import pytest
-from browser_support import MENU_LINKS, WAIT_MS, page_url, require_browser, wait_for_app
+from browser_support import MENU_LINKS, WAIT_MS, page_url, require_browser, wait_for_app, wait_for_param
 
 from ui.model import DISPLAY
 from willans_core import PowertrainParams, load_cycle, load_vehicle, model_net_line, simulate
@@ -88,9 +88,7 @@ def url_param(page, key: str) -> str | None:
 
 
 def wait_url(page, key: str, value: str) -> None:
-    page.wait_for_function(
-        "([k, v]) => new URLSearchParams(location.search).get(k) === v", arg=[key, value], timeout=WAIT_MS
-    )
+    wait_for_param(page, key, value)
     page.wait_for_function(IDLE, timeout=WAIT_MS)
 
 
