@@ -21,7 +21,7 @@ import numpy as np
 
 from .assets import ASSETS_DIR
 from .errors import AssetError, CycleDataError, UnknownIdError
-from .units import M_PER_MI, MPS_PER_KMH, MPS_PER_MPH
+from .units import G_MPS2, M_PER_MI, MPS_PER_KMH, MPS_PER_MPH
 
 #: Highest plausible speed in a cycle [m/s] (250 km/h).
 MAX_PLAUSIBLE_SPEED_MPS = 250.0 * MPS_PER_KMH
@@ -95,6 +95,11 @@ class Cycle:
         What was done to the input (resampling, time shift, decimal commas).
     built_in : bool
         True for the shipped cycles (user files never carry EPA measurements).
+    grade_sin : ndarray, shape (N,), optional
+        Road grade per step as ``sin θ`` (rise over path length), for logged
+        drives; ``None`` for a flat road. It enters the backward model as the
+        equivalent acceleration ``g·sin θ / f_i`` in :attr:`kinematic_basis`, so
+        ``m·f_i·(a + g·sin θ/f_i)·v = m·f_i·a·v + m·g·sin θ·v``, Eq. (3.1).
     """
 
     cycle_id: str
@@ -105,10 +110,13 @@ class Cycle:
     description: str = ""
     notes: tuple[str, ...] = field(default=())
     built_in: bool = False
+    grade_sin: np.ndarray | None = None
 
     def __post_init__(self):
-        for name in ("time_s", "speed_mps", "step_mask"):
-            arr = np.array(getattr(self, name))
+        for name in ("time_s", "speed_mps", "step_mask", "grade_sin"):
+            if getattr(self, name) is None:
+                continue
+            arr = np.array(getattr(self, name), dtype=bool if name == "step_mask" else float)
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
 
@@ -140,9 +148,17 @@ class Cycle:
     @cached_property
     def kinematic_basis(self) -> np.ndarray:
         """Rows ``v, v², v³, a·v`` per step, shape (4, N): tractive power is a
-        linear combination of them (``A, B, C, m·f_i``), Eq. (3.3)-(3.7)."""
+        linear combination of them (``A, B, C, m·f_i``), Eq. (3.3)-(3.7).
+
+        With a per-step grade the last row is ``(a + g·sin θ/f_i)·v``, so the
+        same coefficients add the grade force ``m·g·sin θ``, Eq. (3.1)."""
         v = self.step_speed_mps
-        return _readonly(np.stack([v, v * v, v * v * v, self.step_accel_mps2 * v]))
+        accel = self.step_accel_mps2
+        if self.grade_sin is not None:
+            from .roadload import ROTATING_INERTIA_FACTOR  # roadload imports this module
+
+            accel = accel + G_MPS2 * self.grade_sin / ROTATING_INERTIA_FACTOR
+        return _readonly(np.stack([v, v * v, v * v * v, accel * v]))
 
     @cached_property
     def step_weight_s(self) -> np.ndarray:

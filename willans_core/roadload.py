@@ -7,6 +7,8 @@ tractive power ``P_TR = F_TR·v_avg`` (3.7). Braking tractive power is negative.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .cycles import Cycle
@@ -87,3 +89,65 @@ def phases(cycle: Cycle, p_tractive_w: np.ndarray) -> np.ndarray:
     """Phase of each step: ``IDLE`` (v_avg = 0), ``PROPEL`` (P_TR >= 0) or ``BRAKE``."""
     code = np.where(p_tractive_w < 0.0, BRAKE, PROPEL)
     return np.where(cycle.moving, code, IDLE)
+
+
+#: Length of road over which logged elevation is averaged before grade is taken from it [m].
+ELEVATION_SMOOTHING_M = 200.0
+#: Spacing of the distance grid the elevation is smoothed on [m].
+ELEVATION_GRID_M = 5.0
+#: Largest grade kept after smoothing, as ``sin θ`` (about ±30 %).
+MAX_GRADE_SIN = math.sin(math.atan(0.30))
+
+
+def elevation_grade_sin(time_s, speed_mps, elevation_m, *, window_m: float = ELEVATION_SMOOTHING_M) -> np.ndarray:
+    """Road grade per step, ``sin θ``, from a logged elevation trace, Eq. (3.1).
+
+    Logged elevation is noisy and often rounded to whole metres, so it is
+    smoothed **over distance**, not time: the samples are placed at their
+    travelled distance ``s`` (trapezoid sum of speed), averaged where the car
+    stood still, interpolated onto a grid every :data:`ELEVATION_GRID_M` m and
+    smoothed with a centred moving average ``window_m`` long (the ends are
+    padded with their own value). The grade of step ``n`` is then
+    ``sin θ_n = Δh_n / Δs_n``, the rise of the smoothed profile over the
+    distance driven in the step, so the grade power ``m·g·sin θ·v`` sums to
+    ``m·g·(h_end - h_start)`` of the smoothed profile, and a stop adds none.
+    Steps that cover no distance have grade 0.
+
+    Parameters
+    ----------
+    time_s, speed_mps, elevation_m : ndarray, shape (N+1,)
+        Sample times [s], speeds [m/s] and elevations [m].
+    window_m : float
+        Smoothing length [m].
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        ``sin θ`` per step (positive uphill), clipped to ±:data:`MAX_GRADE_SIN`.
+    """
+    t = np.asarray(time_s, dtype=float)
+    v = np.asarray(speed_mps, dtype=float)
+    h = np.asarray(elevation_m, dtype=float)
+    ds = 0.5 * (v[1:] + v[:-1]) * np.diff(t)
+    s = np.concatenate([[0.0], np.cumsum(ds)])
+    if s[-1] < ELEVATION_GRID_M:
+        return np.zeros(ds.shape)
+    h_s = _smoothed_elevation(s, h, window_m)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sin = np.where(ds > 1e-9, np.diff(h_s) / np.where(ds > 1e-9, ds, 1.0), 0.0)
+    return np.clip(sin, -MAX_GRADE_SIN, MAX_GRADE_SIN)
+
+
+def _smoothed_elevation(s: np.ndarray, h: np.ndarray, window_m: float) -> np.ndarray:
+    """Elevation at distances ``s`` after a moving average over ``window_m`` of road."""
+    unique_s, inverse = np.unique(s, return_inverse=True)
+    h_unique = np.bincount(inverse, weights=h) / np.bincount(inverse)
+    grid = np.arange(0.0, unique_s[-1] + ELEVATION_GRID_M, ELEVATION_GRID_M)
+    h_grid = np.interp(grid, unique_s, h_unique)
+    width = max(1, int(round(window_m / ELEVATION_GRID_M)))
+    width += 1 - width % 2  # odd, so the average is centred
+    pad = width // 2
+    padded = np.pad(h_grid, pad, mode="edge")
+    cum = np.concatenate([[0.0], np.cumsum(padded)])
+    smooth = (cum[width:] - cum[:-width]) / width
+    return np.interp(s, grid, smooth)
