@@ -21,6 +21,7 @@ from .catalogue import catalogue_facets, catalogue_ids
 from .cold import LABEL_IMPLIED, cold_fit, cold_tests, label_implied_usable_kwh
 from .cycles import BUILT_IN_CYCLES, load_cycle, load_cycle_or_file
 from .epa import epa_dc_wh_per_mi
+from .cli_logs import LogUsageError, add_logs_parser
 from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
 from .fitting import autofit
 from .fleet import FIT_CLASSES, FLEET_COLUMNS, fleet_results
@@ -774,6 +775,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("cold", cmd_cold, "20 °F FTP results and the heating load the model needs; lists them without --vehicle")
     p.add_argument("--vehicle", help="vehicle id with a 20 °F result (see 'cold')")
     p.add_argument("--usable-kwh", dest="usable_kwh", type=_float_arg, help="usable battery energy [kWh] for the range")
+    add_logs_parser(sub, _Parser, _float_arg)
     return parser
 
 
@@ -786,7 +788,7 @@ def main(argv: list[str] | None = None) -> int:
     except UsageError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except (UnknownIdError, ParameterError, CycleDataError, FitError) as exc:
+    except (UnknownIdError, ParameterError, CycleDataError, FitError, LogUsageError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except AssetError as exc:

@@ -29,6 +29,7 @@ import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from typing import Protocol
 
 import numpy as np
 
@@ -58,6 +59,19 @@ _COLUMNS = ("propel", "regen", "moving", "always", "cold")
 _U_LIMITS = (1.0 / HARD_LIMITS["marginal_efficiency"][1], 1.0 / HARD_LIMITS["marginal_efficiency"][0])
 
 
+class TripInfo(Protocol):
+    """What a fit needs to know of a trip besides its sums: a :class:`TripLog`, or a cluster's summary of one."""
+
+    @property
+    def name(self) -> str: ...  # noqa: D102
+
+    @property
+    def quality(self) -> tuple[str, ...]: ...  # noqa: D102
+
+    @property
+    def distance_m(self) -> float: ...  # noqa: D102
+
+
 @dataclass(frozen=True, kw_only=True)
 class LogParams:
     """Powertrain parameters for logged drives: the four of the Willans line, the regen settings and the cold term.
@@ -81,7 +95,9 @@ class LogParams:
     def __post_init__(self):
         low, high = COLD_LIMITS_W_PER_K
         if not isinstance(self.cold_w_per_k, (int, float)) or not low <= float(self.cold_w_per_k) <= high:
-            raise ParameterError(f"cold_w_per_k = {self.cold_w_per_k!r} is out of range; allowed {low:g} to {high:g} W/K")
+            raise ParameterError(
+                f"cold_w_per_k = {self.cold_w_per_k!r} is out of range; allowed {low:g} to {high:g} W/K"
+            )
         if not isinstance(self.cold_reference_c, (int, float)) or not -40.0 <= float(self.cold_reference_c) <= 60.0:
             raise ParameterError(f"cold_reference_c = {self.cold_reference_c!r} is out of range; allowed -40 to 60 °C")
 
@@ -91,8 +107,11 @@ class LogParams:
 
     def to_dict(self) -> dict:
         """Public names and units (as ``logs fit --json`` prints them)."""
-        return {**self.powertrain.to_dict(), "cold_w_per_k": float(self.cold_w_per_k),
-                "cold_reference_c": float(self.cold_reference_c)}
+        return {
+            **self.powertrain.to_dict(),
+            "cold_w_per_k": float(self.cold_w_per_k),
+            "cold_reference_c": float(self.cold_reference_c),
+        }
 
     @classmethod
     def from_dict(cls, values: Mapping) -> LogParams:
@@ -104,7 +123,9 @@ class LogParams:
         known = {p.public_name for p in PARAMS.values()} | {"cold_w_per_k", "cold_reference_c"}
         unknown = sorted(set(values) - known)
         if unknown:
-            raise ParameterError(f"unknown parameter(s) {', '.join(map(repr, unknown[:5]))}; allowed {', '.join(sorted(known))}")
+            raise ParameterError(
+                f"unknown parameter(s) {', '.join(map(repr, unknown[:5]))}; allowed {', '.join(sorted(known))}"
+            )
         missing = [p.public_name for p in PARAMS.values() if p.tuned and p.public_name not in values]
         if missing:
             raise ParameterError(f"parameters lack {', '.join(missing)}")
@@ -168,12 +189,28 @@ class TripSums:
         return math.sqrt(max(self.sse(theta), 0.0) / self.duration_s)
 
 
-_SUM_FIELDS = ("xtx", "xty", "yty", "xsum", "duration_s", "measured_j", "measured_sq", "hvac_j", "hvac_sq", "hvac_y", "hvac_x")
+_SUM_FIELDS = (
+    "xtx",
+    "xty",
+    "yty",
+    "xsum",
+    "duration_s",
+    "measured_j",
+    "measured_sq",
+    "hvac_j",
+    "hvac_sq",
+    "hvac_y",
+    "hvac_x",
+)
 
 
 def _mass(vehicle: Vehicle, extra_mass_kg: float) -> float:
     low, high = EXTRA_MASS_LIMITS_KG
-    if isinstance(extra_mass_kg, bool) or not isinstance(extra_mass_kg, (int, float)) or not math.isfinite(extra_mass_kg):
+    if (
+        isinstance(extra_mass_kg, bool)
+        or not isinstance(extra_mass_kg, (int, float))
+        or not math.isfinite(extra_mass_kg)
+    ):
         raise ParameterError(f"extra mass must be a finite number of kg, got {extra_mass_kg!r:.40}")
     if not low <= extra_mass_kg <= high:
         raise ParameterError(f"extra mass {extra_mass_kg:g} kg is out of range; allowed {low:g} to {high:g} kg")
@@ -195,8 +232,14 @@ def cold_kelvin(log: TripLog, reference_c: float = COLD_REFERENCE_C) -> np.ndarr
     return np.maximum(reference_c - step_mean(temp), 0.0)
 
 
-def design(log: TripLog, vehicle: Vehicle, *, extra_mass_kg: float = 0.0, cutoff_mps: float | None = None,
-           reference_c: float = COLD_REFERENCE_C) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def design(
+    log: TripLog,
+    vehicle: Vehicle,
+    *,
+    extra_mass_kg: float = 0.0,
+    cutoff_mps: float | None = None,
+    reference_c: float = COLD_REFERENCE_C,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The per-step design of a trip: ``X`` (N, 5), ``y`` (N,), step weights Δt (N,) and HVAC (N,).
 
     Columns: ``P⁺_TR``, ``P⁻_TR`` where regen is allowed, moving (1/0), 1, and
@@ -214,8 +257,14 @@ def design(log: TripLog, vehicle: Vehicle, *, extra_mass_kg: float = 0.0, cutoff
     return x, y, cycle.dt_s, hvac
 
 
-def trip_sums(log: TripLog, vehicle: Vehicle, *, extra_mass_kg: float = 0.0, cutoff_mps: float | None = None,
-              reference_c: float = COLD_REFERENCE_C) -> TripSums:
+def trip_sums(
+    log: TripLog,
+    vehicle: Vehicle,
+    *,
+    extra_mass_kg: float = 0.0,
+    cutoff_mps: float | None = None,
+    reference_c: float = COLD_REFERENCE_C,
+) -> TripSums:
     """Reduce one trip to its :class:`TripSums`."""
     x, y, w, hvac = design(log, vehicle, extra_mass_kg=extra_mass_kg, cutoff_mps=cutoff_mps, reference_c=reference_c)
     xw = x * w[:, None]
@@ -321,8 +370,9 @@ def _box_qp(h: np.ndarray, g: np.ndarray, low: np.ndarray, high: np.ndarray) -> 
             state[j] = -1 if over_low[j] else 1
             continue
         grad = h @ beta - g  # half the gradient
-        release = (~fixed_eq) & (((state < 0) & (grad < -1e-12 * (1 + abs(g).max()))) |
-                                 ((state > 0) & (grad > 1e-12 * (1 + abs(g).max()))))
+        release = (~fixed_eq) & (
+            ((state < 0) & (grad < -1e-12 * (1 + abs(g).max()))) | ((state > 0) & (grad > 1e-12 * (1 + abs(g).max())))
+        )
         if not release.any():
             return beta
         j = int(np.argmax(np.where(release, np.abs(grad), -1.0)))
@@ -429,7 +479,8 @@ def _polish(sums: TripSums, prof: _Profile, theta: np.ndarray) -> np.ndarray:
     u = theta[0]
     beta = np.array([theta[1] * u, theta[2], theta[3], theta[4]])
     at_bound = (np.abs(beta - prof.low) < 1e-9 * (1 + np.abs(prof.low))) | (
-        np.abs(beta - prof.high) < 1e-9 * (1 + np.abs(prof.high)))
+        np.abs(beta - prof.high) < 1e-9 * (1 + np.abs(prof.high))
+    )
     u_low, u_high = _U_LIMITS
     if at_bound[0] or abs(u - u_low) < 1e-9 or abs(u - u_high) < 1e-9:
         return theta  # RF at a bound or ME at a bound: the column ME·RF is no longer free; keep the profile
@@ -450,8 +501,13 @@ def _params_of(theta: np.ndarray, base: PowertrainParams) -> LogParams:
     me = min(max(1.0 / theta[0], HARD_LIMITS["marginal_efficiency"][0]), HARD_LIMITS["marginal_efficiency"][1])
     rf = min(max(theta[1] * theta[0], 0.0), 1.0)
     clip = lambda v, name: min(max(float(v), HARD_LIMITS[name][0]), HARD_LIMITS[name][1])  # noqa: E731
-    powertrain = replace(base, marginal_efficiency=float(me), regen_fraction=float(rf),
-                         offset_w=clip(theta[2], "offset_w"), accessory_w=clip(theta[3], "accessory_w"))
+    powertrain = replace(
+        base,
+        marginal_efficiency=float(me),
+        regen_fraction=float(rf),
+        offset_w=clip(theta[2], "offset_w"),
+        accessory_w=clip(theta[3], "accessory_w"),
+    )
     cold = min(max(float(theta[4]), COLD_LIMITS_W_PER_K[0]), COLD_LIMITS_W_PER_K[1])
     return LogParams(powertrain=powertrain, cold_w_per_k=cold)
 
@@ -492,8 +548,9 @@ def fit_sums(sums: TripSums, *, base: PowertrainParams, locks: Mapping[str, floa
             hits.append(LogBoundHit(name, "lower", value, low))
         elif abs(value - high) <= 1e-9 * (1 + abs(high)):
             hits.append(LogBoundHit(name, "upper", value, high))
-    return LogFit(params=params, theta=theta_of(params), sse=sums.sse(theta_of(params)), bounds=tuple(hits),
-                  trips_used=sums.names)
+    return LogFit(
+        params=params, theta=theta_of(params), sse=sums.sse(theta_of(params)), bounds=tuple(hits), trips_used=sums.names
+    )
 
 
 # ---------------------------------------------------------------------------------------------- results
@@ -515,18 +572,34 @@ class TripResult:
 
     def to_dict(self) -> dict:
         """Plain JSON (the CLI's ``trips`` rows)."""
-        return {"file": self.name, "measured_wh": self.measured_wh, "predicted_wh": self.predicted_wh,
-                "error_pct": self.error_pct, "r2": self.r2, "rmse_w": self.rmse_w, "distance_km": self.distance_km,
-                "quality": list(self.quality), "used_in_fit": self.used_in_fit}
+        return {
+            "file": self.name,
+            "measured_wh": self.measured_wh,
+            "predicted_wh": self.predicted_wh,
+            "error_pct": self.error_pct,
+            "r2": self.r2,
+            "rmse_w": self.rmse_w,
+            "distance_km": self.distance_km,
+            "quality": list(self.quality),
+            "used_in_fit": self.used_in_fit,
+        }
 
 
-def _trip_result(log: TripLog, sums: TripSums, theta: np.ndarray, used: bool = True) -> TripResult:
+def _trip_result(log: TripInfo, sums: TripSums, theta: np.ndarray, used: bool = True) -> TripResult:
     measured = sums.measured_j / J_PER_WH
     predicted = sums.predicted_j(theta) / J_PER_WH
     err = 100.0 * (predicted - measured) / measured if measured > 0 else math.nan
-    return TripResult(name=log.name, measured_wh=measured, predicted_wh=predicted, error_pct=err,
-                      r2=sums.r2(theta), rmse_w=sums.rmse_w(theta), distance_km=log.distance_m / 1000.0,
-                      quality=log.quality, used_in_fit=used)
+    return TripResult(
+        name=log.name,
+        measured_wh=measured,
+        predicted_wh=predicted,
+        error_pct=err,
+        r2=sums.r2(theta),
+        rmse_w=sums.rmse_w(theta),
+        distance_km=log.distance_m / 1000.0,
+        quality=log.quality,
+        used_in_fit=used,
+    )
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -563,21 +636,35 @@ def predict_trip(log: TripLog, vehicle: Vehicle, params: LogParams, *, extra_mas
     measured = step_mean(log.battery_power_w)
     w = cycle.dt_s
     engine = cycle_sums(cycle, mass_kg=mass, a_n=a_n, b_n_per_mps=b, c_n_per_mps2=c, cutoff_mps=p.cutoff_mps)
-    engine_j = float(engine.battery_j(p.marginal_efficiency, p.offset_w, p.accessory_w, p.regen_fraction,
-                                      p.max_regen_w)) + float(hvac @ w) + float(cold @ w)
+    engine_j = (
+        float(engine.battery_j(p.marginal_efficiency, p.offset_w, p.accessory_w, p.regen_fraction, p.max_regen_w))
+        + float(hvac @ w)
+        + float(cold @ w)
+    )
     measured_wh = float(measured @ w) / J_PER_WH
     predicted_wh = engine_j / J_PER_WH
     resid = measured - predicted
     sst = float(((measured - (measured @ w) / w.sum()) ** 2) @ w)
     result = TripResult(
-        name=log.name, measured_wh=measured_wh, predicted_wh=predicted_wh,
+        name=log.name,
+        measured_wh=measured_wh,
+        predicted_wh=predicted_wh,
         error_pct=100.0 * (predicted_wh - measured_wh) / measured_wh if measured_wh > 0 else math.nan,
         r2=1.0 - float((resid**2) @ w) / sst if sst > 0 else math.nan,
-        rmse_w=math.sqrt(float((resid**2) @ w) / float(w.sum())), distance_km=log.distance_m / 1000.0,
+        rmse_w=math.sqrt(float((resid**2) @ w) / float(w.sum())),
+        distance_km=log.distance_m / 1000.0,
         quality=log.quality,
     )
-    return TripPrediction(result=result, time_s=cycle.time_s[1:], speed_mps=cycle.step_speed_mps, p_tractive_w=p_tr,
-                          p_measured_w=measured, p_predicted_w=predicted, hvac_w=hvac, energy_engine_wh=predicted_wh)
+    return TripPrediction(
+        result=result,
+        time_s=cycle.time_s[1:],
+        speed_mps=cycle.step_speed_mps,
+        p_tractive_w=p_tr,
+        p_measured_w=measured,
+        p_predicted_w=predicted,
+        hvac_w=hvac,
+        energy_engine_wh=predicted_wh,
+    )
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -597,8 +684,16 @@ class LogsFitReport:
         abs_err = np.abs([t.error_pct for t in loo]) if loo else np.array([math.nan])
         return {
             "params": self.fit.params.to_dict(),
-            "intervals": {k: {"low": v[0], "high": v[1], "level": self.level, "method": "bootstrap over trips",
-                              "resamples": self.resamples} for k, v in self.intervals.items()},
+            "intervals": {
+                k: {
+                    "low": v[0],
+                    "high": v[1],
+                    "level": self.level,
+                    "method": "bootstrap over trips",
+                    "resamples": self.resamples,
+                }
+                for k, v in self.intervals.items()
+            },
             "bounds": [h.to_dict() for h in self.fit.bounds],
             "trips_used": list(self.fit.trips_used),
             "trips_excluded": dict(self.fit.trips_excluded),
@@ -613,7 +708,7 @@ class LogsFitReport:
 
 
 def fit_logs(
-    logs: Sequence[TripLog],
+    logs: Sequence[TripInfo],
     vehicle: Vehicle,
     *,
     extra_mass_kg: float = 0.0,
@@ -653,16 +748,30 @@ def fit_logs(
     if not logs:
         raise FitError("no trips to fit; give at least one logged trip")
     base = vehicle.preset if base is None else base
-    all_sums = list(sums) if sums is not None else [
-        trip_sums(log, vehicle, extra_mass_kg=extra_mass_kg, cutoff_mps=base.cutoff_mps) for log in logs]
+    if sums is None:
+        if not all(isinstance(log, TripLog) for log in logs):
+            raise FitError("trip summaries need their sums: pass sums=[...] with them")
+        all_sums = [
+            trip_sums(log, vehicle, extra_mass_kg=extra_mass_kg, cutoff_mps=base.cutoff_mps)
+            for log in logs
+            if isinstance(log, TripLog)
+        ]
+    else:
+        all_sums = list(sums)
+        if len(all_sums) != len(logs):
+            raise FitError(f"{len(all_sums)} sums for {len(logs)} trips")
     excluded = {log.name: implausible(log) for log in logs if exclude_implausible and implausible(log)}
     used = [i for i, log in enumerate(logs) if log.name not in excluded]
     if not used:
-        raise FitError(f"every trip is implausible ({'; '.join(f'{k}: {v[0]}' for k, v in list(excluded.items())[:3])})")
+        raise FitError(
+            f"every trip is implausible ({'; '.join(f'{k}: {v[0]}' for k, v in list(excluded.items())[:3])})"
+        )
     total = _total([all_sums[i] for i in used])
     fit = fit_sums(total, base=base, locks=locks)
     fit = replace(fit, trips_excluded=excluded)
-    trips = tuple(_trip_result(log, s, fit.theta, log.name not in excluded) for log, s in zip(logs, all_sums, strict=True))
+    trips = tuple(
+        _trip_result(log, s, fit.theta, log.name not in excluded) for log, s in zip(logs, all_sums, strict=True)
+    )
     loo = []
     for i, log in enumerate(logs):
         rest = [all_sums[j] for j in used if j != i]
@@ -688,10 +797,11 @@ def _bootstrap(sums, fit: LogFit, base, locks, resamples: int, seed: int) -> dic
         return {name: (fit.params.value(name), fit.params.value(name)) for name in LOG_PARAMETERS}
     rng = np.random.default_rng(seed)
     stack = {k: np.array([getattr(s, k) for s in sums]) for k in _SUM_FIELDS}
-    values = {name: [] for name in LOG_PARAMETERS}
+    values: dict[str, list[float]] = {name: [] for name in LOG_PARAMETERS}
     for _ in range(resamples):
         counts = np.bincount(rng.integers(0, n, n), minlength=n).astype(float)
-        resample = TripSums(names=(), **{k: np.tensordot(counts, v, axes=1) for k, v in stack.items()})
+        weighted: dict = {k: np.tensordot(counts, v, axes=1) for k, v in stack.items()}
+        resample = TripSums(names=(), **weighted)
         params = fit_sums(resample, base=base, locks=locks).params
         for name in LOG_PARAMETERS:
             values[name].append(params.value(name))

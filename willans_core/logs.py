@@ -22,9 +22,9 @@ with the file, row and column and what is allowed.
 from __future__ import annotations
 
 import csv
-import io
 import math
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from datetime import datetime
 from functools import cached_property
@@ -72,37 +72,72 @@ class Channel:
 #: The channels the importer looks for, in order; names are matched after lower-casing, with
 #: ``_`` read as a space and the unit (``[km/h]``, ``(km/h)`` or a trailing ``_kmh``) taken off.
 CHANNELS: tuple[Channel, ...] = (
-    Channel("time", "time", ("time", "t", "timestamp", "time stamp", "datetime", "date time", "elapsed time"),
-            {"s": 1.0, "sec": 1.0, "ms": 1e-3, "min": 60.0, "h": 3600.0, "": 1.0}),
-    Channel("speed", "speed", ("velocity", "speed", "vehicle speed", "vehicle velocity", "gps speed", "wheel speed"),
-            {"km/h": MPS_PER_KMH, "kmh": MPS_PER_KMH, "kph": MPS_PER_KMH, "mph": MPS_PER_MPH, "m/s": 1.0, "mps": 1.0},
-            required=True),
-    Channel("voltage", "battery voltage",
-            ("battery voltage", "pack voltage", "hv battery voltage", "hv voltage", "voltage"), {"v": 1.0}),
-    Channel("current", "battery current",
-            ("battery current", "pack current", "hv battery current", "hv current", "current"), {"a": 1.0}),
-    Channel("power", "battery power",
-            ("battery power", "pack power", "hv battery power", "hv power", "power"), _POWER_UNITS),
+    Channel(
+        "time",
+        "time",
+        ("time", "t", "timestamp", "time stamp", "datetime", "date time", "elapsed time"),
+        {"s": 1.0, "sec": 1.0, "ms": 1e-3, "min": 60.0, "h": 3600.0, "": 1.0},
+    ),
+    Channel(
+        "speed",
+        "speed",
+        ("velocity", "speed", "vehicle speed", "vehicle velocity", "gps speed", "wheel speed"),
+        {"km/h": MPS_PER_KMH, "kmh": MPS_PER_KMH, "kph": MPS_PER_KMH, "mph": MPS_PER_MPH, "m/s": 1.0, "mps": 1.0},
+        required=True,
+    ),
+    Channel(
+        "voltage",
+        "battery voltage",
+        ("battery voltage", "pack voltage", "hv battery voltage", "hv voltage", "voltage"),
+        {"v": 1.0},
+    ),
+    Channel(
+        "current",
+        "battery current",
+        ("battery current", "pack current", "hv battery current", "hv current", "current"),
+        {"a": 1.0},
+    ),
+    Channel(
+        "power", "battery power", ("battery power", "pack power", "hv battery power", "hv power", "power"), _POWER_UNITS
+    ),
     Channel("elevation", "elevation", ("elevation", "altitude", "height", "gps altitude"), {"m": 1.0, "ft": 0.3048}),
     Channel("grade", "grade", ("grade", "road grade", "slope", "gradient", "incline"), {"%": 1.0, "pct": 1.0}),
-    Channel("heating", "heating power",
-            ("heating power can", "heating power", "heater power", "cabin heater power", "ptc power"), _POWER_UNITS),
-    Channel("ac", "A/C power",
-            ("aircon power", "air con power", "a/c power", "ac power", "air conditioning power", "compressor power"),
-            _POWER_UNITS),
+    Channel(
+        "heating",
+        "heating power",
+        ("heating power can", "heating power", "heater power", "cabin heater power", "ptc power"),
+        _POWER_UNITS,
+    ),
+    Channel(
+        "ac",
+        "A/C power",
+        ("aircon power", "air con power", "a/c power", "ac power", "air conditioning power", "compressor power"),
+        _POWER_UNITS,
+    ),
     Channel("hvac", "HVAC power", ("hvac power", "climate power", "climate control power"), _POWER_UNITS),
-    Channel("ambient", "ambient temperature",
-            ("ambient temperature", "outside temperature", "outdoor temperature", "ambient temp",
-             "outside air temperature"), _TEMP_UNITS),
-    Channel("battery_temp", "battery temperature",
-            ("battery temperature", "battery temp", "pack temperature", "cell temperature"), _TEMP_UNITS),
+    Channel(
+        "ambient",
+        "ambient temperature",
+        (
+            "ambient temperature",
+            "outside temperature",
+            "outdoor temperature",
+            "ambient temp",
+            "outside air temperature",
+        ),
+        _TEMP_UNITS,
+    ),
+    Channel(
+        "battery_temp",
+        "battery temperature",
+        ("battery temperature", "battery temp", "pack temperature", "cell temperature"),
+        _TEMP_UNITS,
+    ),
     Channel("soc", "state of charge", ("soc", "state of charge", "battery soc"), {"%": 1.0, "pct": 1.0}),
 )
 _BY_KEY = {c.key: c for c in CHANNELS}
 _UNIT_BRACKET = re.compile(r"^(?P<name>.*?)\s*[\[(]\s*(?P<unit>[^\])]*?)\s*[\])]?\s*$")
-_UNIT_SUFFIX = re.compile(
-    r"^(?P<name>.*?)[\s_]+(?P<unit>km/h|kmh|kph|mph|m/s|mps|kw|w|v|a|degc|degf|pct|ms|s|m|ft)$"
-)
+_UNIT_SUFFIX = re.compile(r"^(?P<name>.*?)[\s_]+(?P<unit>km/h|kmh|kph|mph|m/s|mps|kw|w|v|a|degc|degf|pct|ms|s|m|ft)$")
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -156,8 +191,19 @@ class TripLog:
     quality: tuple[str, ...] = ()
 
     def __post_init__(self):
-        for f in ("time_s", "speed_mps", "battery_power_w", "elevation_m", "grade_pct", "heating_w", "ac_w",
-                  "hvac_w", "ambient_c", "battery_temp_c", "soc_pct"):
+        for f in (
+            "time_s",
+            "speed_mps",
+            "battery_power_w",
+            "elevation_m",
+            "grade_pct",
+            "heating_w",
+            "ac_w",
+            "hvac_w",
+            "ambient_c",
+            "battery_temp_c",
+            "soc_pct",
+        ):
             value = getattr(self, f)
             if value is not None:
                 arr = np.array(value, dtype=float)
@@ -266,6 +312,47 @@ def read_log(data: bytes | str, *, name: str = "uploaded log", sign: str = "auto
     return _build(raw, row_nos, found, header_raw, name, sign, notes)
 
 
+def read_log_columns(header: Sequence[str], columns: Sequence[np.ndarray], *, name: str, sign: str = "auto") -> TripLog:
+    """Build a :class:`TripLog` from columns already in memory (a Parquet file, a data frame's columns).
+
+    ``header`` names each column as a log file's header would (``Velocity [km/h]``);
+    ``columns`` holds numbers (or, for time, numbers or ISO 8601 strings or datetimes).
+    Same rules and messages as :func:`read_log`, with rows counted from 2.
+    """
+    if sign not in SIGN_CHOICES:
+        raise CycleDataError(f"{name}: sign {sign!r} is not one of {', '.join(SIGN_CHOICES)}")
+    header = [str(h) for h in header]
+    if len(header) != len(columns):
+        raise CycleDataError(f"{name}: {len(header)} column names for {len(columns)} columns")
+    found = _find_columns(header, name)
+    n = len(columns[0]) if columns else 0
+    if n < 2:
+        raise CycleDataError(f"{name}: {n} row(s); a trip needs at least 2 samples")
+    if n > MAX_ROWS:
+        raise CycleDataError(f"{name}: {n} rows is more than the {MAX_ROWS} allowed (about 14 h at 10 Hz)")
+    row_nos = list(range(2, n + 2))
+    raw: dict[str, np.ndarray] = {}
+    for key, (col, _) in found.items():
+        values = np.asarray(columns[col])
+        if key == "time" and values.dtype.kind in "MO" + "U":
+            stamps = values.astype("datetime64[ns]") if values.dtype.kind != "M" else values
+            raw[key] = (stamps - stamps[0]).astype("timedelta64[ns]").astype(np.int64) / 1e9
+            found[key] = (col, "iso")
+            continue
+        try:
+            arr = values.astype(float)
+        except (TypeError, ValueError):
+            raise CycleDataError(f"{name}: column {header[col]!r} is not numeric") from None
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if bad.size and (_BY_KEY[key].required or key in ("time", "voltage", "current", "power")):
+            raise CycleDataError(
+                f"{name}: row {row_nos[int(bad[0])]}, column {header[col]!r}: the {_BY_KEY[key].label} is empty "
+                "or NaN; every row needs a number there"
+            )
+        raw[key] = arr
+    return _build(raw, row_nos, found, header, name, sign, [])
+
+
 def _decode(data: bytes | str, name: str) -> tuple[str, list[str]]:
     if isinstance(data, str):
         return data.lstrip("\ufeff"), []
@@ -301,8 +388,21 @@ def _split_header(cell: str) -> tuple[str, str]:
             text, unit = m.group("name"), m.group("unit")
     name = " ".join(text.lower().replace("_", " ").split()).strip(" .:")
     unit = unit.strip().lower().replace(" ", "")
-    unit = {"kmh": "km/h", "kph": "km/h", "mps": "m/s", "°c": "°c", "ºc": "°c", "degc": "°c", "c": "°c",
-            "°f": "°f", "degf": "°f", "f": "°f", "pct": "%", "sec": "s", "msec": "ms"}.get(unit, unit)
+    unit = {
+        "kmh": "km/h",
+        "kph": "km/h",
+        "mps": "m/s",
+        "°c": "°c",
+        "ºc": "°c",
+        "degc": "°c",
+        "c": "°c",
+        "°f": "°f",
+        "degf": "°f",
+        "f": "°f",
+        "pct": "%",
+        "sec": "s",
+        "msec": "ms",
+    }.get(unit, unit)
     return name, unit
 
 
@@ -318,7 +418,9 @@ def _find_columns(header: list[str], name: str) -> dict[str, tuple[int, str]]:
                 found[channel.key] = (hit, parsed[hit][1])
                 used.add(hit)
                 break
-    shown = ", ".join(repr(h.strip()[:40]) for h in header[:12]) + (f" and {len(header) - 12} more" if len(header) > 12 else "")
+    shown = ", ".join(repr(h.strip()[:40]) for h in header[:12]) + (
+        f" and {len(header) - 12} more" if len(header) > 12 else ""
+    )
     if "speed" not in found:
         raise CycleDataError(
             f"{name}: no speed column among {shown}; expected one named "
@@ -600,7 +702,9 @@ def _with_quality(log: TripLog) -> TripLog:
     if log.elevation_m is None and log.grade_pct is None:
         flags.append("no elevation or grade: flat road assumed")
     elif log.elevation_m is not None and log.distance_m > 1000 and float(np.ptp(log.elevation_m)) == 0.0:
-        flags.append(f"elevation reads {log.elevation_m[0]:g} m throughout {log.distance_m / 1000:.1f} km: no elevation signal")
+        flags.append(
+            f"elevation reads {log.elevation_m[0]:g} m throughout {log.distance_m / 1000:.1f} km: no elevation signal"
+        )
     if log.hvac_w is None:
         flags.append("no heating or A/C power: their load is in the fitted accessory load")
     if log.temperature_c is None:
@@ -631,6 +735,6 @@ def _with_quality(log: TripLog) -> TripLog:
 IMPLAUSIBLE_PREFIXES = ("heating power implausible", "HVAC energy implausible", "covers only")
 
 
-def implausible(log: TripLog) -> list[str]:
+def implausible(log) -> list[str]:
     """The quality findings that make a trip unfit to fit on (it is still predicted)."""
     return [q for q in log.quality if q.startswith(IMPLAUSIBLE_PREFIXES)]
