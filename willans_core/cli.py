@@ -18,10 +18,10 @@ from typing import Any
 
 from . import uncertainty as unc
 from .catalogue import catalogue_facets, catalogue_ids
+from .cli_logs import LogUsageError, add_logs_parser
 from .cold import LABEL_IMPLIED, cold_fit, cold_tests, label_implied_usable_kwh
 from .cycles import BUILT_IN_CYCLES, load_cycle, load_cycle_or_file
 from .epa import epa_dc_wh_per_mi
-from .cli_logs import LogUsageError, add_logs_parser
 from .errors import AssetError, CycleDataError, FitError, ParameterError, UnknownIdError
 from .fitting import autofit
 from .fleet import FIT_CLASSES, FLEET_COLUMNS, fleet_results

@@ -447,31 +447,63 @@ def _solve_sums(sums: TripSums, limits: Mapping[str, tuple[float, float]], defau
         rf = theta[1] * theta[0]
         if np.all(np.isfinite(theta)) and u_low <= theta[0] <= u_high and prof.low[0] <= rf <= prof.high[0]:
             return theta, prof.unidentified
-    # Profile over u: a scan, then golden-section search around the best point, then an exact polish.
-    grid = np.linspace(u_low, u_high, 25)
+    # Profile over u: a scan, then Brent's method around the best point, then an exact polish.
+    grid = np.linspace(u_low, u_high, 13)
     values = [prof.solve(u)[0] for u in grid]
     i = int(np.argmin(values))
     lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-    ratio = (math.sqrt(5.0) - 1.0) / 2.0
-    c, d = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
-    fc, fd = prof.solve(c)[0], prof.solve(d)[0]
-    for _ in range(60):
-        if hi - lo < 1e-13:
-            break
-        if fc < fd:
-            hi, d, fd = d, c, fc
-            c = hi - ratio * (hi - lo)
-            fc = prof.solve(c)[0]
-        else:
-            lo, c, fc = c, d, fd
-            d = lo + ratio * (hi - lo)
-            fd = prof.solve(d)[0]
-    u = 0.5 * (lo + hi)
-    candidates = [u, u_low, u_high]
+    u_best = _brent(lambda x: prof.solve(x)[0], lo, hi, grid[i], values[i])
+    candidates = [u_best, u_low, u_high]
     best_u = min(candidates, key=lambda x: prof.solve(x)[0])
     _, beta = prof.solve(best_u)
     theta = prof.theta(best_u, beta)
     return _polish(sums, prof, theta), prof.unidentified
+
+
+def _brent(f, a: float, b: float, x: float, fx: float, tol: float = 1e-12, iterations: int = 100) -> float:
+    """Minimise ``f`` on ``[a, b]`` from the interior point ``x`` (Brent's method: parabolic steps, golden fallback)."""
+    golden = 0.5 * (3.0 - math.sqrt(5.0))
+    w = v = x
+    fw = fv = fx
+    d = e = 0.0
+    for _ in range(iterations):
+        m = 0.5 * (a + b)
+        tol1 = tol * abs(x) + 1e-15
+        if abs(x - m) <= 2 * tol1 - 0.5 * (b - a):
+            break
+        parabolic = False
+        if abs(e) > tol1:
+            r = (x - w) * (fx - fv)
+            q = (x - v) * (fx - fw)
+            p = (x - v) * q - (x - w) * r
+            q = 2.0 * (q - r)
+            if q > 0:
+                p = -p
+            q = abs(q)
+            if abs(p) < abs(0.5 * q * e) and q * (a - x) < p < q * (b - x):
+                e, d = d, p / q
+                parabolic = True
+        if not parabolic:
+            e = (b - x) if x < m else (a - x)
+            d = golden * e
+        u = x + (d if abs(d) >= tol1 else math.copysign(tol1, d))
+        fu = f(u)
+        if fu <= fx:
+            if u < x:
+                b = x
+            else:
+                a = x
+            v, fv, w, fw, x, fx = w, fw, x, fx, u, fu
+        else:
+            if u < x:
+                a = u
+            else:
+                b = u
+            if fu <= fw or w == x:
+                v, fv, w, fw = w, fw, u, fu
+            elif fu <= fv or v in (x, w):
+                v, fv = u, fu
+    return x
 
 
 def _polish(sums: TripSums, prof: _Profile, theta: np.ndarray) -> np.ndarray:

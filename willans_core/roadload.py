@@ -106,8 +106,8 @@ def elevation_grade_sin(time_s, speed_mps, elevation_m, *, window_m: float = ELE
     smoothed **over distance**, not time: the samples are placed at their
     travelled distance ``s`` (trapezoid sum of speed), averaged where the car
     stood still, interpolated onto a grid every :data:`ELEVATION_GRID_M` m and
-    smoothed with a centred moving average ``window_m`` long (the ends are
-    padded with their own value). The grade of step ``n`` is then
+    smoothed with a centred moving average ``window_m`` long (shortened
+    symmetrically near the ends, so the first and last elevations are kept). The grade of step ``n`` is then
     ``sin θ_n = Δh_n / Δs_n``, the rise of the smoothed profile over the
     distance driven in the step, so the grade power ``m·g·sin θ·v`` sums to
     ``m·g·(h_end - h_start)`` of the smoothed profile, and a stop adds none.
@@ -144,10 +144,9 @@ def _smoothed_elevation(s: np.ndarray, h: np.ndarray, window_m: float) -> np.nda
     h_unique = np.bincount(inverse, weights=h) / np.bincount(inverse)
     grid = np.arange(0.0, unique_s[-1] + ELEVATION_GRID_M, ELEVATION_GRID_M)
     h_grid = np.interp(grid, unique_s, h_unique)
-    width = max(1, int(round(window_m / ELEVATION_GRID_M)))
-    width += 1 - width % 2  # odd, so the average is centred
-    pad = width // 2
-    padded = np.pad(h_grid, pad, mode="edge")
-    cum = np.concatenate([[0.0], np.cumsum(padded)])
-    smooth = (cum[width:] - cum[:-width]) / width
+    half = max(0, int(round(window_m / ELEVATION_GRID_M)) // 2)
+    i = np.arange(grid.size)
+    k = np.minimum(np.minimum(i, grid.size - 1 - i), half)  # the window shrinks at the ends, centred all along
+    cum = np.concatenate([[0.0], np.cumsum(h_grid)])
+    smooth = (cum[i + k + 1] - cum[i - k]) / (2 * k + 1)
     return np.interp(s, grid, smooth)
