@@ -568,6 +568,12 @@ def fit_sums(sums: TripSums, *, base: PowertrainParams, locks: Mapping[str, floa
         raise FitError("no seconds to fit")
     theta, unidentified = _solve_sums(sums, limits, defaults)
     params = _params_of(theta, base)
+    if locks:  # a locked value comes back exactly as given, not through 1/(1/ME)
+        exact = {k: float(v) for k, v in locks.items() if k != "cold_w_per_k"}
+        params = LogParams(
+            powertrain=replace(params.powertrain, **exact),
+            cold_w_per_k=float(locks.get("cold_w_per_k", params.cold_w_per_k)),
+        )
     hits = []
     for name in LOG_PARAMETERS:
         value = params.value(name)
