@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 
 import pytest
-
 from support import REPO_ROOT, run_cli, run_cli_json
 
 TUM = REPO_ROOT / "assets" / "real_world" / "tum_bmw_i3"

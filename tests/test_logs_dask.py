@@ -6,13 +6,12 @@ import shutil
 
 import numpy as np
 import pytest
+from support import REPO_ROOT
 
 from willans_core.logfit import fit_logs, trip_sums
 from willans_core.logs import read_log
 from willans_core.logs_dask import fit_on_cluster, log_files, read_any, trip_sums_on_cluster
 from willans_core.vehicles import load_vehicle
-
-from support import REPO_ROOT
 
 TUM = REPO_ROOT / "assets" / "real_world" / "tum_bmw_i3"
 TRIPS = ("TripA09", "TripA15", "TripB05", "TripB11", "TripB13", "TripB33")
