@@ -17,6 +17,8 @@ from .errors import (
 )
 from .fitting import BoundHit, FitFamily, FitProblem, FitResult, autofit, exact_fit_family, fit_vehicles
 from .fleet import FleetResults, fleet_results
+from .logfit import LogParams, LogsFitReport, TripPrediction, TripSums, fit_logs, predict_trip, trip_sums
+from .logs import TripLog, read_log
 from .netline import NetLine, NetPoint, epa_net_line, fit_line, model_net_line
 from .powertrain import HARD_LIMITS, PLAUSIBLE_RANGES, SWEEP_RANGES, TUNED_PARAMETERS, PowertrainParams
 from .search import search_vehicles
@@ -43,6 +45,8 @@ __all__ = [
     "FitProblem",
     "FitResult",
     "FleetResults",
+    "LogParams",
+    "LogsFitReport",
     "MissingDataError",
     "NetLine",
     "NetPoint",
@@ -50,6 +54,9 @@ __all__ = [
     "ParameterUncertainty",
     "PowertrainParams",
     "SimulationResult",
+    "TripLog",
+    "TripPrediction",
+    "TripSums",
     "Spread",
     "UnknownIdError",
     "Vehicle",
@@ -63,6 +70,7 @@ __all__ = [
     "epa_net_line",
     "exact_fit_family",
     "fit_line",
+    "fit_logs",
     "fit_uncertainty",
     "fit_vehicles",
     "fleet_results",
@@ -71,8 +79,11 @@ __all__ = [
     "load_vehicle",
     "model_net_line",
     "predict_interval",
+    "predict_trip",
+    "read_log",
     "search_vehicles",
     "simulate",
     "simulate_batch",
+    "trip_sums",
     "vehicle_ids",
 ]

@@ -21,7 +21,7 @@ import numpy as np
 
 from .assets import ASSETS_DIR
 from .errors import AssetError, CycleDataError, UnknownIdError
-from .units import G_MPS2, M_PER_MI, MPS_PER_KMH, MPS_PER_MPH
+from .units import G_MPS2, M_PER_MI, MPS_PER_KMH, MPS_PER_MPH, ROTATING_INERTIA_FACTOR
 
 #: Highest plausible speed in a cycle [m/s] (250 km/h).
 MAX_PLAUSIBLE_SPEED_MPS = 250.0 * MPS_PER_KMH
@@ -155,8 +155,6 @@ class Cycle:
         v = self.step_speed_mps
         accel = self.step_accel_mps2
         if self.grade_sin is not None:
-            from .roadload import ROTATING_INERTIA_FACTOR  # roadload imports this module
-
             accel = accel + G_MPS2 * self.grade_sin / ROTATING_INERTIA_FACTOR
         return _readonly(np.stack([v, v * v, v * v * v, accel * v]))
 

@@ -12,10 +12,7 @@ import math
 import numpy as np
 
 from .cycles import Cycle
-from .units import G_MPS2
-
-#: Rotating-inertia factor f_i applied to the test mass, Eq. (3.6).
-ROTATING_INERTIA_FACTOR = 1.04
+from .units import G_MPS2, ROTATING_INERTIA_FACTOR
 
 #: Road grades the command line accepts [%].
 GRADE_LIMITS_PCT = (-30.0, 30.0)

@@ -21,6 +21,9 @@ M_PER_MI = 1609.344
 J_PER_WH = 3600.0
 #: Standard gravity [m/s²].
 G_MPS2 = 9.80665
+#: Rotating-inertia factor f_i applied to the test mass, Eq. (3.6) (here because the cycle's kinematic
+#: basis, which carries a logged grade as g·sin θ / f_i, needs it as well as the road-load stage).
+ROTATING_INERTIA_FACTOR = 1.04
 #: EPA energy content of one gallon of gasoline equivalent [Wh/gal], Eq. (3.21).
 WH_PER_GALLON_EQUIVALENT = 33_700.0
 
