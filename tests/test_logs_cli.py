@@ -49,6 +49,9 @@ def test_fit_with_a_lock_and_extra_mass(capsys):
     )
     assert out["params"]["marginal_efficiency"] == 0.9 and out["extra_mass_kg"] == 80.0
     assert {"name": "marginal_efficiency", "kind": "locked", "value": 0.9, "limit": 0.9} in out["bounds"]
+    # two trips: a bootstrap over trips cannot give intervals, and says so instead of printing a point as one
+    assert out["intervals"] == {} and "at least 3 fitted trips" in out["intervals_note"]
+    assert out["epa_autofit"]["params"]["marginal_efficiency"] > 0
 
 
 def test_predict_defaults_to_the_vehicle_preset_and_reads_raw_files(capsys):

@@ -14,6 +14,7 @@ import os
 from pathlib import Path
 
 from .errors import CycleDataError, ParameterError
+from .fitting import autofit
 from .logfit import LOG_PARAMETERS, LogParams, fit_logs, predict_trip
 from .logs import SIGN_CHOICES, TripLog, read_log
 from .params import PARAMS
@@ -174,6 +175,14 @@ def _trip_table(results) -> str:
     return "\n".join(lines)
 
 
+def _epa_autofit(vehicle) -> dict | None:
+    """The EPA-based Auto-fit of the same car, to compare with the fit to logs (None without EPA data)."""
+    if vehicle.dc_wh_per_mi("udds") is None or vehicle.dc_wh_per_mi("hwfet") is None:
+        return None
+    result = autofit(vehicle, with_family=False)
+    return {"params": result.params.to_dict(), "message": result.message, "exact": result.exact}
+
+
 def cmd_logs_predict(args):
     """``logs predict``: per-trip energies with given parameters (the vehicle's preset by default)."""
     vehicle = load_vehicle(args.vehicle)
@@ -206,19 +215,33 @@ def cmd_logs_fit(args):
         resamples=args.resamples,
     )
     out = {"vehicle": vehicle.vehicle_id, "extra_mass_kg": args.extra_mass_kg, **report.to_dict()}
+    epa = _epa_autofit(vehicle)
+    out["epa_autofit"] = epa
     p = report.fit.params
-    iv = report.intervals
     pt = p.powertrain
+
+    def iv(name: str, fmt: str) -> str:
+        if name not in report.intervals:
+            return ""
+        low, high = report.intervals[name]
+        return f" [{low:{fmt}}, {high:{fmt}}]"
+
     lines = [
         f"{vehicle.name}: fit to {len(report.fit.trips_used)} of {len(logs)} trip(s)",
-        f"ME {pt.marginal_efficiency:.4f} [{iv['marginal_efficiency'][0]:.4f}, {iv['marginal_efficiency'][1]:.4f}], "
-        f"RF {pt.regen_fraction:.4f} [{iv['regen_fraction'][0]:.4f}, {iv['regen_fraction'][1]:.4f}]",
-        f"offset {pt.offset_w:.1f} W [{iv['offset_w'][0]:.1f}, {iv['offset_w'][1]:.1f}], "
-        f"accessory {pt.accessory_w:.1f} W [{iv['accessory_w'][0]:.1f}, {iv['accessory_w'][1]:.1f}], "
-        f"cold {p.cold_w_per_k:.1f} W/K below {p.cold_reference_c:g} °C "
-        f"[{iv['cold_w_per_k'][0]:.1f}, {iv['cold_w_per_k'][1]:.1f}]",
-        f"(90 % intervals, bootstrap over trips, {report.resamples} resamples)",
+        f"ME {pt.marginal_efficiency:.4f}{iv('marginal_efficiency', '.4f')}, "
+        f"RF {pt.regen_fraction:.4f}{iv('regen_fraction', '.4f')}",
+        f"offset {pt.offset_w:.1f} W{iv('offset_w', '.1f')}, accessory {pt.accessory_w:.1f} W{iv('accessory_w', '.1f')}, "
+        f"cold {p.cold_w_per_k:.1f} W/K below {p.cold_reference_c:g} °C{iv('cold_w_per_k', '.1f')}",
+        f"(90 % intervals, bootstrap over trips, {report.resamples} resamples)"
+        if report.intervals
+        else f"({out['intervals_note']})",
     ]
+    if epa is not None:
+        e = epa["params"]
+        lines.append(
+            f"EPA Auto-fit of the same car (City and Highway): ME {e['marginal_efficiency']:.4f}, "
+            f"RF {e['regen_fraction']:.4f}, offset {e['offset_w']:.1f} W, accessory {e['accessory_w']:.1f} W"
+        )
     for hit in report.fit.bounds:
         lines.append(f"{hit.name}: {hit.kind} ({hit.value:.6g})")
     for name, reasons in report.fit.trips_excluded.items():

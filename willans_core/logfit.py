@@ -53,6 +53,8 @@ LOG_PARAMETERS: tuple[str, ...] = (*TUNED_PARAMETERS, "cold_w_per_k")
 EXTRA_MASS_LIMITS_KG = (0.0, 2000.0)
 #: Bootstrap resamples of whole trips for the intervals.
 BOOTSTRAP_RESAMPLES = 200
+#: Fewest fitted trips a bootstrap over trips can give intervals from.
+MIN_TRIPS_FOR_INTERVALS = 3
 #: Interval level of the bootstrap intervals.
 INTERVAL_LEVEL = 0.90
 _COLUMNS = ("propel", "regen", "moving", "always", "cold")
@@ -710,7 +712,7 @@ class LogsFitReport:
     """Everything ``logs fit`` reports: the fit, intervals, per-trip and leave-one-trip-out results."""
 
     fit: LogFit
-    intervals: dict  # name -> (low, high), bootstrap over trips, always holding the fitted value
+    intervals: dict  # name -> (low, high), bootstrap over trips, holding the fitted value; {} under 3 trips
     trips: tuple[TripResult, ...]
     leave_one_out: tuple[TripResult, ...]
     resamples: int
@@ -732,6 +734,9 @@ class LogsFitReport:
                 }
                 for k, v in self.intervals.items()
             },
+            "intervals_note": ""
+            if self.intervals
+            else f"intervals need at least {MIN_TRIPS_FOR_INTERVALS} fitted trips (a bootstrap over trips)",
             "bounds": [h.to_dict() for h in self.fit.bounds],
             "trips_used": list(self.fit.trips_used),
             "trips_excluded": dict(self.fit.trips_excluded),
@@ -831,8 +836,8 @@ def _total(sums: Sequence[TripSums]) -> TripSums:
 def _bootstrap(sums, fit: LogFit, base, locks, resamples: int, seed: int) -> dict:
     """Percentile intervals over resampled trips, widened to hold the fitted value where it sits outside."""
     n = len(sums)
-    if n < 3 or resamples < 1:
-        return {name: (fit.params.value(name), fit.params.value(name)) for name in LOG_PARAMETERS}
+    if n < MIN_TRIPS_FOR_INTERVALS or resamples < 1:
+        return {}
     rng = np.random.default_rng(seed)
     stack = {k: np.array([getattr(s, k) for s in sums]) for k in _SUM_FIELDS}
     values: dict[str, list[float]] = {name: [] for name in LOG_PARAMETERS}
