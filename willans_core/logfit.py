@@ -769,7 +769,9 @@ def fit_logs(
     logs : sequence of TripLog
         The trips (one or many).
     vehicle : Vehicle
-        Road load and test mass; ``extra_mass_kg`` (driver, load) is added.
+        Road load and test mass.
+    extra_mass_kg : float
+        Driver and load on top of the test mass [kg].
     locks : mapping, optional
         Parameters held at a value (SI), names from :data:`LOG_PARAMETERS`.
     base : PowertrainParams, optional

@@ -496,8 +496,11 @@ def _read_columns(body, body_nos, delimiter, found, header, name, decimal_comma)
 
 
 def _read_fast(body, delimiter, cols) -> dict[str, np.ndarray] | None:
-    """numpy's C parser for a clean file (every needed cell a finite number); None sends the file to the
-    careful reader, which names the first bad cell."""
+    """Parse a clean file with numpy's C parser.
+
+    Every needed cell must be a finite number; None sends the file to the careful reader, which names
+    the first bad cell.
+    """
     keys = list(cols)
     order = sorted(range(len(keys)), key=lambda j: cols[keys[j]])
     use = [cols[keys[j]] for j in order]

@@ -89,6 +89,10 @@ def trip_sums_on_cluster(
         A directory, a glob (``logs/*.parquet``) or a list of files.
     vehicle : Vehicle
         Road load and test mass of the car that drove the trips.
+    extra_mass_kg : float
+        Driver and load on top of the test mass [kg].
+    sign : str
+        Sign convention of battery current (see :func:`~willans_core.logs.read_log`).
 
     Returns
     -------
