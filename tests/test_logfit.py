@@ -233,3 +233,21 @@ def test_tum_intervals_hold_the_fit_and_are_reproducible(tum_report, i3):
         seed=3,
     )
     assert again.intervals == twice.intervals
+
+
+def test_auto_regen_limit_recovers_a_limit_the_data_holds(i3):
+    from willans_core.logfit import REGEN_LIMIT_GRID_W
+
+    j = 3  # a limit on the grid (13 kW: the synthetic drives brake harder than that now and then): P_regen = RF·max(P_TR, -L_j), so P_max = RF·L_j at the wheel
+    truth = LogParams(
+        powertrain=PowertrainParams(**TRUE, max_regen_w=TRUE["regen_fraction"] * REGEN_LIMIT_GRID_W[j]),
+        cold_w_per_k=90.0,
+    )
+    trips = [_synthetic_trip(i3, truth, seed=s, temp_c=tc) for s, tc in ((8, 5.0), (9, 24.0), (10, 12.0))]
+    total = trip_sums(trips[0], i3) + trip_sums(trips[1], i3) + trip_sums(trips[2], i3)
+    fit = fit_sums(total, base=i3.preset, regen_limit="auto")
+    assert fit.limit_index == j
+    _check(fit.params, truth)
+    assert fit.params.powertrain.max_regen_w == pytest.approx(truth.powertrain.max_regen_w, rel=1e-6)
+    none = fit_sums(total, base=i3.preset)
+    assert none.params.powertrain.max_regen_w == math.inf and none.sse > fit.sse

@@ -70,6 +70,13 @@ def add_logs_parser(sub, parser_class, float_arg) -> None:
             )
             p.add_argument("--resamples", type=int, default=200, help="bootstrap resamples over trips (default 200)")
             p.add_argument(
+                "--regen-limit",
+                dest="regen_limit",
+                choices=("none", "auto"),
+                default="none",
+                help="assume no regen power limit (default), or fit one where the data says so",
+            )
+            p.add_argument(
                 "--include-implausible",
                 action="store_true",
                 help="also fit on trips whose data quality flags say they contradict themselves",
@@ -212,6 +219,7 @@ def cmd_logs_fit(args):
         extra_mass_kg=args.extra_mass_kg,
         locks=locks,
         exclude_implausible=not args.include_implausible,
+        regen_limit=args.regen_limit,
         resamples=args.resamples,
     )
     out = {"vehicle": vehicle.vehicle_id, "extra_mass_kg": args.extra_mass_kg, **report.to_dict()}
@@ -236,6 +244,10 @@ def cmd_logs_fit(args):
         if report.intervals
         else f"({out['intervals_note']})",
     ]
+    if pt.max_regen_w < math.inf:
+        lines.append(f"regen power limit {pt.max_regen_w / 1000:.1f} kW at the wheel (fitted: it lowers the error)")
+    elif args.regen_limit == "auto":
+        lines.append("regen power limit: none (a limit would not lower the error by 1 %)")
     if epa is not None:
         e = epa["params"]
         lines.append(

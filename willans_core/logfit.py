@@ -25,7 +25,6 @@ equations on the final active set exactly.
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -53,6 +52,13 @@ LOG_PARAMETERS: tuple[str, ...] = (*TUNED_PARAMETERS, "cold_w_per_k")
 EXTRA_MASS_LIMITS_KG = (0.0, 2000.0)
 #: Bootstrap resamples of whole trips for the intervals.
 BOOTSTRAP_RESAMPLES = 200
+#: Tractive braking powers L [W] at which a fitted regen power limit may start: P_regen = RF·max(P_TR, −L), so the
+#: limit at the wheel is RF·L (Eq. 3.14). Trips keep their sums for each, so limits are fitted from sums too.
+REGEN_LIMIT_GRID_W = np.geomspace(10e3, 200e3, 31)
+#: Limits of the grid fitted in full after ranking them by the relaxed problem.
+REGEN_LIMIT_SHORTLIST = 3
+#: Smallest relative drop of the squared error that makes a fit take a regen limit (the data must say so).
+REGEN_LIMIT_MIN_GAIN = 0.01
 #: Fewest fitted trips a bootstrap over trips can give intervals from.
 MIN_TRIPS_FOR_INTERVALS = 3
 #: Interval level of the bootstrap intervals.
@@ -161,6 +167,12 @@ class TripSums:
     hvac_sq: float  # Σ P_HVAC²·Δt
     hvac_y: float  # Σ P_HVAC·y·Δt
     hvac_x: np.ndarray  # Σ P_HVAC·x·Δt
+    # The regen column with a regen power limit, for each tractive threshold L of REGEN_LIMIT_GRID_W: the column
+    # max(P⁻_TR, -L), its products with every column (itself in place of the regen column), y, 1 and HVAC.
+    regen_cross: np.ndarray  # (K, 5)
+    regen_y: np.ndarray  # (K,)
+    regen_sum: np.ndarray  # (K,)
+    regen_hvac: np.ndarray  # (K,)
 
     def __add__(self, other: TripSums) -> TripSums:
         return TripSums(
@@ -171,6 +183,18 @@ class TripSums:
     def scaled(self, factor: float) -> TripSums:
         """The sums of ``factor`` copies of these trips (bootstrap weights)."""
         return TripSums(names=self.names, **{k: getattr(self, k) * factor for k in _SUM_FIELDS})
+
+    def with_limit(self, j: int | None) -> TripSums:
+        """These sums with the regen column limited at ``REGEN_LIMIT_GRID_W[j]`` (None: no limit)."""
+        if j is None:
+            return self
+        xtx = np.array(self.xtx, dtype=float)
+        xtx[1, :] = xtx[:, 1] = self.regen_cross[j]
+        xty, xsum, hvac_x = (np.array(a, dtype=float) for a in (self.xty, self.xsum, self.hvac_x))
+        xty[1], xsum[1], hvac_x[1] = self.regen_y[j], self.regen_sum[j], self.regen_hvac[j]
+        fields = {k: getattr(self, k) for k in _SUM_FIELDS}
+        fields.update(xtx=xtx, xty=xty, xsum=xsum, hvac_x=hvac_x)
+        return TripSums(names=self.names, **fields)
 
     def sse(self, theta: np.ndarray) -> float:
         """Σ (P_meas − P_model)²·Δt for column coefficients ``theta`` [W²·s]."""
@@ -192,6 +216,10 @@ class TripSums:
 
 
 _SUM_FIELDS = (
+    "regen_cross",
+    "regen_y",
+    "regen_sum",
+    "regen_hvac",
     "xtx",
     "xty",
     "yty",
@@ -284,7 +312,17 @@ def trip_sums(
         hvac_sq=float((hvac * w) @ hvac),
         hvac_y=float((hvac * w) @ y),
         hvac_x=xw.T @ hvac,
+        **_regen_grid_sums(x, y, w, hvac),
     )
+
+
+def _regen_grid_sums(x: np.ndarray, y: np.ndarray, w: np.ndarray, hvac: np.ndarray) -> dict:
+    """The regen column's sums for every limit of the grid (see :class:`TripSums`)."""
+    limited = np.maximum(x[:, 1][None, :], -REGEN_LIMIT_GRID_W[:, None])  # (K, N)
+    lw = limited * w
+    cross = lw @ x  # (K, 5): products with every column...
+    cross[:, 1] = np.einsum("kn,kn->k", lw, limited)  # ...and with itself in the regen column's place
+    return {"regen_cross": cross, "regen_y": lw @ y, "regen_sum": lw.sum(axis=1), "regen_hvac": lw @ hvac}
 
 
 def theta_of(params: LogParams) -> np.ndarray:
@@ -321,6 +359,7 @@ class LogFit:
     bounds: tuple[LogBoundHit, ...]
     trips_used: tuple[str, ...]
     trips_excluded: dict = field(default_factory=dict)  # name -> reasons
+    limit_index: int | None = None  # index into REGEN_LIMIT_GRID_W of the fitted regen limit (None: no limit)
 
 
 def _limits(locks: Mapping[str, float]) -> dict[str, tuple[float, float]]:
@@ -351,51 +390,49 @@ def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def _box_qp(h: np.ndarray, g: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
     """Minimise ``βᵀHβ − 2gᵀβ`` over ``low ≤ β ≤ high`` (H positive semi-definite, a few dimensions).
 
-    An active-set iteration from the clipped unconstrained solution; if it
-    cycles, every pattern of free/lower/upper is tried and the best feasible
-    one kept (exact for a convex problem).
+    The primal active-set method for bound constraints (Nocedal and Wright,
+    *Numerical Optimization*, 2nd ed., §16.5): from a feasible point, solve
+    for the free variables with the working set held, step as far as the box
+    allows, add the blocking bound, and drop the bound whose multiplier has the
+    wrong sign once no step is left. Finite for a convex problem; bounds may
+    be infinite, and a variable with ``low == high`` stays there.
     """
     m = g.size
-    state = np.zeros(m, dtype=int)  # 0 free, -1 at low, +1 at high
-    state[low == high] = -1
-    fixed_eq = low == high
-    for _ in range(4 * m + 4):
-        beta = np.where(state < 0, low, np.where(state > 0, high, 0.0))
-        free = state == 0
+    fixed = low == high
+    x = np.where(np.isfinite(low), low, np.where(np.isfinite(high), high, 0.0))
+    x = np.where(fixed, low, x)
+    at = np.where(np.isfinite(low) | np.isfinite(high) | fixed, np.where(np.isfinite(low), -1, 1), 0)
+    scale = np.abs(h).max() * (1.0 + np.abs(x).max()) + np.abs(g).max() + 1e-300
+    for _ in range(10 * m + 10):
+        free = at == 0
+        target = x.copy()
         if free.any():
-            rhs = g[free] - h[np.ix_(free, ~free)] @ beta[~free]
-            beta[free] = _solve(h[np.ix_(free, free)], rhs)
-        over_low, over_high = free & (beta < low - 1e-15), free & (beta > high + 1e-15)
-        if over_low.any() or over_high.any():
-            viol = np.where(over_low, low - beta, np.where(over_high, beta - high, 0.0))
-            j = int(np.argmax(viol))
-            state[j] = -1 if over_low[j] else 1
+            hf = h[free]
+            rhs = g[free] - hf[:, ~free] @ x[~free]
+            target[free] = _solve(hf[:, free], rhs)
+        step = target - x
+        if np.max(np.abs(step), initial=0.0) <= 1e-13 * (1.0 + np.abs(x).max()):
+            grad = h @ x - g  # half the gradient of the objective
+            wrong = (~fixed) & (((at < 0) & (grad < -1e-12 * scale)) | ((at > 0) & (grad > 1e-12 * scale)))
+            if not wrong.any():
+                return x
+            j = int(np.argmax(np.where(wrong, np.abs(grad), -1.0)))
+            at[j] = 0
             continue
-        grad = h @ beta - g  # half the gradient
-        release = (~fixed_eq) & (
-            ((state < 0) & (grad < -1e-12 * (1 + abs(g).max()))) | ((state > 0) & (grad > 1e-12 * (1 + abs(g).max())))
-        )
-        if not release.any():
-            return beta
-        j = int(np.argmax(np.where(release, np.abs(grad), -1.0)))
-        state[j] = 0
-    best, best_f = None, math.inf
-    for pattern in itertools.product((-1, 0, 1), repeat=m):
-        st = np.array(pattern)
-        if np.any(fixed_eq & (st == 0)):
-            continue
-        beta = np.where(st < 0, low, np.where(st > 0, high, 0.0))
-        free = st == 0
-        if free.any():
-            rhs = g[free] - h[np.ix_(free, ~free)] @ beta[~free]
-            beta[free] = _solve(h[np.ix_(free, free)], rhs)
-            if np.any(beta[free] < low[free] - 1e-9) or np.any(beta[free] > high[free] + 1e-9):
-                continue
-        f = beta @ h @ beta - 2 * g @ beta
-        if f < best_f:
-            best, best_f = beta, f
-    assert best is not None  # the all-at-bounds pattern is always feasible
-    return best
+        with np.errstate(divide="ignore", invalid="ignore"):
+            a_low = np.where(free & (step < 0) & (x + step < low), (low - x) / step, np.inf)
+            a_high = np.where(free & (step > 0) & (x + step > high), (high - x) / step, np.inf)
+        j_low, j_high = int(np.argmin(a_low)), int(np.argmin(a_high))
+        alpha, block, side = 1.0, -1, 0
+        if a_low[j_low] < alpha:
+            alpha, block, side = float(a_low[j_low]), j_low, -1
+        if a_high[j_high] < alpha:
+            alpha, block, side = float(a_high[j_high]), j_high, 1
+        x = x + alpha * step
+        if block >= 0:
+            x[block] = low[block] if side < 0 else high[block]
+            at[block] = side
+    return np.clip(x, low, high)
 
 
 class _Profile:
@@ -546,7 +583,13 @@ def _params_of(theta: np.ndarray, base: PowertrainParams) -> LogParams:
     return LogParams(powertrain=powertrain, cold_w_per_k=cold)
 
 
-def fit_sums(sums: TripSums, *, base: PowertrainParams, locks: Mapping[str, float] | None = None) -> LogFit:
+def fit_sums(
+    sums: TripSums,
+    *,
+    base: PowertrainParams,
+    locks: Mapping[str, float] | None = None,
+    regen_limit: str | int | None = "none",
+) -> LogFit:
     """Fit the parameters to summed trips (see the module doc).
 
     Parameters
@@ -558,6 +601,11 @@ def fit_sums(sums: TripSums, *, base: PowertrainParams, locks: Mapping[str, floa
         cannot identify (RF without braking, the cold term without cold).
     locks : mapping, optional
         Parameters held at a value (SI), names from :data:`LOG_PARAMETERS`.
+    regen_limit : {"auto", "none"} or int
+        ``"auto"``: try every limit of :data:`REGEN_LIMIT_GRID_W` and keep the
+        best when it lowers the squared error by at least
+        :data:`REGEN_LIMIT_MIN_GAIN` (the data says so); ``"none"``: no limit;
+        an int: that grid index.
 
     Returns
     -------
@@ -565,10 +613,40 @@ def fit_sums(sums: TripSums, *, base: PowertrainParams, locks: Mapping[str, floa
     """
     locks = dict(locks or {})
     limits = _limits(locks)
-    defaults = {n: float(getattr(base, n)) for n in TUNED_PARAMETERS} | {"cold_w_per_k": 0.0}
     if sums.duration_s <= 0:
         raise FitError("no seconds to fit")
-    theta, unidentified = _solve_sums(sums, limits, defaults)
+    if regen_limit == "none" or regen_limit is None:
+        return _fit_at(sums, None, base, locks, limits)
+    if isinstance(regen_limit, int) and not isinstance(regen_limit, bool):
+        if not 0 <= regen_limit < REGEN_LIMIT_GRID_W.size:
+            raise ParameterError(f"regen limit index {regen_limit} is outside 0..{REGEN_LIMIT_GRID_W.size - 1}")
+        return _fit_at(sums, regen_limit, base, locks, limits)
+    if regen_limit != "auto":
+        raise ParameterError(f"regen_limit {regen_limit!r:.40} is not 'auto', 'none' or a grid index")
+    free = _fit_at(sums, None, base, locks, limits)
+    # Rank the limits by the squared error of the problem relaxed to linear least squares with the box on
+    # offset, accessory and cold (one small solve each), then fit the best few in full.
+    relaxed = [_relaxed_sse(sums.with_limit(j), limits) for j in range(REGEN_LIMIT_GRID_W.size)]
+    shortlist = np.argsort(relaxed, kind="stable")[:REGEN_LIMIT_SHORTLIST]
+    fits = [_fit_at(sums, int(j), base, locks, limits) for j in shortlist]
+    best = min(fits, key=lambda f: f.sse)
+    return best if best.sse < (1.0 - REGEN_LIMIT_MIN_GAIN) * free.sse else free
+
+
+def _relaxed_sse(sums: TripSums, limits: Mapping[str, tuple[float, float]]) -> float:
+    """Squared error of θ fitted with the box on offset, accessory and cold only (ME and RF unbounded)."""
+    inf = np.inf
+    names = ("offset_w", "accessory_w", "cold_w_per_k")
+    low = np.array([-inf, -inf, *(limits[n][0] for n in names)])
+    high = np.array([inf, inf, *(limits[n][1] for n in names)])
+    return sums.sse(_box_qp(sums.xtx, sums.xty, low, high))
+
+
+def _fit_at(sums: TripSums, j: int | None, base: PowertrainParams, locks: dict, limits: dict) -> LogFit:
+    """The fit with the regen column limited at grid index ``j`` (None: no limit)."""
+    limited = sums.with_limit(j)
+    defaults = {n: float(getattr(base, n)) for n in TUNED_PARAMETERS} | {"cold_w_per_k": 0.0}
+    theta, unidentified = _solve_sums(limited, limits, defaults)
     params = _params_of(theta, base)
     if locks:  # a locked value comes back exactly as given, not through 1/(1/ME)
         exact = {k: float(v) for k, v in locks.items() if k != "cold_w_per_k"}
@@ -576,6 +654,9 @@ def fit_sums(sums: TripSums, *, base: PowertrainParams, locks: Mapping[str, floa
             powertrain=replace(params.powertrain, **exact),
             cold_w_per_k=float(locks.get("cold_w_per_k", params.cold_w_per_k)),
         )
+    rf = params.powertrain.regen_fraction
+    max_regen_w = float(rf * REGEN_LIMIT_GRID_W[j]) if j is not None and rf > 0 else math.inf
+    params = replace(params, powertrain=replace(params.powertrain, max_regen_w=max_regen_w))
     hits = []
     for name in LOG_PARAMETERS:
         value = params.value(name)
@@ -588,8 +669,14 @@ def fit_sums(sums: TripSums, *, base: PowertrainParams, locks: Mapping[str, floa
             hits.append(LogBoundHit(name, "lower", value, low))
         elif abs(value - high) <= 1e-9 * (1 + abs(high)):
             hits.append(LogBoundHit(name, "upper", value, high))
+    theta = theta_of(params)
     return LogFit(
-        params=params, theta=theta_of(params), sse=sums.sse(theta_of(params)), bounds=tuple(hits), trips_used=sums.names
+        params=params,
+        theta=theta,
+        sse=limited.sse(theta),
+        bounds=tuple(hits),
+        trips_used=sums.names,
+        limit_index=j if max_regen_w < math.inf else None,
     )
 
 
@@ -761,6 +848,7 @@ def fit_logs(
     resamples: int = BOOTSTRAP_RESAMPLES,
     seed: int = 0,
     sums: Sequence[TripSums] | None = None,
+    regen_limit: str = "none",
 ) -> LogsFitReport:
     """Fit ME, RF, offset, accessory load and the cold term to logged trips, with intervals and cross-validation.
 
@@ -785,6 +873,9 @@ def fit_logs(
         Seed of the bootstrap (the report is deterministic).
     sums : sequence of TripSums, optional
         Precomputed sums of ``logs`` (for example from :mod:`willans_core.logs_dask`).
+    regen_limit : {"none", "auto"}
+        Assume no regen power limit (the default), or fit one where the data
+        says so (see :func:`fit_sums`; each leave-one-out fit then searches too).
 
     Returns
     -------
@@ -812,18 +903,21 @@ def fit_logs(
             f"every trip is implausible ({'; '.join(f'{k}: {v[0]}' for k, v in list(excluded.items())[:3])})"
         )
     total = _total([all_sums[i] for i in used])
-    fit = fit_sums(total, base=base, locks=locks)
+    fit = fit_sums(total, base=base, locks=locks, regen_limit=regen_limit)
     fit = replace(fit, trips_excluded=excluded)
     trips = tuple(
-        _trip_result(log, s, fit.theta, log.name not in excluded) for log, s in zip(logs, all_sums, strict=True)
+        _trip_result(log, s.with_limit(fit.limit_index), fit.theta, log.name not in excluded)
+        for log, s in zip(logs, all_sums, strict=True)
     )
     loo = []
     for i, log in enumerate(logs):
         rest = [all_sums[j] for j in used if j != i]
         if not rest:
             continue
-        theta = fit_sums(_total(rest), base=base, locks=locks).theta
-        loo.append(_trip_result(log, all_sums[i], theta, log.name not in excluded))
+        held_out = fit_sums(_total(rest), base=base, locks=locks, regen_limit=regen_limit)
+        loo.append(
+            _trip_result(log, all_sums[i].with_limit(held_out.limit_index), held_out.theta, log.name not in excluded)
+        )
     intervals = _bootstrap([all_sums[i] for i in used], fit, base, locks, resamples, seed)
     return LogsFitReport(fit=fit, intervals=intervals, trips=trips, leave_one_out=tuple(loo), resamples=resamples)
 
@@ -847,7 +941,8 @@ def _bootstrap(sums, fit: LogFit, base, locks, resamples: int, seed: int) -> dic
         counts = np.bincount(rng.integers(0, n, n), minlength=n).astype(float)
         weighted: dict = {k: np.tensordot(counts, v, axes=1) for k, v in stack.items()}
         resample = TripSums(names=(), **weighted)
-        params = fit_sums(resample, base=base, locks=locks).params
+        # The regen limit stays where the fit to all trips put it: intervals are conditional on it.
+        params = fit_sums(resample, base=base, locks=locks, regen_limit=fit.limit_index).params
         for name in LOG_PARAMETERS:
             values[name].append(params.value(name))
     tail = 100.0 * (1.0 - INTERVAL_LEVEL) / 2.0
