@@ -364,6 +364,11 @@ class AccessoryCurve:
         }
 
 
+#: Top of the default accessory-load curve [W]: the loads a summer-to-mild-winter cabin draws. (The hard limit
+#: is higher, 10 kW, so that logged winter heaters fit; the curve's 100 W steps stay readable at 3 kW.)
+ACCESSORY_CURVE_MAX_W = 3000.0
+
+
 def accessory_curve(
     vehicle: Vehicle,
     params: PowertrainParams | None = None,
@@ -379,7 +384,7 @@ def accessory_curve(
     params = vehicle.preset if params is None else params
     if usable_kwh is None and math.isfinite(vehicle.usable_kwh):
         usable_kwh = vehicle.usable_kwh
-    loads = np.linspace(0.0, HARD_LIMITS["accessory_w"][1], 31) if loads_w is None else np.asarray(loads_w, float)
+    loads = np.linspace(0.0, ACCESSORY_CURVE_MAX_W, 31) if loads_w is None else np.asarray(loads_w, float)
     if loads.ndim != 1 or loads.size == 0 or not np.all(np.isfinite(loads)) or np.any(loads < 0):
         raise ParameterError("accessory loads must be a non-empty list of finite, non-negative watts")
     current = params.accessory_w
