@@ -43,11 +43,13 @@ with left:
     options = list(VEHICLE_NAMES)
     if query.strip():
         found = search(query, limit=None)
-        for note in found.notes(query):
+        for note in found.lead_notes(query):
             st.caption(text.plain(note))
         if found.vehicles:
             options = [v.vehicle_id for v in found.vehicles]
             st.caption(f"{len(options)} vehicle(s) match; pick one below.")
+        for note in found.excluded_notes():
+            st.caption(text.plain(note))
         if state.vehicle_id() not in options:
             options.insert(0, state.vehicle_id())
     st.selectbox(

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support import load_tool, read_csv, run_cli
+from support import read_csv, run_cli
 
 from willans_core import catalogue as cat
 from willans_core import fleet as fl
@@ -35,7 +35,7 @@ SOURCE = REPO_ROOT / "tools" / "source_data" / "epa_test_car_ev_configs.csv"
 CATALOGUE_MD = REPO_ROOT / "assets" / "vehicles" / "CATALOGUE.md"
 THESIS_FILE = REPO_ROOT / "assets" / "vehicles" / "thesis_vehicles.csv"
 #: Kept rows, CATALOGUE.md "Exclusion rules and counts".
-KEPT = 314
+KEPT = 440  # MY2011-2024: the base extract plus EPA's MY2023 (2024-05-17) and MY2024 releases
 ID_PATTERN = re.compile(r"^epa-(\d{4})-([a-z0-9]+(?:-[a-z0-9]+)*)-(\d)$")
 #: Words that name a plug-in hybrid or range extender (none may remain).
 PHEV_WORDS = re.compile(r"phev|plug-in|\brex\b|energi|e-hybrid|hybrid|\bt8\b|a3 e-tron|volt\b|prius", re.I)
@@ -43,7 +43,9 @@ PHEV_WORDS = re.compile(r"phev|plug-in|\brex\b|energi|e-hybrid|hybrid|\bt8\b|a3 
 
 @pytest.fixture(scope="module")
 def build():
-    return load_tool("build_catalogue")
+    from willans_core import catalogue_build
+
+    return catalogue_build
 
 
 run = run_cli
@@ -79,7 +81,7 @@ def test_every_kept_row_is_a_valid_battery_electric_vehicle(rows, build):
         assert build.engine_displacement_l(r["test_group"]) in (0.0, None), where
         assert not PHEV_WORDS.search(f"{r['make']} {r['model']} {r['epa_model']}"), where
         assert r["drive"] in cat.DRIVES, where
-        assert 2011 <= r["model_year"] <= 2023, where
+        assert 2011 <= r["model_year"] <= 2024, where
         assert r["source_file_year"] == str(r["model_year"]) and r["csv_rows"], where
     assert len(cat.catalogue_vehicles()) == KEPT  # each row is a valid Vehicle
 
@@ -87,7 +89,7 @@ def test_every_kept_row_is_a_valid_battery_electric_vehicle(rows, build):
 def test_flagged_fuel_economy_is_derived_as_documented(rows):
     converted = [r for r in rows if "fe_converted_from_kwh_per_100mi" in r["flags"]]
     repeats = [r for r in rows if "fe_mean_of_repeats" in r["flags"]]
-    assert len(converted) == 34 and len(repeats) == 18  # CATALOGUE.md flag table
+    assert len(converted) == 44 and len(repeats) == 23  # CATALOGUE.md flag table
     for r in converted:
         # MPGe = 33.7 kWh/gal × 100 / (mean kWh/100 mi), Eq. (3.21); confirmed by a fueleconomy.gov id.
         for printed, used in ((r["cd_udds_as_printed"], r["city_mpge"]), (r["cd_hwy_as_printed"], r["highway_mpge"])):
@@ -129,8 +131,9 @@ def test_thesis_vehicles_in_the_catalogue_carry_the_thesis_road_load(rows):
 
 
 def test_rebuild_gives_the_same_bytes(tmp_path, build, capsys):
+    # The base extract plus EPA's own MY2023 and MY2024 workbooks (the defaults), through the tools script.
     out = tmp_path / "epa_catalogue.csv"
-    assert build.main(["--source", str(SOURCE), "--out", str(out)]) == 0
+    assert build.main(["--base", str(SOURCE), "--out", str(tmp_path)]) == 0
     printed = capsys.readouterr().out
     assert out.read_bytes() == cat.CATALOGUE_FILE.read_bytes()
     assert (tmp_path / "epa_excluded.csv").read_bytes() == cat.EXCLUDED_FILE.read_bytes()
@@ -145,7 +148,7 @@ def test_rebuild_gives_the_same_bytes(tmp_path, build, capsys):
 
 
 def test_build_refuses_missing_source(tmp_path, build, capsys):
-    assert build.main(["--source", str(tmp_path / "none.csv"), "--out", str(tmp_path / "x.csv")]) == 2
+    assert build.main(["--base", str(tmp_path / "none.csv"), "--out", str(tmp_path / "x")]) == 2
     assert "not found" in capsys.readouterr().err
 
 
@@ -263,7 +266,7 @@ def test_every_catalogue_vehicle_is_found_by_its_name():
 
 def test_facets_and_filters():
     facets = cat.catalogue_facets()
-    assert facets["years"] == list(range(2011, 2024))
+    assert facets["years"] == list(range(2011, 2025))
     assert "Tesla" in facets["makes"] and "Lucid" in facets["makes"] and "2022" not in facets["makes"]
     assert facets["drives"] == ["AWD", "4WD", "FWD", "RWD"]
     vehicles = cat.catalogue_vehicles()
@@ -274,7 +277,7 @@ def test_facets_and_filters():
     assert both and all({2021, 2022} & set(v.model_years) and v.drive == "RWD" for v in both)
     assert search.filter_vehicles(vehicles, year="2020") == search.filter_vehicles(vehicles, year=2020)
     assert search.filter_vehicles(vehicles, year=2011, make="tesla") == []  # valid values, no vehicle
-    with pytest.raises(UnknownIdError, match="years here: 2011-2023"):
+    with pytest.raises(UnknownIdError, match="years here: 2011-2024"):
         search.filter_vehicles(vehicles, year=1999)
     with pytest.raises(ParameterError, match="whole number"):
         search.filter_vehicles(vehicles, year=2020.5)

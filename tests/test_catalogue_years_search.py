@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from streamlit.testing.v1 import AppTest
-from support import load_tool
+
 
 from willans_core import catalogue as cat
 from willans_core import fleet as fl
@@ -30,7 +30,9 @@ if str(ROOT) not in sys.path:  # the Fleet page imports ui from the repository r
 
 @pytest.fixture(scope="module")
 def build_module():
-    return load_tool("build_catalogue")
+    from willans_core import catalogue_build
+
+    return catalogue_build
 
 
 def names(text: str) -> list[str]:
@@ -43,8 +45,8 @@ def names(text: str) -> list[str]:
 def test_every_listed_year_and_alias_finds_its_row(rows):
     """Each row answers to each model year EPA listed its test under, and to each carry-over id."""
     by_id = {r["vehicle_id"]: r for r in rows}
-    assert sum(len(r["model_years"]) for r in rows) == 522  # CATALOGUE.md counts table
-    assert sum(len(r["aliases"]) for r in rows) == 208
+    assert sum(len(r["model_years"]) for r in rows) == 720  # CATALOGUE.md counts table
+    assert sum(len(r["aliases"]) for r in rows) == 280
     for r in rows:
         assert r["model_years"] == tuple(sorted(r["model_years"])) and r["model_year"] == r["model_years"][0]
         vehicles = cat.catalogue_vehicles()
@@ -87,8 +89,8 @@ def test_year_filters_match_any_listed_year_and_statistics_count_each_test_once(
     f2023 = fl.fleet_results(year=2023)
     assert "epa-2019-hyx-os9f6eu03ac-0" in f2023.vehicle_ids
     assert len(set(f2023.vehicle_ids)) == len(f2023)
-    assert len(fleet) == len(set(fleet.vehicle_ids)) == 314
-    assert cat.catalogue_facets()["years"] == list(range(2011, 2024))
+    assert len(fleet) == len(set(fleet.vehicle_ids)) == 440
+    assert cat.catalogue_facets()["years"] == list(range(2011, 2025))
 
 
 def test_fleet_cli_year_filter_uses_listed_years(capsys):
@@ -129,7 +131,9 @@ def test_forgiving_spellings(text, expected):
 
 def test_mustang_finds_every_mach_e_row():
     mach_e = [v for v in cat.catalogue_vehicles() if "mach-e" in v.model.casefold()]
-    assert len(mach_e) == 13  # the issue's count: 13 Mach-E rows, 11 of which EPA prints without "Mustang"
+    # 18 Mach-E rows: the MY2011-2023 extract's 13, the two PGW1 configs the 2024-05-17 MY2023 release added
+    # and three MY2024 tests (PROVENANCE_2024.md §3); 13 of them EPA prints without "Mustang".
+    assert len(mach_e) == 18
     found = search_vehicles("mustang", limit=None)
     assert all(v in found for v in mach_e)
     assert all(v.model.startswith("Mustang Mach-E") for v in mach_e)  # display name, EPA's kept in a column
@@ -145,19 +149,30 @@ def test_close_match_fallback_says_what_it_did():
 
 @pytest.mark.parametrize(
     ("text", "rule"),
-    [("rivian", "fe_unverified"), ("rav4 ev", "fe_unverified"), ("volt", "not_bev"), ("2014 p85d", "fe_unverified")],
+    [
+        ("rivian", {"fe_unit_unexplained", "fe_missing"}),
+        ("rav4 ev", {"fe_unit_unexplained"}),
+        ("volt", {"not_bev"}),
+        ("2014 p85d", {"fe_unit_unexplained"}),
+        ("lucid 2024", {"fe_placeholder"}),
+        ("silverado 2024", {"fe_label_values"}),
+    ],
 )
 def test_excluded_vehicles_name_their_rule(text, rule):
     result = search(text, limit=None)
-    assert result.excluded and {e["rule"] for e in result.excluded} == {rule}
+    assert result.excluded and {e["rule"] for e in result.excluded} == rule
     note = " ".join(result.notes(text))
-    assert "excluded by rule" in note and cat.EXCLUSION_RULES[rule] in note
+    assert all(cat.EXCLUSION_RULES[r] in note for r in rule)
+    if not result.vehicles:
+        assert note.startswith("not in the catalogue, because ")
 
 
 def test_cli_search_prints_the_excluded_rule(capsys):
     assert main(["vehicles", "--search", "rivian"]) == 0
     out = capsys.readouterr().out
-    assert "no vehicle matches 'rivian'" in out and "excluded by rule 7" in out and "Rivian R1S" in out
+    # Every Rivian test is excluded (PROVENANCE_2024.md §5: its values are not kWh/100 mi; MY2024 has MCT only).
+    assert "no vehicle matches 'rivian'" in out and "rule 10" in out and "Rivian R1S" in out
+    assert "not in the catalogue, because its fuel economy is in a unit no known conversion explains" in out
 
 
 def test_display_names_are_clean_and_epa_names_kept(rows):
@@ -233,17 +248,22 @@ def test_kwh_match_requires_the_model_name(build_module):
 
 
 def test_rows_far_from_their_label_are_flagged_and_shown(rows, fleet):
-    # The 2022 Bolt EV prints 129 / 109 MPGe; fueleconomy.gov 43955 (2022 Bolt EV): 186.6 / 155.7 -> -30.9 %.
-    bolt = cat.catalogue_row("epa-2022-gmx-1nfv5831-0")
-    assert "fe_far_from_label" in bolt["flags"] and float(bolt["label_gap_pct"]) == pytest.approx(
-        100 * (129 / 186.6 - 1), abs=0.01
+    # The 2023 EQS 450 4MATIC prints 125.4 / 130.5 MPGe; fueleconomy.gov 46009 (2023 EQS 450 4Matic): 141.2 / 147.0,
+    # so City -11.19 % and Highway -11.22 %, the larger kept.
+    eqs = cat.catalogue_row("epa-2023-mbx-v297ed140f245r-z2388-0")
+    assert "fe_far_from_label" in eqs["flags"] and float(eqs["label_gap_pct"]) == pytest.approx(
+        100 * (130.5 / 147.0 - 1), abs=0.01
     )
     flagged = [r for r in rows if "fe_far_from_label" in r["flags"]]
-    assert len(flagged) == 15
+    assert len(flagged) == 20  # CATALOGUE.md flag table
     assert all(abs(float(r["label_gap_pct"])) > 5.0 for r in flagged)
     assert all(abs(float(r["label_gap_pct"])) <= 5.0 for r in rows if r["label_gap_pct"] and r not in flagged)
-    i = fleet.vehicle_ids.index("epa-2022-gmx-1nfv5831-0")
+    i = fleet.vehicle_ids.index("epa-2023-mbx-v297ed140f245r-z2388-0")
     assert "fe_far_from_label" in fleet.rows()[i]["data_flags"]
+    # The 2022 Bolt EV, flagged at -30.9 % before, prints its label (129 / 109 against fueleconomy.gov 43955's
+    # label 131 / 109; unadjusted 186.6 / 155.7): excluded by the label-values rule now.
+    bolt = next(e for e in cat.excluded_tests() if e["vehicle_id"] == "epa-2022-gmx-1nfv5831-0")
+    assert bolt["rule"] == "fe_label_values" and "131 / 109" in bolt["detail"]
 
 
 def test_catalogue_md_lists_each_correction():
@@ -255,7 +275,7 @@ def test_catalogue_md_lists_each_correction():
         "fe_far_from_label",
         "epa-2023-fmx-pma00006-0",
         "GV70",
-        "| – | **kept** | **314** |",
+        "| – | **kept** | **440** |",
     ):
         assert text in doc, text
 
@@ -338,7 +358,7 @@ def test_fleet_json_and_csv_carry_window_bound_and_class(capsys):
     row = json.loads(capsys.readouterr().out)[0]
     assert row["fit_class"] == "beyond_model" and row["eta_window"] == "none in 0.70-1.00"
     assert row["eta_window_min"] is None and row["binding_bound"]
-    assert main(["fleet", "--make", "volvo", "--csv"]) == 0
+    assert main(["fleet", "--make", "polestar", "--csv"]) == 0
     table = list(csv.DictReader(io.StringIO(capsys.readouterr().out)))
     assert {"eta_window", "eta_window_low_limit", "eta_window_high_limit", "binding_bound", "fit_class"} <= set(
         table[0]
@@ -418,7 +438,7 @@ def test_vehicle_page_search_box_forgives_and_explains():
     box.set_value("porche taycan").run()
     assert any("showing results for 'porsche taycan'" in c.value for c in at.caption)
     box.set_value("rivian").run()
-    assert any("excluded by rule 7" in c.value for c in at.caption)
+    assert any("rule 10" in c.value for c in at.caption)
     box.set_value("2023 kona").run()
     [pick] = [w for w in at.selectbox if w.key == "w_vehicle"]
     assert any(o.endswith("epa-2019-hyx-os9f6eu03ac-0") for o in pick.options)  # the 2019 test, listed for 2023

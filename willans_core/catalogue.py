@@ -1,9 +1,9 @@
 """The EPA catalogue: every battery-electric vehicle the EPA tested, loaded and validated.
 
 The catalogue ``assets/vehicles/epa_catalogue.csv`` holds the battery-electric rows of the
-MY2011-2023 EPA Test Car Lists, one per tested configuration, with a stable id such as
+MY2011-2024 EPA Test Car Lists, one per tested configuration, with a stable id such as
 ``epa-2019-tsl-xd219-126944-0`` (``epa-<file year>-<manufacturer code>-<Test Vehicle ID>-<config>``).
-It is built by ``tools/build_catalogue.py``; ``assets/vehicles/CATALOGUE.md`` gives the source and
+It is built by :mod:`willans_core.catalogue_build` (``python -m willans_core catalogue build``); ``assets/vehicles/CATALOGUE.md`` gives the source and
 every exclusion rule with its count.
 
 The Test Car List gives road load, ETW and City/Highway fuel economy but no charging efficiency:
@@ -294,22 +294,26 @@ def catalogue_facets() -> dict[str, list]:
 
 #: Tests the catalogue leaves out (written by the build beside the catalogue), one row per test.
 EXCLUDED_FILE = VEHICLES_DIR / "epa_excluded.csv"
-#: Exclusion rule -> plain words (CATALOGUE.md "Exclusion rules and counts").
+#: Exclusion rule -> plain words, completing "not in the catalogue, because ..." (CATALOGUE.md "Exclusion rules").
 EXCLUSION_RULES = {
-    "not_bev": "rule 1: a plug-in hybrid or range extender",
-    "engine_in_test_group": "rule 2: an engine in the EPA test group (a plug-in hybrid)",
-    "road_load_missing": "rule 4: road load missing",
-    "fe_missing": "rule 5: City or Highway fuel economy missing or zero",
-    "fe_mixed_units": "rule 6: City and Highway fuel economy in different units",
-    "fe_unverified": "rule 7: fuel economy printed in kWh/100 mi that fueleconomy.gov does not confirm",
-    "fe_implausibly_high": "rule 8: fuel economy above 250 MPGe (a unit or entry error)",
-    "out_of_model_range": "rule 9: outside the model's input ranges",
+    "not_bev": "it is a plug-in hybrid or range extender (rule 1)",
+    "engine_in_test_group": "its EPA test group has an engine: a plug-in hybrid (rule 2)",
+    "road_load_missing": "its road load is missing (rule 4)",
+    "fe_missing": "EPA lists no CD UDDS and CD HWY pair for it (rule 5)",
+    "fe_placeholder": "its fuel economy is a fill value (900 or more), not a result (rule 6)",
+    "fe_label_values": "EPA printed its label (adjusted) MPGe where the unadjusted result belongs (rule 7)",
+    "fe_mixed_units": "its City and Highway fuel economy are in different units (rule 8)",
+    "fe_unverified": "its fuel economy looks like kWh/100 mi and fueleconomy.gov has no label of the model to check it (rule 9)",
+    "fe_unit_unexplained": "its fuel economy is in a unit no known conversion explains (rule 10)",
+    "fe_implausibly_high": "its fuel economy is above 250 MPGe, a unit or entry error (rule 11)",
+    "out_of_model_range": "it is outside the model's input ranges (rule 12)",
 }
 
 
 def excluded_tests(path: str | Path | None = None) -> tuple[dict, ...]:
     """The tests the catalogue excludes: ``vehicle_id``, ``make``, ``model``, ``model_years`` (ints),
-    ``aliases``, ``rule`` (a key of :data:`EXCLUSION_RULES`), ``reason`` (its words), ``epa_name``.
+    ``aliases``, ``rule`` (a key of :data:`EXCLUSION_RULES`), ``reason`` (its words), ``detail`` (the
+    values that broke the rule, may be empty), ``epa_name``.
 
     Raises
     ------
@@ -337,6 +341,7 @@ def _excluded(path: Path) -> tuple[dict, ...]:
                 "model_years": years,
                 "aliases": tuple(a for a in (row.get("aliases") or "").split(";") if a),
                 "reason": EXCLUSION_RULES[rule],
+                "detail": row.get("detail") or "",
             }
         )
     return tuple(out)

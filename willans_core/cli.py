@@ -16,6 +16,7 @@ import sys
 from dataclasses import replace
 from typing import Any
 
+from . import catalogue_build
 from . import uncertainty as unc
 from .catalogue import catalogue_facets, catalogue_ids
 from .cold import LABEL_IMPLIED, cold_fit, cold_tests, label_implied_usable_kwh
@@ -253,8 +254,7 @@ def cmd_vehicles(args):
         text = _table(shown, columns)
         if not rows:
             text = f"no vehicle matches {args.search!r}; try part of a make, model, year or id (e.g. 'tesla 2019')"
-        notes = found.notes(args.search)
-        return rows, "\n".join([*notes, text] if rows else [text, *notes])
+        return rows, "\n".join([*found.lead_notes(args.search), text, *found.excluded_notes()])
     if args.limit is not None:
         raise UsageError("--limit applies to --search; use --search TEXT --limit N")
     rows = [
@@ -774,6 +774,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("cold", cmd_cold, "20 °F FTP results and the heating load the model needs; lists them without --vehicle")
     p.add_argument("--vehicle", help="vehicle id with a 20 °F result (see 'cold')")
     p.add_argument("--usable-kwh", dest="usable_kwh", type=_float_arg, help="usable battery energy [kWh] for the range")
+    catalogue_build.register_cli(add)
     return parser
 
 

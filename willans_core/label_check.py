@@ -1,7 +1,8 @@
 """The model's label values against fueleconomy.gov's, for the catalogue vehicles that match.
 
-``assets/vehicles/fueleconomy_gov_ev_vehicles.csv`` holds fueleconomy.gov's
-EV rows (MY2011-2023): unadjusted City/Highway MPGe (``UCity``,
+``assets/vehicles/fueleconomy_gov_ev_vehicles.csv`` (MY2011-2023) and
+``fueleconomy_gov_ev_vehicles_2024_2026.csv`` (MY2024-2026) hold fueleconomy.gov's
+EV rows: unadjusted City/Highway MPGe (``UCity``,
 ``UHighway``), label City/Highway/Combined MPGe, kWh/100 mi and range. A
 catalogue vehicle (one Test Car List configuration) matches a
 fueleconomy.gov row when all of these hold:
@@ -40,6 +41,8 @@ from .label import CAP_FACTOR, LabelResult, vehicle_label
 from .vehicles import VEHICLES_DIR, Vehicle
 
 FUELECONOMY_FILE = VEHICLES_DIR / "fueleconomy_gov_ev_vehicles.csv"
+#: Every fueleconomy.gov table the check reads (the later one adds MY2024-2026; see CATALOGUE.md "Source").
+FUELECONOMY_FILES = (FUELECONOMY_FILE, VEHICLES_DIR / "fueleconomy_gov_ev_vehicles_2024_2026.csv")
 #: Largest relative difference of unadjusted City and Highway MPGe for a match.
 MATCH_TOLERANCE = 0.01
 #: A fueleconomy.gov label within this of 0.7 × unadjusted (after EPA's rounding to whole MPGe) used the 0.7 cap.
@@ -62,19 +65,19 @@ _NUMBERS = (
 @lru_cache(maxsize=1)
 def fueleconomy_rows() -> tuple[dict, ...]:
     """fueleconomy.gov's EV rows (numbers as float, ``year`` as int)."""
-    raw = read_rows(FUELECONOMY_FILE, "label data")
     rows = []
-    for line, row in enumerate(raw, start=2):
-        out = dict(row)
-        for key in _NUMBERS:
-            try:
-                out[key] = float(row[key])
-            except (KeyError, TypeError, ValueError):
-                raise AssetError(
-                    f"label data {FUELECONOMY_FILE} is corrupt: line {line} column {key!r} is {row.get(key)!r}"
-                ) from None
-        out["year"] = int(out["year"])
-        rows.append(out)
+    for path in FUELECONOMY_FILES:
+        for line, row in enumerate(read_rows(path, "label data"), start=2):
+            out = dict(row)
+            for key in _NUMBERS:
+                try:
+                    out[key] = float(row[key])
+                except (KeyError, TypeError, ValueError):
+                    raise AssetError(
+                        f"label data {path} is corrupt: line {line} column {key!r} is {row.get(key)!r}"
+                    ) from None
+            out["year"] = int(out["year"])
+            rows.append(out)
     return tuple(rows)
 
 

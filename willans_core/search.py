@@ -28,6 +28,9 @@ MAKE_ALIASES = {
 }
 #: Words that stand for each other in model names (EPA writes both "Electric" and "EV").
 WORD_ALIASES = (("electric", "ev"),)
+#: Words users add that EPA does not print (every vehicle here is battery-electric): a query word among
+#: these that a vehicle does not answer to is passed over, as long as the query has another word.
+GENERIC_WORDS = frozenset({"ev", "evs", "bev", "electric", "electrics", "battery"})
 #: Close-match cut-off of the "did you mean" fallback (difflib ratio; "porche" -> "porsche" is 0.92).
 CLOSE_MATCH_CUTOFF = 0.8
 
@@ -43,18 +46,43 @@ class SearchResult:
     excluded: tuple[dict, ...]
 
     def notes(self, text: str) -> list[str]:
-        """Plain sentences for the user: the correction made, and the excluded tests that match (by rule)."""
-        out = []
+        """Plain sentences for the user: the correction made, then the excluded tests that match (by rule).
+
+        :meth:`lead_notes` and :meth:`excluded_notes` give the two parts, for a caller that prints the
+        vehicles between them (a query that found vehicles must not open with "not in the catalogue").
+        """
+        return [*self.lead_notes(text), *self.excluded_notes()]
+
+    def lead_notes(self, text: str) -> list[str]:
+        """The correction made, if any: what to say before the vehicles found."""
         if self.query_used is not None:
-            out.append(f"nothing matches {text!r}; showing results for {self.query_used!r}")
-        by_reason: dict[str, dict[str, int]] = {}
+            return [f"nothing matches {text!r}; showing results for {self.query_used!r}"]
+        return []
+
+    def excluded_notes(self) -> list[str]:
+        """The excluded tests that match, one sentence per rule: what to say after the vehicles found.
+
+        With no vehicle found: "not in the catalogue, because ...: <names>"; with vehicles found the
+        sentence says the excluded tests matched as well ("also matched, not in the catalogue: ...").
+        """
+        by_reason: dict[str, dict[str, list[str]]] = {}
         for row in self.excluded:
             names = by_reason.setdefault(row["reason"], {})
-            names[row["name"]] = names.get(row["name"], 0) + 1
+            names.setdefault(row["name"], []).append(row.get("detail", ""))
+        out = []
         for reason, names in by_reason.items():
-            shown = [f"{n} ({k} tests)" if k > 1 else n for n, k in list(names.items())[:6]]
+            shown = []
+            for name, details in list(names.items())[:6]:
+                label = f"{name} ({len(details)} tests)" if len(details) > 1 else name
+                if len(names) == 1 and len(details) == 1 and details[0]:
+                    label += f" ({details[0]})"
+                shown.append(label)
             more = f" and {len(names) - 6} more" if len(names) > 6 else ""
-            out.append(f"not in the catalogue, excluded by {reason}: {', '.join(shown)}{more}")
+            listed = f"{', '.join(shown)}{more}"
+            if self.vehicles:
+                out.append(f"also matched, not in the catalogue: {listed}, because {reason}")
+            else:
+                out.append(f"not in the catalogue, because {reason}: {listed}")
         return out
 
 
@@ -83,7 +111,13 @@ def search(text: str, limit: int | None = 20, vehicles: Sequence[Vehicle] | None
     excluded: tuple[dict, ...] = ()
     if vehicles is None and any(len(q) >= 3 and not q.isdigit() for q in query):
         excluded = tuple(
-            {"name": name, "reason": row["reason"], "vehicle_id": row["vehicle_id"], "rule": row["rule"]}
+            {
+                "name": name,
+                "reason": row["reason"],
+                "detail": row.get("detail", ""),
+                "vehicle_id": row["vehicle_id"],
+                "rule": row["rule"],
+            }
             for row, name, stack in _excluded_haystacks()
             if _all_match(words, stack)
         )
@@ -95,7 +129,8 @@ def search_vehicles(text: str, limit: int | None = 20, vehicles: Sequence[Vehicl
 
     Forgiving: case, spaces and punctuation do not matter (``ioniq5``, ``f150``, ``etron``,
     ``ipace``, ``modelx``, ``ev 6``, ``id4``); makes answer to their usual other names
-    (:data:`MAKE_ALIASES`: ``chevy``, ``vw``), ``EV`` and ``Electric`` stand for each other,
+    (:data:`MAKE_ALIASES`: ``chevy``, ``vw``), ``EV`` and ``Electric`` stand for each other and,
+    with another word beside them, may be left out like ``BEV`` (:data:`GENERIC_WORDS`),
     Mach-E rows answer to ``Mustang``, and a catalogue row answers to every model year EPA
     listed its test under and to its alias ids. Every word of ``text`` must begin a word of the
     vehicle's text (a number of one or two digits must equal one), or, from three characters on,
@@ -150,6 +185,7 @@ _SEP = "\x00"
 
 def _all_match(query: tuple[str, ...], stack: _Stack) -> bool:
     """Every query word matches, alone or joined with the words after it (``ev`` ``6`` as ``ev6``)."""
+    optional = any(q not in GENERIC_WORDS for q in query)
     i = 0
     while i < len(query):
         for j in range(len(query), i, -1):
@@ -158,7 +194,9 @@ def _all_match(query: tuple[str, ...], stack: _Stack) -> bool:
                 i = j
                 break
         else:
-            return False
+            if not (optional and query[i] in GENERIC_WORDS):
+                return False
+            i += 1  # "kia ev9 electric", "ioniq 5 ev", "bev": EPA does not print the word
     return True
 
 
@@ -409,6 +447,7 @@ def _span(years: list[int]) -> str:
 
 
 __all__ = [
+    "GENERIC_WORDS",
     "MAKE_ALIASES",
     "SearchResult",
     "filter_vehicles",
