@@ -35,7 +35,7 @@ SOURCE = REPO_ROOT / "tools" / "source_data" / "epa_test_car_ev_configs.csv"
 CATALOGUE_MD = REPO_ROOT / "assets" / "vehicles" / "CATALOGUE.md"
 THESIS_FILE = REPO_ROOT / "assets" / "vehicles" / "thesis_vehicles.csv"
 #: Kept rows, CATALOGUE.md "Exclusion rules and counts".
-KEPT = 440  # MY2011-2024: the base extract plus EPA's MY2023 (2024-05-17) and MY2024 releases
+KEPT = 439  # MY2011-2024: the base extract plus EPA's MY2023 (2024-05-17) and MY2024 releases
 ID_PATTERN = re.compile(r"^epa-(\d{4})-([a-z0-9]+(?:-[a-z0-9]+)*)-(\d)$")
 #: Words that name a plug-in hybrid or range extender (none may remain).
 PHEV_WORDS = re.compile(r"phev|plug-in|\brex\b|energi|e-hybrid|hybrid|\bt8\b|a3 e-tron|volt\b|prius", re.I)

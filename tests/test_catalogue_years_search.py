@@ -45,7 +45,7 @@ def names(text: str) -> list[str]:
 def test_every_listed_year_and_alias_finds_its_row(rows):
     """Each row answers to each model year EPA listed its test under, and to each carry-over id."""
     by_id = {r["vehicle_id"]: r for r in rows}
-    assert sum(len(r["model_years"]) for r in rows) == 720  # CATALOGUE.md counts table
+    assert sum(len(r["model_years"]) for r in rows) == 719  # CATALOGUE.md counts table
     assert sum(len(r["aliases"]) for r in rows) == 280
     for r in rows:
         assert r["model_years"] == tuple(sorted(r["model_years"])) and r["model_year"] == r["model_years"][0]
@@ -89,7 +89,7 @@ def test_year_filters_match_any_listed_year_and_statistics_count_each_test_once(
     f2023 = fl.fleet_results(year=2023)
     assert "epa-2019-hyx-os9f6eu03ac-0" in f2023.vehicle_ids
     assert len(set(f2023.vehicle_ids)) == len(f2023)
-    assert len(fleet) == len(set(fleet.vehicle_ids)) == 440
+    assert len(fleet) == len(set(fleet.vehicle_ids)) == 439
     assert cat.catalogue_facets()["years"] == list(range(2011, 2025))
 
 
@@ -131,9 +131,10 @@ def test_forgiving_spellings(text, expected):
 
 def test_mustang_finds_every_mach_e_row():
     mach_e = [v for v in cat.catalogue_vehicles() if "mach-e" in v.model.casefold()]
-    # 18 Mach-E rows: the MY2011-2023 extract's 13, the two PGW1 configs the 2024-05-17 MY2023 release added
-    # and three MY2024 tests (PROVENANCE_2024.md §3); 13 of them EPA prints without "Mustang".
-    assert len(mach_e) == 18
+    # 17 Mach-E rows: the MY2011-2023 extract's 13, the two PGW1 configs the 2024-05-17 MY2023 release added
+    # and two MY2024 tests (PROVENANCE_2024.md §3; of the other four, three have only the Multi-Cycle Test and
+    # one prints a road load no fuel economy can meet, see CATALOGUE.md rule 11).
+    assert len(mach_e) == 17
     found = search_vehicles("mustang", limit=None)
     assert all(v in found for v in mach_e)
     assert all(v.model.startswith("Mustang Mach-E") for v in mach_e)  # display name, EPA's kept in a column
@@ -275,7 +276,7 @@ def test_catalogue_md_lists_each_correction():
         "fe_far_from_label",
         "epa-2023-fmx-pma00006-0",
         "GV70",
-        "| – | **kept** | **440** |",
+        "| – | **kept** | **439** |",
     ):
         assert text in doc, text
 

@@ -305,8 +305,9 @@ EXCLUSION_RULES = {
     "fe_mixed_units": "its City and Highway fuel economy are in different units (rule 8)",
     "fe_unverified": "its fuel economy looks like kWh/100 mi and fueleconomy.gov has no label of the model to check it (rule 9)",
     "fe_unit_unexplained": "its fuel economy is in a unit no known conversion explains (rule 10)",
-    "fe_implausibly_high": "its fuel economy is above 250 MPGe, a unit or entry error (rule 11)",
-    "out_of_model_range": "it is outside the model's input ranges (rule 12)",
+    "fe_below_road_load": "its fuel economy leaves less energy than its road load dissipates: wrong data (rule 11)",
+    "fe_implausibly_high": "its fuel economy is above 250 MPGe, a unit or entry error (rule 12)",
+    "out_of_model_range": "it is outside the model's input ranges (rule 13)",
 }
 
 

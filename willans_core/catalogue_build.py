@@ -108,6 +108,11 @@ RULES = (
         "fuel economy below 50 that no known conversion brings to its own model's fueleconomy.gov values "
         "(read as kWh/100 mi it is more than 1.5 % off, or most of that maker's such values in the file are)",
     ),
+    (
+        "fe_below_road_load",
+        "fuel economy that leaves less energy per mile than the road load alone dissipates on the cycle "
+        "(an efficiency above 100 %): the road load or the fuel economy is wrong",
+    ),
     ("fe_implausibly_high", "fuel economy above 250 MPGe (no EV's unadjusted value reaches it; see CATALOGUE.md)"),
     ("out_of_model_range", "outside the model's input ranges (mass 300-10,000 kg, MPGe 10-500, C >= 0)"),
 )
@@ -611,6 +616,35 @@ def repair_dropped_digit(row, make, years, udds, hwy, labels):
     return city, highway, found[2]
 
 
+#: Wall energy of one MPGe [Wh/mi]: 33,700 Wh/gal (docs/METHOD.md Eq. 3.21).
+WH_PER_GALLON_EQUIVALENT = 33_700.0
+
+
+def road_load_wh_per_mi(row: dict) -> dict[str, float]:
+    """Energy the road load (A + Bv + Cv², no inertia) dissipates per mile on the UDDS and HWFET [Wh/mi].
+
+    Over a cycle that starts and ends at rest the inertial work sums to zero, so this is what the
+    battery must deliver at least, at any efficiency (docs/METHOD.md §3).
+    """
+    import numpy as np
+
+    from .cycles import load_cycle
+    from .units import road_load_to_si
+
+    a, b, c = road_load_to_si(
+        float(row["target_a_lbf"]), float(row["target_b_lbf_per_mph"]), float(row["target_c_lbf_per_mph2"])
+    )
+    out = {}
+    for key, cycle_id in (("city", "udds"), ("highway", "hwfet")):
+        cycle = load_cycle(cycle_id)
+        v = 0.5 * (cycle.speed_mps[:-1] + cycle.speed_mps[1:])
+        dt = np.diff(cycle.time_s) * cycle.step_mask
+        energy_j = float(np.sum((a + b * v + c * v * v) * v * dt))
+        miles = float(np.sum(v * dt)) / 1609.344
+        out[key] = energy_j / 3600.0 / miles
+    return out
+
+
 def source_release(row: dict, release: Release | None) -> str:
     """The input a row came from: EPA's file name, or the extract's own ``source`` (its last part)."""
     if release is not None and release.kind != "configs":
@@ -678,6 +712,16 @@ def build(rows: list[dict], fueleconomy: list[dict], origins: dict[int, Release]
             reading["flags"] = ["fe_from_later_listing", *reading["flags"]]
             break
         rule, detail = reading["rule"], reading["detail"]
+        if rule is None:
+            need = road_load_wh_per_mi(first)
+            short = [k for k in ("city", "highway") if WH_PER_GALLON_EQUIVALENT / reading[k] < need[k]]
+            if short:
+                rule = "fe_below_road_load"
+                detail = "; ".join(
+                    f"{k} {fmt(reading[k])} MPGe = {WH_PER_GALLON_EQUIVALENT / reading[k]:.0f} Wh/mi at the wall, "
+                    f"the road load alone takes {need[k]:.0f} Wh/mi"
+                    for k in short
+                )
         if rule is None and max(reading["city"], reading["highway"]) > MPGE_CEILING:
             rule, detail = "fe_implausibly_high", f"{fmt(reading['city'])} / {fmt(reading['highway'])} MPGe"
         if rule is None:
