@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 from streamlit.testing.v1 import AppTest
 
-
 from willans_core import catalogue as cat
 from willans_core import fleet as fl
 from willans_core import load_vehicle, search_vehicles

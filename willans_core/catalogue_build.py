@@ -58,14 +58,14 @@ KWH_PER_GALLON_EQUIVALENT = 33.7
 MPGE_FLOOR = 50.0
 #: A kWh/100 mi reading (or a repaired or later-listed value) is accepted when a fueleconomy.gov
 #: vehicle of the same make, model and a listed model year has unadjusted City and Highway MPGe both
-#: within this relative difference (CATALOGUE.md rule 7 gives the data behind the value).
+#: within this relative difference (CATALOGUE.md rule 10 gives the data behind the value).
 CONVERSION_MATCH_TOLERANCE = 0.015
 #: A kept row further than this from its own model's nearest fueleconomy.gov label is flagged
 #: ``fe_far_from_label`` (CATALOGUE.md "Corrections" gives the data behind the value).
 LABEL_FLAG_TOLERANCE = 0.05
 #: Printed values within this of a same-model fueleconomy.gov *label* (adjusted) City and Highway while
 #: at least :data:`LABEL_BELOW_RESULT` below its unadjusted results on both cycles are the label, not a
-#: test result (a label is about 0.7 x the result; CATALOGUE.md rule 10 gives the data behind both values).
+#: test result (a label is about 0.7 x the result; CATALOGUE.md rule 7 gives the data behind both values).
 LABEL_VALUE_TOLERANCE = 0.08
 LABEL_BELOW_RESULT = 0.15
 #: Unadjusted MPGe above this is a unit or entry error (the highest verified value is ~225, 2017 Hyundai IONIQ).
@@ -370,7 +370,16 @@ def spellings(rows: list[dict], fueleconomy: list[dict], makes: Makes) -> dict[t
         for word in re.findall(r"[A-Za-z]+", model):
             if word.upper() != word and len(word) >= 3:
                 seen.setdefault((make.casefold(), word.upper()), Counter())[word] += 1
-    return {key: max(sorted(c), key=lambda w, c=c: (w[0].isupper(), c[w])) for key, c in seen.items()}
+    return {key: _most_used(counts) for key, counts in seen.items()}
+
+
+def _most_used(counts: Counter) -> str:
+    """The most used spelling, a capitalised one first; ties go to the first in sorted order."""
+    best = ""
+    for word in sorted(counts):
+        if not best or (word[0].isupper(), counts[word]) > (best[0].isupper(), counts[best]):
+            best = word
+    return best
 
 
 def clean_model(make: str, model: str, spelled: dict) -> str:
