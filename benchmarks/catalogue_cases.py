@@ -2,8 +2,12 @@
 
 ``fleet_catalogue``: :func:`willans_core.fleet.fleet_results` on the whole catalogue, i.e. for
 every vehicle a UDDS and an HWFET simulation, the EPA net Willans line and the auto-fit (the same
-rule and grid as ``fitting.autofit``). Target: 1 s. The catalogue's vehicles are loaded once,
-untimed; ``fleet_catalogue_load`` (for information) times that load from the CSV.
+rule and grid as ``fitting.autofit``). Target: 1.5 s CPU for the MY2011-2024 catalogue (439
+vehicles). ``fleet_catalogue_previous`` times the same call, in the same run, on the catalogue as it
+was before MY2024 was added (314 vehicles, MY2011-2023: the file at commit ``c061ce6`` when git can
+show it, else the build on the MY2011-2023 extract alone, 311 vehicles), and the ratio of the two is
+printed under ``fleet_catalogue``. The catalogue's vehicles are loaded once, untimed;
+``fleet_catalogue_load`` (for information) times that load from the CSV.
 """
 
 from __future__ import annotations
@@ -17,7 +21,48 @@ if str(REPO_ROOT) not in sys.path:
 
 #: Simulated cycles per vehicle in fleet_results: UDDS and HWFET.
 CYCLES_PER_VEHICLE = 2
+#: The last commit whose catalogue ends with MY2023 (314 vehicles).
+PREVIOUS_COMMIT = "c061ce6"
 _STATE: dict = {}
+
+
+def _previous_catalogue() -> tuple[Path, str]:
+    """The catalogue before MY2024 as a CSV file, and where it came from."""
+    import subprocess
+    import tempfile
+
+    folder = Path(tempfile.mkdtemp(prefix="willans-previous-catalogue-"))
+    out = folder / "epa_catalogue.csv"
+    try:
+        shown = subprocess.run(
+            ["git", "show", f"{PREVIOUS_COMMIT}:assets/vehicles/epa_catalogue.csv"],
+            cwd=REPO_ROOT,
+            capture_output=True,
+            timeout=60,
+            check=True,
+        )
+        out.write_bytes(shown.stdout)
+        return out, f"the shipped file at {PREVIOUS_COMMIT}"
+    except (OSError, subprocess.SubprocessError):
+        from willans_core import catalogue_build as cb
+
+        cb.run(folder, defaults=False, fueleconomy=cb.DEFAULT_FUELECONOMY[:1])
+        return out, "built from the MY2011-2023 extract alone"
+
+
+def _setup_previous(settings):
+    from willans_core import catalogue, fleet_results
+
+    path, origin = _previous_catalogue()
+    vehicles = catalogue._vehicles(0.88, path)
+    fleet_results(vehicles)  # warm caches and check, untimed
+    _STATE.update(previous=len(vehicles), previous_origin=origin)
+    return lambda: fleet_results(vehicles)
+
+
+def _notes_previous(result) -> list[str]:
+    n = _STATE.get("previous", 0)
+    return [f"{n} vehicles (MY2011-2023), {_STATE.get('previous_origin', '?')}"] if n and result.ok else []
 
 
 def _setup_fleet(settings):
@@ -86,15 +131,29 @@ def register(cases) -> None:
         Case(
             "fleet_catalogue",
             setup=_setup_fleet,
-            target_s=1.0,
+            target_s=1.5,
             unit="ms",
             description="fleet.fleet_results(): every EPA catalogue vehicle, UDDS + HWFET, EPA net line, auto-fit",
             notes=_notes_fleet,
             group="core",
             warmup=1,
             min_runs=5,
-            reference="numpy_fleet",
+            reference="fleet_catalogue_previous",
             ratio="cost",
+        )
+    )
+    cases.append(
+        Case(
+            "fleet_catalogue_previous",
+            setup=_setup_previous,
+            target_s=None,
+            unit="ms",
+            description="the same fleet_results() on the catalogue before MY2024 (MY2011-2023), for the ratio",
+            notes=_notes_previous,
+            counted=False,
+            group="core",
+            warmup=1,
+            min_runs=5,
         )
     )
     cases.append(
