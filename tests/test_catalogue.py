@@ -281,7 +281,7 @@ def test_facets_and_filters():
         search.filter_vehicles(vehicles, year=1999)
     with pytest.raises(ParameterError, match="whole number"):
         search.filter_vehicles(vehicles, year=2020.5)
-    with pytest.raises(UnknownIdError, match="makes here: Audi"):
+    with pytest.raises(UnknownIdError, match="makes here: Acura, Audi"):
         search.filter_vehicles(vehicles, make="zonda")
     with pytest.raises(UnknownIdError, match="allowed: AWD, 4WD, FWD, RWD"):
         search.filter_vehicles(vehicles, drive="2WD")

@@ -279,3 +279,51 @@ def test_catalogue_md_states_the_shipped_counts_and_checksums():
     for path in (XLSX_2023, XLSX_2024, BASE, *cb.DEFAULT_FUELECONOMY):
         assert hashlib.sha256(path.read_bytes()).hexdigest() in doc, path.name
     assert re.search(rf"\*\*{KEPT} battery-electric vehicles\*\*", doc)
+
+
+# ---- MY2024 everywhere a vehicle appears --------------------------------------------------------------------------
+
+MODEL_3_2024 = "epa-2024-tsl-3r124-649670-0"  # 2024 Tesla Model 3 RWD: 199.5 / 178 MPGe (EPA MY2024 list)
+
+
+def test_my2024_in_the_fleet_the_label_check_and_the_cli(capsys):
+    import json
+
+    from willans_core.label_check import label_check
+
+    status, out, _ = run_cli(capsys, "fleet", "--year", "2024", "--json")
+    rows = json.loads(out)
+    assert status == 0 and len(rows) == 189  # CATALOGUE.md: 189 rows listed for MY2024
+    assert MODEL_3_2024 in [r["vehicle_id"] for r in rows]
+    # The label check reaches MY2024 (fueleconomy_gov_ev_vehicles_2024_2026.csv): the 2024 Model 3 RWD matches
+    # id 47909 "Model 3 RWD", label 140 / 125 MPGe = 0.7 x its 199.5 / 178 (139.65 / 124.6) rounded.
+    checked = {r.vehicle_id: r for r in label_check()}
+    assert sum(v.startswith("epa-2024-") for v in checked) >= 60
+    match = checked[MODEL_3_2024]
+    assert (match.fueleconomy_gov_id, match.fueleconomy_model) == ("47909", "2024 Tesla Model 3 RWD")
+    assert (match.label_city_mpge, match.label_highway_mpge) == (140.0, 125.0)
+    status, out, err = run_cli(capsys, "label", "--vehicle", MODEL_3_2024, "--json")
+    assert status == 0, err
+    measured = json.loads(out)["epa_measured_label_mpge"]
+    assert measured["city"] == pytest.approx(0.7 * 199.5, abs=1e-9)
+    assert measured["highway"] == pytest.approx(0.7 * 178, abs=1e-9)
+
+
+@pytest.mark.parametrize("page", ["pages/8_Label_and_range.py", "pages/5_Compare.py"])
+def test_pages_run_with_a_my2024_vehicle(page, tmp_path, monkeypatch):
+    import sys
+
+    from streamlit.testing.v1 import AppTest
+
+    if str(ROOT) not in sys.path:
+        sys.path.insert(0, str(ROOT))
+    monkeypatch.setenv("WILLANS_TUNINGS_DB", str(tmp_path / "tunings.sqlite"))
+    at = AppTest.from_file(str(ROOT / page), default_timeout=120)
+    at.query_params["vehicle"] = MODEL_3_2024
+    at.run()
+    assert not at.exception and not at.error, [e.message for e in at.exception] + [e.value for e in at.error]
+    text = " ".join(str(e.value) for e in [*at.markdown, *at.caption, *at.title, *at.subheader])
+    if page.endswith("Compare.py"):
+        assert MODEL_3_2024 in at.multiselect[0].value
+    else:
+        assert "fueleconomy.gov prints for 2024 Tesla Model 3" in text, text[:2000]

@@ -33,7 +33,7 @@ from pathlib import Path
 
 from .assets import ASSETS_DIR
 from .errors import ParameterError
-from .testcar import Release, merge_releases, read_release
+from .testcar import Release, check_release_path, merge_releases, read_release
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 #: Build inputs kept with the source checkout (tools/source_data/README.md); not in the wheel.
@@ -969,8 +969,10 @@ def diff_text(change: dict, against: str, limit: int | None = None) -> str:
 
 def load_releases(base: Path, releases: Sequence[Path]) -> tuple[list[dict], dict[int, Release], int]:
     """Read the base and the releases and merge them by model year; also return the number of source rows."""
+    for path in releases:
+        check_release_path(path)  # a wrong name fails before any workbook is read
+    later = [read_release(p) for p in reversed(releases)][::-1]  # the user's (last) first: a bad file fails fast
     inputs = [read_release(base)]
-    later = [read_release(p) for p in releases]
     rows, origins = merge_releases(inputs, later)
     return rows, origins, len(rows)
 

@@ -186,6 +186,9 @@ _SEP = "\x00"
 def _all_match(query: tuple[str, ...], stack: _Stack) -> bool:
     """Every query word matches, alone or joined with the words after it (``ev`` ``6`` as ``ev6``)."""
     optional = any(q not in GENERIC_WORDS for q in query)
+    for q in query:  # necessary: every word, alone or inside a joined piece, is in the compacted fields
+        if q not in stack.field_text and not (optional and q in GENERIC_WORDS):
+            return False
     i = 0
     while i < len(query):
         for j in range(len(query), i, -1):

@@ -33,6 +33,7 @@ import re
 from collections import Counter
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 from .errors import ParameterError
@@ -168,17 +169,39 @@ def _csv_rows(path: Path) -> list[list[str]]:
         raise ParameterError(f"release {path} cannot be read: {exc}") from None
 
 
+def check_release_path(path: str | Path) -> Path:
+    """The path of a release if it exists and has a suffix the reader knows.
+
+    Raises
+    ------
+    ParameterError
+        If not (the message says what is allowed).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ParameterError(f"release {path} not found")
+    if path.suffix.lower() not in (".xlsx", ".csv"):
+        raise ParameterError(f"release {path}: give EPA's .xlsx or .csv Test Car List (or the configs extract .csv)")
+    return path
+
+
 def read_release(path: str | Path) -> Release:
     """Read one release: an EPA Test Car List (``.xlsx`` or ``.csv``) or the project's configs extract (``.csv``).
+
+    A file read before (same path, size and modification time) is not parsed again in this process.
 
     Raises
     ------
     ParameterError
         If the file is missing or unreadable, lacks EPA's columns, or holds no electricity test.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise ParameterError(f"release {path} not found")
+    path = check_release_path(path)
+    stat = path.stat()
+    return _read_release(path.resolve(), stat.st_size, stat.st_mtime_ns)
+
+
+@lru_cache(maxsize=8)
+def _read_release(path: Path, _size: int, _mtime_ns: int) -> Release:
     data = path.read_bytes()
     digest = hashlib.sha256(data).hexdigest()
     if path.suffix.lower() == ".xlsx":
