@@ -16,6 +16,7 @@ import sys
 from dataclasses import replace
 from typing import Any
 
+from . import catalogue_build
 from . import uncertainty as unc
 from .catalogue import catalogue_facets, catalogue_ids
 from .cli_logs import LogUsageError, add_logs_parser
@@ -254,8 +255,7 @@ def cmd_vehicles(args):
         text = _table(shown, columns)
         if not rows:
             text = f"no vehicle matches {args.search!r}; try part of a make, model, year or id (e.g. 'tesla 2019')"
-        notes = found.notes(args.search)
-        return rows, "\n".join([*notes, text] if rows else [text, *notes])
+        return rows, "\n".join([*found.lead_notes(args.search), text, *found.excluded_notes()])
     if args.limit is not None:
         raise UsageError("--limit applies to --search; use --search TEXT --limit N")
     rows = [
@@ -776,6 +776,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vehicle", help="vehicle id with a 20 °F result (see 'cold')")
     p.add_argument("--usable-kwh", dest="usable_kwh", type=_float_arg, help="usable battery energy [kWh] for the range")
     add_logs_parser(sub, _Parser, _float_arg)
+    catalogue_build.register_cli(add)
     return parser
 
 
