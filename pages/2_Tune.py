@@ -65,16 +65,23 @@ def _restored_limit_kw() -> float:
     return motor if math.isfinite(motor) and motor > 0 else 100.0
 
 
-def _set_advanced() -> None:
+def _set_cutoff() -> None:
+    """The cutoff box changed: the cutoff alone (the regen limit keeps its value, whatever the limit box shows)."""
     try:
-        cutoff = state.widget("w_cutoff") * MPS_PER_MPH
+        state.update_param("cutoff_mps", state.widget("w_cutoff") * MPS_PER_MPH)
+    except ParameterError as exc:
+        state.set_message("error", str(exc))
+
+
+def _set_limit() -> None:
+    """The limit box or the "no regen power limit" box changed: the regen limit alone."""
+    try:
         if state.widget("w_nolimit"):
             limit = math.inf
         elif math.isinf(state.current_params().max_regen_w):  # the limit comes back: the one it replaced
             limit = _restored_limit_kw() * 1000.0
         else:
             limit = state.widget("w_pmax") * 1000.0
-        state.update_param("cutoff_mps", cutoff)
         state.update_param("max_regen_w", limit)
     except ParameterError as exc:
         state.set_message("error", str(exc))
@@ -125,18 +132,19 @@ with st.container(horizontal=True, gap="small", vertical_alignment="center"):
             step=0.5,
             format="%.1f",
             key="w_cutoff",
-            on_change=_set_advanced,
+            on_change=_set_cutoff,
         )
-        st.checkbox("no regen power limit", key="w_nolimit", on_change=_set_advanced)
+        st.checkbox("no regen power limit", key="w_nolimit", on_change=_set_limit)
+        # No upper bound: a link may set any finite limit (the registry's range), and a box that clamped it
+        # would change the limit the next time any value in this popover changed.
         st.number_input(
             "maximum regen power [kW]",
             help=labels.help_text("max_regen_kw"),
-            min_value=1.0,
-            max_value=2000.0,
+            min_value=HARD_LIMITS["max_regen_w"][0] / 1000.0,
             step=1.0,
             format="%.1f",
             key="w_pmax",
-            on_change=_set_advanced,
+            on_change=_set_limit,
             disabled=math.isinf(params.max_regen_w),
         )
 

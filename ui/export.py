@@ -17,7 +17,7 @@ import plotly.graph_objects as go
 import plotly.io as pio
 
 from ui import text
-from willans_core import ParameterError, PowertrainParams
+from willans_core import ParameterError, PowertrainParams, limits
 from willans_core.params import REGISTRY, from_public
 
 if TYPE_CHECKING:
@@ -27,7 +27,7 @@ if TYPE_CHECKING:
 IMAGE_WIDTH, IMAGE_HEIGHT, IMAGE_SCALE = 1200, 700, 3
 #: Fields of a parameter-set JSON file: the registry's public names (fractions, W, mph, kW).
 PARAM_FIELDS = tuple(p.public_name for p in REGISTRY)
-MAX_JSON_BYTES = 20_000
+MAX_JSON_BYTES = limits.MAX_PARAM_FILE_BYTES
 
 
 def chromium_available() -> bool:
@@ -182,12 +182,7 @@ def params_from_json(data: bytes | str, base: PowertrainParams) -> tuple[Powertr
             data = data.decode("utf-8-sig")
         except UnicodeDecodeError:
             raise ParameterError("the file is not UTF-8 text; expected a JSON parameter file") from None
-    try:
-        obj = json.loads(data)
-    except json.JSONDecodeError as exc:
-        raise ParameterError(
-            f"not valid JSON ({exc.msg} at line {exc.lineno}); expected an object of parameters"
-        ) from None
+    obj = limits.loads_json(data, what="the file", max_chars=MAX_JSON_BYTES)
     if not isinstance(obj, dict):
         raise ParameterError(f"expected a JSON object of parameters, got {type(obj).__name__}")
     notes = []

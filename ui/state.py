@@ -25,6 +25,7 @@ from willans_core import (
     custom_vehicle,
     cycle_from_csv,
     cycle_ids,
+    limits,
     load_cycle,
     load_vehicle,
 )
@@ -151,9 +152,9 @@ def custom_from_link(text) -> tuple[dict, str | None]:
     if not text:
         return dict(CUSTOM_DEFAULTS), "the link carries no vehicle data"
     try:
-        data = json.loads(str(text)[:4000])
-    except ValueError:
-        return dict(CUSTOM_DEFAULTS), "its vehicle data are not readable"
+        data = limits.loads_json(str(text), what="its vehicle data", max_chars=limits.MAX_LINK_JSON_CHARS)
+    except ParameterError as exc:
+        return dict(CUSTOM_DEFAULTS), str(exc)
     if not isinstance(data, dict):
         return dict(CUSTOM_DEFAULTS), "its vehicle data are not readable"
     inputs = dict(CUSTOM_DEFAULTS)

@@ -779,6 +779,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit status (0 ok, 2 bad arguments or input, 1 internal failure)."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:  # Ctrl-C: one line and the shell's status for SIGINT, no traceback
+        try:
+            print("interrupted", file=sys.stderr)
+        except (OSError, ValueError):
+            pass
+        return 130
+
+
+def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -794,7 +805,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     try:
         if args.json:
-            print(json.dumps(out, indent=2, allow_nan=False, default=_json_default))
+            print(json.dumps(_no_negative_zero(out), indent=2, allow_nan=False, default=_json_default))
         else:
             print(text)
         sys.stdout.flush()
@@ -803,7 +814,18 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def _no_negative_zero(value):
+    """``value`` with every -0.0 as 0.0 (a zero has no sign to a reader: JSON never says "-0.0")."""
+    if isinstance(value, float):
+        return value + 0.0
+    if isinstance(value, dict):
+        return {k: _no_negative_zero(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_no_negative_zero(v) for v in value]
+    return value
+
+
 def _json_default(value):
     if hasattr(value, "tolist"):
-        return value.tolist()
+        return _no_negative_zero(value.tolist())
     raise TypeError(f"cannot serialise {type(value).__name__}")

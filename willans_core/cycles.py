@@ -9,6 +9,7 @@ cycle. ``Cycle.step_mask`` says which steps count.
 
 from __future__ import annotations
 
+import contextvars
 import csv
 import io
 import math
@@ -21,6 +22,7 @@ import numpy as np
 
 from .assets import ASSETS_DIR
 from .errors import AssetError, CycleDataError, UnknownIdError
+from .limits import MAX_UPLOAD_MB, MIN_CYCLE_DISTANCE_M
 from .units import M_PER_MI, MPS_PER_KMH, MPS_PER_MPH
 
 #: Highest plausible speed in a cycle [m/s] (250 km/h).
@@ -29,6 +31,10 @@ MAX_PLAUSIBLE_SPEED_MPS = 250.0 * MPS_PER_KMH
 MAX_PLAUSIBLE_ACCEL_MPS2 = 10.0
 #: Most samples a user cycle may have (about 28 h at 1 Hz).
 MAX_SAMPLES = 100_000
+#: Largest cycle file read by path [bytes]: the same as an upload's limit (willans_core.limits).
+MAX_FILE_BYTES = MAX_UPLOAD_MB * 2**20
+#: False while a file read by path is parsed: its messages then name lines and columns, never its text.
+_QUOTE_CONTENT: contextvars.ContextVar[bool] = contextvars.ContextVar("willans_quote_cycle_content", default=True)
 #: US06 bag boundaries [s]: bag 2 ("Highway") is the steps ending in (130, 495].
 US06_HIGHWAY_START_S = 130.0
 US06_HIGHWAY_END_S = 495.0
@@ -333,19 +339,36 @@ def load_cycle(cycle_id: str) -> Cycle:
 
 
 def load_cycle_or_file(id_or_path: str) -> Cycle:
-    """Load a built-in cycle by id, or else a user CSV file by path."""
+    """Load a built-in cycle by id, or else a user CSV file by path.
+
+    A file read by path is never quoted in an error: the messages name its line and column, not its
+    text (the path may name a file the caller should not see, such as ``/etc/shadow``). A path too
+    long or odd for the operating system is an ``UnknownIdError`` like a missing file.
+    """
     if id_or_path in BUILT_IN_CYCLES:
         return load_cycle(id_or_path)
+    shown = _short(id_or_path, 80)
     path = Path(id_or_path)
-    if not path.is_file():
+    try:
+        is_file = path.is_file()
+    except (OSError, ValueError):  # a name longer than the system allows (ENAMETOOLONG), a NUL byte
+        is_file = False
+    if not is_file:
         raise UnknownIdError(
-            f"cycle {id_or_path!r} is neither a built-in id ({', '.join(BUILT_IN_CYCLES)}) nor a readable CSV file"
+            f"cycle {shown} is neither a built-in id ({', '.join(BUILT_IN_CYCLES)}) nor a readable CSV file"
         )
     try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise CycleDataError(f"cycle file {shown} is {size} bytes; a cycle CSV is at most {MAX_FILE_BYTES} bytes")
         data = path.read_bytes()
     except OSError as exc:
-        raise CycleDataError(f"cannot read cycle file {id_or_path!r}: {exc}") from exc
-    return cycle_from_csv(data, name=path.name)
+        raise CycleDataError(f"cannot read cycle file {shown} ({exc.strerror or type(exc).__name__})") from None
+    token = _QUOTE_CONTENT.set(False)
+    try:
+        return cycle_from_csv(data, name=path.name[:80])
+    finally:
+        _QUOTE_CONTENT.reset(token)
 
 
 def cycle_from_csv(data: bytes | str, *, name: str = "uploaded cycle") -> Cycle:
@@ -461,6 +484,12 @@ def _parse_text(text: str, name: str) -> tuple[np.ndarray, np.ndarray, list[str]
             f"{time_s.size} samples became {new_t.size})"
         )
         time_s = new_t
+    distance_m = float(np.sum(0.5 * (speed_mps[1:] + speed_mps[:-1]) * np.diff(time_s)))
+    if 0.0 < distance_m < MIN_CYCLE_DISTANCE_M:
+        raise CycleDataError(
+            f"{name}: the cycle covers {distance_m:.3g} m; a cycle that moves must cover at least "
+            f"{MIN_CYCLE_DISTANCE_M:g} m for an energy per mile (one that stands still, all speeds 0, is allowed)"
+        )
     return time_s, speed_mps, notes
 
 
@@ -494,13 +523,20 @@ def _columns(header: list[str], name: str) -> tuple[int, int, str]:
 
 
 def _header_repr(header: list[str]) -> str:
-    """``repr`` of a header's cells, each cut to 40 characters, at most 12 cells."""
+    """``repr`` of a header's cells, each cut to 40 characters, at most 12 cells (their count for a file read by path)."""
+    if not _QUOTE_CONTENT.get():
+        return f"({len(header)} cell(s), not quoted)"
     cells = [c if len(c) <= 40 else c[:40] + "…" for c in header[:12]]
     return repr(cells) + (f" (and {len(header) - 12} more)" if len(header) > 12 else "")
 
 
 def _short(text: str, limit: int = 40) -> str:
-    """``repr`` of a cell, cut to ``limit`` characters (a message quoting a 100,000-character field stays one line)."""
+    """``repr`` of a cell, cut to ``limit`` characters (a message quoting a 100,000-character field stays one line).
+
+    Inside ``load_cycle_or_file`` a cell is not quoted at all: "(not quoted)".
+    """
+    if not _QUOTE_CONTENT.get():
+        return "(not quoted)"
     return repr(text if len(text) <= limit else text[:limit] + "…")
 
 

@@ -60,7 +60,7 @@ class PowertrainParams:
                 raise ParameterError(f"{name} = {value:g} (SI) is out of range; allowed {low:g} to {high:g}")
             if not spec.none_is_inf and math.isinf(value):
                 raise ParameterError(f"{name} must be finite, got {value!r}")
-            object.__setattr__(self, name, value)
+            object.__setattr__(self, name, value + 0.0)  # + 0.0 turns -0.0 into 0.0: nothing shows "-0"
 
     @property
     def cutoff_mph(self) -> float:

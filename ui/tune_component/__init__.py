@@ -28,7 +28,7 @@ import streamlit.components.v1 as components
 
 from ui import components as ui_components
 from ui import export, model, state, text
-from willans_core import TUNED_PARAMETERS, ParameterError, PowertrainParams, exact_fit_family, load_cycle
+from willans_core import TUNED_PARAMETERS, ParameterError, PowertrainParams, exact_fit_family, limits, load_cycle
 from willans_core.closed_form import tune_sums
 from willans_core.netline import CITY_HIGHWAY
 from willans_core.params import PARAMS
@@ -157,6 +157,35 @@ def _tuned(params: PowertrainParams) -> dict:
     return {name: getattr(params, name) for name in TUNED_PARAMETERS}
 
 
+def _valid_seq(seq) -> bool:
+    """A panel value's ``seq``: a short string or a plain integer (the panel sends "<instance>-<step>")."""
+    if isinstance(seq, str):
+        return 0 < len(seq) <= limits.MAX_PANEL_SEQ_CHARS
+    return isinstance(seq, int) and not isinstance(seq, bool) and abs(seq) < 2**53
+
+
+def _panel_value(value: dict) -> tuple[dict, set]:
+    """The four parameters and the locks of a panel value; ValueError saying what is wrong with anything else.
+
+    Only flat values of the expected kinds are read (numbers, a short list of names): a crafted websocket
+    message with deep nesting or the wrong types is refused without walking into it.
+    """
+    params, locks = value.get("params"), value.get("locks", [])
+    if not isinstance(params, dict):
+        raise ValueError("the panel's parameters are not a set of named numbers")
+    sent = {}
+    for name in TUNED_PARAMETERS:
+        number = params.get(name)
+        if isinstance(number, bool) or not isinstance(number, (int, float)):
+            raise ValueError(f"the panel's {name} is not a number")
+        sent[name] = float(number)
+    if not isinstance(locks, list) or len(locks) > limits.MAX_PANEL_LOCKS:
+        raise ValueError(f"the panel's locks are not a list of at most {limits.MAX_PANEL_LOCKS} parameter names")
+    if not all(isinstance(name, str) for name in locks):
+        raise ValueError("the panel's locks are not parameter names")
+    return sent, {name for name in locks if name in TUNED_PARAMETERS}
+
+
 def apply_pending() -> None:
     """Apply a value the panel sent since the last run (parameters and locks); call before ``components.page``.
 
@@ -166,17 +195,24 @@ def apply_pending() -> None:
     state.init()
     value = state.widget(state.TUNE_WIDGET)
     state.set_widget(state.TUNE_LIVE, value is not None)
-    if not isinstance(value, dict) or value.get("seq") in (None, state.widget(state.TUNE_APPLIED)):
+    if not isinstance(value, dict):
         return
-    state.set_widget(state.TUNE_APPLIED, value["seq"])
+    seq = value.get("seq")
+    if not _valid_seq(seq):  # anything but a short id is not the panel's own value: refused, never compared
+        if seq is not None and state.widget(state.TUNE_APPLIED) != "refused":
+            state.set_widget(state.TUNE_APPLIED, "refused")
+            state.set_message("error", "Not applied: the panel's value is not one the panel sends.")
+        return
+    if seq == state.widget(state.TUNE_APPLIED):
+        return
+    state.set_widget(state.TUNE_APPLIED, seq)
     try:
-        sent = {name: float(value["params"][name]) for name in TUNED_PARAMETERS}
+        sent, locks = _panel_value(value)
         params = PowertrainParams(**{**state.current_params().as_dict(), **sent})
     except (ParameterError, KeyError, TypeError, ValueError) as exc:
-        state.set_message("error", f"Not applied: {exc}")
+        state.set_message("error", f"Not applied: {text.clean(exc, 300)}")
         state.pop_value(state.TUNE_SHOWN)  # the panel shows what the server refused: send the state back
         return
-    locks = {name for name in value.get("locks", []) if name in TUNED_PARAMETERS}
     if params != state.current_params():
         state.set_params(params)
     state.set_widget(state.LOCKS, locks)
