@@ -96,7 +96,7 @@ st.markdown(
     f"{100 * line.marginal_efficiency_net:.1f} %.\n"
     f"- Its **net offset** is where it meets zero wheel power: {line.offset_net_kw:.2f} kW."
 )
-fig, df = figures.learn_net_line(line, f"The EPA net Willans line: {vehicle.name}")
+fig, df = figures.learn_net_line(line, f"The EPA net Willans line: {text.chart(vehicle.name)}")
 components.chart(fig, df, "learn_net_line")
 st.caption(
     f"City: {city.tractive_kw:.2f} kW at the wheels, {city.battery_kw:.2f} kW from the battery. "

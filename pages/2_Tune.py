@@ -162,7 +162,7 @@ def _net_line(v, c, p):
     from ui import figures  # the plotting stack only for a download (the panel draws in the browser)
 
     epa_line, model_line = model.net_lines(v, p)
-    return figures.net_line(epa_line, model_line, f"Net Willans line: {v.name}")
+    return figures.net_line(epa_line, model_line, f"Net Willans line: {text.chart(v.name)}")
 
 
 def _bidirectional(v, c, p):
@@ -170,7 +170,9 @@ def _bidirectional(v, c, p):
 
     result = model.run(v, c, p)
     traces, lines, points = model.bidirectional_inputs(result, v, p)
-    return figures.bidirectional(traces, lines, points, f"Bi-directional Willans line: {v.name} on {c.name}")
+    return figures.bidirectional(
+        traces, lines, points, f"Bi-directional Willans line: {text.chart(v.name)} on {text.chart(c.name)}"
+    )
 
 
 def _efficiency(v, c, p):

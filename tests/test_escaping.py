@@ -298,3 +298,115 @@ def test_the_lint_catches_unescaped_values():
     ]:
         [(_call, arg)] = list(_markdown_calls(ast.parse(source)))
         assert _safe(arg), source
+
+
+# ---- the chart lint: user text reaching Plotly goes through text.chart -------------------------------------------
+
+#: Modules whose functions build figures (their arguments are titles, names and labels).
+FIGURE_BUILDERS = {"figures", "uf", "label_figures", "uncertainty_figures", "_figures"}
+#: Plotly calls and keywords whose values are shown as text (Plotly reads a subset of HTML in them).
+PLOTLY_METHODS = {"update_layout", "add_annotation", "add_hline", "add_vline", "update_xaxes", "update_yaxes"}
+PLOTLY_TEXT_KEYWORDS = {
+    "name",
+    "text",
+    "title",
+    "title_text",
+    "hovertext",
+    "annotation_text",
+    "subtitle",
+    "legendgrouptitle_text",
+    "ticktext",
+}
+#: Expressions that carry a user's or a file's text: a vehicle, cycle or file ``.name``, or a table's name column.
+USER_TEXT_KEYS = {"name", "vehicle", "points_label", "label"}
+
+
+def _user_text(node: ast.AST) -> bool:
+    if isinstance(node, ast.Attribute) and node.attr == "name":
+        return True
+    return (
+        isinstance(node, ast.Subscript) and isinstance(node.slice, ast.Constant) and node.slice.value in USER_TEXT_KEYS
+    )
+
+
+def _unescaped_user_text(node: ast.AST):
+    """The parts of a chart string that format in user text without ``text.chart`` (an escaped call is a leaf)."""
+    if _user_text(node):
+        yield node
+    elif isinstance(node, ast.JoinedStr):
+        for value in node.values:
+            if isinstance(value, ast.FormattedValue):
+                yield from _unescaped_user_text(value.value)
+    elif isinstance(node, ast.BinOp):
+        yield from _unescaped_user_text(node.left)
+        yield from _unescaped_user_text(node.right)
+    elif isinstance(node, ast.IfExp):
+        yield from _unescaped_user_text(node.body)
+        yield from _unescaped_user_text(node.orelse)
+    elif isinstance(node, (ast.List, ast.Tuple)):
+        for element in node.elts:
+            yield from _unescaped_user_text(element)
+    elif isinstance(node, (ast.ListComp, ast.GeneratorExp)):
+        yield from _unescaped_user_text(node.elt)
+        if not (isinstance(node.elt, ast.Call) and _call_name(node.elt) == "chart"):  # [n for n in df["name"]]
+            for generator in node.generators:
+                yield from _unescaped_user_text(generator.iter)
+
+
+def _chart_arguments(tree: ast.AST):
+    """(call, argument) for every argument of a figure builder and every text keyword of a Plotly call."""
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.Call):
+            continue
+        func = node.func
+        builder = (
+            isinstance(func, ast.Attribute) and isinstance(func.value, ast.Name) and func.value.id in FIGURE_BUILDERS
+        ) or (isinstance(func, ast.Name) and func.id == "style")
+        if builder:
+            yield from ((node, arg) for arg in node.args)
+            yield from ((node, kw.value) for kw in node.keywords)
+            continue
+        plotly = isinstance(func, ast.Attribute) and (
+            (isinstance(func.value, ast.Name) and func.value.id == "go") or func.attr in PLOTLY_METHODS
+        )
+        if plotly:
+            yield from ((node, kw.value) for kw in node.keywords if kw.arg in PLOTLY_TEXT_KEYWORDS)
+
+
+CHART_SOURCES = sorted({*SOURCES, *(ROOT / "ui").glob("*/*.py")})
+
+
+@pytest.mark.parametrize("path", CHART_SOURCES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_chart_text_escapes_the_user_text_it_formats_in(path):
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    bad = [
+        f"{path.relative_to(ROOT)}:{call.lineno}: {ast.unparse(part)[:100]}"
+        for call, arg in _chart_arguments(tree)
+        for part in _unescaped_user_text(arg)
+    ]
+    assert not bad, "format user text into chart titles, names and labels through ui.text.chart():\n" + "\n".join(bad)
+
+
+def test_the_chart_lint_catches_unescaped_titles_and_legends():
+    """The patterns the adversarial review found (a title, a legend from a table, a hover text) fail the rule."""
+    for source in [
+        'figures.learn_net_line(line, f"The EPA net Willans line: {vehicle.name}")',
+        'style(fig, f"Where the data leave ME and RF: {result.vehicle.name}")',
+        'uf.prediction_intervals(rows, "Predicted: " + vehicle.name)',
+        'go.Scatter(x=x, y=y, name=line["name"])',
+        'go.Scatter(x=x, y=y, text=[n for n in part["name"]])',
+        'fig.update_layout(title=f"{cycle.name}")',
+    ]:
+        assert list(_unescaped_user_text_in(source)), source
+    for source in [
+        'figures.learn_net_line(line, f"The EPA net Willans line: {text.chart(vehicle.name)}")',
+        'go.Scatter(x=x, y=y, name=text.chart(line["name"]), legendgroup=line["name"])',
+        'go.Scatter(x=x, y=y, text=[text.chart(n) for n in part["name"]])',
+        "cycle_from_csv(data, name=upload.name)",
+    ]:
+        assert not list(_unescaped_user_text_in(source)), source
+
+
+def _unescaped_user_text_in(source: str):
+    for _call, arg in _chart_arguments(ast.parse(source)):
+        yield from _unescaped_user_text(arg)

@@ -699,7 +699,7 @@ def compare_lines(lines: list[dict], per_tonne: bool):
                 y=line["y"],
                 mode="lines",
                 line={"color": color},
-                name=line["name"],
+                name=text.chart(line["name"]),
                 legendgroup=line["name"],
             )
         )
@@ -711,7 +711,7 @@ def compare_lines(lines: list[dict], per_tonne: bool):
                 marker={"color": color, "size": 9},
                 showlegend=False,
                 legendgroup=line["name"],
-                hovertext=line["points_label"],
+                hovertext=[text.chart(label) for label in line["points_label"]],
             )
         )
         for px, py, label in zip(line["points_x"], line["points_y"], line["points_label"], strict=True):
@@ -795,7 +795,7 @@ def fleet_scatter(df: pd.DataFrame, x: str, y: str, color_by: str, title: str, x
                     "line": {"width": 0.5, "color": "#333"},
                 },
                 customdata=sel[["vehicle_id"]].to_numpy(),
-                text=sel["name"],
+                text=[text.chart(name) for name in sel["name"]],
                 hovertemplate="%{text}<br>"
                 + x_title
                 + " %{x:.3g}<br>"

@@ -12,6 +12,7 @@ import pandas as pd
 import plotly.graph_objects as go
 
 from ui import figures as _figures  # noqa: F401  (registers the "willans" template as the default)
+from ui import text
 
 COLORS = {
     "baseline": "#1F77B4",
@@ -197,7 +198,7 @@ def label_check_scatter(table: pd.DataFrame, current_id: str | None, title: str)
                 mode="markers",
                 marker={"color": color, "size": 8, "opacity": 0.8},
                 name=f"{name} ({len(part)})",
-                text=part["name"],
+                text=[text.chart(name) for name in part["name"]],
                 hovertemplate="%{text}<br>printed %{x:.0f}, model %{y:.1f} MPGe<extra></extra>",
             )
         )

@@ -181,14 +181,20 @@ def page_figures(vehicle, cycle, params, *, view_independent: bool = True) -> di
         )
     if cycle.cycle_id in ("udds", "ftp75"):
         out["plots/power_trace_505"] = figures.power_trace(
-            model.plot_traces(result), f"Speed and battery power: {vehicle.name} on {cycle.name}", (0, 505)
+            model.plot_traces(result),
+            f"Speed and battery power: {text.chart(vehicle.name)} on {text.chart(cycle.name)}",
+            (0, 505),
         )
     extra = None if cycle.built_in else cycle
     rows = model.validation_rows(vehicle, params, cycle_ids(), extra)
-    out["validate/validation"] = figures.validation_bars(rows, f"Predicted and measured DC energy: {vehicle.name}")
+    out["validate/validation"] = figures.validation_bars(
+        rows, f"Predicted and measured DC energy: {text.chart(vehicle.name)}"
+    )
     epa_line, model_line, _full = model.three_point_lines(vehicle, params)
     out["validate/netline_3pt"] = figures.net_line(epa_line, model_line, "Three-point net Willans line (least squares)")
-    out["learn/net_line"] = figures.learn_net_line(epa_net_line(vehicle), f"The EPA net Willans line: {vehicle.name}")
+    out["learn/net_line"] = figures.learn_net_line(
+        epa_net_line(vehicle), f"The EPA net Willans line: {text.chart(vehicle.name)}"
+    )
     current = label_view.catalogue_id_of(vehicle)
     out["label/heating"] = label_figures.heating_bars(
         label_view.cold_fits_table(), current, "Fitted heating load at 20 °F, every vehicle with a result"

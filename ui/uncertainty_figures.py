@@ -12,6 +12,7 @@ import pandas as pd
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
+from ui import text
 from ui.figures import COLORS, plausible_outline, style
 from willans_core.powertrain import PLAUSIBLE_RANGES
 from willans_core.uncertainty import LABELS, QUANTITIES
@@ -115,7 +116,7 @@ def family_cloud(family, result, current: dict):
     (p_me_lo, p_me_hi), (p_rf_lo, p_rf_hi) = PLAUSIBLE_RANGES["marginal_efficiency"], PLAUSIBLE_RANGES["regen_fraction"]
     style(
         fig,
-        f"Where the data leave ME and RF: {result.vehicle.name}",
+        f"Where the data leave ME and RF: {text.chart(result.vehicle.name)}",
         "marginal efficiency ME [%]",
         "regen fraction RF [%]",
         height=500,
@@ -206,7 +207,7 @@ def net_line_band(epa_line, model_line, result, band: dict):
             row=row,
             col=1,
         )
-    style(fig, f"Net Willans line with its uncertainty: {result.vehicle.name}", height=640)
+    style(fig, f"Net Willans line with its uncertainty: {text.chart(result.vehicle.name)}", height=640)
     fig.update_yaxes(title_text="battery power P_bat [kW]", row=1, col=1)
     fig.update_yaxes(title_text="minus EPA line [kW]", row=2, col=1)
     fig.update_xaxes(title_text="cycle-average net tractive power P_TR [kW]", row=2, col=1)

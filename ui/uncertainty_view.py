@@ -238,7 +238,7 @@ def validate_section(vehicle, params) -> None:
         return
     rows = prediction_rows(result, (vehicle, params.cutoff_mps, params.max_regen_w, result.level))
     fig, df = uf.prediction_intervals(
-        rows, f"Predicted DC energy with {result.level * 100:g} % intervals: {vehicle.name}"
+        rows, f"Predicted DC energy with {result.level * 100:g} % intervals: {text.chart(vehicle.name)}"
     )
     components.chart(fig, df, "prediction_intervals", missing_ok=("measured_wh_per_mi", "measured_inside"))
     table = pd.DataFrame(

@@ -25,6 +25,17 @@ MEASURED_CYCLES_FILE = VEHICLES_DIR / "measured_cycles.csv"
 PLAUSIBLE_CHARGE_EFFICIENCY = (0.85, 0.92)
 #: Charging efficiency used when a source gives none (EPA Test Car List rows).
 DEFAULT_CHARGE_EFFICIENCY = 0.88
+#: Allowed vehicle inputs (EPA units): a vehicle outside them is refused, and a what-if is clipped to them.
+VEHICLE_LIMITS: dict[str, tuple[float, float]] = {
+    "test_mass_kg": (300.0, 10_000.0),
+    "a_lbf": (-50.0, 500.0),
+    "b_lbf_per_mph": (-5.0, 10.0),
+    "c_lbf_per_mph2": (0.0, 1.0),
+}
+#: A custom vehicle's road-load force A + B·v + C·v² must be positive at every speed from 0 to this [mph]
+#: (250 km/h, the fastest speed a cycle may have): a road load that pushes the car makes every per-mile energy
+#: meaningless. Every EPA catalogue and thesis vehicle has at least 16 lbf over that range.
+ROAD_LOAD_CHECK_MPH = 250.0 / 1.609344
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -60,10 +71,9 @@ class Vehicle:
     model_years: tuple[int, ...] = field(default=())
 
     def __post_init__(self):
-        _check("test_mass_kg", self.test_mass_kg, 300.0, 10_000.0, "kg")
-        _check("a_lbf", self.a_lbf, -50.0, 500.0, "lbf")
-        _check("b_lbf_per_mph", self.b_lbf_per_mph, -5.0, 10.0, "lbf/mph")
-        _check("c_lbf_per_mph2", self.c_lbf_per_mph2, 0.0, 1.0, "lbf/mph²")
+        for name, unit in (("test_mass_kg", "kg"), ("a_lbf", "lbf"), ("b_lbf_per_mph", "lbf/mph")):
+            _check(name, getattr(self, name), *VEHICLE_LIMITS[name], unit)
+        _check("c_lbf_per_mph2", self.c_lbf_per_mph2, *VEHICLE_LIMITS["c_lbf_per_mph2"], "lbf/mph²")
         _check("charge_efficiency", self.charge_efficiency, 0.5, 1.0, "(fraction)")
         for cycle_id, mpge in self.epa_mpge:
             _check(f"MPGe on {cycle_id}", mpge, 10.0, 500.0, "MPGe")
@@ -157,6 +167,7 @@ def custom_vehicle(
     City and Highway energy may be given as MPGe or as DC Wh/mi (one of each
     pair). The preset defaults to the middle of the plausible ranges.
     """
+    _check_road_load_positive(a_lbf, b_lbf_per_mph, c_lbf_per_mph2)
     city = _mpge_from_either("City", city_mpge, city_dc_wh_per_mi, charge_efficiency)
     highway = _mpge_from_either("Highway", highway_mpge, highway_dc_wh_per_mi, charge_efficiency)
     if preset is None:
@@ -173,6 +184,26 @@ def custom_vehicle(
         preset=preset,
         source="user input",
     )
+
+
+def _check_road_load_positive(a_lbf, b_lbf_per_mph, c_lbf_per_mph2) -> None:
+    """ParameterError unless A + B·v + C·v² > 0 for every v in [0, ROAD_LOAD_CHECK_MPH] (inputs range-checked first)."""
+    for name, value, unit in (
+        ("a_lbf", a_lbf, "lbf"),
+        ("b_lbf_per_mph", b_lbf_per_mph, "lbf/mph"),
+        ("c_lbf_per_mph2", c_lbf_per_mph2, "lbf/mph²"),
+    ):
+        _check(name, value, *VEHICLE_LIMITS[name], unit)
+    a, b, c = float(a_lbf), float(b_lbf_per_mph), float(c_lbf_per_mph2)
+    speeds = [0.0, ROAD_LOAD_CHECK_MPH]
+    if c > 0 and 0.0 < -b / (2 * c) < ROAD_LOAD_CHECK_MPH:
+        speeds.append(-b / (2 * c))  # the parabola's lowest point
+    force, speed = min((a + b * v + c * v * v, v) for v in speeds)
+    if not force > 0:
+        raise ParameterError(
+            f"the road load A + B·v + C·v² is {force:.3g} lbf at {speed:.0f} mph; it must be positive at every speed "
+            f"from 0 to {ROAD_LOAD_CHECK_MPH:.0f} mph (EPA's vehicles have at least 16 lbf): raise A, B or C"
+        )
 
 
 def _mpge_from_either(label: str, mpge, wh_per_mi, charge_efficiency: float) -> float:

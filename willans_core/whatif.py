@@ -31,7 +31,7 @@ from .errors import ParameterError
 from .label import LabelResult, vehicle_label
 from .powertrain import HARD_LIMITS, PowertrainParams
 from .units import MPS_PER_MPH, N_PER_LBF
-from .vehicles import Vehicle
+from .vehicles import VEHICLE_LIMITS, Vehicle
 
 #: Density of dry air at 20 °C and 101.325 kPa [kg/m³]: p / (R_air·T) = 101,325 / (287.05 × 293.15).
 AIR_DENSITY_KG_PER_M3 = 1.204
@@ -231,17 +231,24 @@ def whatif_label(
 
 def _tornado_whatif(vehicle: Vehicle, params: PowertrainParams, name: str, factor: float) -> tuple[WhatIf, float, bool]:
     """A what-if moving one input by ``factor`` (e.g. 1.1); returns it, the value used and whether it was clipped."""
-    if name == "mass":
+    if name == "mass":  # clipped to the vehicle's allowed mass, as ME and RF are to theirs
         value = vehicle.test_mass_kg * factor
-        return WhatIf(mass_delta_kg=value - vehicle.test_mass_kg, rolling_with_mass=False), value, False
+        clipped = min(max(value, VEHICLE_LIMITS["test_mass_kg"][0]), VEHICLE_LIMITS["test_mass_kg"][1])
+        w = WhatIf(mass_delta_kg=clipped - vehicle.test_mass_kg, rolling_with_mass=False)
+        return w, clipped, clipped != value
     if name in ("a", "b", "c"):
-        base = {"a": vehicle.a_lbf, "b": vehicle.b_lbf_per_mph, "c": vehicle.c_lbf_per_mph2}[name]
+        field_name = {"a": "a_lbf", "b": "b_lbf_per_mph", "c": "c_lbf_per_mph2"}[name]
+        base = getattr(vehicle, field_name)
+        low, high = VEHICLE_LIMITS[field_name]
+        value = base * factor
+        clipped = min(max(value, low), high)
+        scale = clipped / base if base else 1.0
         w = WhatIf(
-            scale_a=factor if name == "a" else 1.0,
-            scale_b=factor if name == "b" else 1.0,
-            scale_c=factor if name == "c" else 1.0,
+            scale_a=scale if name == "a" else 1.0,
+            scale_b=scale if name == "b" else 1.0,
+            scale_c=scale if name == "c" else 1.0,
         )
-        return w, base * factor, False
+        return w, clipped, clipped != value
     if name == "cutoff_mph":
         value = params.cutoff_mph * factor
         high = HARD_LIMITS["cutoff_mps"][1] / MPS_PER_MPH
