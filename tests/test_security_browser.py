@@ -184,6 +184,14 @@ def assert_nothing_got_through(page, listener, host: str, where: str) -> None:
     assert not listener.requests, f"{where}: the page requested {listener.requests[:5]}"
 
 
+def chart_markup(page) -> list[str]:
+    """Markup Plotly made from text in a chart: a link (an SVG ``a``) or bold text in the figures' SVG."""
+    return page.evaluate(
+        """() => Array.from(document.querySelectorAll('.js-plotly-plot .main-svg a, .js-plotly-plot .main-svg '
+            + 'tspan[style*="bold"]')).map((el) => `${el.tagName}: ${(el.textContent || '').slice(0, 40)}`)"""
+    )
+
+
 def _open(page, app, path: str) -> None:
     page.goto(page_url(app, path), wait_until="domcontentloaded")
     settled(page)
@@ -277,14 +285,16 @@ def test_cycle_csv_uploads_and_their_names_on_every_page(page, app, paths, liste
     assert marker in page.locator(SIDEBAR).inner_text(), "the cycle's name is shown as text"
     PAYLOADS_TRIED.append(("cycle file name (Vehicle page)", 3))
     # The custom vehicle's name, in the same session: then one tour of every page shows both names.
-    vehicle_payload = f"{items[4][1][:40]} {items[10][1][:39]}"
+    # A link and bold text are what Plotly itself reads in a title, legend or hover label (its subset of HTML):
+    # the name reaches every page's chart titles, and Compare's legend.
+    vehicle_payload = f"{items[3][1]} <b>{items[4][1][:25]}</b>"
     page.locator('[data-testid="stExpander"] summary', has_text="Custom vehicle").first.click()
     page.get_by_label("name", exact=True).fill(vehicle_payload)
     page.get_by_role("button", name="Use this vehicle").click()
     wait_for_param(page, "vehicle", "custom")  # the run that uses it, not the page as it was before the click
     wait_for_charts(page, timeout=WAIT_MS)
     assert_nothing_got_through(page, listener, host, "custom vehicle name")
-    assert {"XA05", "XA11"} <= visible_markers(page, ["XA05", "XA11"])
+    assert {"XA04", "XA05"} <= visible_markers(page, ["XA04", "XA05"])
     for name, label in PAGES:
         link = page.locator(f"{SIDEBAR} a[href]", has_text=re.compile(rf"{re.escape(label)}\s*$")).first
         link.click()
@@ -292,6 +302,7 @@ def test_cycle_csv_uploads_and_their_names_on_every_page(page, app, paths, liste
         settled(page)
         assert_nothing_got_through(page, listener, host, f"uploaded cycle and custom vehicle names on {name}")
         assert visible_markers(page, ["XA01", "XA05"]), f"{name} shows neither name"
+        assert not chart_markup(page), f"{name}: a chart renders markup from a name: {chart_markup(page)[:3]}"
         tried += 5  # three payloads in the cycle's name, two in the vehicle's
     # The Validate page's own upload: a payload name on a valid file.
     link = page.locator(f"{SIDEBAR} a[href]", has_text=re.compile(r"Validate\s*$")).first

@@ -549,6 +549,16 @@ def charge_efficiency() -> float:
     return st.session_state[CHARGE]
 
 
+def creator_id() -> str:
+    """Who saves a tuning, for the per-visitor limit: a hash of this browser session's id (never the id itself,
+    which with the page's XSRF token would let another visitor upload into this session)."""
+    from streamlit.runtime.scriptrunner import get_script_run_ctx
+
+    ctx = get_script_run_ctx()
+    session = ctx.session_id if ctx is not None else "no-session"
+    return hashlib.sha256(f"willans-tunings:{session}".encode()).hexdigest()[:20]
+
+
 def uploaded_cycle():
     """(file name, bytes) of the uploaded cycle, or None."""
     return st.session_state.get(UPLOAD)

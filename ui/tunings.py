@@ -23,11 +23,14 @@ import unicodedata
 from dataclasses import dataclass
 from pathlib import Path
 
-from willans_core import ParameterError, PowertrainParams
+from willans_core import ParameterError, PowertrainParams, limits
 from willans_core.errors import WillansError
 
 MAX_NAME_LENGTH = 80
-MAX_TUNINGS_PER_VEHICLE = 200
+#: Live tunings one creator (a browser session) may hold; a flood from one visitor stops there, for that visitor
+#: only (willans_core.limits). The whole store holds at most MAX_TUNINGS_TOTAL.
+MAX_TUNINGS_PER_CREATOR = limits.MAX_TUNINGS_PER_SESSION
+MAX_TUNINGS_TOTAL = limits.MAX_TUNINGS_TOTAL
 #: A deleted tuning can be restored for this long; then it is purged.
 UNDO_DAYS = 7
 #: Seconds a writer waits for another writer to finish.
@@ -44,9 +47,15 @@ CREATE TABLE IF NOT EXISTS tunings (
     created_at REAL NOT NULL,
     deleted_at REAL,
     deleted_name TEXT,
+    creator TEXT,
     UNIQUE (vehicle_id, name)
 )
 """
+#: Listing a vehicle's newest tunings reads this index (no table scan): the same cost at 10 or 10,000 rows.
+_INDEXES = (
+    "CREATE INDEX IF NOT EXISTS tunings_live ON tunings (vehicle_id, deleted_at, created_at DESC, id DESC)",
+    "CREATE INDEX IF NOT EXISTS tunings_creator ON tunings (creator, deleted_at)",
+)
 
 #: sqlite3 error codes (sqlite3.Error.sqlite_errorcode & 0xFF) and what a user is told.
 _WRITE_FAILURES = {
@@ -140,11 +149,13 @@ class TuningStore:
                 raise sqlite3.DatabaseError(f"integrity check says {ok!r}")
             con.execute(_SCHEMA)
             columns = {row[1] for row in con.execute("PRAGMA table_info(tunings)")}
-            for column in ("deleted_at REAL", "deleted_name TEXT"):  # a file from before undo existed
+            for column in ("deleted_at REAL", "deleted_name TEXT", "creator TEXT"):  # a file from an older version
                 if column.split()[0] not in columns:
                     con.execute(f"ALTER TABLE tunings ADD COLUMN {column}")
             con.execute("SELECT id, vehicle_id, name, params_json, created_at, deleted_at FROM tunings LIMIT 1")
             try:
+                for index in _INDEXES:  # a file from an older version gets them here (a read-only one lists without)
+                    con.execute(index)
                 con.execute("DELETE FROM tunings WHERE deleted_at < ?", (time.time() - UNDO_DAYS * 86400.0,))
             except sqlite3.OperationalError as exc:
                 if _code(exc) not in (8, 13, 3):  # read-only, full, no permission: readable all the same
@@ -232,11 +243,21 @@ class TuningStore:
             candidate, k = name[: MAX_NAME_LENGTH - len(suffix)].rstrip() + suffix, k + 1
         return candidate
 
-    def save(self, vehicle_id: str, name: str, params: PowertrainParams, *, overwrite: bool = False) -> str:
+    def save(
+        self,
+        vehicle_id: str,
+        name: str,
+        params: PowertrainParams,
+        *,
+        overwrite: bool = False,
+        creator: str | None = None,
+    ) -> str:
         """Save a named parameter set for a vehicle; returns the stored name.
 
-        Raises NameTakenError if the name exists and ``overwrite`` is false, ParameterError for a bad
-        name or a full vehicle, StoreError if the store cannot be written.
+        ``creator`` (the browser session) may hold at most MAX_TUNINGS_PER_CREATOR live tunings; the store
+        MAX_TUNINGS_TOTAL. Replacing a tuning does not count. Raises NameTakenError if the name exists and
+        ``overwrite`` is false, ParameterError for a bad name or a limit reached, StoreError if the store
+        cannot be written.
         """
         name = check_name(name)
         payload = _dump(params)
@@ -249,30 +270,43 @@ class TuningStore:
             )
             if live and not overwrite:
                 raise NameTakenError(f"a tuning named {name!r} exists for this vehicle")
-            count = con.execute(
-                "SELECT COUNT(*) FROM tunings WHERE vehicle_id = ? AND deleted_at IS NULL", (vehicle_id,)
-            ).fetchone()[0]
-            if count >= MAX_TUNINGS_PER_VEHICLE and not live:
-                raise ParameterError(f"at most {MAX_TUNINGS_PER_VEHICLE} saved tunings per vehicle; delete one first")
+            if not live and creator is not None:
+                mine = con.execute(
+                    "SELECT COUNT(*) FROM tunings WHERE creator = ? AND deleted_at IS NULL", (creator,)
+                ).fetchone()[0]
+                if mine >= MAX_TUNINGS_PER_CREATOR:
+                    raise ParameterError(
+                        f"you have saved {mine} tunings in this session, the most one visitor may keep; "
+                        "delete one of yours or replace one (save under its name) first"
+                    )
+            if not live:
+                total = con.execute("SELECT COUNT(*) FROM tunings WHERE deleted_at IS NULL").fetchone()[0]
+                if total >= MAX_TUNINGS_TOTAL:
+                    raise ParameterError(
+                        f"the server holds {total} saved tunings, its most; download the parameters as JSON instead"
+                    )
             con.execute(
-                "INSERT INTO tunings (vehicle_id, name, params_json, created_at) VALUES (?, ?, ?, ?) "
+                "INSERT INTO tunings (vehicle_id, name, params_json, created_at, creator) VALUES (?, ?, ?, ?, ?) "
                 "ON CONFLICT (vehicle_id, name) DO UPDATE SET params_json = excluded.params_json, "
                 "created_at = excluded.created_at",
-                (vehicle_id, name, payload, time.time()),
+                (vehicle_id, name, payload, time.time(), creator),
             )
 
         self._write(steps)
         return name
 
-    def list(self, vehicle_id: str) -> list[Tuning]:
-        """The vehicle's saved tunings, newest first (deleted and unreadable rows are skipped)."""
+    def list(self, vehicle_id: str, limit: int | None = None) -> list[Tuning]:
+        """The vehicle's saved tunings, newest first (deleted and unreadable rows are skipped), at most ``limit``.
+
+        With a limit the query reads that many rows of an index, whatever the store holds.
+        """
         if not self.available:
             return []
         with _reading(self) as con:
             rows = con.execute(
                 "SELECT id, vehicle_id, name, params_json, created_at FROM tunings "
-                "WHERE vehicle_id = ? AND deleted_at IS NULL ORDER BY created_at DESC, id DESC",
-                (vehicle_id,),
+                "WHERE vehicle_id = ? AND deleted_at IS NULL ORDER BY created_at DESC, id DESC LIMIT ?",
+                (vehicle_id, -1 if limit is None else int(limit)),
             ).fetchall()
         out = []
         for row in rows:
@@ -282,6 +316,33 @@ class TuningStore:
                 continue
             out.append(Tuning(id=row[0], vehicle_id=row[1], name=row[2], params=params, created_at=row[4]))
         return out
+
+    def count(self, vehicle_id: str) -> int:
+        """How many live tunings the vehicle has (an index count)."""
+        if not self.available:
+            return 0
+        with _reading(self) as con:
+            return con.execute(
+                "SELECT COUNT(*) FROM tunings WHERE vehicle_id = ? AND deleted_at IS NULL", (vehicle_id,)
+            ).fetchone()[0]
+
+    def deleted(self, vehicle_id: str, limit: int = limits.MAX_DELETED_LISTED) -> list[tuple[int, str, float]]:
+        """(id, name, deleted_at) of the vehicle's most recently deleted tunings that can still be restored.
+
+        Restoring needs no session of the one who deleted: whoever saved a tuning (or anyone, as with a
+        delete) can bring it back after a reload, for UNDO_DAYS days.
+        """
+        if not self.available:
+            return []
+        with _reading(self) as con:
+            return [
+                (int(r[0]), str(r[1]), float(r[2]))
+                for r in con.execute(
+                    "SELECT id, deleted_name, deleted_at FROM tunings WHERE vehicle_id = ? AND deleted_at > ? "
+                    "ORDER BY deleted_at DESC, id DESC LIMIT ?",
+                    (vehicle_id, time.time() - UNDO_DAYS * 86400.0, int(limit)),
+                )
+            ]
 
     def delete(self, tuning_id: int) -> None:
         """Mark a tuning deleted (``undo_delete`` restores it for UNDO_DAYS days); its name is free at once.
@@ -372,7 +433,9 @@ def _dump(params: PowertrainParams) -> str:
 
 
 def _load(text: str) -> PowertrainParams:
-    data = json.loads(text)
+    data = limits.loads_json(text, what="a stored tuning", max_chars=4000)
+    if not isinstance(data, dict):
+        raise ParameterError("a stored tuning is not an object of parameters")
     if data.get("max_regen_w") is None:
         data["max_regen_w"] = math.inf
     return PowertrainParams(**data)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import streamlit as st
 
 from ui import components, model, state, text, tunings
-from willans_core import ParameterError, PowertrainParams
+from willans_core import ParameterError, PowertrainParams, limits
 
 #: Session keys of the panel: a save waiting for "overwrite or keep both", the last delete (for undo),
 #: and a message to show once.
@@ -30,7 +30,7 @@ def _flash(kind: str, message: str) -> None:
 def _save(store: tunings.TuningStore, vehicle_id: str, name: str, params: PowertrainParams, overwrite: bool) -> None:
     state.pop_value(PENDING)
     try:
-        stored = store.save(vehicle_id, name, params, overwrite=overwrite)
+        stored = store.save(vehicle_id, name, params, overwrite=overwrite, creator=state.creator_id())
     except tunings.NameTakenError:
         state.set_widget(PENDING, (vehicle_id, tunings.check_name(name), params.as_dict()))
         return
@@ -69,6 +69,12 @@ def _delete(store, tuning: tunings.Tuning) -> None:
         _flash("error", str(exc))
         return
     state.set_widget(UNDO, (tuning.id, tuning.name))
+
+
+def _restore(store, tuning_id: int, name: str) -> None:
+    """Restore a recently deleted tuning (the list survives a reload: it is read from the store)."""
+    state.set_widget(UNDO, (tuning_id, name))
+    _undo(store)
 
 
 def _undo(store) -> None:
@@ -127,10 +133,14 @@ def show(vehicle) -> None:
         row.button("Undo delete", key="w_tuning_undo", on_click=_undo, args=(store,), icon=":material/undo:")
 
     try:
-        saved = store.list(vehicle.vehicle_id)
+        saved = store.list(vehicle.vehicle_id, limit=limits.MAX_TUNINGS_LISTED)
+        total = store.count(vehicle.vehicle_id) if len(saved) >= limits.MAX_TUNINGS_LISTED else len(saved)
+        deleted = store.deleted(vehicle.vehicle_id)
     except tunings.StoreError as exc:
         st.error(text.plain(exc))
-        saved = []
+        saved, total, deleted = [], 0, []
+    if total > len(saved):
+        st.caption(f"The newest {len(saved)} of this vehicle's {total:d} saved tunings are listed.")
     for t in saved:
         st.markdown(f"**{text.plain(t.name)}**: {_summary(t.params)}")
         row = st.container(horizontal=True, gap="small")
@@ -143,11 +153,24 @@ def show(vehicle) -> None:
             disabled=not store.writable,
             icon=":material/delete:",
         )
+    if deleted:
+        st.caption(f"Deleted in the last {tunings.UNDO_DAYS:d} days (anyone may restore them, as anyone may delete):")
+        for tuning_id, name, _when in deleted:
+            row = st.container(horizontal=True, gap="small", vertical_alignment="center")
+            row.caption(text.plain(name))
+            row.button(
+                "Restore",
+                key=f"w_trestore_{tuning_id}",
+                on_click=_restore,
+                args=(store, tuning_id, name),
+                disabled=not store.writable,
+                icon=":material/restore_from_trash:",
+            )
     if len(saved) >= 2:
         import pandas as pd  # only for the comparison table
 
         rows = []
-        for t in saved:
+        for t in saved[: limits.MAX_TUNINGS_COMPARED]:
             res = model.residuals_pct(vehicle, t.params)
             lines = model.net_lines(vehicle, t.params)[1]
             rows.append(
@@ -162,5 +185,6 @@ def show(vehicle) -> None:
                     "model ME_net [%]": 100 * lines.marginal_efficiency_net,
                 }
             )
-        st.markdown("Compare saved tunings")
+        shown = min(len(saved), limits.MAX_TUNINGS_COMPARED)
+        st.markdown("Compare saved tunings" + (f" (the newest {shown:d})" if len(saved) > shown else ""))
         components.table(pd.DataFrame(rows), "saved_tunings", key="saved_tunings")
