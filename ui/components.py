@@ -16,7 +16,7 @@ import streamlit as st
 from streamlit.errors import StreamlitPageNotFoundError
 from streamlit.runtime.scriptrunner import get_script_run_ctx
 
-from ui import export, labels, state, text
+from ui import export, labels, state, text, uploads
 from willans_core import AssetError, all_vehicles, cycle_ids, load_cycle
 from willans_core.assets import ASSETS_DIR
 from willans_core.catalogue import catalogue_ids
@@ -116,6 +116,7 @@ def page(title: str, icon: str = ":material/battery_charging_full:", *, live_sel
     """
     st.set_page_config(page_title=f"{title} · Willans EV Lab", page_icon=icon, layout="wide", menu_items=MENU_ITEMS)
     install_error_handler()
+    uploads.install()  # the server's upload store bounded per session (once per process)
     st.html(PAGE_CSS)
     try:
         check_assets()
