@@ -107,6 +107,8 @@ def put_upload(base_url: str, session_id: str, token: str, data: bytes, name: st
             return response.status
     except urllib.error.HTTPError as exc:
         return exc.code
+    except urllib.error.URLError:  # the server closed the connection (it refuses an oversized body early)
+        return 0
 
 
 async def _tune_times(session: ProtocolSession, runs: int) -> list[float]:
@@ -121,15 +123,25 @@ async def _measure(base_url: str, pid: int, uploads: int, mb: float, runs: int, 
     unloaded = await _tune_times(tune, runs)
     flooder, flood_id = await open_session(base_url, "")
     token = await loop.run_in_executor(None, xsrf_token, base_url)
-    payload = b"time_s,speed_mph\n" + b"0,0\n" * (int(mb * 2**20) // 4 - 8)  # just under maxUploadSize
+    payload = b"time_s,speed_mph\n" + b"0,0\n" * ((int(mb * 2**20) - 512) // 4)  # body just under maxUploadSize
     statuses: dict[int, int] = {}
+
+    def flood() -> None:
+        for _ in range(uploads):
+            status = put_upload(base_url, flood_id, token, payload)
+            statuses[status] = statuses.get(status, 0) + 1
+
     started = time.perf_counter()
-    for _ in range(uploads):
-        status = await loop.run_in_executor(None, put_upload, base_url, flood_id, token, payload)
-        statuses[status] = statuses.get(status, 0) + 1
+    flooding = loop.run_in_executor(None, flood)
+    during: list[float] = []
+    rss_peak = rss_start or 0.0
+    while not flooding.done():  # the second visitor keeps using Tune while the flood runs
+        during.append(await tune.rerun())
+        rss_peak = max(rss_peak, _process_rss_mb(pid) or 0.0)
+    await flooding
     flood_s = time.perf_counter() - started
     rss_after_flood = _process_rss_mb(pid)
-    loaded = await _tune_times(tune, runs)
+    loaded = during + await _tune_times(tune, runs)
     await flooder.close()
     deadline = time.perf_counter() + settle_s
     rss_settled = _process_rss_mb(pid)
@@ -143,10 +155,16 @@ async def _measure(base_url: str, pid: int, uploads: int, mb: float, runs: int, 
         "upload_mb": mb,
         "statuses": {str(k): v for k, v in sorted(statuses.items())},
         "flood_s": round(flood_s, 2),
-        "rss_mb": {"start": rss_start, "after_flood": rss_after_flood, "after_close": rss_settled},
+        "rss_mb": {
+            "start": rss_start,
+            "peak_during_flood": rss_peak,
+            "after_flood": rss_after_flood,
+            "after_close": rss_settled,
+        },
+        "tune_runs_during_flood": len(during),
         "tune_s_median": {
             "unloaded": round(statistics.median(unloaded), 3),
-            "after_flood": round(statistics.median(loaded), 3),
+            "during_and_after_flood": round(statistics.median(loaded), 3),
             "after_close": round(statistics.median(after_close), 3),
         },
     }
