@@ -21,6 +21,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from willans_core import limits
 from willans_core.cycles import (
     BUILT_IN_CYCLES,
     MAX_PLAUSIBLE_ACCEL_MPS2,
@@ -458,6 +459,10 @@ def test_round_trip_through_csv(speeds, unit):
     # trapezoid distance of docs/METHOD.md §1.
     factor = {"mps": 1.0, "kmh": MPS_PER_KMH, "mph": MPS_PER_MPH}[unit]
     rows = [(t, float(v) / factor) for t, v in enumerate(speeds)]
+    if 0.0 < float(np.sum(0.5 * (speeds[1:] + speeds[:-1]))) < limits.MIN_CYCLE_DISTANCE_M:  # a creep is refused
+        with pytest.raises(CycleDataError, match="a cycle that moves must cover at least"):
+            cycle_from_csv(csv_text(rows, header=f"time_s,speed_{unit}"))
+        return
     cycle = cycle_from_csv(csv_text(rows, header=f"time_s,speed_{unit}"))
     np.testing.assert_allclose(cycle.speed_mps, speeds, rtol=1e-12, atol=1e-12)
     expected_m = float(np.sum(0.5 * (speeds[1:] + speeds[:-1])))

@@ -63,7 +63,7 @@ def test_json_limits_count_nesting_outside_strings_only():
 
 def test_a_cycle_that_creeps_a_few_atoms_is_refused():
     creep = "time_s,speed_mph\n" + "".join(f"{t},1e-300\n" for t in range(101))
-    with pytest.raises(CycleDataError, match=r"covers 4.47e-299 m; a cycle that moves must cover at least 10 m"):
+    with pytest.raises(CycleDataError, match=r"covers 4.47e-299 m; a cycle that moves must cover at least 0.1 m"):
         cycle_from_csv(creep, name="creep.csv")
     standing = "time_s,speed_mph\n" + "".join(f"{t},0\n" for t in range(11))
     assert cycle_from_csv(standing, name="parked.csv").distance_m == 0.0, "standing still stays a valid cycle"
@@ -73,7 +73,7 @@ def test_the_cli_refuses_the_creeping_cycle_in_one_line(capsys, tmp_path):
     path = tmp_path / "creep.csv"
     path.write_text("time_s,speed_mph\n" + "".join(f"{t},1e-300\n" for t in range(101)), encoding="utf-8")
     status, out, err = run_cli(capsys, "simulate", "--vehicle", BMW, "--cycle", str(path))
-    assert status == 2 and out == "" and len(err.strip().splitlines()) == 1 and "at least 10 m" in err
+    assert status == 2 and out == "" and len(err.strip().splitlines()) == 1 and "at least 0.1 m" in err
 
 
 # ---- the CLI ----------------------------------------------------------------------------------------------------

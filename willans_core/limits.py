@@ -58,8 +58,9 @@ MAX_PANEL_LOCKS = 4
 
 # ---- cycles (willans_core/cycles.py) ------------------------------------------------------------------------------
 
-#: Shortest distance a cycle must cover to have an energy per mile [m]: 10 m (a car's length, twice).
-MIN_CYCLE_DISTANCE_M = 10.0
+#: Shortest distance a moving cycle must cover to have an energy per mile [m]: 10 cm. Shorter is a sensor's
+#: creep, not a drive: 1e-300 mph for 100 s gave "9.16e+302 Wh/mi" and a 300-digit label.
+MIN_CYCLE_DISTANCE_M = 0.1
 
 
 def json_depth_and_longest_number(text: str) -> tuple[int, int]:
