@@ -32,7 +32,7 @@ from willans_core import (
 from willans_core import params as params_registry
 from willans_core.catalogue import catalogue_vehicle
 from willans_core.cycles import BUILT_IN_CYCLES
-from willans_core.vehicles import CATALOGUE_ID_PREFIX, DEFAULT_CHARGE_EFFICIENCY
+from willans_core.vehicles import CATALOGUE_ID_PREFIX, DEFAULT_CHARGE_EFFICIENCY, check_road_load_positive
 
 #: Charging efficiencies a user may set for catalogue vehicles.
 CHARGE_RANGE = (0.5, 1.0)
@@ -369,6 +369,7 @@ def custom_error() -> str | None:
 def build_custom_vehicle(inputs: dict):
     """(Vehicle, None) from custom inputs, or (None, message) when they are invalid."""
     try:
+        check_road_load_positive(inputs["a_lbf"], inputs["b_lbf_per_mph"], inputs["c_lbf_per_mph2"])
         if inputs["charge_mode"] == "energies":
             from willans_core.vehicles import charge_efficiency_from_energies
 

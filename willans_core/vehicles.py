@@ -32,7 +32,7 @@ VEHICLE_LIMITS: dict[str, tuple[float, float]] = {
     "b_lbf_per_mph": (-5.0, 10.0),
     "c_lbf_per_mph2": (0.0, 1.0),
 }
-#: A custom vehicle's road-load force A + B·v + C·v² must be positive at every speed from 0 to this [mph]
+#: The dashboard's custom vehicle's road-load force A + B·v + C·v² must be positive at every speed from 0 to this [mph]
 #: (250 km/h, the fastest speed a cycle may have): a road load that pushes the car makes every per-mile energy
 #: meaningless. Every EPA catalogue and thesis vehicle has at least 16 lbf over that range.
 ROAD_LOAD_CHECK_MPH = 250.0 / 1.609344
@@ -167,7 +167,6 @@ def custom_vehicle(
     City and Highway energy may be given as MPGe or as DC Wh/mi (one of each
     pair). The preset defaults to the middle of the plausible ranges.
     """
-    _check_road_load_positive(a_lbf, b_lbf_per_mph, c_lbf_per_mph2)
     city = _mpge_from_either("City", city_mpge, city_dc_wh_per_mi, charge_efficiency)
     highway = _mpge_from_either("Highway", highway_mpge, highway_dc_wh_per_mi, charge_efficiency)
     if preset is None:
@@ -186,8 +185,13 @@ def custom_vehicle(
     )
 
 
-def _check_road_load_positive(a_lbf, b_lbf_per_mph, c_lbf_per_mph2) -> None:
-    """ParameterError unless A + B·v + C·v² > 0 for every v in [0, ROAD_LOAD_CHECK_MPH] (inputs range-checked first)."""
+def check_road_load_positive(a_lbf, b_lbf_per_mph, c_lbf_per_mph2) -> None:
+    """ParameterError unless A + B·v + C·v² > 0 for every v in [0, ROAD_LOAD_CHECK_MPH] (inputs range-checked first).
+
+    The dashboard's custom vehicle (its form and its link) must pass it: a road load that pushes the car
+    gives negative energies per mile, and none at all gives one net-line point for two cycles. The
+    library's ``custom_vehicle`` leaves it to the caller (the physics runs either way).
+    """
     for name, value, unit in (
         ("a_lbf", a_lbf, "lbf"),
         ("b_lbf_per_mph", b_lbf_per_mph, "lbf/mph"),
