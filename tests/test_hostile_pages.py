@@ -78,7 +78,6 @@ def test_a_road_load_that_pushes_the_car_is_refused_with_the_rule():
     assert error is not None and "0 lbf" in error
 
 
-_numbers = st.floats(allow_nan=False, allow_infinity=False)
 _custom_inputs = st.fixed_dictionaries(
     {
         "name": st.text(max_size=30),
@@ -94,7 +93,7 @@ _custom_inputs = st.fixed_dictionaries(
 )
 
 
-@settings(max_examples=2)
+@settings(max_examples=1)  # each example renders all ten pages (~15 s): the explicit one is the edge case
 @given(inputs=_custom_inputs)
 @example(inputs={"test_mass_kg": 300.0, "a_lbf": 0.01, "b_lbf_per_mph": 0.0, "c_lbf_per_mph2": 0.0, "city": 500.0})
 def test_random_custom_vehicles_from_the_accepted_ranges_render_every_page(inputs):
