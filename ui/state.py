@@ -25,13 +25,14 @@ from willans_core import (
     custom_vehicle,
     cycle_from_csv,
     cycle_ids,
+    limits,
     load_cycle,
     load_vehicle,
 )
 from willans_core import params as params_registry
 from willans_core.catalogue import catalogue_vehicle
 from willans_core.cycles import BUILT_IN_CYCLES
-from willans_core.vehicles import CATALOGUE_ID_PREFIX, DEFAULT_CHARGE_EFFICIENCY
+from willans_core.vehicles import CATALOGUE_ID_PREFIX, DEFAULT_CHARGE_EFFICIENCY, check_road_load_positive
 
 #: Charging efficiencies a user may set for catalogue vehicles.
 CHARGE_RANGE = (0.5, 1.0)
@@ -151,9 +152,9 @@ def custom_from_link(text) -> tuple[dict, str | None]:
     if not text:
         return dict(CUSTOM_DEFAULTS), "the link carries no vehicle data"
     try:
-        data = json.loads(str(text)[:4000])
-    except ValueError:
-        return dict(CUSTOM_DEFAULTS), "its vehicle data are not readable"
+        data = limits.loads_json(str(text), what="its vehicle data", max_chars=limits.MAX_LINK_JSON_CHARS)
+    except ParameterError as exc:
+        return dict(CUSTOM_DEFAULTS), str(exc)
     if not isinstance(data, dict):
         return dict(CUSTOM_DEFAULTS), "its vehicle data are not readable"
     inputs = dict(CUSTOM_DEFAULTS)
@@ -368,6 +369,7 @@ def custom_error() -> str | None:
 def build_custom_vehicle(inputs: dict):
     """(Vehicle, None) from custom inputs, or (None, message) when they are invalid."""
     try:
+        check_road_load_positive(inputs["a_lbf"], inputs["b_lbf_per_mph"], inputs["c_lbf_per_mph2"])
         if inputs["charge_mode"] == "energies":
             from willans_core.vehicles import charge_efficiency_from_energies
 
@@ -546,6 +548,16 @@ def set_message(kind: str, text: str) -> None:
 def charge_efficiency() -> float:
     """Charging efficiency used for EPA catalogue vehicles."""
     return st.session_state[CHARGE]
+
+
+def creator_id() -> str:
+    """Who saves a tuning, for the per-visitor limit: a hash of this browser session's id (never the id itself,
+    which with the page's XSRF token would let another visitor upload into this session)."""
+    from streamlit.runtime.scriptrunner import get_script_run_ctx
+
+    ctx = get_script_run_ctx()
+    session = ctx.session_id if ctx is not None else "no-session"
+    return hashlib.sha256(f"willans-tunings:{session}".encode()).hexdigest()[:20]
 
 
 def uploaded_cycle():
