@@ -5,12 +5,11 @@ Layout only: every number comes from willans_core (through ui.model) and every d
 
 from dataclasses import replace
 
-import numpy as np
 import streamlit as st
 
-from ui import components, figures, labels, model, state, text
+from ui import components, labels, model, page_figures, state, text
 from willans_core import HARD_LIMITS, epa_net_line
-from willans_core.efficiency import willans_efficiency, willans_input_w
+from willans_core.efficiency import willans_efficiency
 from willans_core.roadload import ROTATING_INERTIA_FACTOR
 
 vehicle, cycle, params = components.page("Learn")
@@ -69,11 +68,8 @@ p_max_kw = c3.slider(
     key="learn_pmax",
     help="The right end of the charts; a larger output brings the efficiency closer to ME.",
 )
-p_out = np.linspace(0.0, p_max_kw, 200)
-fig, df = figures.primer(
-    p_out, willans_input_w(p_out, slope, offset_kw), willans_efficiency(p_out, slope, offset_kw), slope, offset_kw
-)
-components.chart(fig, df, "learn_willans_line")
+figs = page_figures.learn(vehicle, cycle, params, slope=slope, offset_kw=offset_kw, p_max_kw=p_max_kw)
+components.chart(*figs["learn_willans_line"], "learn_willans_line")
 eff_end = float(willans_efficiency(p_max_kw, slope, offset_kw))
 st.caption(
     f"At {p_max_kw:g} kW out the efficiency is {100 * eff_end:.1f} %, below the marginal efficiency "
@@ -96,8 +92,7 @@ st.markdown(
     f"{100 * line.marginal_efficiency_net:.1f} %.\n"
     f"- Its **net offset** is where it meets zero wheel power: {line.offset_net_kw:.2f} kW."
 )
-fig, df = figures.learn_net_line(line, f"The EPA net Willans line: {vehicle.name}")
-components.chart(fig, df, "learn_net_line")
+components.chart(*figs["learn_net_line"], "learn_net_line")
 st.caption(
     f"City: {city.tractive_kw:.2f} kW at the wheels, {city.battery_kw:.2f} kW from the battery. "
     f"Highway: {highway.tractive_kw:.2f} kW and {highway.battery_kw:.2f} kW. "

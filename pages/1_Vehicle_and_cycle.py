@@ -5,12 +5,11 @@ import math
 import pandas as pd
 import streamlit as st
 
-from ui import components, figures, labels, model, state, text
+from ui import components, labels, model, page_figures, state, text
 from willans_core import CycleDataError, cycle_from_csv, cycle_ids
 from willans_core.cycles import BUILT_IN_CYCLES, MAX_SAMPLES
 from willans_core.epa import epa_dc_wh_per_mi
 from willans_core.search import search, search_rows
-from willans_core.units import MPS_PER_MPH
 
 components.page("Vehicle & cycle")
 st.title("Vehicle & cycle")
@@ -244,25 +243,17 @@ with c2:
             "US06 parts count only their own steps of one run of the whole US06 (docs/METHOD.md §1); the trace shows all of US06."
         )
 
-fig, df = figures.speed_trace(cycle, cycle.speed_mps / MPS_PER_MPH)
-components.chart(fig, df, "speed_trace")
+figs = page_figures.vehicle_and_cycle(vehicle, cycle, params)
+components.chart(*figs["speed_trace"], "speed_trace")
 
 result = model.run(vehicle, cycle, params)
-if result.energies.distance_m <= 0:
+if "tractive_split" not in figs:
     st.info(
         f"{text.plain(cycle.name)} covers no distance, so energy per mile is undefined; the vehicle only draws its accessory load."
     )
 else:
     split = result.energies.tractive_wh_per_mi
-    fig, df = figures.tractive_split(
-        {
-            "propel": float(split["propel"]),
-            "brake": float(split["brake"]),
-            "regen (to motor)": float(split["regen"]),
-            "net": float(split["net"]),
-        }
-    )
-    components.chart(fig, df, "tractive_split")
+    components.chart(*figs["tractive_split"], "tractive_split")
     st.caption(
         f"Tractive energy on {text.plain(cycle.name)}: propel {float(split['propel']):.1f}, brake {float(split['brake']):.1f}, "
         f"net {float(split['net']):.1f} Wh/mi (Eq. 3.8–3.9)."

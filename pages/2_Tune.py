@@ -11,7 +11,7 @@ import math
 import streamlit as st
 
 from ui import components, export, labels, model, state, text, tune_component, tunings_panel, uncertainty_view
-from willans_core import HARD_LIMITS, TUNED_PARAMETERS, ParameterError, load_cycle, vehicle_ids
+from willans_core import HARD_LIMITS, TUNED_PARAMETERS, ParameterError, vehicle_ids
 from willans_core.epa import cycles_with_epa_data
 from willans_core.units import MPS_PER_MPH
 
@@ -150,85 +150,41 @@ def _show_message(where) -> None:
 # ---- downloads: built when clicked, from the parameters of the run that drew the button ----------------------------
 
 
-def _net_line(v, c, p):
-    from ui import figures  # the plotting stack only for a download (the panel draws in the browser)
-
-    epa_line, model_line = model.net_lines(v, p)
-    return figures.net_line(epa_line, model_line, f"Net Willans line: {v.name}")
-
-
-def _bidirectional(v, c, p):
-    from ui import figures
-
-    result = model.run(v, c, p)
-    traces, lines, points = model.bidirectional_inputs(result, v, p)
-    return figures.bidirectional(traces, lines, points, f"Bi-directional Willans line: {v.name} on {c.name}")
-
-
-def _efficiency(v, c, p):
-    from ui import figures
-
-    title = "Powertrain efficiency over the power range of City and Highway"
-    return figures.efficiency(model.efficiency(v, p), p.marginal_efficiency, title)
-
-
-def _family(v, c, p):
-    from ui import figures
-
-    return figures.family_heatmap(model.family(v, p), p.as_dict(), "accessory_w")
-
-
-def _energy_table(v, c, p):
-    results = {cid: model.run(v, load_cycle(cid), p) for cid in ("udds", "hwfet")}
-    if c.cycle_id not in results:
-        results[c.cycle_id] = model.run(v, c, p)
-    return None, model.energy_table(results)
-
-
+#: Tune's downloads: chart name (``ui.page_figures.tune``, and the energy table) -> label.
 DOWNLOADS = {
-    "net_line": ("Net line", _net_line),
-    "bidirectional": ("Bi-directional line", _bidirectional),
-    "efficiency": ("Efficiency", _efficiency),
-    "energy_table": ("Energy table", _energy_table),
-    "family": ("Exact fits", _family),
+    "net_line": "Net line",
+    "bidirectional": "Bi-directional line",
+    "efficiency": "Efficiency",
+    "energy_table": "Energy table",
+    "family": "Exact fits",
 }
+
+
+def _built(v, c, p, name: str, part: int):
+    """Part 0 (figure) or 1 (data) of one of Tune's charts, built when its download is clicked."""
+    from ui import page_figures  # the plotting stack only for a download (the panel draws in the browser)
+
+    if name == "energy_table":
+        return page_figures.energy_table(v, c, p)
+    return page_figures.tune(v, c, p)[name][part]
 
 
 def _downloads(v, c, p) -> None:
     slug = state.slug()
-    svg_ok = export.chromium_available()
     # The buttons exist only while asked for: a slider step's rerun then builds none of them.
     if not st.toggle(
         "Downloads: chart data (CSV) and images (SVG); PNG from each chart's camera icon", key="w_downloads"
     ):
         return
-    for name, (label, build) in DOWNLOADS.items():
+    for name, label in DOWNLOADS.items():
         stem = components.file_stem(name, slug)
         row = st.container(horizontal=True, gap="small", vertical_alignment="center")
         row.markdown(f"**{text.plain(label)}**", width=160)
-        row.download_button(
-            "CSV data",
-            data=lambda build=build: export.csv_bytes(build(v, c, p)[1]),
-            file_name=f"{stem}.csv",
-            mime="text/csv",
-            key=f"csv_{name}",
-            on_click="ignore",
-            icon=":material/table:",
+        components.csv_button(
+            row, lambda name=name: _built(v, c, p, name, 1), stem, key=f"csv_{name}", label="CSV data"
         )
-        if name == "energy_table":
-            continue
-        if svg_ok:
-            row.download_button(
-                "SVG image",
-                data=lambda build=build: export.figure_image(build(v, c, p)[0], "svg"),
-                file_name=f"{stem}.svg",
-                mime="image/svg+xml",
-                key=f"svg_{name}",
-                on_click="ignore",
-                icon=":material/image:",
-            )
-        else:
-            row.button("SVG image", disabled=True, key=f"svg_{name}", help="Server-side export needs Chromium")
+        if name != "energy_table":
+            components.svg_button(row, lambda name=name: _built(v, c, p, name, 0), stem, key=f"svg_{name}")
 
 
 def _params_json(v) -> None:

@@ -2,11 +2,11 @@
 
 import streamlit as st
 
-from ui import components, figures, labels, model, text, uncertainty_view
-from willans_core import CycleDataError, ParameterError, cycle_ids
+from ui import components, labels, model, page_figures, text, uncertainty_view
+from willans_core import CycleDataError, ParameterError
 from willans_core.cycles import cycle_from_csv
 
-vehicle, _cycle, params = components.page("Validate")
+vehicle, cycle, params = components.page("Validate")
 
 st.title("Validate")
 st.caption(
@@ -26,12 +26,13 @@ if upload is not None:
     except CycleDataError as exc:
         st.error(f"This file was not loaded: {text.plain(exc)}")
 
+figs = page_figures.validate(vehicle, cycle, params, extra_cycle=extra)
 try:
-    rows = model.validation_rows(vehicle, params, cycle_ids(), extra)
+    fig, df = figs["validation"]
 except ParameterError as exc:
     st.error(f"{text.plain(upload.name)} is left out: {text.plain(exc)}")
-    rows = model.validation_rows(vehicle, params, cycle_ids())
-fig, df = figures.validation_bars(rows, f"Predicted and measured DC energy: {text.chart(vehicle.name)}")
+    figs = page_figures.validate(vehicle, cycle, params)
+    fig, df = figs["validation"]
 components.chart(fig, df, "validation", missing_ok=("measured_wh_per_mi", "pct_diff"))
 TABLE_NAMES = {
     "predicted_wh_per_mi": "predicted [DC Wh/mi]",
@@ -63,9 +64,8 @@ uncertainty_view.validate_section(vehicle, params)  # predictions with intervals
 
 st.subheader("Three-point net Willans line (City, Highway, whole US06)")
 epa_line, model_line, full = model.three_point_lines(vehicle, params)
+components.chart(*figs["netline_3pt"], "netline_3pt")
 if full:
-    fig, df = figures.net_line(epa_line, model_line, "Three-point net Willans line (least squares)")
-    components.chart(fig, df, "netline_3pt")
     c1, c2 = st.columns(2)
     c1.metric(
         "EPA: ME_net, offset_net, R²",
@@ -77,8 +77,6 @@ if full:
     )
     st.caption("The whole-US06 EPA point combines the measured US06 City and Highway parts by distance.")
 else:
-    fig, df = figures.net_line(epa_line, model_line, "Model three-point line against the two-point EPA line")
-    components.chart(fig, df, "netline_3pt")
     st.metric(
         "Model: ME_net, offset_net, R²",
         f"{100 * model_line.marginal_efficiency_net:.2f} %, {model_line.offset_net_kw:.3f} kW, {model_line.r2:.4f}",

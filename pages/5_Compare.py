@@ -2,7 +2,7 @@
 
 import streamlit as st
 
-from ui import components, figures, model, state
+from ui import components, model, page_figures, state
 from willans_core import load_vehicle, vehicle_ids
 from willans_core.catalogue import catalogue_vehicle
 from willans_core.search import search_rows
@@ -51,16 +51,16 @@ def _vehicle(vehicle_id: str):
     return load_vehicle(vehicle_id)
 
 
+vehicles = [_vehicle(v) for v in chosen]
 with st.spinner("Fitting the chosen vehicles…"):
-    df = model.compare_rows([_vehicle(v) for v in chosen])
+    df = model.compare_rows(vehicles)
 
 per_tonne = st.toggle(
     "normalise by test mass (per tonne)",
     key="w_compare_norm",
     help="Divide each power by the vehicle's EPA test mass in tonnes, so heavy and light cars share one scale.",
 )
-fig, data = figures.compare_lines(model.compare_lines(df, per_tonne), per_tonne)
-components.chart(fig, data, "compare_netlines")
+components.chart(*page_figures.compare(vehicles, per_tonne=per_tonne)["compare_netlines"], "compare_netlines")
 columns = [
     "vehicle",
     "source",

@@ -5,7 +5,7 @@ from dataclasses import replace
 import pandas as pd
 import streamlit as st
 
-from ui import components, figures, state
+from ui import components, page_figures, state
 from willans_core import load_vehicle
 from willans_core.catalogue import catalogue_facets
 from willans_core.fleet import ETA_SEARCH_RANGE, FIT_CLASSES, fleet_results, platform_summary
@@ -106,11 +106,6 @@ if shown.empty:
     st.info("No vehicle matches these filters; widen the years or clear the makes, drives and classes.")
     st.stop()
 
-plot = shown.assign(
-    me_net_pct=100 * shown.marginal_efficiency_net,
-    fit_me_pct=100 * shown.fit_marginal_efficiency,
-)
-
 
 def _open(vehicle_id: str, open_id: str | None = None) -> None:
     """Go to Tune with this vehicle and its auto-fit (from the cached table: no re-fit)."""
@@ -140,20 +135,9 @@ def _open_point(event) -> None:
         _open(points[0]["customdata"][0])
 
 
-fig, data = figures.fleet_scatter(
-    plot, "offset_net_kw", "me_net_pct", color_by, "EPA net Willans lines", "offset_net [kW]", "ME_net [%]"
-)
-_open_point(components.chart(fig, data, "fleet_netlines", on_select="rerun"))
-fig, data = figures.fleet_scatter(
-    plot,
-    "fit_offset_w",
-    "fit_me_pct",
-    color_by,
-    "Auto-fit: ME against offset (× = not plausible)",
-    "fitted offset [W]",
-    "fitted ME [%]",
-)
-_open_point(components.chart(fig, data, "fleet_fits", on_select="rerun"))
+figs = page_figures.fleet(shown, color_by)
+for name in ("fleet_netlines", "fleet_fits"):
+    _open_point(components.chart(*figs[name], name, on_select="rerun"))
 
 columns = [
     "vehicle_id",

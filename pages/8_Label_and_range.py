@@ -4,7 +4,7 @@ import math
 
 import streamlit as st
 
-from ui import components, label_figures, label_view, model, text
+from ui import components, label_view, model, page_figures, text
 from willans_core import ParameterError
 from willans_core.cold import COLD_RATIO_BAND, cold_fit
 from willans_core.label import vehicle_label
@@ -13,7 +13,6 @@ from willans_core.whatif import (
     TORNADO_FRACTION,
     WhatIf,
     accessory_curve,
-    tornado,
     whatif_from_changes,
     whatif_label,
 )
@@ -155,8 +154,8 @@ if result is not None:
         st.info(f"The {extra:.0f} W heating or cooling load is a what-if on the model, not a measurement.")
     table = label_view.whatif_table(result)
     components.table(table, "whatif", decimals=3, no_data=("baseline", "what-if", "Δ"))
-    fig, df = label_figures.label_compare(table, f"Label MPGe, baseline and what-if: {text.chart(vehicle.name)}")
-    components.chart(fig, df, "whatif_label")
+    figs = page_figures.label(vehicle, cycle, params, usable_kwh=usable, whatif=result)
+    components.chart(*figs["whatif_label"], "whatif_label")
 
 in_miles = usable is not None
 st.subheader(f"Tornado: ±{100 * TORNADO_FRACTION:.0f} % of each input → Δ range")
@@ -165,14 +164,8 @@ st.caption(
     + (" in miles." if in_miles else " in percent (no usable energy given).")
     + " Mass here moves inertia only (A has its own bar); ME and RF cannot pass 100 % (clipped)."
 )
-rows = tornado(vehicle, params, usable_kwh=usable)
-fig, df = label_figures.tornado(
-    label_view.tornado_table(rows),
-    in_miles,
-    TORNADO_FRACTION,
-    f"What ±10 % of each input is worth: {text.chart(vehicle.name)}",
-)
-components.chart(fig, df, "tornado")
+figs = page_figures.label(vehicle, cycle, params, usable_kwh=usable)
+components.chart(*figs["tornado"], "tornado")
 
 st.subheader("Range per 100 W of accessory load")
 curve = accessory_curve(vehicle, params, usable_kwh=usable)
@@ -182,10 +175,7 @@ st.caption(
     f"+100 W of always-on load costs {per['city']:+.2f} {text.plain(unit)} City, {per['highway']:+.2f} {text.plain(unit)} Highway and "
     f"{per['combined']:+.2f} {text.plain(unit)} combined: the slower the cycle, the longer each mile draws it."
 )
-fig, df = label_figures.accessory_range(
-    curve, in_miles, f"Label range against accessory load: {text.chart(vehicle.name)}"
-)
-components.chart(fig, df, "accessory_range")
+components.chart(*figs["accessory_range"], "accessory_range")
 
 # ---- cold weather -------------------------------------------------------------------------------------------------
 
@@ -227,10 +217,11 @@ else:
 with components.running("Fitting the heating load of every vehicle with a 20 °F result…") as done:
     fits = label_view.cold_fits_table()
     done(f"Heating load fitted for {len(fits)} vehicles with a 20 °F result")
-current = label_view.catalogue_id_of(vehicle)
-fig, df = label_figures.heating_bars(fits, current, "Fitted heating load at 20 °F, every vehicle with a result")
+fleet_figs = page_figures.label_fleet(vehicle, cycle, params)
 components.chart(
-    fig, df, "heating", missing_ok=("usable kWh (label-implied)", "warm FTP range [mi]", "cold FTP range [mi]")
+    *fleet_figs["heating"],
+    "heating",
+    missing_ok=("usable kWh (label-implied)", "warm FTP range [mi]", "cold FTP range [mi]"),
 )
 st.caption(
     "Cold and warm ranges on FTP-75 (dynamometer, unadjusted) use the usable energy each vehicle's fueleconomy.gov "
@@ -262,5 +253,4 @@ st.caption(
     f"p90 {summary_all['p90_abs_pct']:.1f} %, worst {summary_all['worst']['error_pct']:+.1f} % "
     f"({text.plain(summary_all['worst']['name'])}): makers that ran the full 5-cycle tests (many Teslas) print more than 0.7×."
 )
-fig, df = label_figures.label_check_scatter(check, current, "Combined label: model against fueleconomy.gov")
-components.chart(fig, df, "label_check")
+components.chart(*fleet_figs["label_check"], "label_check")

@@ -1,7 +1,8 @@
 """Every figure of every page, drawn by plotly.js in Chromium: sane ticks, no text drawn over text.
 
-The figures come from ``ui.report.page_figures`` (the calls the pages make) for three views: a
-thesis vehicle on a built-in cycle, an EPA catalogue vehicle, and an uploaded cycle. All of them go
+The figures come from ``ui.page_figures``, the functions the pages draw their charts from, for three
+views: a thesis vehicle on a built-in cycle, an EPA catalogue vehicle, and an uploaded cycle (with each
+page's other views: UDDS bag 1, the family coloured by offset, Compare per tonne). All of them go
 into one HTML file that one Chromium page loads once; each is drawn at the export size (1200 × 700,
 what the PNG, SVG, ZIP and HTML exports use, and about the main column's width at 1366 × 768) and at
 the narrowest width a page gives a chart (a Tune-page column at 1366 × 768, about 640 px).
@@ -22,11 +23,13 @@ import json
 import tempfile
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from tests import browser_support
-from ui import report
-from willans_core import cycle_from_csv, load_cycle, load_vehicle, search_vehicles
+from ui import page_figures
+from willans_core import cycle_from_csv, load_cycle, load_vehicle, search_vehicles, vehicle_ids
+from willans_core.fleet import fleet_results
 
 pytestmark = pytest.mark.browser
 
@@ -152,12 +155,37 @@ def _gallery_html(figures: dict) -> str:
     return "\n".join(parts)
 
 
+def _page_figures(vehicle, cycle, params, *, view_independent: bool) -> dict:
+    """Every figure every page draws for this view, and each page's other views: "page/name" -> (figure, data)."""
+    pages = {
+        "learn": page_figures.learn(vehicle, cycle, params),
+        "vehicle": page_figures.vehicle_and_cycle(vehicle, cycle, params),
+        "tune": page_figures.tune(vehicle, cycle, params),
+        "tune-offset": {"family": page_figures.tune(vehicle, cycle, params, family_color="offset_w")["family"]},
+        "plots": page_figures.plots(vehicle, cycle, params),
+        "plots-bag1": {"power_trace": page_figures.plots(vehicle, cycle, params, bag1=True)["power_trace"]},
+        "validate": page_figures.validate(vehicle, cycle, params, extra_cycle=None if cycle.built_in else cycle),
+        "uncertainty": page_figures.uncertainty(vehicle, cycle, params),
+        "label": page_figures.label(vehicle, cycle, params),
+        "label-fleet": page_figures.label_fleet(vehicle, cycle, params),
+    }
+    if view_independent:
+        thesis = [load_vehicle(vid) for vid in vehicle_ids()]
+        pages["compare"] = page_figures.compare(thesis)
+        pages["compare-per-tonne"] = page_figures.compare(thesis, per_tonne=True)
+        pages["fleet"] = page_figures.fleet(pd.DataFrame(fleet_results(charge_efficiency=0.88).columns()))
+    else:  # the same for every view: drawn once
+        pages["learn"] = {"learn_net_line": pages["learn"]["learn_net_line"]}
+    if cycle.cycle_id not in page_figures.BAG1_CYCLES:
+        del pages["plots-bag1"]  # the page offers the view only for these cycles
+    return {f"{page}/{name}": figs[name] for page, figs in pages.items() for name in figs}
+
+
 @pytest.fixture(scope="module")
 def gallery():
     figures = {}
     for view, (vehicle, cycle, params) in _views().items():
-        # The Compare, Fleet and Home figures are the same for every view: drawn once.
-        for key, (fig, _df) in report.page_figures(vehicle, cycle, params, view_independent=view == "thesis").items():
+        for key, (fig, _df) in _page_figures(vehicle, cycle, params, view_independent=view == "thesis").items():
             figures[f"{view}:{key}"] = fig
     return figures
 

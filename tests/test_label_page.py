@@ -107,7 +107,7 @@ def test_the_html_report_has_a_label_section(vehicle_id):
     assert "<h2>Label values and range</h2>" in html and "label MPGe" in html
     assert ("20 °F FTP" in html) == (vehicle_id != "bmw-i3-2017")  # the BMW has no cold result
     figs = report.all_figures(vehicle, load_cycle("udds"), vehicle.preset)
-    assert {"label_tornado", "label_accessory_range"} <= set(figs)
+    assert {"tornado", "accessory_range"} <= set(figs)
     assert "label_values" in report.tables(vehicle, load_cycle("udds"), vehicle.preset)
 
 

@@ -68,8 +68,8 @@ def test_report_has_the_interval_table_and_figures():
     assert "uncertainty_intervals" in tables
     df = tables["uncertainty_intervals"]
     assert len(df) == len(QUANTITIES) and "90 % interval" in df.columns
-    figs = uncertainty_view.report_figures(vehicle, vehicle.preset)
-    assert set(figs) == {"uncertainty_cloud", "uncertainty_net_line"}
+    figs = report.all_figures(vehicle, load_cycle("udds"), vehicle.preset)
+    assert {"uncertainty_cloud", "uncertainty_net_line", "uncertainty_correlation", "prediction_intervals"} <= set(figs)
 
 
 def test_figure_builders_draw_what_the_core_computed():

@@ -265,19 +265,28 @@ def chart(fig, df, name: str, *, key: str | None = None, missing_ok: tuple[str, 
     )
     row = st.container(horizontal=True, gap="small")
     csv_button(row, df, stem, key=f"csv_{key or name}", label="CSV data")
-    if export.chromium_available():
-        row.download_button(
-            "SVG image",
-            data=lambda fig=fig: export.figure_image(fig, "svg"),
-            file_name=f"{stem}.svg",
-            mime="image/svg+xml",
-            key=f"svg_{key or name}",
-            on_click="ignore",
-            icon=":material/image:",
-        )
-    else:
-        row.button("SVG image", disabled=True, key=f"svg_{key or name}", help="Server-side export needs Chromium")
+    svg_button(row, fig, stem, key=f"svg_{key or name}")
     return event
+
+
+def svg_button(where, figure, stem: str, *, key: str) -> None:
+    """A download button for a figure as SVG, rendered on the server when clicked (kaleido and Chromium).
+
+    ``figure``: a figure, or a callable that builds one (then only a click builds it).
+    """
+    if not export.chromium_available():
+        where.button("SVG image", disabled=True, key=key, help="Server-side export needs Chromium")
+        return
+    build = figure if callable(figure) else (lambda: figure)
+    where.download_button(
+        "SVG image",
+        data=lambda: export.figure_image(build(), "svg"),
+        file_name=f"{stem}.svg",
+        mime="image/svg+xml",
+        key=key,
+        on_click="ignore",
+        icon=":material/image:",
+    )
 
 
 def table(df, name: str, *, key: str | None = None, decimals: int = 3, no_data: tuple[str, ...] = (), on_select=None):
@@ -298,10 +307,13 @@ def table(df, name: str, *, key: str | None = None, decimals: int = 3, no_data: 
 
 
 def csv_button(where, df, stem: str, *, key: str, label: str) -> None:
-    """A download button for a data frame as CSV (non-finite cells left empty)."""
+    """A download button for a data frame as CSV (non-finite cells left empty).
+
+    ``df``: a data frame, or a callable that builds one (then only a click builds it).
+    """
     where.download_button(
         label,
-        data=lambda df=df: export.csv_bytes(df),  # built when clicked, not on every rerun
+        data=lambda: export.csv_bytes(df() if callable(df) else df),  # built when clicked, not on every rerun
         file_name=f"{stem}.csv",
         mime="text/csv",
         key=key,

@@ -6,13 +6,11 @@ import math
 
 import pandas as pd
 
-from ui import export, figures, label_figures, label_view, labels, model, text, uncertainty_view
-from willans_core import TUNED_PARAMETERS, load_cycle
+from ui import export, label_view, labels, model, page_figures, uncertainty_view
+from willans_core import TUNED_PARAMETERS
 from willans_core.cold import cold_fit
 from willans_core.label import vehicle_label
 from willans_core.params import REGISTRY
-from willans_core.units import MPS_PER_MPH
-from willans_core.whatif import TORNADO_FRACTION, accessory_curve, tornado
 
 #: Headings of the report's figures and tables, in words (never the file-name slugs).
 HEADINGS = {
@@ -30,8 +28,17 @@ HEADINGS = {
     "energy_table": "Energy by phase (Table 4.4 layout)",
     "transfer_function": "Transfer function (Eq. 4.3) and derivatives (Eq. 4.5–4.8)",
     "label_values": "Label values and range",
-    "label_tornado": "Label range: ±10 % of each input",
-    "label_accessory_range": "Label range against the accessory load",
+    "tornado": "Label range: ±10 % of each input",
+    "accessory_range": "Label range against the accessory load",
+    "tractive_split": "Tractive energy by phase",
+    "learn_willans_line": "A Willans line (the thesis's first example)",
+    "learn_net_line": "The EPA net Willans line",
+    "validation": "Predicted and measured energy",
+    "netline_3pt": "Three-point net Willans line",
+    "uncertainty_cloud": "Uncertainty: the family of exact fits within EPA's spread",
+    "uncertainty_net_line": "Uncertainty: the net line's band",
+    "uncertainty_correlation": "Uncertainty: correlations",
+    "prediction_intervals": "Predictions with their uncertainty",
 }
 
 
@@ -41,54 +48,12 @@ def heading(name: str) -> str:
 
 
 def all_figures(vehicle, cycle, params) -> dict:
-    """Name -> (figure, data frame) for the current vehicle, cycle and parameters."""
-    out = {}
-    vehicle_name, cycle_name = text.chart(vehicle.name), text.chart(cycle.name)  # Plotly reads its text as HTML
-    epa_line, model_line = model.net_lines(vehicle, params)
-    out["net_line"] = figures.net_line(epa_line, model_line, f"Net Willans line: {vehicle_name}")
-    result = model.run(vehicle, cycle, params)
-    traces, lines, points = model.bidirectional_inputs(result, vehicle, params)
-    out["bidirectional"] = figures.bidirectional(
-        traces, lines, points, f"Bi-directional Willans line: {vehicle_name} on {cycle_name}"
-    )
-    out["family"] = figures.family_heatmap(model.family(vehicle, params), params.as_dict())
-    out["speed_trace"] = figures.speed_trace(cycle, cycle.speed_mps / MPS_PER_MPH)
-    plot_traces = model.plot_traces(result)
-    out["power_trace"] = figures.power_trace(plot_traces, f"Speed and battery power: {vehicle_name} on {cycle_name}")
-    out["cumulative"] = figures.cumulative(plot_traces, f"Cumulative energy: {vehicle_name} on {cycle_name}")
-    out["sankey"] = figures.sankey(*model.sankey_args(result, cycle_name))
-    out["efficiency"] = figures.efficiency(
-        model.efficiency(vehicle, params), params.marginal_efficiency, "Powertrain efficiency"
-    )
-    sweeps = model.sweeps(vehicle, params)
-    for name in TUNED_PARAMETERS:
-        label, unit, factor = model.DISPLAY[name]
-        out[f"sensitivity_{name}"] = figures.sensitivity(sweeps[name], getattr(params, name), label, factor, unit)
-    out.update(uncertainty_view.report_figures(vehicle, params))  # issue 13
-    out.update(label_report_figures(vehicle, params))
-    return out
+    """Name -> (figure, data frame): every page's figures for this view (``ui.page_figures``), as the pages draw them."""
+    return page_figures.view(vehicle, cycle, params)
 
 
 def _usable(vehicle):
     return vehicle.usable_kwh if math.isfinite(vehicle.usable_kwh) else None
-
-
-def label_report_figures(vehicle, params) -> dict:
-    """The Label & range page's tornado and range-per-accessory figures (the vehicle's own usable energy)."""
-    usable = _usable(vehicle)
-    rows = tornado(vehicle, params, usable_kwh=usable)
-    curve = accessory_curve(vehicle, params, usable_kwh=usable)
-    return {
-        "label_tornado": label_figures.tornado(
-            label_view.tornado_table(rows),
-            usable is not None,
-            TORNADO_FRACTION,
-            f"±10 % of each input → Δ range: {text.chart(vehicle.name)}",
-        ),
-        "label_accessory_range": label_figures.accessory_range(
-            curve, usable is not None, f"Label range against accessory load: {text.chart(vehicle.name)}"
-        ),
-    }
 
 
 def label_items(vehicle, params) -> list:
@@ -115,9 +80,6 @@ def label_items(vehicle, params) -> list:
 
 
 def tables(vehicle, cycle, params) -> dict:
-    results = {cid: model.run(vehicle, load_cycle(cid), params) for cid in ("udds", "hwfet")}
-    if cycle.cycle_id not in results:
-        results[cycle.cycle_id] = model.run(vehicle, cycle, params)
     residuals = model.residuals_pct(vehicle, params)
     param_df = pd.DataFrame(
         [
@@ -129,15 +91,11 @@ def tables(vehicle, cycle, params) -> dict:
     )
     return {
         "parameters": param_df,
-        "energy_table": model.energy_table(results),
+        "energy_table": page_figures.energy_table(vehicle, cycle, params),
         "transfer_function": model.transfer_table(vehicle, params),
-        "uncertainty_intervals": uncertainty_view.report_table(vehicle, params),  # issue 13
+        "uncertainty_intervals": uncertainty_view.report_table(vehicle, params),
         "label_values": label_view.label_table(vehicle_label(vehicle, params, usable_kwh=_usable(vehicle))),
     }
-
-
-#: Pages (and figures) that do not depend on the current vehicle, cycle or parameters.
-VIEW_INDEPENDENT_PAGES = ("compare", "fleet", "learn/willans_line")
 
 
 def html(vehicle, cycle, params) -> str:
@@ -153,72 +111,3 @@ def html(vehicle, cycle, params) -> str:
     ]
     sections += [(heading(name), [fig]) for name, (fig, _df) in figs.items()]
     return export.html_report(f"Willans EV Lab report: {vehicle.name} on {cycle.name}", sections)
-
-
-def page_figures(vehicle, cycle, params, *, view_independent: bool = True) -> dict:
-    """Every figure every page draws for this view: "page/name" -> (figure, data frame).
-
-    The figure-rendering test draws these in a browser and checks their ticks and text boxes;
-    the calls are the ones the pages make. ``view_independent=False`` leaves out the pages of
-    ``VIEW_INDEPENDENT_PAGES`` (the same for every view).
-    """
-    from willans_core import cycle_ids, epa_net_line
-    from willans_core.efficiency import willans_efficiency, willans_input_w
-    from willans_core.fleet import fleet_results
-
-    out = {f"report/{name}": item for name, item in all_figures(vehicle, cycle, params).items()}
-    out["tune/family_offset"] = figures.family_heatmap(model.family(vehicle, params), params.as_dict(), "offset_w")
-    result = model.run(vehicle, cycle, params)
-    if result.energies.distance_m > 0:
-        split = result.energies.tractive_wh_per_mi
-        out["vehicle/tractive_split"] = figures.tractive_split(
-            {
-                "propel": float(split["propel"]),
-                "brake": float(split["brake"]),
-                "regen (to motor)": float(split["regen"]),
-                "net": float(split["net"]),
-            }
-        )
-    if cycle.cycle_id in ("udds", "ftp75"):
-        out["plots/power_trace_505"] = figures.power_trace(
-            model.plot_traces(result), f"Speed and battery power: {vehicle.name} on {cycle.name}", (0, 505)
-        )
-    extra = None if cycle.built_in else cycle
-    rows = model.validation_rows(vehicle, params, cycle_ids(), extra)
-    out["validate/validation"] = figures.validation_bars(rows, f"Predicted and measured DC energy: {vehicle.name}")
-    epa_line, model_line, _full = model.three_point_lines(vehicle, params)
-    out["validate/netline_3pt"] = figures.net_line(epa_line, model_line, "Three-point net Willans line (least squares)")
-    out["learn/net_line"] = figures.learn_net_line(epa_net_line(vehicle), f"The EPA net Willans line: {vehicle.name}")
-    current = label_view.catalogue_id_of(vehicle)
-    out["label/heating"] = label_figures.heating_bars(
-        label_view.cold_fits_table(), current, "Fitted heating load at 20 °F, every vehicle with a result"
-    )
-    out["label/label_check"] = label_figures.label_check_scatter(
-        label_view.label_check_table(), current, "Combined label: model against fueleconomy.gov"
-    )
-    if not view_independent:
-        return out
-    df = model.fleet_fits()
-    out["compare/netlines"] = figures.compare_lines(model.compare_lines(df, False), False)
-    out["compare/netlines_per_tonne"] = figures.compare_lines(model.compare_lines(df, True), True)
-    fleet = pd.DataFrame(fleet_results(charge_efficiency=0.88).columns())
-    plot = fleet.assign(me_net_pct=100 * fleet.marginal_efficiency_net, fit_me_pct=100 * fleet.fit_marginal_efficiency)
-    out["fleet/netlines"] = figures.fleet_scatter(
-        plot, "offset_net_kw", "me_net_pct", "make", "EPA net Willans lines", "offset_net [kW]", "ME_net [%]"
-    )
-    out["fleet/fits"] = figures.fleet_scatter(
-        plot,
-        "fit_offset_w",
-        "fit_me_pct",
-        "fit_class_text",
-        "Auto-fit: ME against offset (× = not plausible)",
-        "fitted offset [W]",
-        "fitted ME [%]",
-    )
-    import numpy as np
-
-    p_out = np.linspace(0.0, 20.0, 200)
-    out["learn/willans_line"] = figures.primer(
-        p_out, willans_input_w(p_out, 2.5, 1.0), willans_efficiency(p_out, 2.5, 1.0), 2.5, 1.0
-    )
-    return out

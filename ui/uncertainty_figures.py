@@ -12,7 +12,8 @@ import pandas as pd
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
-from ui.figures import COLORS, plausible_outline, style
+from ui import labels, text
+from ui.figures import COLORS, _wrap, plausible_outline, style
 from willans_core.powertrain import PLAUSIBLE_RANGES
 from willans_core.uncertainty import LABELS, QUANTITIES
 
@@ -253,11 +254,12 @@ def correlation_heatmap(result):
             text=np.round(corr, 2),
             texttemplate="%{text:.2f}",
             hovertemplate="%{y} vs %{x}: %{z:.2f}<extra></extra>",
-            colorbar={"title": {"text": "correlation"}},
+            colorbar={"title": {"text": "correlation", "side": "right"}},
         )
     )
     style(fig, "Correlation between the parameters (posterior)", height=440)
-    fig.update_layout(yaxis={"autorange": "reversed"})
+    # Upright column labels: six of them side by side (or slanted) overlap in a half-width column.
+    fig.update_layout(yaxis={"autorange": "reversed"}, xaxis={"tickangle": -90})
     df = pd.DataFrame(corr, columns=list(QUANTITIES))
     df.insert(0, "quantity", list(QUANTITIES))
     return fig, df
@@ -311,10 +313,14 @@ def prediction_intervals(rows: list[dict], title: str):
     """Predicted DC energy per cycle with the model's interval (thick) and a measurement's (thin), and the
     measured values where there are any."""
     df = pd.DataFrame(rows)
+    # The cycles' names in words, broken into lines as on the validation chart (ids side by side overlap).
+    df_names = pd.Series(
+        [_wrap(text.chart(labels.cycle_label(c, n)), 9) for c, n in zip(df.cycle, df.name, strict=True)]
+    )
     fig = go.Figure()
     fig.add_trace(
         go.Scatter(
-            x=df.cycle,
+            x=df_names,
             y=df.median_wh_per_mi,
             mode="markers",
             marker={"color": COLORS["model"], "size": 1},
@@ -333,7 +339,7 @@ def prediction_intervals(rows: list[dict], title: str):
     )
     fig.add_trace(
         go.Scatter(
-            x=df.cycle,
+            x=df_names,
             y=df.median_wh_per_mi,
             mode="markers",
             marker={"color": COLORS["model"], "size": 10},
@@ -352,7 +358,7 @@ def prediction_intervals(rows: list[dict], title: str):
     measured = df.dropna(subset=["measured_wh_per_mi"])
     fig.add_trace(
         go.Scatter(
-            x=measured.cycle,
+            x=df_names[measured.index],
             y=measured.measured_wh_per_mi,
             mode="markers",
             marker={"color": COLORS["epa"], "size": 13, "symbol": "diamond", "line": {"color": "white", "width": 1}},

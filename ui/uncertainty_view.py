@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import streamlit as st
 
-from ui import components, model, text
+from ui import components, text
 from willans_core import FitError, ParameterError, UnknownIdError, cycle_ids, load_cycle, model_net_line
 from willans_core.epa import epa_dc_wh_per_mi
 from willans_core.uncertainty import (
@@ -80,6 +80,15 @@ def prediction_rows(_result, key: tuple) -> list[dict]:
             }
         )
     return rows
+
+
+def result_or_none(vehicle, params, level: float | None = None, spread_pct=None):
+    """The cached posterior for these parameters' regen settings, or None where it has no intervals."""
+    try:
+        result = posterior(vehicle, params.cutoff_mps, params.max_regen_w, level or DEFAULT_LEVEL, spread_pct)
+    except (FitError, UnknownIdError, ParameterError):
+        return None
+    return result if result.identified else None
 
 
 def _result_or_message(vehicle, params, level: float = DEFAULT_LEVEL, spread_pct=None):
@@ -173,7 +182,8 @@ def tune_section(vehicle, params) -> None:
             "Switch on to see how far each parameter can move."
         )
         return
-    from ui import uncertainty_figures as uf  # with its plotting stack, only where a figure is drawn
+    from ui import page_figures  # with its plotting stack, only where a figure is drawn
+    from ui import uncertainty_figures as uf
 
     with st.container(border=True):
         st.markdown(EXPLANATION_HEAD + text.plain(_spread_sentence()) + EXPLANATION_TAIL)
@@ -208,15 +218,10 @@ def tune_section(vehicle, params) -> None:
             "offset_net_kw": line.offset_net_kw,
         }
         components.table(uf.interval_table(result, current), "uncertainty_intervals", key="unc_intervals")
-        fig, df = uf.family_cloud(model.family(vehicle, params), result, params.as_dict())
-        components.chart(fig, df, "uncertainty_cloud", key="unc_cloud")
-        epa_line, model_line = model.net_lines(vehicle, params)
-        x_max = 1.15 * max(p.tractive_kw for p in epa_line.points)
-        band = result.net_line_band([x_max * k / 40 for k in range(41)])
-        fig, df = uf.net_line_band(epa_line, model_line, result, band)
-        components.chart(fig, df, "uncertainty_net_line", key="unc_net_line")
-        fig, df = uf.correlation_heatmap(result)
-        components.chart(fig, df, "uncertainty_correlation", key="unc_corr")
+        figs = page_figures.uncertainty(vehicle, None, params, level=level, spread_pct=spread_pct)
+        components.chart(*figs["uncertainty_cloud"], "uncertainty_cloud", key="unc_cloud")
+        components.chart(*figs["uncertainty_net_line"], "uncertainty_net_line", key="unc_net_line")
+        components.chart(*figs["uncertainty_correlation"], "uncertainty_correlation", key="unc_corr")
         comparison = three_point(vehicle, params.cutoff_mps, params.max_regen_w, level)
         if comparison is not None and comparison.three_point.identified:
             st.markdown(
@@ -230,16 +235,14 @@ def validate_section(vehicle, params) -> None:
     """The Validate page's block: predictions with intervals on every built-in cycle next to the measured values."""
     import pandas as pd
 
-    from ui import uncertainty_figures as uf  # with its plotting stack, only where a figure is drawn
+    from ui import page_figures  # with its plotting stack, only where a figure is drawn
 
     st.subheader("Predictions with their uncertainty")
     result = _result_or_message(vehicle, params)
     if result is None:
         return
     rows = prediction_rows(result, (vehicle, params.cutoff_mps, params.max_regen_w, result.level))
-    fig, df = uf.prediction_intervals(
-        rows, f"Predicted DC energy with {result.level * 100:g} % intervals: {vehicle.name}"
-    )
+    fig, df = page_figures.uncertainty(vehicle, None, params)["prediction_intervals"]
     components.chart(fig, df, "prediction_intervals", missing_ok=("measured_wh_per_mi", "measured_inside"))
     table = pd.DataFrame(
         [
@@ -300,22 +303,3 @@ def report_table(vehicle, params) -> pd.DataFrame:
         "offset_net_kw": line.offset_net_kw,
     }
     return uf.interval_table(result, current)
-
-
-def report_figures(vehicle, params) -> dict:
-    """Name -> (figure, data frame) of the uncertainty figures, for the report (empty without intervals)."""
-    from ui import uncertainty_figures as uf  # with its plotting stack, only where a figure is drawn
-
-    try:
-        result = posterior(vehicle, params.cutoff_mps, params.max_regen_w)
-    except (FitError, UnknownIdError, ParameterError):
-        return {}
-    if not result.identified:
-        return {}
-    epa_line, model_line = model.net_lines(vehicle, params)
-    x_max = 1.15 * max(p.tractive_kw for p in epa_line.points)
-    band = result.net_line_band([x_max * k / 40 for k in range(41)])
-    return {
-        "uncertainty_cloud": uf.family_cloud(model.family(vehicle, params), result, params.as_dict()),
-        "uncertainty_net_line": uf.net_line_band(epa_line, model_line, result, band),
-    }
