@@ -22,7 +22,7 @@ from willans_core.assets import ASSETS_DIR
 from willans_core.catalogue import catalogue_ids
 from willans_core.params import REGISTRY
 
-#: How the sidebar names locked parameters.
+#: The server's log (its stderr).
 _LOG = logging.getLogger("willans_ev_lab")
 if not _LOG.handlers:  # the server's stderr is its log
     _handler = logging.StreamHandler(sys.stderr)
@@ -30,7 +30,14 @@ if not _LOG.handlers:  # the server's stderr is its log
     _LOG.addHandler(_handler)
     _LOG.setLevel(logging.INFO)
 
-LOCK_LABELS = {p.name: p.label for p in REGISTRY if p.tuned}
+
+def lock_labels(registry=REGISTRY) -> dict[str, str]:
+    """How the sidebar names each tuned parameter of ``registry`` when it is locked."""
+    return {p.name: p.label for p in registry if p.tuned}
+
+
+#: How the sidebar names locked parameters.
+LOCK_LABELS = lock_labels()
 
 
 #: Page-wide CSS. Plotly's toolbar-PNG toasts ("Taking snapshot…", "Snapshot succeeded") are fixed to the top

@@ -132,12 +132,11 @@ def signed_pct(value: float, decimals: int = 2) -> str:
 
 
 #: How a message names each parameter, and what its numbers are: (words, scale to display, unit).
-_MESSAGE_PARAMETERS = {
-    "marginal_efficiency": ("marginal efficiency", 100.0, " %"),
-    "regen_fraction": ("regen fraction", 100.0, " %"),
-    "offset_w": ("offset", 1.0, " W"),
-    "accessory_w": ("accessory load", 1.0, " W"),
-}
+def _message_parameters(registry=REGISTRY) -> dict[str, tuple[str, float, str]]:
+    return {p.name: (p.label, p.display_factor, f" {p.display_unit}") for p in registry if p.tuned}
+
+
+_MESSAGE_PARAMETERS = _message_parameters()
 _NUMBER = re.compile(r"(?<![\w.])(\d+(?:\.\d+)?)(?![\w.%])")
 
 

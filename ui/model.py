@@ -38,8 +38,14 @@ from willans_core.validation import predict
 if TYPE_CHECKING:
     import pandas as pd
 
+
+def display_table(registry=REGISTRY) -> dict[str, tuple[str, str, float]]:
+    """How each tuned parameter of ``registry`` is shown: label, display unit, factor from SI to display."""
+    return {p.name: (p.display_label, p.display_unit, p.display_factor) for p in registry if p.tuned}
+
+
 #: How each tuned parameter is shown: label, display unit, factor from SI to display (from the registry).
-DISPLAY = {p.name: (p.display_label, p.display_unit, p.display_factor) for p in REGISTRY if p.tuned}
+DISPLAY = display_table()
 
 
 def run(vehicle, cycle, params):

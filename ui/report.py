@@ -7,7 +7,6 @@ import math
 import pandas as pd
 
 from ui import export, label_view, labels, model, page_figures, uncertainty_view
-from willans_core import TUNED_PARAMETERS
 from willans_core.cold import cold_fit
 from willans_core.label import vehicle_label
 from willans_core.params import REGISTRY
@@ -23,7 +22,7 @@ HEADINGS = {
     "cumulative": "Cumulative energy",
     "sankey": "Energy flow",
     "efficiency": "Powertrain efficiency",
-    **{f"sensitivity_{name}": f"Sensitivity to the {model.DISPLAY[name][0]}" for name in TUNED_PARAMETERS},
+    **{f"sensitivity_{name}": f"Sensitivity to the {model.DISPLAY[name][0]}" for name in model.DISPLAY},
     "parameters": "Parameters",
     "energy_table": "Energy by phase (Table 4.4 layout)",
     "transfer_function": "Transfer function (Eq. 4.3) and derivatives (Eq. 4.5–4.8)",

@@ -14,20 +14,27 @@ from plotly.subplots import make_subplots
 
 from ui import labels, text
 from ui.figures import COLORS, _wrap, plausible_outline, style
+from willans_core.params import REGISTRY
 from willans_core.powertrain import PLAUSIBLE_RANGES
 from willans_core.uncertainty import LABELS, QUANTITIES
 
 #: Most draws drawn in the cloud (a weighted resample of the kept draws; the browser stays quick).
 CLOUD_POINTS = 2500
-#: Display unit and factor per quantity.
-DISPLAY = {
-    "marginal_efficiency": ("ME", "%", 100.0, 1),
-    "offset_w": ("offset", "W", 1.0, 0),
-    "accessory_w": ("accessory load", "W", 1.0, 0),
-    "regen_fraction": ("RF", "%", 100.0, 1),
-    "marginal_efficiency_net": ("ME_net", "%", 100.0, 1),
-    "offset_net_kw": ("offset_net", "kW", 1.0, 3),
-}
+
+
+def display_table(registry=REGISTRY) -> dict[str, tuple]:
+    """Label, display unit, factor and decimals per quantity: the tuned parameters' from ``registry`` (to the
+    slider's step), then the net line's."""
+    tuned = {p.name: (p.short_label, p.display_unit, p.display_factor, p.step_decimals) for p in registry if p.tuned}
+    return {
+        **tuned,
+        "marginal_efficiency_net": ("ME_net", "%", 100.0, 1),
+        "offset_net_kw": ("offset_net", "kW", 1.0, 3),
+    }
+
+
+#: Label, display unit, factor and decimals per quantity.
+DISPLAY = display_table()
 BAND_COLOR = "rgba(31, 119, 180, 0.18)"
 
 

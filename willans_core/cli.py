@@ -232,7 +232,7 @@ def _interval_lines(result) -> list[str]:
     ]
     for name in unc.QUANTITIES:
         low, high = result.intervals[name]
-        lines.append(f"  {unc.LABELS[name]:<16} {low:.4g} to {high:.4g} (median {result.medians[name]:.4g})")
+        lines.append(f"  {unc.LABELS[name]:<18} {low:.4g} to {high:.4g} (median {result.medians[name]:.4g})")
     return lines
 
 

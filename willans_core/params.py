@@ -66,8 +66,21 @@ class Param:
     @property
     def display_label(self) -> str:
         """Label with symbol, as widgets and tables show it ("marginal efficiency ME")."""
-        short = self.symbol.isalpha() and self.symbol.isupper()  # ME, RF: the names people use
-        return f"{self.label} {self.symbol}" if short else self.label
+        return f"{self.label} {self.symbol}" if self._symbol_is_a_name else self.label
+
+    @property
+    def short_label(self) -> str:
+        """The name where space is short, as charts' axes and interval tables show it ("ME", "offset")."""
+        return self.symbol if self._symbol_is_a_name else self.label
+
+    @property
+    def _symbol_is_a_name(self) -> bool:
+        return self.symbol.isalpha() and self.symbol.isupper()  # ME, RF: the names people use
+
+    @property
+    def step_decimals(self) -> int:
+        """Decimals that show a display value to the slider's step (step 0.1: 1, step 1: 0)."""
+        return max(0, -math.floor(math.log10(self.step) + 1e-9))
 
     def format_display(self, si_value: float) -> str:
         """The value as people read it, with its unit ("92.00 %", "143.0 W", "none" for no limit)."""

@@ -41,6 +41,7 @@ from .cycles import Cycle, load_cycle
 from .epa import epa_dc_wh_per_mi, require_epa_dc_wh_per_mi
 from .errors import AssetError, FitError, ParameterError
 from .netline import CITY_HIGHWAY
+from .params import REGISTRY, TUNED_PARAMETERS
 from .powertrain import PLAUSIBLE_RANGES, PowertrainParams
 from .simulation import cycle_sums, vehicle_arrays, vehicle_cycle_sums
 from .units import J_PER_WH, WH_PER_GALLON_EQUIVALENT
@@ -66,24 +67,23 @@ MIN_ACCEPTED = 100
 #: Allowed test-to-test spread a user may give [%].
 SPREAD_LIMITS_PCT = (0.0, 20.0)
 #: Quantities with intervals: the four tuned parameters and the net line's ME_net and offset_net.
-QUANTITIES = (
-    "marginal_efficiency",
-    "offset_w",
-    "accessory_w",
-    "regen_fraction",
-    "marginal_efficiency_net",
-    "offset_net_kw",
-)
+QUANTITIES = (*TUNED_PARAMETERS, "marginal_efficiency_net", "offset_net_kw")
+
+
+def quantity_labels(registry=REGISTRY) -> dict[str, str]:
+    """Short table labels of the quantities with intervals: the tuned parameters' from ``registry`` (with their
+    public unit, none for a fraction), then the net line's."""
+    tuned = {
+        p.name: p.short_label if p.public_unit == "fraction" else f"{p.short_label} [{p.public_unit}]"
+        for p in registry
+        if p.tuned
+    }
+    return {**tuned, "marginal_efficiency_net": "ME_net", "offset_net_kw": "offset_net [kW]"}
+
+
 #: Short labels for tables.
-LABELS = {
-    "marginal_efficiency": "ME",
-    "offset_w": "offset [W]",
-    "accessory_w": "accessory [W]",
-    "regen_fraction": "RF",
-    "marginal_efficiency_net": "ME_net",
-    "offset_net_kw": "offset_net [kW]",
-}
-_FITTED = ("marginal_efficiency", "offset_w", "accessory_w", "regen_fraction")
+LABELS = quantity_labels()
+_FITTED = TUNED_PARAMETERS
 #: Draws per block of a batch (bounds memory: a few arrays of this many floats).
 _BLOCK_ELEMENTS = 1 << 15
 

@@ -31,17 +31,19 @@ from ui import export, model, state, text
 from willans_core import TUNED_PARAMETERS, ParameterError, PowertrainParams, exact_fit_family, load_cycle
 from willans_core.closed_form import tune_sums
 from willans_core.netline import CITY_HIGHWAY
-from willans_core.params import PARAMS
+from willans_core.params import REGISTRY
 from willans_core.simulation import simulate
 
 FRONTEND = Path(__file__).resolve().parent / "frontend"
 
 
-def _controls() -> dict:
-    """How each tuned parameter is shown, from the parameter registry: label, unit, range, steps, definition."""
+def _controls(registry=REGISTRY) -> dict:
+    """How each tuned parameter is shown, from the parameter registry: label, unit, range, steps, definition.
+
+    The panel's parameter list is this dict's keys, in the registry's order (sent as ``tuned``)."""
     out = {}
-    for name in TUNED_PARAMETERS:
-        p = PARAMS[name]
+    for p in (p for p in registry if p.tuned):
+        name = p.name
         decimals = int(p.fmt.split(".")[1].rstrip("f")) if "." in p.fmt else 0
         out[name] = {
             "label": p.display_label,
@@ -119,6 +121,7 @@ def panel_data(vehicle, cycle, cutoff_mps: float, max_regen_w: float) -> tuple[b
         },
         "toolbar": stems,
         "net_height": 410,
+        "tuned": list(CONTROLS),
         "controls": CONTROLS,
         "steps": {"p_w": np.round(tr["p_tractive_w"][sel], 1).tolist(), "kind": "".join(kind.tolist())},
         "family": {

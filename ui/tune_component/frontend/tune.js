@@ -12,7 +12,8 @@
 "use strict";
 
 const SEND_INTERVAL_MS = 250;
-const TUNED = ["marginal_efficiency", "offset_w", "accessory_w", "regen_fraction"];
+// The tuned parameters, in the registry's order (willans_core/params.py): sent with their specs.
+const tuned = () => S.data.tuned;
 const COLORS = {
   epa: "#D62728", model: "#1F77B4", propel: "#FF7F0E", brake: "#2CA02C", plausible: "#2CA02C",
 };
@@ -129,7 +130,7 @@ function toSi(name, display) { return Number((display / S.data.controls[name].fa
 function buildControls() {
   const root = document.getElementById("controls");
   root.textContent = "";
-  for (const name of TUNED) {
+  for (const name of tuned()) {
     const spec = S.data.controls[name];
     const div = document.createElement("div");
     div.className = "ctl";
@@ -172,7 +173,7 @@ function buildControls() {
   }
 }
 function syncControls(except) {
-  for (const name of TUNED) {
+  for (const name of tuned()) {
     const div = document.querySelector('.ctl[data-name="' + name + '"]');
     const num = div.querySelector("input[type=number]"), range = div.querySelector("input[type=range]");
     const v = S.params[name];
@@ -396,7 +397,7 @@ function render(eventTime) {
   document.getElementById("metrics").innerHTML = metricsHtml(ev);
   document.getElementById("net-equations").innerHTML = equations(ev);
   document.getElementById("energy-table").innerHTML = energyTable(ev);
-  const all = S.dataId + JSON.stringify([p.marginal_efficiency, p.offset_w, p.accessory_w, p.regen_fraction]);
+  const all = S.dataId + JSON.stringify(tuned().map((name) => p[name]));
   const done = [
     react("chart-net", all, () => netFigure(ev), "net_line"),
     react("chart-bidirectional", all + S.showSeconds, () => bidirFigure(ev), "bidirectional"),
