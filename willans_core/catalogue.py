@@ -308,8 +308,10 @@ EXCLUSION_RULES = {
 
 
 def excluded_tests(path: str | Path | None = None) -> tuple[dict, ...]:
-    """The tests the catalogue excludes: ``vehicle_id``, ``make``, ``model``, ``model_years`` (ints),
-    ``aliases``, ``rule`` (a key of :data:`EXCLUSION_RULES`), ``reason`` (its words), ``epa_name``.
+    """The tests the catalogue excludes, with why.
+
+    Each: ``vehicle_id``, ``make``, ``model``, ``model_years`` (ints), ``aliases``, ``rule``
+    (a key of :data:`EXCLUSION_RULES`), ``reason`` (its words), ``epa_name``.
 
     Raises
     ------

@@ -86,6 +86,7 @@ class ColdTest:
 
     @property
     def name(self) -> str:
+        """The vehicle's name: model year, make and model."""
         return f"{self.model_year} {self.make} {self.model}"
 
     @property
@@ -94,6 +95,7 @@ class ColdTest:
         return None if self.cold_ac_wh_per_mi is None else self.cold_ac_wh_per_mi / 10.0
 
     def to_dict(self) -> dict:
+        """The record as a dict of plain values (for JSON and tables)."""
         out = {f.name: getattr(self, f.name) for f in fields(self)}
         out["listings"] = [list(x) for x in self.listings]
         out["name"] = self.name
@@ -269,6 +271,7 @@ class ColdFit:
         return None if self.usable_kwh is None else self.usable_kwh * 1000.0 / self.warm_ftp_dc_wh_per_mi
 
     def to_dict(self) -> dict:
+        """The record as a dict of plain values (for JSON and tables)."""
         return {
             "vehicle": self.vehicle_id,
             "name": self.name,

@@ -139,8 +139,10 @@ class Cycle:
 
     @cached_property
     def kinematic_basis(self) -> np.ndarray:
-        """Rows ``v, v², v³, a·v`` per step, shape (4, N): tractive power is a
-        linear combination of them (``A, B, C, m·f_i``), Eq. (3.3)-(3.7)."""
+        """Rows ``v, v², v³, a·v`` per step, shape (4, N).
+
+        Tractive power is a linear combination of them (``A, B, C, m·f_i``), Eq. (3.3)-(3.7).
+        """
         v = self.step_speed_mps
         return _readonly(np.stack([v, v * v, v * v * v, self.step_accel_mps2 * v]))
 

@@ -86,6 +86,7 @@ class BoundHit:
         }[self.kind]
 
     def to_dict(self) -> dict:
+        """The record as a dict of plain values (for JSON and tables)."""
         return {"parameter": self.parameter, "kind": self.kind, "value": self.value, "limit": self.limit}
 
 
@@ -98,6 +99,7 @@ class FamilyRanges:
     ranges: dict
 
     def to_dict(self) -> dict:
+        """The record as a dict of plain values (for JSON and tables)."""
         return {"plausible_count": self.count, "grid_points": self.total, **self.ranges}
 
 
@@ -122,6 +124,7 @@ class FitResult:
     message: str
 
     def to_dict(self) -> dict:
+        """The record as a dict of plain values (for JSON and tables)."""
         return {
             "params": params_to_public(self.params),
             "cycles": list(self.cycles),
@@ -657,6 +660,13 @@ def autofit(
         Parameters held at a value (names from ``TUNED_PARAMETERS``).
     base : PowertrainParams, optional
         Supplies the cutoff speed and regen power limit; defaults to the vehicle's preset.
+    grade_pct : float
+        Road grade [%] (rise over run × 100) on every step; 0 is the flat road EPA's tests use.
+    preferred_regen_fraction : float
+        The RF the fit keeps unless the data need less (a fraction; the thesis's 0.94, Table 4.6):
+        two points cannot pin down four parameters, so RF is held where the data allow it.
+    with_family : bool
+        Also compute the plausible family's ranges (two-point fits only); False skips that grid.
 
     Returns
     -------
@@ -756,9 +766,17 @@ def exact_fit_family(
 
     Parameters
     ----------
+    vehicle : Vehicle
+        Needs measured EPA energy on both ``cycles``.
     marginal_efficiency, regen_fraction : array_like, optional
         Grid axes; default 100 values each over ME 84-100 % and RF 70-100 %
         (a margin around the plausible ranges).
+    cycles : sequence of str
+        The two cycles the fits hit exactly; City and Highway (``("udds", "hwfet")``) by default.
+    base : PowertrainParams, optional
+        Supplies the cutoff speed and regen power limit; defaults to the vehicle's preset.
+    grade_pct : float
+        Road grade [%] (rise over run × 100) on every step; 0 is the flat road EPA's tests use.
 
     Returns
     -------

@@ -143,8 +143,11 @@ class FleetResults:
         ]
 
     def counts(self) -> dict:
-        """``vehicles``, ``plausible_exact`` (exact and plausible), ``without_plausible_exact`` and
-        ``classes`` (vehicles per :data:`FIT_CLASSES` key)."""
+        """Count the vehicles by fit outcome.
+
+        ``vehicles``, ``plausible_exact`` (exact and plausible), ``without_plausible_exact`` and
+        ``classes`` (vehicles per :data:`FIT_CLASSES` key).
+        """
         good = int(np.count_nonzero(self.exact & self.plausible))
         classes = self.fit_class
         return {
@@ -418,8 +421,11 @@ def platform_of(vehicle: Vehicle) -> str:
 
 
 def platform_summary(results: FleetResults) -> list[dict]:
-    """Per platform of :data:`PLATFORMS` (then "other"): ``platform``, ``vehicles``, the count per fit
-    class, and the median low and high end of the η_chrg window (None if no vehicle has one)."""
+    """Summarise the fleet's fits per platform of :data:`PLATFORMS` (then "other").
+
+    Each row: ``platform``, ``vehicles``, the count per fit class, and the median low and high end
+    of the η_chrg window (None if no vehicle has one).
+    """
     classes = results.fit_class
     groups: dict[str, list[int]] = {}
     for i, v in enumerate(results.vehicles):
@@ -481,6 +487,8 @@ def eta_windows(sums, target_at_unit_eta_j: np.ndarray, search_range: tuple[floa
         The vehicles' City and Highway cycle sums (as :func:`fleet_results` builds them).
     target_at_unit_eta_j : ndarray, shape (S, 2)
         EPA AC energy per cycle [J] (the net battery energy at η_chrg = 1).
+    search_range : (float, float)
+        The lowest and highest η_chrg searched, fractions (:data:`ETA_SEARCH_RANGE` by default).
 
     Returns
     -------

@@ -66,6 +66,12 @@ def derived_5cycle_mpge(unadjusted_mpge, cycle: str):
     unadjusted_mpge : float or ndarray
         Unadjusted (dynamometer) fuel economy [MPGe], positive.
     cycle : {"city", "highway"}
+        Which of EPA's two formulas (their coefficients ``a`` and ``b`` differ).
+
+    Returns
+    -------
+    float or ndarray
+        The label value [MPGe], the shape of ``unadjusted_mpge``.
     """
     a, b = _coefficients(cycle)
     u = _positive(unadjusted_mpge, "unadjusted MPGe")
@@ -146,6 +152,7 @@ class CycleLabel:
     range_mi: float | None
 
     def to_dict(self) -> dict:
+        """The record as a dict of plain values (for JSON and tables)."""
         return {
             "unadjusted_mpge": self.unadjusted_mpge,
             "label_mpge": self.label_mpge,
@@ -181,6 +188,7 @@ class LabelResult:
         return self.combined.range_mi
 
     def to_dict(self) -> dict:
+        """The record as a dict of plain values (for JSON and tables)."""
         return {
             "city": self.city.to_dict(),
             "highway": self.highway.to_dict(),
@@ -213,6 +221,14 @@ def label_from_dc(
     usable_kwh : float, optional
         Usable battery energy [kWh]; without it every range is None.
     method : {"auto", "0.7 cap", "derived 5-cycle"}
+        ``"auto"`` is EPA's rule (the derived 5-cycle value, never below 0.7 × unadjusted);
+        the others force one formula (see :func:`adjusted_mpge`).
+
+    Returns
+    -------
+    LabelResult
+        City, Highway and combined (55/45 on energy per mile) label values, the method used,
+        the charging efficiency and the range.
     """
     eta = _fraction(charge_efficiency)
     if usable_kwh is not None:

@@ -130,6 +130,7 @@ class LabelCheckRow:
 
     @property
     def error_pct(self) -> dict[str, float]:
+        """Model over printed label minus 1, in percent: City, Highway and combined MPGe, combined kWh/100 mi."""
         m = self.model
         return {
             "city_mpge": 100.0 * (m.city.label_mpge / self.label_city_mpge - 1.0),
@@ -140,6 +141,7 @@ class LabelCheckRow:
         }
 
     def to_dict(self) -> dict:
+        """The record as a dict of plain values (for JSON and tables)."""
         return {
             "vehicle_id": self.vehicle_id,
             "name": self.name,

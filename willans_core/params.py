@@ -89,13 +89,16 @@ class Param:
         return f"{self.fmt % self.to_display(si_value)} {self.display_unit}"
 
     def to_display(self, si_value: float) -> float:
+        """SI value → the value shown to people (display units)."""
         return si_value * self.display_factor
 
     def from_display(self, value: float) -> float:
+        """Value shown to people (display units) → SI value."""
         return value / self.display_factor
 
     @property
     def public_range(self) -> tuple[float, float]:
+        """The hard range in public units (the CLI's, the JSON's and the URL's)."""
         low, high = self.hard
         return low * self.public_factor, high * self.public_factor
 

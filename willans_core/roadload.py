@@ -72,6 +72,8 @@ def tractive_power_w(
         Test mass [kg], road-load coefficients in SI [N, N/(m/s), N/(m/s)²]
         and road grade [%]. Arrays broadcast together: shape ``S`` gives a
         result of shape ``S + (N,)`` (a batch of vehicles is axis 0).
+    inertia_factor : float
+        ``f_i``, the rotating-inertia factor on the mass (1.04 for every vehicle, as in the thesis).
 
     Returns
     -------

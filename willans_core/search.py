@@ -34,9 +34,12 @@ CLOSE_MATCH_CUTOFF = 0.8
 
 @dataclass(frozen=True)
 class SearchResult:
-    """What a search found and how: ``vehicles``; ``query_used`` (the corrected query when nothing
-    matched the typed one and a close spelling did, else None); ``excluded`` (tests the catalogue
-    leaves out that match the query, each with ``name`` and ``reason``)."""
+    """What a search found and how.
+
+    ``vehicles``; ``query_used`` (the corrected query when nothing matched the typed one and a
+    close spelling did, else None); ``excluded`` (tests the catalogue leaves out that match the
+    query, each with ``name`` and ``reason``).
+    """
 
     vehicles: tuple[Vehicle, ...]
     query_used: str | None

@@ -61,6 +61,7 @@ class TransferFunction:
         }
 
     def to_dict(self) -> dict:
+        """The record as a dict of plain values (for JSON and tables)."""
         return {
             "cycle": self.cycle,
             "propel_kw": self.propel_kw,

@@ -271,9 +271,11 @@ class CycleSums:
 
     @property
     def regen_peak_w(self):
-        """Most negative braking power [W] (0 with none), found with the other sums: a limit can bind only
-        where ``RF·P_peak < -P_max`` (conservative: it counts braking steps below the cutoff too; the
-        exact clipped sum then decides)."""
+        """Most negative braking power [W] (0 with none), found with the other sums.
+
+        A limit can bind only where ``RF·P_peak < -P_max`` (conservative: it counts braking steps
+        below the cutoff too; the exact clipped sum then decides).
+        """
         return self.brake_peak_w
 
     @cached_property
@@ -415,8 +417,11 @@ class CycleSums:
 
 
 def _sorted_regen(p_active: np.ndarray, weight: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Regen-active braking powers sorted ascending along the last axis, their Δt, and the prefix sums
-    ``Σ P·Δt`` and ``Σ Δt`` from the most negative (with a leading 0): what the exact power limit needs."""
+    """Sort the regen-active braking powers for the exact power limit.
+
+    Returns the powers sorted ascending along the last axis, their Δt, and the prefix sums
+    ``Σ P·Δt`` and ``Σ Δt`` from the most negative (with a leading 0).
+    """
     order = np.argsort(p_active, axis=-1, kind="stable")
     p_sorted = np.take_along_axis(p_active, order, axis=-1)
     w = np.broadcast_to(weight, p_active.shape)
@@ -657,7 +662,37 @@ def simulate(
     *,
     grade_pct: float = 0.0,
 ) -> SimulationResult:
-    """Simulate one vehicle on one cycle (parameters default to its preset)."""
+    """Simulate one vehicle on one cycle with the bi-directional Willans line.
+
+    Every step of the cycle is propel, brake or idle by its tractive power (Eq. 3.2-3.7). Propel
+    draws ``P_TR/ME + offset`` from the battery, a braking step above the cutoff returns
+    ``RF·P_TR·ME`` (clipped at the regen power limit), and the accessory load is drawn in every
+    second (Eq. 3.12-3.20). The result holds the energies per phase; the 1 Hz traces are built
+    when first read.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        Test mass and road-load coefficients (EPA's A, B, C).
+    cycle : Cycle
+        The drive cycle (a built-in one from :func:`~willans_core.cycles.load_cycle` or an upload).
+    params : PowertrainParams, optional
+        ME, offset, accessory load, RF, cutoff and regen power limit; defaults to the vehicle's
+        preset (the thesis's Table 4.6 values for a thesis vehicle).
+    grade_pct : float
+        Road grade [%] (rise over run × 100) on every step; 0 is the flat road EPA's tests use.
+
+    Returns
+    -------
+    SimulationResult
+        ``energies`` (per-phase tractive and battery energy, per mile and cycle-average power) and
+        ``traces`` (per-second arrays, built on first access).
+
+    Raises
+    ------
+    ParameterError
+        If an argument is of the wrong type or out of its range.
+    """
     _guards.check_simulation_args(vehicle, cycle, params, grade_pct)
     params = vehicle.preset if params is None else params
     sums = vehicle_cycle_sums(vehicle, cycle, cutoff_mps=params.cutoff_mps, grade_pct=grade_pct)

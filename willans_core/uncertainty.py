@@ -71,8 +71,11 @@ QUANTITIES = (*TUNED_PARAMETERS, "marginal_efficiency_net", "offset_net_kw")
 
 
 def quantity_labels(registry=REGISTRY) -> dict[str, str]:
-    """Short table labels of the quantities with intervals: the tuned parameters' from ``registry`` (with their
-    public unit, none for a fraction), then the net line's."""
+    """Label each quantity with intervals for tables.
+
+    The tuned parameters' labels come from ``registry`` (with their public unit, none for a
+    fraction), then the net line's.
+    """
     tuned = {
         p.name: p.short_label if p.public_unit == "fraction" else f"{p.short_label} [{p.public_unit}]"
         for p in registry
@@ -120,6 +123,7 @@ class Spread:
         return np.array([[s[0] ** 2, r * s[0] * s[1]], [r * s[0] * s[1], s[1] ** 2]])
 
     def as_dict(self) -> dict:
+        """The record as a dict of plain values (for JSON and tables)."""
         return {
             "city_pct": self.city_pct,
             "highway_pct": self.highway_pct,
@@ -554,6 +558,14 @@ def fit_uncertainty(
         :data:`REFINE_FACTOR` times as many (``samples`` of the result says how many were used).
     base : PowertrainParams, optional
         Supplies cutoff and regen power limit; defaults to the vehicle's preset.
+    grade_pct : float
+        Road grade [%] (rise over run × 100) on every step; 0 is the flat road EPA's tests use.
+
+    Returns
+    -------
+    ParameterUncertainty
+        The intervals and medians of :data:`QUANTITIES`, their correlation, the kept draws and
+        their weights, and how many draws were kept of how many.
     """
     level = _check_level(level)
     samples = _check_samples(samples)
@@ -677,6 +689,7 @@ class PredictionInterval:
         return bool(low <= self.measured_wh_per_mi <= high)
 
     def as_dict(self) -> dict:
+        """The record as a dict of plain values (for JSON and tables)."""
         return {
             "vehicle": self.vehicle,
             "cycle": self.cycle,
@@ -762,6 +775,7 @@ class ThreePointComparison:
 
     @property
     def narrowing(self) -> dict:
+        """Per quantity, the three-point interval's width over the two-point one (None where either has none)."""
         out = {}
         for q in QUANTITIES:
             w2, w3 = self.two_point.width(q), self.three_point.width(q)
@@ -769,6 +783,7 @@ class ThreePointComparison:
         return out
 
     def to_dict(self) -> dict:
+        """The record as a dict of plain values (for JSON and tables)."""
         return {
             "extra_cycles": list(self.three_point.extra_cycles),
             "two_point": self.two_point.to_dict(),
@@ -810,6 +825,7 @@ class FleetUncertainty:
 
     @property
     def identified(self) -> np.ndarray:
+        """Per vehicle, whether enough draws were kept for intervals (:data:`MIN_ACCEPTED`)."""
         return self.accepted >= MIN_ACCEPTED
 
     def rows(self) -> list[dict]:

@@ -29,6 +29,7 @@ class Prediction:
     pct_diff: float | None
 
     def to_dict(self) -> dict:
+        """The record as a dict of plain values (for JSON and tables)."""
         return {
             "vehicle": self.vehicle,
             "cycle": self.cycle,

@@ -110,6 +110,7 @@ class WhatIf:
                 _number(name, value)
 
     def to_dict(self) -> dict:
+        """The record as a dict of plain values (for JSON and tables)."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
@@ -194,6 +195,7 @@ class WhatIfResult:
         return out
 
     def to_dict(self) -> dict:
+        """The record as a dict of plain values (for JSON and tables)."""
         return {
             "vehicle": self.vehicle_id,
             "whatif": self.whatif.to_dict(),
@@ -278,6 +280,7 @@ class TornadoRow:
         return abs(self.delta_range_pct_high - self.delta_range_pct_low)
 
     def to_dict(self) -> dict:
+        """The record as a dict of plain values (for JSON and tables)."""
         return {f.name: getattr(self, f.name) for f in fields(self)} | {"swing_pct": self.swing_pct}
 
 
@@ -354,6 +357,7 @@ class AccessoryCurve:
             arr.setflags(write=False)
 
     def to_dict(self) -> dict:
+        """The record as a dict of plain values (for JSON and tables)."""
         return {
             "accessory_w": self.accessory_w.tolist(),
             "current_accessory_w": self.current_accessory_w,
