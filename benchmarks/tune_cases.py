@@ -1,4 +1,4 @@
-"""Tune-page cases for benchmarks/bench.py (issue 10): in-browser redraw, server cost, bytes, start-up, navigation.
+"""Tune-page cases for benchmarks/bench.py: in-browser redraw, server cost, bytes, start-up, navigation.
 
 One measurement run starts ``streamlit run app.py`` on a free local port (loopback only), drives it
 with the system Chromium through Playwright, and gives every case below its samples:

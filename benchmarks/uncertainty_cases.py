@@ -3,8 +3,7 @@
 ``fleet_uncertainty_catalogue``: the whole-catalogue fleet run with uncertainty, as
 ``python -m willans_core fleet --uncertainty`` does it: :func:`willans_core.fleet.fleet_results`
 (net lines and auto-fits) and :func:`willans_core.uncertainty.fleet_uncertainty` (posterior intervals
-of every vehicle from the measured EPA test-to-test spread, default draws and seed). Target: 10 s
-(issue 13). ``fit_uncertainty_model_x`` (for information): one vehicle's intervals with the default
+of every vehicle from the measured EPA test-to-test spread, default draws and seed). Target: 10 s. ``fit_uncertainty_model_x`` (for information): one vehicle's intervals with the default
 40,000 draws, the Tune page's computation.
 """
 

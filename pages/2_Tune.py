@@ -34,7 +34,7 @@ def _run_autofit() -> None:
     cycles = ("udds", "hwfet", "us06") if use_us06 else ("udds", "hwfet")
     result = model.fit(state.current_vehicle(), state.current_params(), state.locked_values(), cycles)
     state.set_params(result.params)
-    residuals = ", ".join(f"{c} {components.signed_pct(r, 3)}" for c, r in result.residual_pct.items())
+    residuals = ", ".join(f"{c} {labels.signed_pct(r, 3)}" for c, r in result.residual_pct.items())
     kind = "success" if result.exact and result.plausible else "warning"
     message = f"Auto-fit: {result.message}. Residuals: {residuals}."
     bounds = "; ".join(map(str, result.binding_bounds))
@@ -232,7 +232,7 @@ def _tuned(v, c, slot, below, run: dict) -> None:
     with st.expander("Parameters as JSON: download or load"):
         _params_json(v)
     with below:
-        # Uncertainty from EPA's test-to-test spread (issue 13): a self-contained, cached block below the charts.
+        # Uncertainty from EPA's test-to-test spread: a self-contained, cached block below the charts.
         uncertainty_view.tune_section(v, p)
     if fitting:
         _show_message(message_slot)  # the page is drawn: the result replaces the running state

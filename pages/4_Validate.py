@@ -60,7 +60,7 @@ else:
         f"{text.plain(vehicle.name)} has no measured data beyond City and Highway; the table shows predictions only."
     )
 
-uncertainty_view.validate_section(vehicle, params)  # predictions with intervals (issue 13)
+uncertainty_view.validate_section(vehicle, params)  # predictions with intervals
 
 st.subheader("Three-point net Willans line (City, Highway, whole US06)")
 epa_line, model_line, full = model.three_point_lines(vehicle, params)

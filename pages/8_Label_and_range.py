@@ -4,7 +4,7 @@ import math
 
 import streamlit as st
 
-from ui import components, label_view, model, page_figures, text
+from ui import components, label_view, labels, model, page_figures, text
 from willans_core import ParameterError
 from willans_core.cold import COLD_RATIO_BAND, cold_fit
 from willans_core.label import vehicle_label
@@ -57,8 +57,8 @@ residuals = model.residuals_pct(vehicle, params)
 if max(abs(r) for r in residuals.values()) > 1.0:
     measured = label_view.measured_label(vehicle, usable)
     st.warning(
-        f"The current parameters miss EPA's City and Highway energy by {components.signed_pct(residuals['udds'])} and "
-        f"{components.signed_pct(residuals['hwfet'])}, so this label is the model's, not EPA's: Auto-fit on the Tune "
+        f"The current parameters miss EPA's City and Highway energy by {labels.signed_pct(residuals['udds'])} and "
+        f"{labels.signed_pct(residuals['hwfet'])}, so this label is the model's, not EPA's: Auto-fit on the Tune "
         f"page first. EPA's own unadjusted values give {measured.city.label_mpge:.0f} / "
         f"{measured.highway.label_mpge:.0f} / {measured.combined.label_mpge:.0f} MPGe."
     )
@@ -144,10 +144,10 @@ if result is not None:
         delta_color="inverse",
     )
     if d["range_mi"] is None:
-        w[2].metric("what-if range", "unknown", components.signed_pct(d["range_pct"]) if changed else None)
+        w[2].metric("what-if range", "unknown", labels.signed_pct(d["range_pct"]) if changed else None)
     else:
         w[2].metric("what-if range", f"{new.range_mi:.1f} mi", f"{d['range_mi']:+.1f} mi" if changed else None)
-    w[3].metric("range change", components.signed_pct(d["range_pct"]))
+    w[3].metric("range change", labels.signed_pct(d["range_pct"]))
     if not changed:
         st.caption("No change yet: set one of the inputs above.")
     if extra > 0:

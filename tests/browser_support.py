@@ -350,7 +350,7 @@ def wait_for_quiet_dom(page, quiet_ms: int = 250, timeout: float = 30_000) -> No
     )
 
 
-#: The most significant digits a chart's tick label may show (issue 14: a tick read 94.73666426700259535).
+#: The most significant digits a chart's tick label may show (float noise once made a tick read 94.73666426700259535).
 MAX_TICK_DIGITS = 6
 #: A JS function: the significant digits of the number a tick label shows (0 if it shows no number). A sign,
 #: thousands separators, an SI or % suffix, an exponent and leading zeros do not count.

@@ -166,7 +166,7 @@ def test_every_page_from_the_sidebar_menu_draws_its_charts_and_keeps_the_vehicle
 
 
 def assert_accessory_sweep_is_readable(page) -> None:
-    """Issue 14 defect 2, on the page: the accessory-load sweep's ME_net panel zig-zagged over float noise, with
+    """Float noise on the page: the accessory-load sweep's ME_net panel zig-zagged over float noise, with
     one tick reading 94.73666426700259535. It is drawn flat with a note, and every tick is short."""
     page.locator('[data-testid="stButtonGroup"] button', has_text="accessory load").first.click()
     wait_for_app(page)
@@ -302,8 +302,7 @@ def test_report_downloads_an_html_report_and_a_zip_of_png_and_svg_figures(page, 
     html = open(info.value.path(), encoding="utf-8").read()
     assert "2019 Tesla Model X Long Range" in html and html.count("plotly-graph-div") >= 10
 
-    # Rendered on the server with kaleido once asked (issue 14 defect 8: it used to render for half a minute in a
-    # deferred download with no feedback). The "Prepare" click writes a running status before the work starts, a
+    # Rendered on the server with kaleido once asked, with a running state (long work always shows that it runs). The "Prepare" click writes a running status before the work starts, a
     # progress bar counts the images, Streamlit's header shows its running widget; then the download is offered.
     assert page.get_by_role("button", name="Download the ZIP of all figures (PNG and SVG)").count() == 0
     page.evaluate(RUNNING_RECORDER)

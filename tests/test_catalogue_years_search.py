@@ -1,4 +1,4 @@
-"""Issue 11: every listed model year, aliases, forgiving search, the corrections, fleet classes, browsing.
+"""The catalogue: every listed model year, aliases, forgiving search, the corrections, fleet classes, browsing.
 
 Expected values come from the catalogue's own source rows (``assets/vehicles/epa_catalogue.csv``,
 built from the EPA Test Car List, columns ``model_years`` and ``aliases``), from fueleconomy.gov

@@ -1,4 +1,4 @@
-"""Tests for the CLI's ``--uncertainty`` (fit, predict, fleet), issue 13.
+"""Tests for the CLI's ``--uncertainty`` (fit, predict, fleet).
 
 Bad arguments must exit 2 with exactly one line on stderr. Expected numbers come from
 willans_core.uncertainty itself only where the CLI must pass them through unchanged; the

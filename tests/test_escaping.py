@@ -1,4 +1,4 @@
-"""One escaping rule (issue 15): user- and file-supplied text is shown as text on every page and in every export.
+"""One escaping rule: user- and file-supplied text is shown as text on every page and in every export.
 
 - ``ui.text`` helpers: what each sink needs (Markdown, Plotly, HTML, CSV, file names).
 - A lint over pages/, app.py and ui/: every Streamlit call that renders Markdown and formats a value into

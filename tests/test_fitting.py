@@ -1,4 +1,4 @@
-"""Tests for willans_core.fitting: auto-fit of the four parameters and the family of exact fits (issue 3).
+"""Tests for willans_core.fitting: auto-fit of the four parameters and the family of exact fits.
 
 Sources: docs/METHOD.md §5 (tuning: four unknowns, two EPA points,
 plausible ranges, the 2×2 solve for offset and accessory at fixed ME and RF) and §9
@@ -201,7 +201,7 @@ def test_lock_outside_the_plausible_range(bmw):
 
 
 def test_all_four_locked_is_refused(bmw):
-    # Nothing is left to fit: the library says so (issue 15: degenerate fits get a FitError saying what to change).
+    # Nothing is left to fit: the library says so (a degenerate fit gets a FitError saying what to change).
     p = bmw.preset
     locks = {n: getattr(p, n) for n in TUNED_PARAMETERS}
     with pytest.raises(FitError, match="unlock at least one"):

@@ -1,4 +1,4 @@
-"""The library keeps its promises (issue 15): every public function of willans_core, given adversarial but
+"""The library keeps its promises: every public function of willans_core, given adversarial but
 well-typed input, returns a trustworthy result or raises one of the project's errors (``WillansError``) or
 TypeError, never a numpy, csv or ZeroDivision error.
 

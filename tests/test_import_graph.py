@@ -125,7 +125,7 @@ def test_the_willans_core_import_graph_is_acyclic():
 
 
 def test_vehicles_does_not_import_the_catalogue():
-    # The catalogue registers itself as a source of load_vehicle instead (issue 9, item 4).
+    # The catalogue registers itself as a source of load_vehicle instead: the thesis data know nothing of the catalogue.
     graph, _ = import_graph()
     assert "catalogue" not in graph["vehicles"]
 

@@ -15,7 +15,6 @@ import pytest
 from willans_core import load_vehicle
 from willans_core.errors import ParameterError
 from willans_core.label import (
-    CAP_FACTOR,
     METHOD_CAP,
     METHOD_DERIVED,
     adjusted_mpge,
@@ -34,7 +33,7 @@ from willans_core.label import (
 def test_bmw_i3_worked_example():
     """docs/METHOD.md "Label values and range": 2017 BMW i3 94 Ah, 184.4 / 151.8 unadjusted -> 129 / 106 label, 118 combined (rounded)."""
     result = label_from_unadjusted(184.4, 151.8, charge_efficiency=29.3 / 32.3)
-    assert result.city.label_mpge == pytest.approx(0.7 * 184.4, abs=1e-9)  # 129.08, by hand
+    assert result.city.label_mpge == pytest.approx(129.08, abs=1e-9)  # 0.7 × 184.4, by hand
     assert result.highway.label_mpge == pytest.approx(0.7 * 151.8, abs=1e-9)  # 106.26
     assert round(result.city.label_mpge) == 129
     assert round(result.highway.label_mpge) == 106
@@ -193,8 +192,14 @@ def test_usable_energy_unknown_gives_none():
     assert vehicle_label(v, usable_kwh=98.0).range_mi > 0
 
 
-def test_cap_factor_constant():
-    assert CAP_FACTOR == pytest.approx(0.7, abs=1e-15)
+def test_the_30_percent_cap_binds_where_docs_method_says():
+    """docs/METHOD.md "Label values and range": the adjustment may not exceed 30 %, and the cap binds above
+    65.6 MPGe City and 42.0 MPGe Highway (where 0.7 × FE meets the derived formula). By hand at 184.4 MPGe City
+    (the BMW i3): 0.7 × 184.4 = 129.08 MPGe."""
+    assert adjusted_mpge(65.0, "city")[1] == "derived 5-cycle" and adjusted_mpge(66.2, "city")[1] == "0.7 cap"
+    assert adjusted_mpge(41.5, "highway")[1] == "derived 5-cycle" and adjusted_mpge(42.5, "highway")[1] == "0.7 cap"
+    value, method = adjusted_mpge(184.4, "city")
+    assert method == "0.7 cap" and value == pytest.approx(129.08, abs=1e-9)
 
 
 # ---- against fueleconomy.gov's label values ---------------------------------------------------------------------

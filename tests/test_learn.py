@@ -7,7 +7,6 @@ from streamlit.testing.v1 import AppTest
 
 from tests.test_pages import ROOT, TIMEOUT, assert_clean
 from ui import labels, state
-from willans_core import epa_net_line, load_vehicle
 
 LEARN = "pages/0_Learn.py"
 
@@ -33,14 +32,21 @@ def text(at: AppTest) -> str:
     return "\n".join([m.value for m in at.markdown] + [c.value for c in at.caption])
 
 
-@pytest.mark.parametrize("vehicle_id", ["bmw-i3-2017", "epa-2022-hyx-ne-u168ea135r-0"])
+#: The EPA net line's slope and ME_net as the page prints them, by hand from the line's two points [kW]
+#: (P_TR, P_bat) = City, Highway. BMW i3: (2.2141, 3.2550), (8.3487, 9.7073): slope 6.4523 / 6.1346 = 1.052,
+#: ME_net 1 / 1.0518 = 95.1 %. 2022 Hyundai Ioniq 5 (catalogue): (2.1476, 3.1551), (8.7773, 10.4913): slope
+#: 7.3362 / 6.6297 = 1.107, ME_net 1 / 1.1066 = 90.4 %. test_netline.py checks the BMW's points against the thesis.
+NET_LINES = {"bmw-i3-2017": ("1.052", "95.1"), "epa-2022-hyx-ne-u168ea135r-0": ("1.107", "90.4")}
+
+
+@pytest.mark.parametrize("vehicle_id", NET_LINES)
 def test_the_net_line_step_states_the_slope_as_rise_over_run_and_me_net_as_its_inverse(vehicle_id):
-    """slope = ΔP_bat/ΔP_TR and ME_net = 1/slope (METHOD.md §4), with the numbers of the core's EPA net line."""
+    """slope = ΔP_bat/ΔP_TR and ME_net = 1/slope (METHOD.md §4), with this vehicle's numbers."""
     at = learn({"vehicle": vehicle_id})
-    line = epa_net_line(load_vehicle(vehicle_id))
+    slope, me_net = NET_LINES[vehicle_id]
     shown = text(at)
-    assert "\\Delta P_{bat}/\\Delta P_{TR}$ = " + f"{line.slope:.3f}" in shown
-    assert f"ME_{{net}} = 1/\\text{{slope}}$ = {100 * line.marginal_efficiency_net:.1f} %" in shown
+    assert "\\Delta P_{bat}/\\Delta P_{TR}$ = " + slope in shown
+    assert "ME_{net} = 1/\\text{slope}$ = " + me_net + " %" in shown
 
 
 def test_every_symbol_is_defined_in_words():

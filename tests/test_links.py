@@ -1,4 +1,4 @@
-"""Links and state (issue 14, defects 4 and 5): a link reproduces the view, custom vehicles and locks
+"""Links and state: a link reproduces the view, custom vehicles and locks
 included; an invalid custom-vehicle edit keeps the vehicle in use and every typed value.
 
 Each test failed on the build before this change (custom links turned into the BMW i3 with the
@@ -117,7 +117,7 @@ def test_an_invalid_edit_of_the_custom_vehicle_in_use_keeps_it(field, value, why
 
 
 def test_a_catalogue_vehicle_opens_auto_fitted():
-    # Issue 14, "defaults that start near the truth": the Ioniq 5 and Model 3 opened 24 % from EPA.
+    # Defaults start near the truth: before the opening auto-fit, the Ioniq 5 and Model 3 opened 24 % from EPA.
     from willans_core.search import search_rows
 
     [row] = search_rows("ioniq 5 2022", limit=1)

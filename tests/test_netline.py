@@ -112,7 +112,9 @@ def test_fit_properties(xy):
     y = np.array([p[1] for p in xy])
     try:
         line = fit_line(pts(*xy))
-    except FitError as exc:  # battery power that ignores tractive power: slope 0, ME_net undefined (issue 15)
+    except (
+        FitError
+    ) as exc:  # battery power that ignores tractive power: slope 0, ME_net undefined: a FitError, not a number
         assert "battery power must change with tractive power" in str(exc)
         assert np.polyfit(x, y, 1)[0] == pytest.approx(0.0, abs=1e-9 * (1 + np.abs(y).max()))
         return

@@ -26,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:  # the pages import ui and willans_core from the repository root
     sys.path.insert(0, str(ROOT))
 
-from ui import components, export, state, tunings  # noqa: E402
+from ui import components, export, labels, state, tunings  # noqa: E402
 from willans_core import (  # noqa: E402
     CycleDataError,
     ParameterError,
@@ -170,8 +170,8 @@ def panel_readout(at: AppTest) -> dict:
     )
     ev = evaluate(sums, p)
     return {
-        "City residual": components.signed_pct(ev["residual_pct"]["udds"]),
-        "Highway residual": components.signed_pct(ev["residual_pct"]["hwfet"]),
+        "City residual": labels.signed_pct(ev["residual_pct"]["udds"]),
+        "Highway residual": labels.signed_pct(ev["residual_pct"]["hwfet"]),
         "EPA ME_net": f"{100 / ev['epa_line']['slope']:.2f} %",
         "EPA offset": f"offset {ev['epa_line']['offset_net_kw']:.3f} kW",
         "model ME_net": f"{100 / ev['model_line']['slope']:.2f} %",
@@ -907,7 +907,7 @@ def test_a_link_made_with_an_uploaded_cycle_says_links_cannot_carry_it():
     assert at.session_state[state.CYCLE] == "udds"
 
 
-# ---- the in-browser Tune panel (issue 10) and what the server does with its value --------------------------------
+# ---- the in-browser Tune panel and what the server does with its value -------------------------------------------
 
 
 def test_a_panel_value_is_applied_once_and_its_arguments_stay():
@@ -938,7 +938,7 @@ def test_a_panel_value_out_of_range_is_refused_and_the_state_sent_back():
 
 
 def test_no_regen_power_limit_off_again_restores_the_limit_it_replaced():
-    """Issue 14 defect 6: toggling 'no regen power limit' on and off replaced the Model X's 398 kW with 100."""
+    """The limit it replaced comes back: toggling 'no regen power limit' on and off replaced the Model X's 398 kW with 100."""
     at = run(TUNE, {"vehicle": "tesla-model-x-lr-2019"})
     assert params(at)["max_regen_w"] == 398_000.0
     at.checkbox(key="w_nolimit").check().run()
@@ -950,7 +950,7 @@ def test_no_regen_power_limit_off_again_restores_the_limit_it_replaced():
 
 
 def test_tune_number_inputs_show_the_precision_they_step():
-    """Issue 14 defect 6: a box stepping finer than it shows changes invisibly."""
+    """A box shows what it steps: a box stepping finer than it shows changes invisibly."""
     at = run(TUNE)
     for key in ("w_cutoff", "w_pmax"):
         box = at.number_input(key=key)

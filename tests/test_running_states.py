@@ -1,4 +1,4 @@
-"""Running states of long work (issue 14, defect 8), through Streamlit's AppTest: what each page writes.
+"""Running states of long work (long work always shows that it runs), through Streamlit's AppTest: what each page writes.
 
 The browser tests (tests/test_trust_browser.py) watch the states as they pass; here the page logic that
 needs no browser: the Label & range page's fleet-wide fits keep what they did, and the Report page builds

@@ -1,4 +1,4 @@
-"""Hostile input in a real browser (issue 15): no user-supplied text becomes markup on any page.
+"""Hostile input in a real browser: no user-supplied text becomes markup on any page.
 
 A local HTTP listener on 127.0.0.1 (loopback only) logs every request. Payloads point at it: Markdown
 images and links, raw HTML (img, a, style, iframe, svg), javascript: URLs, autolinks (<http://...>, a

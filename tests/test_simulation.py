@@ -429,8 +429,12 @@ def test_battery_power_w_matches_equations():
         cutoff_mps=2.0,
         max_regen_w=3_000.0,
     )
-    np.testing.assert_allclose(p_regen, [0.0, -3_000.0, 0.0, 0.0])  # 0.5·(-8000) = -4000, limited to -3000
-    np.testing.assert_allclose(p_bat, [10_000 / 0.8 + 500.0, -3_000 * 0.8 + 500.0, 500.0, 300.0])
+    # By hand: regen 0.5 × (-8000 W) = -4000 W, limited to -3000 W; below the cutoff none.
+    np.testing.assert_allclose(p_regen, [0.0, -3_000.0, 0.0, 0.0])
+    # By hand: propel 10 000 W / 0.8 = 12 500 W, plus offset 200 W and accessory 300 W = 13 000 W;
+    # regen -3000 W × 0.8 = -2400 W, plus 500 W = -1900 W; braking below the cutoff draws the 500 W moving;
+    # standing still only the 300 W accessory load.
+    np.testing.assert_allclose(p_bat, [13_000.0, -1_900.0, 500.0, 300.0], rtol=1e-12)
 
 
 # ---- CycleSums: the fast path used by fits and sweeps equals the step-by-step model -------------------------------

@@ -60,7 +60,7 @@ def test_spread_is_sane():
         assert float(r["max_range_pct"]) < 20.0  # the gross-error rule's bound
         assert -1.0 <= float(r["city_highway_correlation"]) <= 1.0 and int(r["city_highway_pairs"]) >= 20
     assert float(rows[("all", "udds")]["pooled_cv_pct"]) > float(rows[("all", "hwfet")]["pooled_cv_pct"])
-    # Issue 13 quotes MY2022 medians of about 1.25 % City and 0.47 % Highway (a different grouping, see METHOD.md);
+    # The uncertainty method's brief quoted MY2022 medians of about 1.25 % City and 0.47 % Highway (a different grouping, see METHOD.md);
     # this grouping lands within a factor 1.5 of both.
     assert 1.25 / 1.5 < float(rows[("my2022", "udds")]["median_cv_pct"]) < 1.25 * 1.5
     assert 0.47 / 1.5 < float(rows[("my2022", "hwfet")]["median_cv_pct"]) < 0.47 * 1.5

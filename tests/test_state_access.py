@@ -1,4 +1,4 @@
-"""One state module (issue 9, item 7): pages and ui modules reach session state only through ui.state.
+"""One state module: pages and ui modules reach session state only through ui.state.
 
 The in-browser Tune panel (ui/tune_component) included: its component keys are named in ui.state and read and
 written through its accessors.

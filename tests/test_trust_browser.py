@@ -1,13 +1,13 @@
-"""Issue 14 in a real browser: defects 3 to 8, which had AppTest tests only (defect 8 none).
+"""Trust in a real browser: six failures once found by hand, which had AppTest tests only (running states none).
 
-- Defect 3: a save under an existing name overwrote it silently; Delete acted at once with no undo.
-- Defect 4: an invalid edit to the custom vehicle in use (usable 80 kWh > AC 70 kWh; City = 5 MPGe) switched
+- Saved tunings: a save under an existing name overwrote it silently; Delete acted at once with no undo.
+- Custom-vehicle edits: an invalid edit to the custom vehicle in use (usable 80 kWh > AC 70 kWh; City = 5 MPGe) switched
   the app to the BMW i3 (selectbox, sidebar, tables and charts disagreeing) and hid the error in a collapsed
   expander.
-- Defect 5: a custom-vehicle link turned into the BMW i3 with the custom fit's parameters; locks were not in links.
-- Defect 6: toggling "no regen power limit" on and off replaced the Model X's 398 kW limit with 100.
-- Defect 7: the report had slug headings and read "-0.000 %" after an exact fit.
-- Defect 8: no sign that anything was happening: Streamlit's header stayed empty during reruns (with
+- Custom-vehicle links: a custom-vehicle link turned into the BMW i3 with the custom fit's parameters; locks were not in links.
+- The regen limit: toggling "no regen power limit" on and off replaced the Model X's 398 kW limit with 100.
+- The report: the report had slug headings and read "-0.000 %" after an exact fit.
+- Running states: no sign that anything was happening: Streamlit's header stayed empty during reruns (with
   ``toolbarMode = "minimal"`` and no menu item Streamlit draws no header toolbar, and its running-status widget
   is part of that toolbar), Auto-fit ran in its button's callback with no feedback, the ZIP of figures rendered
   for up to half a minute in a deferred download with none, and the fleet fits showed only a delayed spinner.
@@ -131,12 +131,12 @@ def in_view(page, locator) -> bool:
     return box is not None and box["height"] > 0 and box["y"] >= 0 and box["y"] + box["height"] <= height
 
 
-# ---- defect 8: running states -----------------------------------------------------------------------------------
+# ---- running states: long work shows that it runs --------------------------------------------------------------------
 
 
 def test_autofit_shows_that_it_runs_and_the_header_can_show_streamlits_running_widget(context, server, browser):
-    """Defect 8: Auto-fit ran in its callback with no feedback; the header had no toolbar to show a running state.
-    (And defect 3's button labels, and defect 7's report after an exact fit, in the same session.)"""
+    """Running states: Auto-fit ran in its callback with no feedback; the header had no toolbar to show a running state.
+    (And the saved tunings' button labels, and the report after an exact fit, in the same session.)"""
     page = open_app(context, server, "Tune", "vehicle=nissan-leaf-2016&me=0.85")
     tune_frame(page)
     # Streamlit draws its running widget (the running figure and Stop) inside the header toolbar only; the
@@ -152,7 +152,7 @@ def test_autofit_shows_that_it_runs_and_the_header_can_show_streamlits_running_w
     assert "marginal efficiency ME, offset, accessory load, regen fraction RF" in running[0]
     assert query(page)["me"] != "0.85" and "ME 85.00 %" not in sidebar(page), "the fitted values are shown"
     assert not status_lines(page), "the running state goes when the result is shown"
-    # Defect 3 (fixed before, guarded here): a saved tuning's Load and Delete rendered as "L." and "D" in
+    # Saved tunings (fixed before, guarded here): a saved tuning's Load and Delete rendered as "L." and "D" in
     # their narrow column. Each label shows whole, on one line.
     saved_block(page).locator("summary").click()
     save_tuning(page, "fitted")
@@ -162,7 +162,7 @@ def test_autofit_shows_that_it_runs_and_the_header_can_show_streamlits_running_w
         assert button.evaluate(WHOLE_LABEL), f"{label!r} is cut or wrapped"
     healthy(page)
 
-    # Defect 7 (fixed before, guarded here): after an exact Auto-fit (residuals of ±1e-13 %) the report read
+    # The report (fixed before, guarded here): after an exact Auto-fit (residuals of ±1e-13 %) the report read
     # "-0.000 %" and had slugs such as "sensitivity offset w" as headings. The downloaded report, drawn in a page.
     go(page, "Report")
     with page.expect_download() as info:
@@ -182,7 +182,7 @@ def test_autofit_shows_that_it_runs_and_the_header_can_show_streamlits_running_w
 
 
 def test_the_fleet_fit_shows_its_running_state_and_what_it_did(context, server):
-    """Defect 8: the fleet fit showed only a spinner that appears after a delay, and nothing once done. It now
+    """Running states: the fleet fit showed only a spinner that appears after a delay, and nothing once done. It now
     writes a status before its work and keeps what it did (Label & range's fleet-wide fits do the same:
     tests/test_running_states.py)."""
     page = open_app(context, server, "Fleet")
@@ -192,7 +192,7 @@ def test_the_fleet_fit_shows_its_running_state_and_what_it_did(context, server):
     healthy(page)
 
 
-# ---- defects 4 and 5: the custom vehicle ------------------------------------------------------------------------
+# ---- the custom vehicle: an invalid edit keeps the one in use, a link reproduces it ----------------------------------
 
 
 def fill_custom(page, values: dict[str, str]) -> None:
@@ -213,11 +213,11 @@ def assert_student_ev_everywhere(page) -> None:
 
 
 def test_an_invalid_edit_of_the_custom_vehicle_in_use_keeps_it_and_shows_the_error_in_view(context, server, browser):
-    """Defect 4 (fixed before this file, guarded here in a browser): after usable 80 kWh > AC 70 kWh the selectbox
+    """Custom-vehicle edits (fixed before this file, guarded here in a browser): after usable 80 kWh > AC 70 kWh the selectbox
     said "Custom vehicle", the sidebar "Student EV" and tables and charts "2017 BMW i3"; after City = 5 MPGe the
     selectbox flipped to the BMW and the error hid in a collapsed expander.
 
-    Then defect 5 (fixed before, guarded here): the custom vehicle's link, with a lock, opened in a fresh browser
+    Then custom-vehicle links (fixed before, guarded here): the custom vehicle's link, with a lock, opened in a fresh browser
     context reproduces the custom vehicle, its parameters and the lock, with no notice.
     """
     page = open_app(context, server, "Vehicle_and_cycle")
@@ -252,7 +252,7 @@ def test_an_invalid_edit_of_the_custom_vehicle_in_use_keeps_it_and_shows_the_err
     assert page.get_by_label("A [lbf]", exact=True).input_value() == "35.500"
     assert page.get_by_label("name", exact=True).input_value() == "Student EV"
 
-    # Defect 5: lock the offset on Tune, then open the link in a fresh browser context.
+    # Custom-vehicle links: lock the offset on Tune, then open the link in a fresh browser context.
     go(page, "Tune")
     frame = tune_frame(page)
     offset_before = frame.get_by_label("offset exact [W]").input_value()
@@ -279,7 +279,7 @@ def test_an_invalid_edit_of_the_custom_vehicle_in_use_keeps_it_and_shows_the_err
     healthy(page)
 
 
-# ---- defects 3 and 6: nothing a user made is lost -------------------------------------------------------------
+# ---- nothing a user made is lost -------------------------------------------------------------------------------------
 
 
 def save_tuning(page, name: str) -> None:
@@ -302,7 +302,7 @@ def saved_names(page) -> list[str]:
 
 
 def test_a_taken_name_asks_before_replacing_keeps_both_and_a_delete_can_be_undone(context, server):
-    """Defect 3: saving under an existing name overwrote it silently, and Delete acted at once with no undo."""
+    """Saved tunings: saving under an existing name overwrote it silently, and Delete acted at once with no undo."""
     name = f"class run {uuid.uuid4().hex[:6]}"  # the worker's server keeps its tunings for the whole run
     page = open_app(context, server, "Tune", "vehicle=bmw-i3-2017&me=0.9")
     tune_frame(page)
@@ -351,7 +351,7 @@ def test_a_taken_name_asks_before_replacing_keeps_both_and_a_delete_can_be_undon
 
 
 def test_no_regen_power_limit_off_again_restores_the_limit_it_replaced(context, server):
-    """Defect 6: toggling "no regen power limit" on and off replaced the Model X's 398 kW limit with 100."""
+    """The regen limit: toggling "no regen power limit" on and off replaced the Model X's 398 kW limit with 100."""
     page = open_app(context, server, "Tune", "vehicle=tesla-model-x-lr-2019")
     tune_frame(page)
     advanced = page.get_by_role("button", name=re.compile(r"^Regen cutoff .* limit 398\.0 kW"))

@@ -1,4 +1,4 @@
-"""The Tune page's in-browser panel in a real browser (issue 10 items 1-2, issue 14 defects 1 and 6).
+"""The Tune page's in-browser panel in a real browser: every chart follows a slider, no step is lost, boxes show their step.
 
 The browser modules' shared ``server`` (tests/conftest.py) runs ``streamlit run app.py`` on a free port with a temporary
 saved-tunings database; the browser is the system chromium through Playwright. Every wait is for a state of the page
@@ -218,7 +218,7 @@ def test_streamlits_plotly_code_loads_once_after_the_panel_has_drawn(context, se
 
 
 def test_fast_key_steps_are_not_lost_and_the_url_equals_the_view(context, server, browser):
-    """Issue 14 defect 1: 4 × ArrowLeft lost steps; the URL said 0.92 while the thumb showed 91.9."""
+    """No step is lost: 4 × ArrowLeft once lost steps; the URL said 0.92 while the thumb showed 91.9."""
     page, frame = open_tune(context, server)
     slider = frame.get_by_role("slider", name=ME)
     slider.focus()
@@ -241,7 +241,7 @@ def test_fast_key_steps_are_not_lost_and_the_url_equals_the_view(context, server
 
 
 def test_number_boxes_show_what_they_step_and_the_url_says(context, server):
-    """Issue 14 defect 6: the offset box stepped 0.1 W but showed no decimals (URL 143.1, box 143)."""
+    """A box shows what it steps: the offset box once stepped 0.1 W but showed no decimals (URL 143.1, box 143)."""
     page, frame = open_tune(context, server)
     box = frame.get_by_label(OFFSET_BOX)
     assert box.input_value() == "143.0"

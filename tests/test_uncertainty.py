@@ -1,4 +1,4 @@
-"""Tests for willans_core.uncertainty: posterior intervals from EPA's test-to-test spread (issue 13).
+"""Tests for willans_core.uncertainty: posterior intervals from EPA's test-to-test spread.
 
 Sources: docs/METHOD.md "Uncertainty" (the method), assets/vehicles/epa_repeat_spread.csv (the
 measured spread), docs/METHOD.md §5 (plausible ranges, the exact-fit family) and §9 Table 4.7 (the

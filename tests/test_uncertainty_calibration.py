@@ -1,4 +1,4 @@
-"""Calibration of the uncertainty method: 90 % intervals cover the truth 90 ± 3 % of the time (issue 13).
+"""Calibration of the uncertainty method: 90 % intervals cover the truth 90 ± 3 % of the time.
 
 What "the truth" is: two EPA points cannot identify four parameters, so a single vehicle's true
 parameters are not recoverable and frequentist coverage at a fixed truth is not defined by the

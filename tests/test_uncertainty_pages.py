@@ -1,4 +1,4 @@
-"""The uncertainty sections on Tune, Validate and Report under Streamlit's AppTest (issue 13).
+"""The uncertainty sections on Tune, Validate and Report under Streamlit's AppTest.
 
 Sources: docs/METHOD.md §9 Table 4.7 (the Model X's measured US06 City 353 and Highway 304 DC Wh/mi).
 """

@@ -16,7 +16,7 @@ import streamlit as st
 from streamlit.errors import StreamlitPageNotFoundError
 from streamlit.runtime.scriptrunner import get_script_run_ctx
 
-from ui import export, labels, state, text
+from ui import export, state, text
 from willans_core import AssetError, all_vehicles, cycle_ids, load_cycle
 from willans_core.assets import ASSETS_DIR
 from willans_core.catalogue import catalogue_ids
@@ -53,7 +53,7 @@ PAGE_CSS = """<style>
 
 #: The header's menu. With client.toolbarMode = "minimal" Streamlit draws its header toolbar, and with it the
 #: running-status widget (the running figure and Stop, data-testid stStatusWidget), only when the app defines
-#: a menu item: without one the header stayed empty while a page ran (issue 14, defect 8).
+#: a menu item: without one the header stays empty while a page runs, and a user sees no sign of work.
 MENU_ITEMS = {
     "About": "**Willans EV Lab**: EPA test data and the bi-directional Willans line method for an electric "
     "vehicle's powertrain. While the server works on a page, the top right of the window shows a running figure "
@@ -327,11 +327,6 @@ def csv_button(where, df, stem: str, *, key: str, label: str) -> None:
         on_click="ignore",
         icon=":material/table:",
     )
-
-
-def signed_pct(value: float, decimals: int = 2) -> str:
-    """A signed percentage that never shows "-0.00 %" (ui.labels.signed_pct)."""
-    return labels.signed_pct(value, decimals)
 
 
 def params_json_button(where, vehicle, params, *, key: str, label: str = "Download parameters (JSON)") -> None:

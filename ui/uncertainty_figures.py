@@ -1,4 +1,4 @@
-"""Figure and table builders for the uncertainty views (issue 13): core results in, (figure, data frame) out.
+"""Figure and table builders for the uncertainty views: core results in, (figure, data frame) out.
 
 No physics here: every number comes from ``willans_core.uncertainty`` (posterior draws, intervals,
 bands, prediction intervals) or ``willans_core.fitting`` (the exact-fit family); this module only

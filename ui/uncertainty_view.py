@@ -1,4 +1,4 @@
-"""Uncertainty page pieces (issue 13): cached computation and the small sections Tune, Validate and Report insert.
+"""Uncertainty page pieces: cached computation and the small sections Tune, Validate and Report insert.
 
 Each section is one call from its page (``tune_section``, ``validate_section``) and computes what it
 shows through the cached wrappers here; figures and tables come from ``ui.uncertainty_figures``.

@@ -4,6 +4,8 @@ Pure numpy (scipy where it earns its place); no streamlit, no plotly, no I/O
 at import time. See docs/METHOD.md (the method) and the README (the glossary).
 """
 
+# The submodules whose names are not re-exported below: reachable as willans_core.label etc. after one import.
+from . import cold, label, sensitivity, whatif
 from .catalogue import catalogue_vehicles
 from .cycles import Cycle, CycleStats, cycle_from_csv, cycle_ids, load_cycle, load_cycle_or_file
 from .errors import (
@@ -57,6 +59,7 @@ __all__ = [
     "all_vehicles",
     "autofit",
     "catalogue_vehicles",
+    "cold",
     "custom_vehicle",
     "cycle_from_csv",
     "cycle_ids",
@@ -66,13 +69,16 @@ __all__ = [
     "fit_uncertainty",
     "fit_vehicles",
     "fleet_results",
+    "label",
     "load_cycle",
     "load_cycle_or_file",
     "load_vehicle",
     "model_net_line",
     "predict_interval",
     "search_vehicles",
+    "sensitivity",
     "simulate",
     "simulate_batch",
     "vehicle_ids",
+    "whatif",
 ]

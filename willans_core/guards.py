@@ -1,4 +1,4 @@
-"""Argument checks at the top of the public functions (issue 15: the library keeps its promises).
+"""Argument checks at the top of the public functions: a bad argument gets a WillansError saying what is allowed.
 
 Each public function of the core raises only the project's errors (``errors.WillansError``) or
 ``TypeError`` for an argument of the wrong kind. These checks run first, so degenerate input

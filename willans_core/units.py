@@ -25,26 +25,6 @@ G_MPS2 = 9.80665
 WH_PER_GALLON_EQUIVALENT = 33_700.0
 
 
-def mph_to_mps(speed_mph):
-    """Convert a speed from mph to m/s."""
-    return speed_mph * MPS_PER_MPH
-
-
-def mps_to_mph(speed_mps):
-    """Convert a speed from m/s to mph."""
-    return speed_mps / MPS_PER_MPH
-
-
-def lbf_to_n(force_lbf):
-    """Convert a force from lbf to N."""
-    return force_lbf * N_PER_LBF
-
-
-def lb_to_kg(mass_lb):
-    """Convert a mass from lb to kg."""
-    return mass_lb * KG_PER_LB
-
-
 def road_load_to_si(a_lbf, b_lbf_per_mph, c_lbf_per_mph2):
     """Convert EPA road-load coefficients to SI.
 

@@ -221,11 +221,6 @@ def register_vehicle_source(source: VehicleSource) -> None:
     _SOURCES.append(source)
 
 
-def vehicle_sources() -> tuple[VehicleSource, ...]:
-    """The registered sources, in the order :func:`load_vehicle` asks them."""
-    return tuple(_SOURCES)
-
-
 def load_vehicle(vehicle_id: str) -> Vehicle:
     """Load a built-in vehicle by id, through the registered sources.
 
