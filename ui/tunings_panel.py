@@ -1,6 +1,6 @@
 """The Tune page's saved-tunings panel: save (asking before an overwrite), load, delete with undo, compare.
 
-Saved tunings are shared by everyone who uses the server (see the README, "Saved tunings"); the
+Saved tunings are shared by everyone who uses the server (see docs/OPERATIONS.md, "Saved tunings are shared"); the
 panel says so. Every name is shown as text (``ui.text.plain``).
 """
 
