@@ -16,13 +16,13 @@ import streamlit as st
 from streamlit.errors import StreamlitPageNotFoundError
 from streamlit.runtime.scriptrunner import get_script_run_ctx
 
-from ui import export, labels, state, text, uploads
+from ui import export, state, text, uploads
 from willans_core import AssetError, all_vehicles, cycle_ids, load_cycle
 from willans_core.assets import ASSETS_DIR
 from willans_core.catalogue import catalogue_ids
 from willans_core.params import REGISTRY
 
-#: How the sidebar names locked parameters.
+#: The server's log (its stderr).
 _LOG = logging.getLogger("willans_ev_lab")
 if not _LOG.handlers:  # the server's stderr is its log
     _handler = logging.StreamHandler(sys.stderr)
@@ -30,7 +30,14 @@ if not _LOG.handlers:  # the server's stderr is its log
     _LOG.addHandler(_handler)
     _LOG.setLevel(logging.INFO)
 
-LOCK_LABELS = {p.name: p.label for p in REGISTRY if p.tuned}
+
+def lock_labels(registry=REGISTRY) -> dict[str, str]:
+    """How the sidebar names each tuned parameter of ``registry`` when it is locked."""
+    return {p.name: p.label for p in registry if p.tuned}
+
+
+#: How the sidebar names locked parameters.
+LOCK_LABELS = lock_labels()
 
 
 #: Page-wide CSS. Plotly's toolbar-PNG toasts ("Taking snapshot…", "Snapshot succeeded") are fixed to the top
@@ -46,7 +53,7 @@ PAGE_CSS = """<style>
 
 #: The header's menu. With client.toolbarMode = "minimal" Streamlit draws its header toolbar, and with it the
 #: running-status widget (the running figure and Stop, data-testid stStatusWidget), only when the app defines
-#: a menu item: without one the header stayed empty while a page ran (issue 14, defect 8).
+#: a menu item: without one the header stays empty while a page runs, and a user sees no sign of work.
 MENU_ITEMS = {
     "About": "**Willans EV Lab**: EPA test data and the bi-directional Willans line method for an electric "
     "vehicle's powertrain. While the server works on a page, the top right of the window shows a running figure "
@@ -266,19 +273,28 @@ def chart(fig, df, name: str, *, key: str | None = None, missing_ok: tuple[str, 
     )
     row = st.container(horizontal=True, gap="small")
     csv_button(row, df, stem, key=f"csv_{key or name}", label="CSV data")
-    if export.chromium_available():
-        row.download_button(
-            "SVG image",
-            data=lambda fig=fig: export.figure_image(fig, "svg"),
-            file_name=f"{stem}.svg",
-            mime="image/svg+xml",
-            key=f"svg_{key or name}",
-            on_click="ignore",
-            icon=":material/image:",
-        )
-    else:
-        row.button("SVG image", disabled=True, key=f"svg_{key or name}", help="Server-side export needs Chromium")
+    svg_button(row, fig, stem, key=f"svg_{key or name}")
     return event
+
+
+def svg_button(where, figure, stem: str, *, key: str) -> None:
+    """A download button for a figure as SVG, rendered on the server when clicked (kaleido and Chromium).
+
+    ``figure``: a figure, or a callable that builds one (then only a click builds it).
+    """
+    if not export.chromium_available():
+        where.button("SVG image", disabled=True, key=key, help="Server-side export needs Chromium")
+        return
+    build = figure if callable(figure) else (lambda: figure)
+    where.download_button(
+        "SVG image",
+        data=lambda: export.figure_image(build(), "svg"),
+        file_name=f"{stem}.svg",
+        mime="image/svg+xml",
+        key=key,
+        on_click="ignore",
+        icon=":material/image:",
+    )
 
 
 def table(df, name: str, *, key: str | None = None, decimals: int = 3, no_data: tuple[str, ...] = (), on_select=None):
@@ -299,21 +315,19 @@ def table(df, name: str, *, key: str | None = None, decimals: int = 3, no_data: 
 
 
 def csv_button(where, df, stem: str, *, key: str, label: str) -> None:
-    """A download button for a data frame as CSV (non-finite cells left empty)."""
+    """A download button for a data frame as CSV (non-finite cells left empty).
+
+    ``df``: a data frame, or a callable that builds one (then only a click builds it).
+    """
     where.download_button(
         label,
-        data=lambda df=df: export.csv_bytes(df),  # built when clicked, not on every rerun
+        data=lambda: export.csv_bytes(df() if callable(df) else df),  # built when clicked, not on every rerun
         file_name=f"{stem}.csv",
         mime="text/csv",
         key=key,
         on_click="ignore",
         icon=":material/table:",
     )
-
-
-def signed_pct(value: float, decimals: int = 2) -> str:
-    """A signed percentage that never shows "-0.00 %" (ui.labels.signed_pct)."""
-    return labels.signed_pct(value, decimals)
 
 
 def params_json_button(where, vehicle, params, *, key: str, label: str = "Download parameters (JSON)") -> None:

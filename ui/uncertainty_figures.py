@@ -1,4 +1,4 @@
-"""Figure and table builders for the uncertainty views (issue 13): core results in, (figure, data frame) out.
+"""Figure and table builders for the uncertainty views: core results in, (figure, data frame) out.
 
 No physics here: every number comes from ``willans_core.uncertainty`` (posterior draws, intervals,
 bands, prediction intervals) or ``willans_core.fitting`` (the exact-fit family); this module only
@@ -12,22 +12,29 @@ import pandas as pd
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
-from ui import text
-from ui.figures import COLORS, plausible_outline, style
+from ui import labels, text
+from ui.figures import COLORS, _wrap, plausible_outline, style
+from willans_core.params import REGISTRY
 from willans_core.powertrain import PLAUSIBLE_RANGES
 from willans_core.uncertainty import LABELS, QUANTITIES
 
 #: Most draws drawn in the cloud (a weighted resample of the kept draws; the browser stays quick).
 CLOUD_POINTS = 2500
-#: Display unit and factor per quantity.
-DISPLAY = {
-    "marginal_efficiency": ("ME", "%", 100.0, 1),
-    "offset_w": ("offset", "W", 1.0, 0),
-    "accessory_w": ("accessory load", "W", 1.0, 0),
-    "regen_fraction": ("RF", "%", 100.0, 1),
-    "marginal_efficiency_net": ("ME_net", "%", 100.0, 1),
-    "offset_net_kw": ("offset_net", "kW", 1.0, 3),
-}
+
+
+def display_table(registry=REGISTRY) -> dict[str, tuple]:
+    """Label, display unit, factor and decimals per quantity: the tuned parameters' from ``registry`` (to the
+    slider's step), then the net line's."""
+    tuned = {p.name: (p.short_label, p.display_unit, p.display_factor, p.step_decimals) for p in registry if p.tuned}
+    return {
+        **tuned,
+        "marginal_efficiency_net": ("ME_net", "%", 100.0, 1),
+        "offset_net_kw": ("offset_net", "kW", 1.0, 3),
+    }
+
+
+#: Label, display unit, factor and decimals per quantity.
+DISPLAY = display_table()
 BAND_COLOR = "rgba(31, 119, 180, 0.18)"
 
 
@@ -254,11 +261,12 @@ def correlation_heatmap(result):
             text=np.round(corr, 2),
             texttemplate="%{text:.2f}",
             hovertemplate="%{y} vs %{x}: %{z:.2f}<extra></extra>",
-            colorbar={"title": {"text": "correlation"}},
+            colorbar={"title": {"text": "correlation", "side": "right"}},
         )
     )
     style(fig, "Correlation between the parameters (posterior)", height=440)
-    fig.update_layout(yaxis={"autorange": "reversed"})
+    # Upright column labels: six of them side by side (or slanted) overlap in a half-width column.
+    fig.update_layout(yaxis={"autorange": "reversed"}, xaxis={"tickangle": -90})
     df = pd.DataFrame(corr, columns=list(QUANTITIES))
     df.insert(0, "quantity", list(QUANTITIES))
     return fig, df
@@ -312,10 +320,14 @@ def prediction_intervals(rows: list[dict], title: str):
     """Predicted DC energy per cycle with the model's interval (thick) and a measurement's (thin), and the
     measured values where there are any."""
     df = pd.DataFrame(rows)
+    # The cycles' names in words, broken into lines as on the validation chart (ids side by side overlap).
+    df_names = pd.Series(
+        [_wrap(text.chart(labels.cycle_label(c, n)), 9) for c, n in zip(df.cycle, df.name, strict=True)]
+    )
     fig = go.Figure()
     fig.add_trace(
         go.Scatter(
-            x=df.cycle,
+            x=df_names,
             y=df.median_wh_per_mi,
             mode="markers",
             marker={"color": COLORS["model"], "size": 1},
@@ -334,7 +346,7 @@ def prediction_intervals(rows: list[dict], title: str):
     )
     fig.add_trace(
         go.Scatter(
-            x=df.cycle,
+            x=df_names,
             y=df.median_wh_per_mi,
             mode="markers",
             marker={"color": COLORS["model"], "size": 10},
@@ -353,7 +365,7 @@ def prediction_intervals(rows: list[dict], title: str):
     measured = df.dropna(subset=["measured_wh_per_mi"])
     fig.add_trace(
         go.Scatter(
-            x=measured.cycle,
+            x=df_names[measured.index],
             y=measured.measured_wh_per_mi,
             mode="markers",
             marker={"color": COLORS["epa"], "size": 13, "symbol": "diamond", "line": {"color": "white", "width": 1}},

@@ -153,11 +153,12 @@ class Cycle:
 
     @cached_property
     def kinematic_basis(self) -> np.ndarray:
-        """Rows ``v, v², v³, a·v`` per step, shape (4, N): tractive power is a
-        linear combination of them (``A, B, C, m·f_i``), Eq. (3.3)-(3.7).
+        """Rows ``v, v², v³, a·v`` per step, shape (4, N).
 
-        With a per-step grade the last row is ``(a + g·sin θ/f_i)·v``, so the
-        same coefficients add the grade force ``m·g·sin θ``, Eq. (3.1)."""
+        Tractive power is a linear combination of them (``A, B, C, m·f_i``), Eq. (3.3)-(3.7).
+        With a per-step grade the last row is ``(a + g·sin θ/f_i)·v``, so the same coefficients
+        add the grade force ``m·g·sin θ``, Eq. (3.1).
+        """
         v = self.step_speed_mps
         accel = self.step_accel_mps2
         if self.grade_sin is not None:
