@@ -53,7 +53,10 @@ TUNE_WIDGET = "w_tune"
 TUNE_LIVE = "wl_tune_live"  # the panel has sent a value this page visit
 TUNE_APPLIED = "wl_tune_applied_seq"  # seq of the last value applied
 TUNE_SENT = "wl_tune_sent"  # parameters, locks and revision in the panel's arguments
-TUNE_SHOWN = "wl_tune_shown"  # (parameters, locks) the panel shows
+#: Revision of the parameters and locks set on the server (Auto-fit, reset, a saved tuning, a link, a vehicle
+#: change, a lock change): bumped at every such write, never by a value the panel sent. The panel shows the
+#: server's values whenever it changes, even when they equal values the panel was sent before.
+PARAMS_REV = "wl_params_rev"
 LAST_REGEN_LIMIT = "wl_last_regen_limit_w"  # the finite regen limit "no regen power limit" replaced
 AUTOFIT_REQUEST = "wl_autofit_requested"  # Auto-fit was clicked: the page body runs it, with a running state
 REPORT_ZIP = "wl_report_zip"  # (view fingerprint, ZIP bytes, image count) of the ZIP prepared on the Report page
@@ -143,6 +146,7 @@ def init() -> None:
     ss[PARAMS] = params
     if "locks" in query and link_params_apply:
         ss[LOCKS] = _locks_from_link(query.get("locks"))
+    ss[PARAMS_REV] = 1
     ss[INITIALISED] = True
 
 
@@ -288,6 +292,7 @@ def set_vehicle(new_id: str) -> None:
 
 def _open_params(vehicle) -> None:
     ss = st.session_state
+    bump_revision()
     ss[PARAMS] = vehicle.preset.as_dict()
     if not is_catalogue(vehicle.vehicle_id):
         return
@@ -351,6 +356,7 @@ def submit_custom(inputs: dict) -> str | None:
     ss[CUSTOM] = dict(inputs)
     ss[VEHICLE] = CUSTOM_ID
     ss[PARAMS] = vehicle.preset.as_dict()
+    bump_revision()
     ss.pop(FIT_MESSAGE, None)
     return None
 
@@ -430,6 +436,7 @@ def repair() -> None:
         PowertrainParams(**ss[PARAMS])
     except (ParameterError, TypeError):
         ss[PARAMS] = current_vehicle().preset.as_dict()
+        bump_revision()
 
 
 def current_params() -> PowertrainParams:
@@ -440,10 +447,34 @@ def current_params() -> PowertrainParams:
         return current_vehicle().preset
 
 
-def set_params(params: PowertrainParams) -> None:
-    """Set the parameters; an earlier Auto-fit or reset message no longer describes them and goes."""
+def set_params(params: PowertrainParams, *, from_panel: bool = False) -> None:
+    """Set the parameters; an earlier Auto-fit or reset message no longer describes them and goes.
+
+    A write made on the server bumps the revision (the Tune panel then shows it); ``from_panel``: the value
+    came from the panel, which shows it already.
+    """
     st.session_state[PARAMS] = params.as_dict()
     st.session_state.pop(FIT_MESSAGE, None)
+    if not from_panel:
+        bump_revision()
+
+
+def revision() -> int:
+    """The revision of the parameters and locks set on the server (see ``PARAMS_REV``)."""
+    return st.session_state.get(PARAMS_REV, 0)
+
+
+def bump_revision() -> int:
+    """A server-side write of parameters or locks: the Tune panel shows the state at its next draw."""
+    st.session_state[PARAMS_REV] = revision() + 1
+    return st.session_state[PARAMS_REV]
+
+
+def set_locks(names, *, from_panel: bool = False) -> None:
+    """Set the locked parameters (a server-side change bumps the revision, as ``set_params``)."""
+    st.session_state[LOCKS] = {n for n in names if n in TUNED_PARAMETERS}
+    if not from_panel:
+        bump_revision()
 
 
 def update_param(name: str, value: float) -> None:

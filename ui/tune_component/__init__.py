@@ -174,26 +174,30 @@ def apply_pending() -> None:
         params = PowertrainParams(**{**state.current_params().as_dict(), **sent})
     except (ParameterError, KeyError, TypeError, ValueError) as exc:
         state.set_message("error", f"Not applied: {exc}")
-        state.pop_value(state.TUNE_SHOWN)  # the panel shows what the server refused: send the state back
+        state.bump_revision()  # the panel shows what the server refused: send the state back
         return
     locks = {name for name in value.get("locks", []) if name in TUNED_PARAMETERS}
     if params != state.current_params():
-        state.set_params(params)
-    state.set_widget(state.LOCKS, locks)
-    state.set_widget(state.TUNE_SHOWN, (_tuned(params), sorted(locks)))
+        state.set_params(params, from_panel=True)
+    state.set_locks(locks, from_panel=True)
 
 
 def panel(vehicle, cycle, params: PowertrainParams, locks: set, *, key: str):
-    """Draw the panel. Its arguments change only when the data or a server-side change of the state does."""
+    """Draw the panel. Its arguments change only when the server has set parameters or locks (``state.revision``)
+    or the data change: the panel shows its arguments whenever their revision is new, whatever their values."""
     data, data_id = panel_data(vehicle, cycle, params.cutoff_mps, params.max_regen_w)
     current = (_tuned(params), sorted(locks))
     sent = state.widget(state.TUNE_SENT)
-    # The panel shows `current` already when its own value made it so (TUNE_SHOWN); then its arguments stay.
-    if sent is None or not state.widget(state.TUNE_LIVE) or state.widget(state.TUNE_SHOWN) != current:
-        if sent is None or (sent["params"], sent["locks"]) != current:
-            sent = {"params": current[0], "locks": current[1], "rev": (sent["rev"] + 1) if sent else 1}
-            state.set_widget(state.TUNE_SENT, sent)
-        state.set_widget(state.TUNE_SHOWN, current)
+    rev = state.revision()
+    if sent is not None and sent["rev"] == rev and not state.widget(state.TUNE_LIVE) and (
+        sent["params"],
+        sent["locks"],
+    ) != current:
+        # A new panel (a new visit to the page) after moves made in the last one: it gets the state.
+        rev = state.bump_revision()
+    if sent is None or sent["rev"] != rev:
+        sent = {"params": current[0], "locks": current[1], "rev": rev}
+        state.set_widget(state.TUNE_SENT, sent)
     # Parameters and locks go as JSON text: Streamlit checks every dict or list argument for being a data
     # frame, and that check imports pandas and pyarrow (a second of the first page's cold start).
     return _component(
