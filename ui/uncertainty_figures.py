@@ -263,6 +263,13 @@ def correlation_heatmap(result):
     return fig, df
 
 
+def _outside_plausible(name: str, value: float) -> bool:
+    from willans_core.powertrain import PLAUSIBLE_RANGES
+
+    rng = PLAUSIBLE_RANGES.get(name)
+    return rng is not None and not (rng[0] - 1e-9 <= value <= rng[1] + 1e-9)
+
+
 def _fmt(name: str, value) -> str:
     _, unit, factor, digits = DISPLAY[name]
     return "–" if value is None else f"{value * factor:.{digits}f}"
@@ -279,6 +286,9 @@ def interval_table(result, current: dict | None = None) -> pd.DataFrame:
         row = {"quantity": f"{label} [{unit}]"}
         if current is not None:
             row["current"] = _fmt(name, current.get(name))
+        if result.point is not None:
+            value = _fmt(name, result.point[name])
+            row["Auto-fit"] = f"{value} (outside plausible)" if _outside_plausible(name, result.point[name]) else value
         row["median"] = _fmt(name, result.medians[name])
         row[f"{_level_pct(result)} interval"] = "–" if rng is None else f"{_fmt(name, rng[0])} to {_fmt(name, rng[1])}"
         s = share.get(name)

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import streamlit as st
 
 from ui import components, model, text
-from willans_core import FitError, ParameterError, UnknownIdError, cycle_ids, load_cycle, model_net_line
+from willans_core import FitError, ParameterError, UnknownIdError, autofit, cycle_ids, load_cycle, model_net_line
 from willans_core.epa import epa_dc_wh_per_mi
 from willans_core.uncertainty import (
     DEFAULT_LEVEL,
@@ -49,7 +49,18 @@ def posterior(vehicle, cutoff_mps: float, max_regen_w: float, level: float = DEF
             correlation=measured.correlation,
             source="set on the Tune page",
         )
-    return fit_uncertainty(vehicle, level=level, base=base, spread=spread)
+    point = autofit(vehicle, base=base, with_family=False).params
+    return fit_uncertainty(vehicle, level=level, base=base, spread=spread, point=point)
+
+
+def point_rule(result) -> str:
+    """How the fit and its intervals relate, in one sentence (the rule of docs/METHOD.md "The fit and its interval")."""
+    return (
+        f"Each interval is the shortest that holds {result.level * 100:g} % of the posterior and contains the "
+        "Auto-fit value (the column Auto-fit): Auto-fit picks one member of the exact-fit family, often at a "
+        "plausible bound, which an equal-tailed interval can leave out. A value marked 'outside plausible' lies "
+        "outside the plausible ranges, where the prior puts no weight: its interval reaches out to it."
+    )
 
 
 @st.cache_resource(max_entries=16, show_spinner=False)
@@ -199,7 +210,7 @@ def tune_section(vehicle, params) -> None:
             f"{result.accepted:,d} of {result.samples:,d} Monte Carlo draws kept (seed {result.seed:d}); spread City "
             f"{result.spread.city_pct:.2f} %, Highway {result.spread.highway_pct:.2f} %, correlation "
             f"{result.spread.correlation:.2f}{text.plain(band_note)}. Prior: the plausible ranges. Method: docs/METHOD.md "
-            '"Uncertainty".'
+            '"Uncertainty". ' + point_rule(result)
         )
         line = model_net_line(vehicle, params)
         current = {

@@ -228,7 +228,9 @@ def _interval_lines(result) -> list[str]:
             else ""
         )
         + (f"; with {', '.join(result.extra_cycles)}" if result.extra_cycles else "")
-        + f"; {result.accepted:,} of {result.samples:,} draws kept, seed {result.seed}):"
+        + f"; {result.accepted:,} of {result.samples:,} draws kept, seed {result.seed}"
+        + ("; each the shortest that contains the fit" if result.point is not None else "; equal-tailed")
+        + "):"
     ]
     for name in unc.QUANTITIES:
         low, high = result.intervals[name]
@@ -470,7 +472,9 @@ def cmd_fit(args):
             if rng is not None:
                 lines.append(f"  {name}: {rng[0]:.4g} to {rng[1]:.4g}")
     if args.uncertainty:
-        u = unc.fit_uncertainty(vehicle, extra_cycles=tuple(cycles[2:]), base=base, grade_pct=_grade(args), **options)
+        u = unc.fit_uncertainty(
+            vehicle, extra_cycles=tuple(cycles[2:]), base=base, grade_pct=_grade(args), point=result.params, **options
+        )
         details = u.to_dict()
         out["intervals"] = details.pop("intervals")
         out["level"] = details.pop("level")

@@ -321,6 +321,32 @@ def _weighted_quantiles(values: np.ndarray, weight: np.ndarray, qs: Sequence[flo
     return out
 
 
+def interval_containing(values, weights, point: float, level: float) -> tuple[float, float]:
+    """The shortest interval that holds at least ``level`` of the weighted draws and contains ``point``.
+
+    Among the intervals from one draw to the draw where ``level`` of the weight is reached, each widened to
+    reach ``point``, the narrowest (docs/METHOD.md "Uncertainty", "The fit and its interval"). A point inside
+    the equal-tailed interval mostly gets an interval close to it; a point at a plausible bound gets one that
+    reaches the bound; a point outside every draw (a fit outside the plausible ranges, where the prior puts no
+    weight) gets one that reaches out to it.
+    """
+    v = np.asarray(values, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    order = np.argsort(v, kind="stable")
+    v, w = v[order], w[order]
+    cw = np.cumsum(w)
+    total = cw[-1]
+    before = cw - w  # weight below each draw
+    # For each start i: the first j with weight from i to j at least level·total.
+    j = np.searchsorted(cw, before + level * total * (1.0 - 1e-12), side="left")
+    ok = j < v.size
+    i = np.flatnonzero(ok)
+    low = np.minimum(v[i], point)
+    high = np.maximum(v[j[ok]], point)
+    k = int(np.argmin(high - low))
+    return float(low[k]), float(high[k])
+
+
 def _compact(draws: dict) -> dict:
     """Move each vehicle's kept draws to the top rows and drop the rows no vehicle uses (weights 0 pad)."""
     keep = draws["weight"] > 0
@@ -407,9 +433,11 @@ def _run(problem_for, n_vehicles: int, n: int, spread: Spread, seed: int, level:
 class ParameterUncertainty:
     """Posterior intervals of the tuned parameters of one vehicle (see the module doc).
 
-    ``intervals`` maps each of :data:`QUANTITIES` to ``(low, high)`` at ``level`` (equal-tailed),
-    or None when fewer than :data:`MIN_ACCEPTED` draws were kept (no plausible exact fit within
-    the spread). ``correlation`` is the weighted correlation matrix in :data:`QUANTITIES` order.
+    ``intervals`` maps each of :data:`QUANTITIES` to ``(low, high)`` at ``level``, or None when fewer
+    than :data:`MIN_ACCEPTED` draws were kept (no plausible exact fit within the spread). Without a
+    ``point`` they are equal-tailed; with one (the fit they are reported with, ``point``: each quantity's
+    value) each is the shortest interval at ``level`` that contains the point's value
+    (:func:`interval_containing`). ``correlation`` is the weighted correlation matrix in :data:`QUANTITIES` order.
     ``draws`` holds the kept draws (and ``weights``) for plots.
     """
 
@@ -431,6 +459,7 @@ class ParameterUncertainty:
     correlation: np.ndarray
     draws: dict
     weights: np.ndarray
+    point: dict | None = None
 
     def __post_init__(self):
         for arr in (self.correlation, self.weights, *self.draws.values()):
@@ -512,6 +541,8 @@ class ParameterUncertainty:
             "effective_samples": self.effective_samples,
             "identified": self.identified,
             "intervals": {k: (None if v is None else [v[0], v[1]]) for k, v in self.intervals.items()},
+            "interval_kind": "equal-tailed" if self.point is None else "shortest containing the fit",
+            "point": None if self.point is None else dict(self.point),
             "medians": dict(self.medians),
             "correlation": self.correlation_dict(),
         }
@@ -529,6 +560,7 @@ def fit_uncertainty(
     seed: int = 0,
     base: PowertrainParams | None = None,
     grade_pct: float = 0.0,
+    point: PowertrainParams | None = None,
 ) -> ParameterUncertainty:
     """Posterior intervals of ME, offset, accessory, RF, ME_net and offset_net for one vehicle.
 
@@ -554,8 +586,15 @@ def fit_uncertainty(
         :data:`REFINE_FACTOR` times as many (``samples`` of the result says how many were used).
     base : PowertrainParams, optional
         Supplies cutoff and regen power limit; defaults to the vehicle's preset.
+    point : PowertrainParams, optional
+        The fit the intervals are reported with (Auto-fit's result): each interval is then the shortest at
+        ``level`` that contains the point's value of its quantity (the point's ME_net and offset_net are
+        those of its model net line), so a reported fit always lies inside its interval. Without it the
+        intervals are equal-tailed.
     """
     level = _check_level(level)
+    if point is not None and not isinstance(point, PowertrainParams):
+        raise ParameterError(f"point must be a PowertrainParams (the fit), got {type(point).__name__}")
     samples = _check_samples(samples)
     spread = measured_spread() if spread is None else spread
     base = vehicle.preset if base is None else base
@@ -599,6 +638,19 @@ def fit_uncertainty(
     }
     medians = {q: (float(summary["median"][i, 0]) if identified else None) for i, q in enumerate(QUANTITIES)}
     kept_draws = {q: np.ascontiguousarray(draws[q][keep, 0]) for q in (*QUANTITIES, "charge_efficiency_factor")}
+    weights = np.ascontiguousarray(draws["weight"][keep, 0])
+    point_values = None
+    if point is not None:
+        from .netline import model_net_line  # the point's own net line: its ME_net and offset_net
+
+        line = model_net_line(vehicle, point, grade_pct=grade_pct)
+        point_values = {
+            **{n: float(getattr(point, n)) for n in _FITTED},
+            "marginal_efficiency_net": float(line.marginal_efficiency_net),
+            "offset_net_kw": float(line.offset_net_kw),
+        }
+        if identified:
+            intervals = {q: interval_containing(kept_draws[q], weights, point_values[q], level) for q in QUANTITIES}
     return ParameterUncertainty(
         vehicle=vehicle,
         base=base,
@@ -617,7 +669,8 @@ def fit_uncertainty(
         medians=medians,
         correlation=np.array(summary["correlation"][0]),
         draws=kept_draws,
-        weights=np.ascontiguousarray(draws["weight"][keep, 0]),
+        weights=weights,
+        point=point_values,
     )
 
 
