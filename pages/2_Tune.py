@@ -10,7 +10,18 @@ import math
 
 import streamlit as st
 
-from ui import components, export, labels, model, state, text, tune_component, tunings_panel, uncertainty_view
+from ui import (
+    components,
+    export,
+    fit_messages,
+    labels,
+    model,
+    state,
+    text,
+    tune_component,
+    tunings_panel,
+    uncertainty_view,
+)
 from willans_core import HARD_LIMITS, TUNED_PARAMETERS, ParameterError, load_cycle, vehicle_ids
 from willans_core.epa import cycles_with_epa_data
 from willans_core.units import MPS_PER_MPH
@@ -20,8 +31,7 @@ def _autofit() -> None:
     """The button's callback only asks: the page body runs the fit, showing that it runs (``_run_autofit``)."""
     if len(state.locks()) == len(TUNED_PARAMETERS):
         state.set_message(
-            "info",
-            "All four parameters are locked; unlock one for Auto-fit to fit.",
+            "info", "All four parameters are locked; unlock one for Auto-fit to fit.", while_all_locked=True
         )
         return
     state.request_autofit()
@@ -34,14 +44,7 @@ def _run_autofit() -> None:
     cycles = ("udds", "hwfet", "us06") if use_us06 else ("udds", "hwfet")
     result = model.fit(state.current_vehicle(), state.current_params(), state.locked_values(), cycles)
     state.set_params(result.params)
-    residuals = ", ".join(f"{c} {components.signed_pct(r, 3)}" for c, r in result.residual_pct.items())
-    kind = "success" if result.exact and result.plausible else "warning"
-    message = f"Auto-fit: {result.message}. Residuals: {residuals}."
-    bounds = "; ".join(map(str, result.binding_bounds))
-    if bounds and bounds not in result.message:
-        message += f" Bounds: {bounds}."
-    # The core names parameters and cycles as the CLI does, with fractions: the page's words and percent.
-    state.set_message(kind, labels.readable_message(message))
+    state.set_message(*fit_messages.autofit_message(result))  # from the fit's records, in the page's words
 
 
 def _reset() -> None:

@@ -934,7 +934,9 @@ def test_a_panel_value_out_of_range_is_refused_and_the_state_sent_back():
     set_panel(at, marginal_efficiency=140.0)
     assert [e.value for e in at.error][0].startswith("Not applied: marginal_efficiency = 1.4")
     assert params(at)["marginal_efficiency"] == 0.92
-    assert panel_args(at)["rev"] == first["rev"], "the panel is sent the server's parameters (unchanged here)"
+    sent = panel_args(at)
+    assert sent["rev"] > first["rev"], "a new revision: the panel shows the server's parameters again"
+    assert sent["params"]["marginal_efficiency"] == 0.92
 
 
 def test_no_regen_power_limit_off_again_restores_the_limit_it_replaced():

@@ -42,7 +42,6 @@ def test_the_cli_fit_lies_inside_its_intervals_for_the_thesis_vehicles(capsys, v
         assert _inside(params[name], data["intervals"][name]), (name, params[name], data["intervals"][name])
 
 
-
 def test_the_fit_lies_inside_its_intervals_for_30_catalogue_vehicles():
     checked = 0
     for vehicle_id in sorted(catalogue_ids())[::10]:

@@ -9,8 +9,6 @@ registry covers them.
 
 from __future__ import annotations
 
-import re
-
 from willans_core.params import REGISTRY
 
 #: What a reader calls each built-in cycle (titles and legends keep the official name nearby).
@@ -129,37 +127,3 @@ def signed_pct(value: float, decimals: int = 2) -> str:
     """A signed percentage that never shows "-0.00 %" (a value that rounds to zero shows as +0.00 %)."""
     rounded = round(value, decimals)
     return f"{0.0 if rounded == 0 else rounded:+.{decimals}f} %"
-
-
-#: How a message names each parameter, and what its numbers are: (words, scale to display, unit).
-_MESSAGE_PARAMETERS = {
-    "marginal_efficiency": ("marginal efficiency", 100.0, " %"),
-    "regen_fraction": ("regen fraction", 100.0, " %"),
-    "offset_w": ("offset", 1.0, " W"),
-    "accessory_w": ("accessory load", 1.0, " W"),
-}
-_NUMBER = re.compile(r"(?<![\w.])(\d+(?:\.\d+)?)(?![\w.%])")
-
-
-def readable_message(text: str) -> str:
-    """A core message in the page's words: parameter names in words and their values in the units the sliders
-    show (fractions as percent), cycle ids as City and Highway.
-
-    "regen_fraction below its plausible range (0.74 < 0.75)" -> "regen fraction below its plausible range
-    (74 % < 75 %)". Each ";"-separated clause converts the numbers after the parameter it names.
-    """
-    clauses = []
-    for clause in text.split(";"):
-        for name, (words, scale, unit) in _MESSAGE_PARAMETERS.items():
-            at = clause.find(name)
-            if at < 0:
-                continue
-            head, tail = clause[:at], clause[at + len(name) :]
-            tail = _NUMBER.sub(lambda m, s=scale, u=unit: f"{float(m.group(1)) * s:.4g}{u}", tail)
-            clause = f"{head}{words}{tail}"
-            break
-        clauses.append(clause)
-    out = ";".join(clauses)
-    for cycle_id in ("us06-highway", "us06-city", "udds", "hwfet"):
-        out = re.sub(rf"\b{re.escape(cycle_id)}\b", CYCLE_LABELS[cycle_id], out)
-    return out

@@ -47,6 +47,7 @@ UPLOAD = "wl_uploaded_cycle"  # (file name, bytes) of the user's cycle
 NOTICES = "wl_notices"  # messages to show once (URL fallbacks)
 INITIALISED = "wl_initialised"
 FIT_MESSAGE = "wl_fit_message"
+MESSAGE_WHILE_ALL_LOCKED = "wl_fit_message_while_all_locked"  # the message holds only while all four are locked
 CHARGE = "wl_catalogue_charge_efficiency"  # charging efficiency used for EPA catalogue vehicles
 # The Tune page's in-browser panel (ui/tune_component): its widget key, and what it was sent and shows.
 TUNE_WIDGET = "w_tune"
@@ -299,20 +300,10 @@ def _open_params(vehicle) -> None:
     from ui import model  # the service module (imports this module's neighbours only)
 
     result = model.opening_fit(vehicle)
-    eta = f"{100 * vehicle.charge_efficiency:.1f} %"
     ss[PARAMS] = result.params.as_dict()  # exact or, failing that, the closest fit: far nearer EPA than the preset
-    if result.exact:
-        kind = "info" if result.plausible else "warning"
-        text = f"Opened at Auto-fit (charging efficiency {eta}): {result.message}."
-    else:
-        kind = "warning"
-        worst = max(abs(r) for r in result.residual_pct.values())
-        text = (
-            f"Opened at the closest fit: no exact fit exists at the assumed charging efficiency {eta} (the closest "
-            f"leaves {worst:.1f} %). The charging efficiency is the lever to try: it scales both EPA points "
-            "(Vehicle & cycle page)."
-        )
-    ss[FIT_MESSAGE] = (kind, text)
+    from ui import fit_messages
+
+    ss[FIT_MESSAGE] = fit_messages.opening_message(result, vehicle.charge_efficiency)
 
 
 def current_vehicle():
@@ -473,6 +464,8 @@ def bump_revision() -> int:
 def set_locks(names, *, from_panel: bool = False) -> None:
     """Set the locked parameters (a server-side change bumps the revision, as ``set_params``)."""
     st.session_state[LOCKS] = {n for n in names if n in TUNED_PARAMETERS}
+    if len(st.session_state[LOCKS]) < len(TUNED_PARAMETERS) and st.session_state.pop(MESSAGE_WHILE_ALL_LOCKED, False):
+        st.session_state.pop(FIT_MESSAGE, None)  # "all four are locked" is no longer true
     if not from_panel:
         bump_revision()
 
@@ -570,8 +563,10 @@ def message():
     return st.session_state.get(FIT_MESSAGE)
 
 
-def set_message(kind: str, text: str) -> None:
+def set_message(kind: str, text: str, *, while_all_locked: bool = False) -> None:
+    """Show ``text`` above the Tune panel; ``while_all_locked``: only as long as all four parameters stay locked."""
     st.session_state[FIT_MESSAGE] = (kind, text)
+    st.session_state[MESSAGE_WHILE_ALL_LOCKED] = while_all_locked
 
 
 def charge_efficiency() -> float:

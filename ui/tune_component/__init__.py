@@ -189,10 +189,16 @@ def panel(vehicle, cycle, params: PowertrainParams, locks: set, *, key: str):
     current = (_tuned(params), sorted(locks))
     sent = state.widget(state.TUNE_SENT)
     rev = state.revision()
-    if sent is not None and sent["rev"] == rev and not state.widget(state.TUNE_LIVE) and (
-        sent["params"],
-        sent["locks"],
-    ) != current:
+    if (
+        sent is not None
+        and sent["rev"] == rev
+        and not state.widget(state.TUNE_LIVE)
+        and (
+            sent["params"],
+            sent["locks"],
+        )
+        != current
+    ):
         # A new panel (a new visit to the page) after moves made in the last one: it gets the state.
         rev = state.bump_revision()
     if sent is None or sent["rev"] != rev:
