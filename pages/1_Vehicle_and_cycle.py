@@ -5,7 +5,7 @@ import math
 import pandas as pd
 import streamlit as st
 
-from ui import components, figures, labels, model, state, text
+from ui import components, field_checks, figures, labels, model, state, text
 from willans_core import CycleDataError, cycle_from_csv, cycle_ids
 from willans_core.cycles import BUILT_IN_CYCLES, MAX_SAMPLES
 from willans_core.epa import epa_dc_wh_per_mi
@@ -18,6 +18,50 @@ st.title("Vehicle & cycle")
 # The eight thesis vehicles first, then every battery-electric vehicle of the EPA Test Car List.
 VEHICLE_NAMES = {row["id"]: row["label"] for row in search_rows("", limit=None)}
 VEHICLE_NAMES[state.CUSTOM_ID] = "Custom vehicle (your own A, B, C and EPA results)"
+
+
+#: Where the custom-vehicle form's refused values are kept (field -> why), until the next submit.
+CUSTOM_FIELD_ERRORS = "wl_custom_field_errors"
+#: The custom vehicle's number boxes: label and the allowed range (low, high, unit, low excluded), the core's
+#: (willans_core.vehicles: Vehicle and custom_vehicle check the same ranges).
+CUSTOM_LABELS = {
+    "a_lbf": "A [lbf]",
+    "b_lbf_per_mph": "B [lbf/mph]",
+    "c_lbf_per_mph2": "C [lbf/mph²]",
+    "test_mass_kg": "test mass (EPA ETW) [kg]",
+    "charge_efficiency": "charging efficiency [fraction]",
+    "usable_kwh": "usable battery [kWh]",
+    "recharge_ac_kwh": "AC recharge [kWh]",
+}
+CUSTOM_RANGES = {
+    "a_lbf": (-50.0, 500.0, "lbf", False),
+    "b_lbf_per_mph": (-5.0, 10.0, "lbf/mph", False),
+    "c_lbf_per_mph2": (0.0, 1.0, "lbf/mph²", False),
+    "test_mass_kg": (300.0, 10_000.0, "kg", False),
+    "city": (10.0, 500.0, "MPGe", False),  # in DC Wh/mi 20 to 2000 (_submit_custom)
+    "highway": (10.0, 500.0, "MPGe", False),
+    "charge_efficiency": (0.5, 1.0, "", False),
+    "usable_kwh": (0.0, 500.0, "kWh", True),
+    "recharge_ac_kwh": (0.0, 600.0, "kWh", True),
+}
+
+
+def _submit_custom() -> None:
+    """The form's submit: each value checked against its range (the reasons shown below the boxes), then the core."""
+    inputs = {field_name: state.widget(f"w_custom_{field_name}") for field_name in state.CUSTOM_DEFAULTS}
+    skip = {"usable_kwh", "recharge_ac_kwh"} if inputs["charge_mode"] != "energies" else {"charge_efficiency"}
+    errors = {}
+    for field_name, (low, high, unit, above) in CUSTOM_RANGES.items():
+        if field_name in skip:
+            continue
+        if field_name in ("city", "highway") and inputs["energy_unit"] != "MPGe":
+            low, high, unit = 20.0, 2000.0, "DC Wh/mi"
+        why = field_checks.problem(inputs[field_name], low, high, unit, above=above)
+        if why is not None:
+            errors[field_name] = why
+    state.set_widget(CUSTOM_FIELD_ERRORS, errors)
+    if not errors:
+        state.submit_custom(inputs)  # the core's own checks (usable above AC, ...) say why in custom_error
 
 
 def _on_vehicle():
@@ -76,40 +120,32 @@ with left:
         # is never lost (a widget's value= changing between runs would give it a new identity).
         for field_name, value in custom.items():
             state.default_widget(f"w_custom_{field_name}", value)
+        errors = state.widget(CUSTOM_FIELD_ERRORS) or {}
         with st.form("custom_vehicle"):
             st.text_input("name", max_chars=80, key="w_custom_name")
+
+            def box(where, field_name: str, label: str, **kwargs) -> None:
+                # Any number is taken; a refused one keeps its entry and says why below the box.
+                where.number_input(label, key=f"w_custom_{field_name}", **kwargs)
+                field_checks.show(where, label, errors.get(field_name))
+
             c1, c2, c3 = st.columns(3)
-            c1.number_input(
-                "A [lbf]",
-                min_value=-50.0,
-                max_value=500.0,
-                format="%.3f",
-                key="w_custom_a_lbf",
-                help=labels.help_text("a_lbf"),
-            )
-            c2.number_input(
-                "B [lbf/mph]",
-                min_value=-5.0,
-                max_value=10.0,
+            box(c1, "a_lbf", CUSTOM_LABELS["a_lbf"], format="%.3f", help=labels.help_text("a_lbf"))
+            box(
+                c2,
+                "b_lbf_per_mph",
+                CUSTOM_LABELS["b_lbf_per_mph"],
                 format="%.5f",
-                key="w_custom_b_lbf_per_mph",
                 help=labels.help_text("b_lbf_per_mph"),
             )
-            c3.number_input(
-                "C [lbf/mph²]",
-                min_value=0.0,
-                max_value=1.0,
+            box(
+                c3,
+                "c_lbf_per_mph2",
+                CUSTOM_LABELS["c_lbf_per_mph2"],
                 format="%.6f",
-                key="w_custom_c_lbf_per_mph2",
                 help=labels.help_text("c_lbf_per_mph2"),
             )
-            st.number_input(
-                "test mass (EPA ETW) [kg]",
-                min_value=300.0,
-                max_value=10000.0,
-                key="w_custom_test_mass_kg",
-                help=labels.help_text("test_mass_kg"),
-            )
+            box(st, "test_mass_kg", CUSTOM_LABELS["test_mass_kg"], help=labels.help_text("test_mass_kg"))
             st.radio(
                 "EPA energy given as",
                 ["MPGe", "Wh/mi"],
@@ -119,8 +155,8 @@ with left:
             )
             unit = "MPGe" if state.widget("w_custom_energy_unit") == "MPGe" else "DC Wh/mi"
             c4, c5 = st.columns(2)
-            c4.number_input(f"City (UDDS) [{unit}]", min_value=0.0, max_value=2000.0, key="w_custom_city")
-            c5.number_input(f"Highway (HWFET) [{unit}]", min_value=0.0, max_value=2000.0, key="w_custom_highway")
+            box(c4, "city", f"City (UDDS) [{unit}]")
+            box(c5, "highway", f"Highway (HWFET) [{unit}]")
             st.radio(
                 "charging efficiency from",
                 ["efficiency", "energies"],
@@ -129,24 +165,24 @@ with left:
                 key="w_custom_charge_mode",
             )
             c6, c7, c8 = st.columns(3)
-            c6.number_input(
-                "charging efficiency [fraction]",
-                min_value=0.5,
-                max_value=1.0,
+            box(
+                c6,
+                "charge_efficiency",
+                CUSTOM_LABELS["charge_efficiency"],
                 format="%.3f",
-                key="w_custom_charge_efficiency",
                 help=labels.help_text("charge_efficiency"),
             )
-            c7.number_input("usable battery [kWh]", min_value=0.0, max_value=500.0, key="w_custom_usable_kwh")
-            c8.number_input("AC recharge [kWh]", min_value=0.0, max_value=600.0, key="w_custom_recharge_ac_kwh")
-            submitted = st.form_submit_button("Use this vehicle", type="primary")
-        if submitted:
-            # Invalid inputs change nothing in use; the form keeps every typed value (its widgets hold them).
-            inputs = {field_name: state.widget(f"w_custom_{field_name}") for field_name in custom}
-            if state.submit_custom(inputs) is None:
-                st.rerun()
-            custom_error = state.custom_error()
-        if custom_error is not None:
+            box(c7, "usable_kwh", CUSTOM_LABELS["usable_kwh"])
+            box(c8, "recharge_ac_kwh", CUSTOM_LABELS["recharge_ac_kwh"])
+            st.form_submit_button("Use this vehicle", type="primary", on_click=_submit_custom)
+        custom_error = state.custom_error()
+        if errors:
+            st.error(
+                f"Custom vehicle not used: {len(errors)} value(s) out of range, marked above. "
+                f"Still using {text.plain(state.current_vehicle().name)}; correct them and press 'Use this vehicle' "
+                "again."
+            )
+        elif custom_error is not None:
             st.error(
                 f"Custom vehicle not used: {text.plain(custom_error)}. "
                 f"Still using {text.plain(state.current_vehicle().name)}; "

@@ -2,7 +2,7 @@
 
 import streamlit as st
 
-from ui import components, figures, model, state
+from ui import components, figures, model, page_inputs, state, text
 from willans_core import load_vehicle, vehicle_ids
 from willans_core.catalogue import catalogue_vehicle
 from willans_core.search import search_rows
@@ -21,19 +21,26 @@ for vid in vehicle_ids():
     NAMES[vid] = load_vehicle(vid).name
 if state.vehicle_id() not in NAMES:
     NAMES[state.vehicle_id()] = f"{current.name} (custom)"
-if not state.has_widget("w_compare_vehicles"):
-    default = list(vehicle_ids())
-    if state.vehicle_id() not in default:
-        default.append(state.vehicle_id())
-    state.set_widget("w_compare_vehicles", default)
-else:  # a custom vehicle that is no longer current cannot be rebuilt here
-    state.set_widget("w_compare_vehicles", [v for v in state.widget("w_compare_vehicles") if v in NAMES])
+# The list lives in the session and the URL (ui/page_inputs): a visit to another page or a copied link keeps it.
+default = list(vehicle_ids()) + ([state.vehicle_id()] if state.vehicle_id() not in vehicle_ids() else [])
+wanted = page_inputs.compare_list(default)
+unknown = [v for v in wanted if v not in NAMES]
+if unknown:  # a custom vehicle that is no longer current, or an id a link named that no vehicle has
+    st.warning(
+        f"Left out of the comparison, not known here: {text.plain(', '.join(unknown[:5]))}"
+        + (" …" if len(unknown) > 5 else "")
+        + ". (A custom vehicle can be compared while it is the current one.)"
+    )
+    wanted = [v for v in wanted if v in NAMES]
+    page_inputs.set_compare_list(wanted)
+state.set_widget("w_compare_vehicles", wanted)
 
 chosen = st.multiselect(
     "vehicles to compare",
     options=list(NAMES),
     format_func=NAMES.get,
     key="w_compare_vehicles",
+    on_change=lambda: page_inputs.set_compare_list(state.widget("w_compare_vehicles")),
     placeholder="type part of a make, model or year",
     help="Thesis vehicles use their thesis presets (Table 4.6); EPA catalogue vehicles the charging efficiency set "
     "on the Vehicle & cycle page.",

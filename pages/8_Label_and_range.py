@@ -4,7 +4,7 @@ import math
 
 import streamlit as st
 
-from ui import components, label_figures, label_view, model, text
+from ui import components, label_figures, label_view, model, page_inputs, text
 from willans_core import ParameterError
 from willans_core.cold import COLD_RATIO_BAND, cold_fit
 from willans_core.label import vehicle_label
@@ -31,15 +31,10 @@ st.caption(
 # ---- usable energy ------------------------------------------------------------------------------------------------
 
 known = vehicle.usable_kwh if math.isfinite(vehicle.usable_kwh) else None
-usable_in = st.number_input(
-    "usable battery energy [kWh] (0 = unknown: no range in miles)",
-    min_value=0.0,
-    max_value=1000.0,
-    value=float(known or 0.0),
-    step=0.5,
-    key=f"w_label_usable_{vehicle.vehicle_id}",
+usable_in = page_inputs.number(
+    st, "usable battery energy [kWh] (0 = unknown: no range in miles)", "usable_kwh", step=0.5, format="%.1f"
 )
-usable = usable_in if usable_in > 0 else None
+usable = usable_in if usable_in else None
 if known is not None:
     st.caption(f"{known:g} kWh is the thesis's Table 4.1 value for this vehicle.")
 else:
@@ -89,46 +84,50 @@ st.caption(
     "Mass moves the test mass (and A with it, unless unticked); Cd·A moves C by ½·ρ·Δ(Cd·A)."
 )
 c1, c2, c3 = st.columns(3)
+# Any number may be typed; one out of range stays in its box with the reason below it, and no what-if is computed.
 with c1:
-    mass_delta = st.number_input("mass change [kg]", -1000.0, 2000.0, 0.0, 10.0, key="w_wi_mass")
+    mass_delta = page_inputs.number(st, "mass change [kg]", "wi_mass", step=10.0)
     rolling = st.checkbox("A scales with the mass (rolling resistance)", True, key="w_wi_rolling")
-    scale_a = st.number_input("road load A [% of now]", 10.0, 300.0, 100.0, 1.0, key="w_wi_a")
-    scale_b = st.number_input("road load B [% of now]", 10.0, 300.0, 100.0, 1.0, key="w_wi_b")
-    scale_c = st.number_input("road load C [% of now]", 10.0, 300.0, 100.0, 1.0, key="w_wi_c")
-    cda_delta = st.number_input("Cd·A change [m²]", -2.0, 2.0, 0.0, 0.01, format="%.3f", key="w_wi_cda")
+    scale_a = page_inputs.number(st, "road load A [% of now]", "wi_a", step=1.0)
+    scale_b = page_inputs.number(st, "road load B [% of now]", "wi_b", step=1.0)
+    scale_c = page_inputs.number(st, "road load C [% of now]", "wi_c", step=1.0)
+    cda_delta = page_inputs.number(st, "Cd·A change [m²]", "wi_cda", step=0.01, format="%.3f")
 with c2:
-    me_delta = st.number_input("marginal efficiency change [percentage points]", -40.0, 40.0, 0.0, 0.5, key="w_wi_me")
-    offset_delta = st.number_input("offset change [W]", -2000.0, 2000.0, 0.0, 10.0, key="w_wi_off")
-    acc_delta = st.number_input("accessory load change [W]", -3000.0, 3000.0, 0.0, 10.0, key="w_wi_acc")
-    rf_delta = st.number_input("regen fraction change [percentage points]", -100.0, 100.0, 0.0, 1.0, key="w_wi_rf")
+    me_delta = page_inputs.number(st, "marginal efficiency change [percentage points]", "wi_me", step=0.5)
+    offset_delta = page_inputs.number(st, "offset change [W]", "wi_off", step=10.0)
+    acc_delta = page_inputs.number(st, "accessory load change [W]", "wi_acc", step=10.0)
+    rf_delta = page_inputs.number(st, "regen fraction change [percentage points]", "wi_rf", step=1.0)
 with c3:
-    cutoff_delta = st.number_input("regen cutoff change [mph]", -30.0, 30.0, 0.0, 0.5, key="w_wi_cut")
-    limit_kw = st.number_input("regen power limit [kW] (0 = keep)", 0.0, 2000.0, 0.0, 10.0, key="w_wi_limit")
-    extra = st.number_input(
-        "heating or cooling load [W] (what-if, not a measurement)", 0.0, 8000.0, 0.0, 50.0, key="w_wi_extra"
-    )
+    cutoff_delta = page_inputs.number(st, "regen cutoff change [mph]", "wi_cut", step=0.5)
+    limit_kw = page_inputs.number(st, "regen power limit [kW] (0 = keep)", "wi_limit", step=10.0)
+    extra = page_inputs.number(st, "heating or cooling load [W] (what-if, not a measurement)", "wi_extra", step=50.0)
+inputs = (mass_delta, scale_a, scale_b, scale_c, cda_delta, me_delta, offset_delta, acc_delta, rf_delta)
+refused = [x is None for x in (*inputs, cutoff_delta, limit_kw, extra)]
 
 result = None
-try:
-    whatif = whatif_from_changes(
-        params,
-        mass_delta_kg=mass_delta,
-        scale_a=scale_a / 100.0,
-        scale_b=scale_b / 100.0,
-        scale_c=scale_c / 100.0,
-        cda_delta_m2=cda_delta,
-        marginal_efficiency_delta=me_delta / 100.0,
-        offset_delta_w=offset_delta,
-        accessory_delta_w=acc_delta,
-        regen_fraction_delta=rf_delta / 100.0,
-        cutoff_delta_mph=cutoff_delta,
-        max_regen_kw=limit_kw if limit_kw > 0 else None,
-        extra_load_w=extra,
-        rolling_with_mass=rolling,
-    )
-    result = whatif_label(vehicle, params, whatif, usable_kwh=usable)
-except ParameterError as exc:
-    st.error(f"This what-if cannot be computed: {text.plain(exc)}")
+if any(refused):
+    st.warning("No what-if computed: correct the value marked above (the allowed range is beside it).")
+else:
+    try:
+        whatif = whatif_from_changes(
+            params,
+            mass_delta_kg=mass_delta,
+            scale_a=scale_a / 100.0,
+            scale_b=scale_b / 100.0,
+            scale_c=scale_c / 100.0,
+            cda_delta_m2=cda_delta,
+            marginal_efficiency_delta=me_delta / 100.0,
+            offset_delta_w=offset_delta,
+            accessory_delta_w=acc_delta,
+            regen_fraction_delta=rf_delta / 100.0,
+            cutoff_delta_mph=cutoff_delta,
+            max_regen_kw=limit_kw if limit_kw > 0 else None,
+            extra_load_w=extra,
+            rolling_with_mass=rolling,
+        )
+        result = whatif_label(vehicle, params, whatif, usable_kwh=usable)
+    except ParameterError as exc:
+        st.error(f"This what-if cannot be computed: {text.plain(exc)}")
 
 if result is not None:
     d = result.deltas()["combined"]

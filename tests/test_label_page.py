@@ -66,12 +66,12 @@ def test_bmw_label_and_range():
 
 def test_more_mass_lowers_range_and_a_heating_load_is_labelled_a_what_if():
     at = run("bmw-i3-2017")
-    number(at, "w_wi_mass").set_value(200.0).run()
+    number(at, "w_pi_wi_mass").set_value(200.0).run()
     assert_clean(at)
     delta = metric(at, "what-if range").delta
     assert delta.startswith("-") and delta.endswith("mi")
-    number(at, "w_wi_mass").set_value(0.0)
-    number(at, "w_wi_extra").set_value(1500.0).run()
+    number(at, "w_pi_wi_mass").set_value(0.0)
+    number(at, "w_pi_wi_extra").set_value(1500.0).run()
     assert_clean(at)
     assert any("what-if on the model, not a measurement" in i.value for i in at.info)
     assert metric(at, "what-if range").delta.startswith("-")
@@ -79,7 +79,7 @@ def test_more_mass_lowers_range_and_a_heating_load_is_labelled_a_what_if():
 
 def test_a_what_if_past_a_hard_limit_is_a_clear_error():
     at = run("bmw-i3-2017")
-    number(at, "w_wi_me").set_value(20.0).run()  # 92 % + 20 points > 100 %
+    number(at, "w_pi_wi_me").set_value(20.0).run()  # 92 % + 20 points > 100 %
     assert [e.value for e in at.error] and "cannot be computed" in at.error[0].value
     assert not at.exception
 
@@ -89,7 +89,7 @@ def test_a_catalogue_vehicle_with_a_cold_result_without_usable_energy():
     assert metric(at, "Range").value == "unknown"
     assert metric(at, "fitted heating load").value.endswith(" W")
     assert any("fueleconomy.gov label implies about" in c.value for c in at.caption)
-    number(at, "w_label_usable_epa-2019-tsl-xd219-126944-0").set_value(98.0).run()
+    number(at, "w_pi_usable_kwh").set_value(98.0).run()
     assert_clean(at)
     assert (
         metric(at, "Range").value.endswith(" mi") and metric(at, "cold range (FTP-75, unadjusted)").value != "unknown"

@@ -580,8 +580,9 @@ def test_a_custom_vehicle_with_invalid_input_shows_an_error_and_keeps_what_was_t
     by_label(at.number_input, "City (UDDS) [MPGe]").set_value(0.0)  # below the 10 MPGe limit
     at.button[0].click().run()  # "Use this vehicle"
     assert not at.exception
-    [error] = [e.value for e in at.error]
-    assert error.startswith("Custom vehicle not used:") and "City" in error
+    [field, error] = [e.value.replace("\\", "") for e in at.error]  # the markdown source: escapes out
+    assert field == "City (UDDS) [MPGe]: 0 MPGe is out of range: allowed from 10 to 500 MPGe."
+    assert error.startswith("Custom vehicle not used: 1 value(s) out of range, marked above")
     assert at.session_state[state.VEHICLE] == BMW, "the invalid vehicle is not used"
 
     for _ in range(2):  # what was typed survives the error and the next rerun

@@ -122,3 +122,35 @@ def test_autofit_reset_and_load_after_slider_moves_show_in_the_panel(context, se
         "(me) => new URLSearchParams(location.search).get('me') === me", arg=f"{preset.marginal_efficiency:.6g}"
     )
     assert_panel_is_the_state(page, frame, "Load")
+
+
+OFFSET_BOX = "{} exact [{}]".format(PARAMS["offset_w"].display_label, PARAMS["offset_w"].display_unit)
+
+
+def test_a_refused_tune_box_says_why_beside_it_and_keeps_the_entry(context, server):
+    """ME 105 and offset -50 snapped back with no word; now each stays in its box with the reason beside it."""
+    page = context.new_page()
+    page.goto(page_url(server, "Tune"), wait_until="domcontentloaded")
+    wait_for_app(page)
+    frame = frame_of(page)
+    me_url = query(page)["me"]
+    for label, typed, why in (
+        (ME_BOX, "105", "105 % is out of range: allowed 60 to 100 %. Not applied."),
+        (OFFSET_BOX, "-50", "-50 W is out of range: allowed 0 to 2000 W. Not applied."),
+    ):
+        field = frame.get_by_label(label)
+        field.fill(typed)
+        field.press("Enter")
+        field.blur()
+        control = frame.locator(".ctl", has=field)
+        expect(control.get_by_role("alert")).to_have_text(why)
+        assert field.input_value() == typed, "the entry stays for correction"
+        assert field.get_attribute("aria-invalid") == "true"
+    wait_for_app(page)
+    assert query(page)["me"] == me_url, "nothing refused reached the server"
+    # A correction clears the reason and applies.
+    field = frame.get_by_label(ME_BOX)
+    field.fill("90")
+    field.press("Enter")
+    page.wait_for_function("() => new URLSearchParams(location.search).get('me') === '0.9'")
+    expect(frame.locator(".ctl", has=field).get_by_role("alert")).to_be_hidden()

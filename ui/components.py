@@ -131,8 +131,34 @@ def page(title: str, icon: str = ":material/battery_charging_full:", *, live_sel
     state.sync_url()
     for notice in state.pop_notices():
         st.warning(text.plain(notice), icon="⚠️")
+    lock_carry_over()
     slot = sidebar(vehicle, cycle, params, live_selection=live_selection)
     return (vehicle, cycle, params, slot) if live_selection else (vehicle, cycle, params)
+
+
+def _answer_lock_carry(release: bool) -> None:
+    if release:
+        state.set_locks(set())
+    state.set_widget(state.LOCK_CARRY, None)
+
+
+def lock_carry_over() -> None:
+    """Locks kept when the vehicle changed: said, with the way back, until the user answers."""
+    carry = state.widget(state.LOCK_CARRY)
+    if not carry:
+        return
+    previous, names = carry
+    if set(names) != state.locks():  # changed since: nothing left to answer
+        state.set_widget(state.LOCK_CARRY, None)
+        return
+    locked = ", ".join(LOCK_LABELS.get(n, n) for n in names)
+    row = st.container(horizontal=True, gap="small", vertical_alignment="center")
+    row.info(
+        f"Locks kept from {text.plain(previous)}: {text.plain(locked)}. Auto-fit holds a locked parameter at its current value.",
+        icon=":material/lock:",
+    )
+    row.button("Release the locks", key="w_lock_release", on_click=_answer_lock_carry, args=(True,))
+    row.button("Keep them", key="w_lock_keep", on_click=_answer_lock_carry, args=(False,))
 
 
 @contextlib.contextmanager

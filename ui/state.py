@@ -47,6 +47,7 @@ UPLOAD = "wl_uploaded_cycle"  # (file name, bytes) of the user's cycle
 NOTICES = "wl_notices"  # messages to show once (URL fallbacks)
 INITIALISED = "wl_initialised"
 FIT_MESSAGE = "wl_fit_message"
+LOCK_CARRY = "wl_lock_carry"  # (previous vehicle's name, locks) kept when the vehicle changed, until answered
 MESSAGE_WHILE_ALL_LOCKED = "wl_fit_message_while_all_locked"  # the message holds only while all four are locked
 CHARGE = "wl_catalogue_charge_efficiency"  # charging efficiency used for EPA catalogue vehicles
 # The Tune page's in-browser panel (ui/tune_component): its widget key, and what it was sent and shows.
@@ -149,6 +150,9 @@ def init() -> None:
         ss[LOCKS] = _locks_from_link(query.get("locks"))
     ss[PARAMS_REV] = 1
     ss[INITIALISED] = True
+    from ui import page_inputs  # single pages' inputs in the link (Label & range, Compare)
+
+    page_inputs.read_link()
 
 
 def custom_from_link(text) -> tuple[dict, str | None]:
@@ -257,9 +261,17 @@ def sync_url() -> None:
         wanted["custom"] = custom_link_value(ss[CUSTOM])
     if ss[LOCKS]:
         wanted["locks"] = ",".join(params_registry.PARAMS[n].url_key for n in TUNED_PARAMETERS if n in ss[LOCKS])
+    from ui import page_inputs
+
+    wanted.update(page_inputs.url_values())
     current = {k: st.query_params.get(k) for k in wanted}
     if current != wanted or set(st.query_params.keys()) - set(wanted):
         st.query_params.from_dict(wanted)
+
+
+def add_notice(text: str) -> None:
+    """A message to show once at the top of the next page drawn."""
+    st.session_state.setdefault(NOTICES, []).append(text)
 
 
 def pop_notices() -> list[str]:
@@ -286,9 +298,12 @@ def set_vehicle(new_id: str) -> None:
     ss = st.session_state
     if new_id == ss[VEHICLE]:
         return
+    previous = current_vehicle().name
     ss[VEHICLE] = new_id
     ss.pop(FIT_MESSAGE, None)
     _open_params(current_vehicle())
+    # Locks stay with the user, not the vehicle: say so, with a way back (ui.components.lock_carry_over).
+    ss[LOCK_CARRY] = (previous, sorted(ss[LOCKS])) if ss[LOCKS] else None
 
 
 def _open_params(vehicle) -> None:

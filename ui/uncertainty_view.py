@@ -210,7 +210,7 @@ def tune_section(vehicle, params) -> None:
             f"{result.accepted:,d} of {result.samples:,d} Monte Carlo draws kept (seed {result.seed:d}); spread City "
             f"{result.spread.city_pct:.2f} %, Highway {result.spread.highway_pct:.2f} %, correlation "
             f"{result.spread.correlation:.2f}{text.plain(band_note)}. Prior: the plausible ranges. Method: docs/METHOD.md "
-            '"Uncertainty". ' + point_rule(result)
+            '"Uncertainty". ' + text.plain(point_rule(result))
         )
         line = model_net_line(vehicle, params)
         current = {

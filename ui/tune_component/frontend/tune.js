@@ -136,6 +136,7 @@ function buildControls() {
     div.innerHTML =
       '<div class="head"><span class="name"></span>' +
       '<input type="number"> <label class="lock"><input type="checkbox"> lock</label></div>' +
+      '<div class="err" role="alert" hidden></div>' +
       '<input type="range"><div class="range"><span></span><span></span></div>';
     div.querySelector(".name").innerHTML = "";
     const nm = div.querySelector(".name");
@@ -155,15 +156,22 @@ function buildControls() {
     div.querySelectorAll(".range span")[1].textContent = spec.high + " " + spec.unit;
     range.dataset.name = num.dataset.name = lock.dataset.name = name;
     div.dataset.name = name;
-    range.addEventListener("input", (ev) => onValue(name, Number(range.value), ev, "slider"));
-    range.addEventListener("change", () => flush(false));
-    num.addEventListener("input", (ev) => {
-      const v = Number(num.value);
-      const ok = num.value !== "" && isFinite(v) && v >= spec.low && v <= spec.high;
-      num.classList.toggle("bad", !ok);
-      if (ok) onValue(name, v, ev, "input");
+    range.addEventListener("input", (ev) => {
+      if (num.classList.contains("bad")) showProblem(div, num, null); // the slider replaces a refused entry
+      onValue(name, Number(range.value), ev, "slider");
     });
-    num.addEventListener("change", () => { num.classList.remove("bad"); syncControls(); flush(false); });
+    range.addEventListener("change", () => flush(false));
+    // A value the box refuses stays in the box, with what is wrong and what is allowed beside it, until corrected.
+    num.addEventListener("input", (ev) => {
+      const problem = boxProblem(spec, num);
+      showProblem(div, num, problem);
+      if (problem === null) onValue(name, Number(num.value), ev, "input");
+    });
+    num.addEventListener("change", () => {
+      const problem = boxProblem(spec, num);
+      showProblem(div, num, problem);
+      if (problem === null) { syncControls(); flush(false); }
+    });
     lock.addEventListener("change", () => {
       if (lock.checked) S.locks.add(name); else S.locks.delete(name);
       queueSend();
@@ -171,12 +179,30 @@ function buildControls() {
     root.appendChild(div);
   }
 }
-function syncControls(except) {
+function boxProblem(spec, num) { // null when the box holds an allowed value, else what is wrong in words
+  const allowed = "allowed " + spec.low + " to " + spec.high + " " + spec.unit;
+  if (num.value === "" || (num.validity && num.validity.badInput)) return "Not a number: " + allowed + ". Not applied.";
+  const v = Number(num.value);
+  if (!isFinite(v)) return "Not a number: " + allowed + ". Not applied.";
+  if (v < spec.low || v > spec.high) return num.value + " " + spec.unit + " is out of range: " + allowed + ". Not applied.";
+  return null;
+}
+function showProblem(div, num, problem) {
+  const err = div.querySelector(".err");
+  num.classList.toggle("bad", problem !== null);
+  num.setAttribute("aria-invalid", problem !== null ? "true" : "false");
+  err.textContent = problem || "";
+  err.hidden = problem === null;
+  setFrameHeight();
+}
+function syncControls(except, force) {
   for (const name of TUNED) {
     const div = document.querySelector('.ctl[data-name="' + name + '"]');
     const num = div.querySelector("input[type=number]"), range = div.querySelector("input[type=range]");
     const v = S.params[name];
-    if (num !== except) num.value = fmtInput(name, v);
+    if (force && num.classList.contains("bad")) showProblem(div, num, null); // the server set the values: they win
+    // A refused entry stays in its box for correction (only the server's own change replaces it).
+    if (num !== except && !num.classList.contains("bad")) num.value = fmtInput(name, v);
     if (range !== except) range.value = String(shown(name, v));
     div.querySelector("input[type=checkbox]").checked = S.locks.has(name);
   }
@@ -429,7 +455,8 @@ function onRender(args) {
     document.getElementById("n-seconds").textContent = S.data.steps.p_w.length.toLocaleString("en-US");
     document.getElementById("family-caption").textContent = S.data.family.caption;
   }
-  if (args.rev !== S.rev) { // a change made on the server (Auto-fit, reset, a link, a saved tuning): it wins
+  const serverChange = args.rev !== S.rev;
+  if (serverChange) { // a change made on the server (Auto-fit, reset, a link, a saved tuning): it wins
     S.rev = args.rev;
     S.params = Object.assign({}, args.params);
     S.locks = new Set(args.locks);
@@ -438,7 +465,7 @@ function onRender(args) {
   }
   const changed = args.data_id !== S.shownData || args.rev !== S.shownRev;
   S.shownData = args.data_id; S.shownRev = args.rev;
-  syncControls();
+  syncControls(undefined, serverChange);
   if (changed) render(); // a rerun after our own value repeats the arguments: nothing to redraw
 }
 
