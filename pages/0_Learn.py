@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 import streamlit as st
 
-from ui import components, figures, labels, model, state, text
+from ui import components, figures, glossary, labels, model, state, text
 from willans_core import HARD_LIMITS, epa_net_line
 from willans_core.efficiency import willans_efficiency, willans_input_w
 from willans_core.roadload import ROTATING_INERTIA_FACTOR
@@ -16,18 +16,23 @@ from willans_core.roadload import ROTATING_INERTIA_FACTOR
 vehicle, cycle, params = components.page("Learn")
 
 
-def try_this(text: str, key: str, **changes) -> None:
-    """A button that sets parameters of the current vehicle and opens the Tune page to see what they do."""
+def try_this(text: str, key: str, *, autofit: bool = False, **changes) -> None:
+    """A button that sets parameters of the current vehicle (or runs Auto-fit) and opens the Tune page."""
     if st.button(f"Try this: {text}", key=key, icon=":material/tune:"):
-        state.set_params(replace(state.current_params(), **changes))
+        if changes:
+            state.set_params(replace(state.current_params(), **changes))
+        if autofit:
+            state.request_autofit()  # the Tune page runs it first, as its own button does
         st.switch_page("pages/2_Tune.py")
 
 
 st.title("Learn")
 st.markdown(
     "Five short steps from one straight line to what EPA's test results say about a car's powertrain. "
-    "Each step has a chart you can move and a **Try this** button that opens the Tune page with a change to try."
+    "Most steps have a chart you can move or a **Try this** button that opens the Tune page with a change to try. "
+    f"Words in the app that need explaining are in the {glossary.glossary_link('glossary')} at the end."
 )
+st.caption(f"The method, and every Eq. and Table number on these pages, is from {glossary.citation()}")
 
 # ---- 1. a Willans line --------------------------------------------------------------------------------------------
 st.header("1. A Willans line")
@@ -37,9 +42,9 @@ st.markdown(
     "- The **slope** is what each extra kilowatt out costs in. Its inverse, $ME = 1/\\text{slope}$, is the "
     "**marginal efficiency**: the share of each extra kilowatt that gets through.\n"
     "- The **offset** is paid whatever the output, even at zero.\n\n"
-    "So the **efficiency** $P_{out}/P_{in}$ starts at zero and climbs toward $ME$ as the output grows, from below: "
-    "it never reaches it, because the offset is always there. The thesis's first example: slope 2.5 and offset "
-    "1 kW, so $ME = 1/2.5 = 40\\,\\%$."
+    "So with an offset above zero the **efficiency** $P_{out}/P_{in}$ starts at zero and climbs toward $ME$ as the "
+    "output grows, from below, without reaching it; with no offset it equals $ME$ at every output. The thesis's "
+    "first example: slope 2.5 and offset 1 kW, so $ME = 1/2.5 = 40\\,\\%$."
 )
 c1, c2, c3 = st.columns(3)
 slope = c1.slider(
@@ -75,10 +80,17 @@ fig, df = figures.primer(
 )
 components.chart(fig, df, "learn_willans_line")
 eff_end = float(willans_efficiency(p_max_kw, slope, offset_kw))
-st.caption(
-    f"At {p_max_kw:g} kW out the efficiency is {100 * eff_end:.1f} %, below the marginal efficiency "
-    f"1/{slope:g} = {100 / slope:.1f} %. Set the offset to 0 and the two meet."
-)
+if offset_kw > 0:
+    st.caption(
+        f"At {p_max_kw:g} kW out the efficiency is {100 * eff_end:.1f} %, below the marginal efficiency "
+        f"1/{slope:g} = {100 / slope:.1f} % (the {offset_kw:g} kW offset is still paid). Set the offset to 0 and "
+        "the two meet."
+    )
+else:
+    st.caption(
+        f"With no offset the efficiency equals the marginal efficiency 1/{slope:g} = {100 / slope:.1f} % at every "
+        "output: the two curves lie on each other."
+    )
 
 # ---- 2. the net Willans line ----------------------------------------------------------------------------------------
 st.header("2. The net Willans line of a real car")
@@ -104,8 +116,9 @@ st.caption(
     "Pick another car on the Vehicle & cycle page and come back: the line moves."
 )
 try_this(
-    "match the model's line to this one with Auto-fit, then move ME and watch only the model line move",
+    "Auto-fit the model's line to this one, then move ME on Tune and watch only the model line move",
     key="learn_try_fit",
+    autofit=True,
 )
 
 # ---- 3. why ME_net can exceed 100 % --------------------------------------------------------------------------------
@@ -152,8 +165,8 @@ st.caption(
 # ---- 5. try this ---------------------------------------------------------------------------------------------------
 st.header("5. Try this on the Tune page")
 st.markdown(
-    "Each button sets one parameter of the current car and opens the Tune page; watch the model's net line, the "
-    "City and Highway residuals and the family of exact fits."
+    "Each button changes one or two parameters of the current car and opens the Tune page; watch the model's "
+    "points on the net line chart and the City and Highway residuals above it."
 )
 t1, t2 = st.columns(2)
 with t1:
@@ -161,8 +174,27 @@ with t1:
     try_this("no regen at all (RF 0 %)", key="learn_try_norf", regen_fraction=0.0)
 with t2:
     try_this(
-        "double the accessory load: both points move up equally",
+        "double the accessory load: on the net line chart both model points move up by the same kW",
         key="learn_try_acc",
         accessory_w=min(2 * params.accessory_w, HARD_LIMITS["accessory_w"][1]),
     )
-    try_this("a large offset (1500 W): City, with more standing, moves less", key="learn_try_offset", offset_w=1500.0)
+    try_this(
+        "a large offset (1500 W): on the net line chart the City point, with more standing, moves up less",
+        key="learn_try_offset",
+        offset_w=1500.0,
+    )
+
+# ---- glossary and the thesis -----------------------------------------------------------------------------------------
+st.header("Glossary", anchor=glossary.GLOSSARY_ANCHOR)
+st.caption("The words the pages use, each in a sentence or two. Links on the other pages lead here.")
+terms = list(glossary.TERMS.items())
+g1, g2 = st.columns(2)
+for i, (term, (anchor, words)) in enumerate(terms):
+    where = g1 if i < (len(terms) + 1) // 2 else g2
+    where.subheader(text.plain(term), anchor=anchor)
+    where.markdown(text.plain(words))
+st.header("The thesis", anchor="thesis")
+st.markdown(
+    f"{glossary.citation()} The app implements its bi-directional Willans line method; docs/METHOD.md restates it "
+    "with the same equation and table numbers."
+)

@@ -4,7 +4,7 @@ import math
 
 import streamlit as st
 
-from ui import components, label_figures, label_view, model, page_inputs, text
+from ui import components, glossary, label_figures, label_view, model, page_inputs, text
 from willans_core import ParameterError
 from willans_core.cold import COLD_RATIO_BAND, cold_fit
 from willans_core.label import vehicle_label
@@ -21,9 +21,10 @@ from willans_core.whatif import (
 vehicle, cycle, params = components.page("Label & range")
 st.title("Label & range")
 st.caption(
-    "What EPA prints on the window sticker, from the model's City (UDDS) and Highway (HWFET) energy with the current "
+    f"What EPA prints on the window sticker, from the model's City ({glossary.link('UDDS / City', 'UDDS')}) and "
+    f"Highway ({glossary.link('HWFET / Highway', 'HWFET')}) energy with the current "
     "parameters: label = 0.7 × unadjusted (the 30 % cap of the derived 5-cycle method, which binds for every EV "
-    "above 65.6 MPGe City), combined 55 % City / 45 % Highway on energy per mile, kWh/100 mi at the wall plug "
+    f"above 65.6 MPGe City: {glossary.link('0.7 cap', 'the 0.7 cap')}; {glossary.link('MPGe')}), combined 55 % City / 45 % Highway on energy per mile, kWh/100 mi at the wall plug "
     "(DC energy over the charging efficiency), range = usable energy over the adjusted combined DC energy per mile. "
     "The label always uses City and Highway, whatever the current cycle."
 )

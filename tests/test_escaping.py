@@ -164,8 +164,9 @@ MARKDOWN_CALLS = {
     "title",
     "toast",
 }
-#: Calls whose result is safe inside Markdown: the escaping helper, and number formatters.
-SAFE_CALLS = {"plain", "signed_pct", "len", "int", "float", "round", "_summary"}
+#: Calls whose result is safe inside Markdown: the escaping helper, number formatters, and ui.glossary's links and
+#: citation (Markdown built from its own constant text).
+SAFE_CALLS = {"plain", "signed_pct", "len", "int", "float", "round", "_summary", "link", "glossary_link", "citation"}
 #: Format specs that only numbers accept (a string with one of these raises): f, e, g, d, %, with options.
 NUMERIC_SPEC_ENDS = tuple("fFeEgGd%n")
 

@@ -69,3 +69,49 @@ def test_a_try_this_button_sets_the_parameter_and_opens_tune():
     assert_clean(at)
     assert at.session_state[state.PARAMS]["regen_fraction"] == 0.0
     assert [t.value for t in at.title][:1] == ["Tune"]
+
+
+# ---- trust, round two: every claim true in every state of its widgets; a glossary; the thesis cited --------------
+
+
+def test_the_willans_line_caption_is_true_with_and_without_an_offset():
+    """With offset 0 the page said the efficiency (40.0 %) was below the marginal efficiency (40.0 %)."""
+    at = learn()
+    assert "below the marginal efficiency" in text(at)
+    at.slider(key="learn_offset").set_value(0.0).run()
+    shown = text(at)
+    assert "below the marginal efficiency" not in shown
+    assert "With no offset the efficiency equals the marginal efficiency 1/2.5 = 40.0 % at every output" in shown
+
+
+def test_the_autofit_try_this_runs_auto_fit():
+    """ "match ... with Auto-fit" opened Tune without fitting."""
+    at = learn({"vehicle": "nissan-leaf-2016"})
+    next(b for b in at.button if b.key == "learn_try_fit").click().run()
+    assert_clean(at)
+    assert [t.value for t in at.title][:1] == ["Tune"]
+    assert any(m.value.startswith("Auto-fit: exact fit") for m in at.success), [m.value for m in at.success]
+
+
+def test_the_glossary_explains_the_jargon_and_the_thesis_is_cited():
+    from ui import glossary
+
+    at = learn()
+    headers = [h.value for h in at.header]
+    assert "Glossary" in headers and "The thesis" in headers
+    subheaders = [s.value for s in at.subheader]
+    for term in (
+        "MPGe",
+        "UDDS / City",
+        "HWFET / Highway",
+        "road load A, B, C",
+        "prior",
+        "posterior",
+        "Monte Carlo",
+        "0.7 cap",
+    ):
+        assert term in subheaders, term
+    shown = text(at)
+    assert "Dan Raymond Harvey" in shown and "Virginia Tech" in shown and "2021" in shown
+    assert "Each button sets one parameter" not in shown, "one button sets two"
+    assert glossary.TERMS["MPGe"][0] == "mpge"

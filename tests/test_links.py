@@ -105,8 +105,10 @@ def test_an_invalid_edit_of_the_custom_vehicle_in_use_keeps_it(field, value, why
     by_label(at.number_input, field).set_value(value)
     at.button[0].click().run()
     assert not at.exception
-    [error] = [e.value for e in at.error]
-    assert error.startswith("Custom vehicle not used:") and why in error
+    # The summary below the form; an out-of-range value also has its reason below its box.
+    errors = [e.value.replace("\\", "") for e in at.error]
+    [error] = [e for e in errors if e.startswith("Custom vehicle not used:")]
+    assert why in " ".join(errors)
     assert "Still using Student EV" in error
     # The vehicle in use is still the custom one, everywhere: state, selection box, tables and charts.
     assert at.session_state[state.VEHICLE] == state.CUSTOM_ID

@@ -16,7 +16,7 @@ import streamlit as st
 from streamlit.errors import StreamlitPageNotFoundError
 from streamlit.runtime.scriptrunner import get_script_run_ctx
 
-from ui import export, labels, state, text
+from ui import export, glossary, labels, state, text
 from willans_core import AssetError, all_vehicles, cycle_ids, load_cycle
 from willans_core.assets import ASSETS_DIR
 from willans_core.catalogue import catalogue_ids
@@ -239,6 +239,7 @@ def sidebar(vehicle, cycle, params, *, live_selection: bool = False):
         st.markdown(f"**Vehicle:** {text.plain(vehicle.name)}  \n**Cycle:** {text.plain(cycle.name)}")
         slot = st.empty()
         st.caption("The page's URL holds this selection: copy it to share the view.")
+        st.caption(f"Words explained: the {glossary.glossary_link('glossary')} on the Learn page.")
         if PRELOAD_SCRIPT:
             st.html(PRELOAD_SCRIPT, unsafe_allow_javascript=True)
     if not live_selection:

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import streamlit as st
 
-from ui import components, model, text
+from ui import components, glossary, model, text
 from willans_core import FitError, ParameterError, UnknownIdError, autofit, cycle_ids, load_cycle, model_net_line
 from willans_core.epa import epa_dc_wh_per_mi
 from willans_core.uncertainty import (
@@ -207,9 +207,10 @@ def tune_section(vehicle, params) -> None:
             else ""
         )
         st.caption(
-            f"{result.accepted:,d} of {result.samples:,d} Monte Carlo draws kept (seed {result.seed:d}); spread City "
+            f"{result.accepted:,d} of {result.samples:,d} {glossary.link('Monte Carlo')} draws kept (seed {result.seed:d}); spread City "
             f"{result.spread.city_pct:.2f} %, Highway {result.spread.highway_pct:.2f} %, correlation "
-            f"{result.spread.correlation:.2f}{text.plain(band_note)}. Prior: the plausible ranges. Method: docs/METHOD.md "
+            f"{result.spread.correlation:.2f}{text.plain(band_note)}. {glossary.link('prior', 'Prior')}: the plausible ranges; the cloud below is the "
+            f"{glossary.link('posterior')}. Method: docs/METHOD.md "
             '"Uncertainty". ' + text.plain(point_rule(result))
         )
         line = model_net_line(vehicle, params)
