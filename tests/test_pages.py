@@ -580,8 +580,9 @@ def test_a_custom_vehicle_with_invalid_input_shows_an_error_and_keeps_what_was_t
     by_label(at.number_input, "City (UDDS) [MPGe]").set_value(0.0)  # below the 10 MPGe limit
     at.button[0].click().run()  # "Use this vehicle"
     assert not at.exception
-    [error] = [e.value for e in at.error]
-    assert error.startswith("Custom vehicle not used:") and "City" in error
+    [field, error] = [e.value.replace("\\", "") for e in at.error]  # the markdown source: escapes out
+    assert field == "City (UDDS) [MPGe]: 0 MPGe is out of range: allowed from 10 to 500 MPGe."
+    assert error.startswith("Custom vehicle not used: 1 value(s) out of range, marked above")
     assert at.session_state[state.VEHICLE] == BMW, "the invalid vehicle is not used"
 
     for _ in range(2):  # what was typed survives the error and the next rerun
@@ -934,7 +935,9 @@ def test_a_panel_value_out_of_range_is_refused_and_the_state_sent_back():
     set_panel(at, marginal_efficiency=140.0)
     assert [e.value for e in at.error][0].startswith("Not applied: marginal_efficiency = 1.4")
     assert params(at)["marginal_efficiency"] == 0.92
-    assert panel_args(at)["rev"] == first["rev"], "the panel is sent the server's parameters (unchanged here)"
+    sent = panel_args(at)
+    assert sent["rev"] > first["rev"], "a new revision: the panel shows the server's parameters again"
+    assert sent["params"]["marginal_efficiency"] == 0.92
 
 
 def test_no_regen_power_limit_off_again_restores_the_limit_it_replaced():

@@ -48,13 +48,18 @@ UPLOAD = "wl_uploaded_cycle"  # (file name, bytes) of the user's cycle
 NOTICES = "wl_notices"  # messages to show once (URL fallbacks)
 INITIALISED = "wl_initialised"
 FIT_MESSAGE = "wl_fit_message"
+LOCK_CARRY = "wl_lock_carry"  # (previous vehicle's name, locks) kept when the vehicle changed, until answered
+MESSAGE_WHILE_ALL_LOCKED = "wl_fit_message_while_all_locked"  # the message holds only while all four are locked
 CHARGE = "wl_catalogue_charge_efficiency"  # charging efficiency used for EPA catalogue vehicles
 # The Tune page's in-browser panel (ui/tune_component): its widget key, and what it was sent and shows.
 TUNE_WIDGET = "w_tune"
 TUNE_LIVE = "wl_tune_live"  # the panel has sent a value this page visit
 TUNE_APPLIED = "wl_tune_applied_seq"  # seq of the last value applied
 TUNE_SENT = "wl_tune_sent"  # parameters, locks and revision in the panel's arguments
-TUNE_SHOWN = "wl_tune_shown"  # (parameters, locks) the panel shows
+#: Revision of the parameters and locks set on the server (Auto-fit, reset, a saved tuning, a link, a vehicle
+#: change, a lock change): bumped at every such write, never by a value the panel sent. The panel shows the
+#: server's values whenever it changes, even when they equal values the panel was sent before.
+PARAMS_REV = "wl_params_rev"
 LAST_REGEN_LIMIT = "wl_last_regen_limit_w"  # the finite regen limit "no regen power limit" replaced
 AUTOFIT_REQUEST = "wl_autofit_requested"  # Auto-fit was clicked: the page body runs it, with a running state
 REPORT_ZIP = "wl_report_zip"  # (view fingerprint, ZIP bytes, image count) of the ZIP prepared on the Report page
@@ -144,7 +149,11 @@ def init() -> None:
     ss[PARAMS] = params
     if "locks" in query and link_params_apply:
         ss[LOCKS] = _locks_from_link(query.get("locks"))
+    ss[PARAMS_REV] = 1
     ss[INITIALISED] = True
+    from ui import page_inputs  # single pages' inputs in the link (Label & range, Compare)
+
+    page_inputs.read_link()
 
 
 def custom_from_link(text) -> tuple[dict, str | None]:
@@ -253,9 +262,17 @@ def sync_url() -> None:
         wanted["custom"] = custom_link_value(ss[CUSTOM])
     if ss[LOCKS]:
         wanted["locks"] = ",".join(params_registry.PARAMS[n].url_key for n in TUNED_PARAMETERS if n in ss[LOCKS])
+    from ui import page_inputs
+
+    wanted.update(page_inputs.url_values())
     current = {k: st.query_params.get(k) for k in wanted}
     if current != wanted or set(st.query_params.keys()) - set(wanted):
         st.query_params.from_dict(wanted)
+
+
+def add_notice(text: str) -> None:
+    """A message to show once at the top of the next page drawn."""
+    st.session_state.setdefault(NOTICES, []).append(text)
 
 
 def pop_notices() -> list[str]:
@@ -282,33 +299,27 @@ def set_vehicle(new_id: str) -> None:
     ss = st.session_state
     if new_id == ss[VEHICLE]:
         return
+    previous = current_vehicle().name
     ss[VEHICLE] = new_id
     ss.pop(FIT_MESSAGE, None)
     _open_params(current_vehicle())
+    # Locks stay with the user, not the vehicle: say so, with a way back (ui.components.lock_carry_over).
+    ss[LOCK_CARRY] = (previous, sorted(ss[LOCKS])) if ss[LOCKS] else None
 
 
 def _open_params(vehicle) -> None:
     ss = st.session_state
+    bump_revision()
     ss[PARAMS] = vehicle.preset.as_dict()
     if not is_catalogue(vehicle.vehicle_id):
         return
     from ui import model  # the service module (imports this module's neighbours only)
 
     result = model.opening_fit(vehicle)
-    eta = f"{100 * vehicle.charge_efficiency:.1f} %"
     ss[PARAMS] = result.params.as_dict()  # exact or, failing that, the closest fit: far nearer EPA than the preset
-    if result.exact:
-        kind = "info" if result.plausible else "warning"
-        text = f"Opened at Auto-fit (charging efficiency {eta}): {result.message}."
-    else:
-        kind = "warning"
-        worst = max(abs(r) for r in result.residual_pct.values())
-        text = (
-            f"Opened at the closest fit: no exact fit exists at the assumed charging efficiency {eta} (the closest "
-            f"leaves {worst:.1f} %). The charging efficiency is the lever to try: it scales both EPA points "
-            "(Vehicle & cycle page)."
-        )
-    ss[FIT_MESSAGE] = (kind, text)
+    from ui import fit_messages
+
+    ss[FIT_MESSAGE] = fit_messages.opening_message(result, vehicle.charge_efficiency)
 
 
 def current_vehicle():
@@ -352,6 +363,7 @@ def submit_custom(inputs: dict) -> str | None:
     ss[CUSTOM] = dict(inputs)
     ss[VEHICLE] = CUSTOM_ID
     ss[PARAMS] = vehicle.preset.as_dict()
+    bump_revision()
     ss.pop(FIT_MESSAGE, None)
     return None
 
@@ -432,6 +444,7 @@ def repair() -> None:
         PowertrainParams(**ss[PARAMS])
     except (ParameterError, TypeError):
         ss[PARAMS] = current_vehicle().preset.as_dict()
+        bump_revision()
 
 
 def current_params() -> PowertrainParams:
@@ -442,10 +455,36 @@ def current_params() -> PowertrainParams:
         return current_vehicle().preset
 
 
-def set_params(params: PowertrainParams) -> None:
-    """Set the parameters; an earlier Auto-fit or reset message no longer describes them and goes."""
+def set_params(params: PowertrainParams, *, from_panel: bool = False) -> None:
+    """Set the parameters; an earlier Auto-fit or reset message no longer describes them and goes.
+
+    A write made on the server bumps the revision (the Tune panel then shows it); ``from_panel``: the value
+    came from the panel, which shows it already.
+    """
     st.session_state[PARAMS] = params.as_dict()
     st.session_state.pop(FIT_MESSAGE, None)
+    if not from_panel:
+        bump_revision()
+
+
+def revision() -> int:
+    """The revision of the parameters and locks set on the server (see ``PARAMS_REV``)."""
+    return st.session_state.get(PARAMS_REV, 0)
+
+
+def bump_revision() -> int:
+    """A server-side write of parameters or locks: the Tune panel shows the state at its next draw."""
+    st.session_state[PARAMS_REV] = revision() + 1
+    return st.session_state[PARAMS_REV]
+
+
+def set_locks(names, *, from_panel: bool = False) -> None:
+    """Set the locked parameters (a server-side change bumps the revision, as ``set_params``)."""
+    st.session_state[LOCKS] = {n for n in names if n in TUNED_PARAMETERS}
+    if len(st.session_state[LOCKS]) < len(TUNED_PARAMETERS) and st.session_state.pop(MESSAGE_WHILE_ALL_LOCKED, False):
+        st.session_state.pop(FIT_MESSAGE, None)  # "all four are locked" is no longer true
+    if not from_panel:
+        bump_revision()
 
 
 def update_param(name: str, value: float) -> None:
@@ -541,8 +580,10 @@ def message():
     return st.session_state.get(FIT_MESSAGE)
 
 
-def set_message(kind: str, text: str) -> None:
+def set_message(kind: str, text: str, *, while_all_locked: bool = False) -> None:
+    """Show ``text`` above the Tune panel; ``while_all_locked``: only as long as all four parameters stay locked."""
     st.session_state[FIT_MESSAGE] = (kind, text)
+    st.session_state[MESSAGE_WHILE_ALL_LOCKED] = while_all_locked
 
 
 def charge_efficiency() -> float:

@@ -361,8 +361,11 @@ def _prefix_length(text: str, key: str) -> int:
 
 
 def spellings(rows: list[dict], fueleconomy: list[dict], makes: Makes) -> dict[tuple[str, str], str]:
-    """(make, WORD) -> the most common spelling of that word that is not all capitals (capitalised
-    first), in EPA's or fueleconomy.gov's model names of that make (``("Chevrolet", "BOLT")`` -> ``"Bolt"``)."""
+    """Map (make, WORD) to the most common spelling of that word that is not all capitals.
+
+    Capitalised spellings come first, from EPA's or fueleconomy.gov's model names of that make
+    (``("Chevrolet", "BOLT")`` -> ``"Bolt"``).
+    """
     seen: dict[tuple[str, str], Counter] = {}
     names = [(make_and_model(r, makes)[0], r["model"]) for r in rows]
     names += [(fe["make"].strip(), fe["model"]) for fe in fueleconomy]
@@ -663,8 +666,11 @@ def source_release(row: dict, release: Release | None) -> str:
 
 
 def build(rows: list[dict], fueleconomy: list[dict], origins: dict[int, Release] | None = None):
-    """Apply the rules to configuration rows; return (kept rows in output order, removed count per rule,
-    flag counts, excluded tests)."""
+    """Apply the rules to configuration rows.
+
+    Returns the kept rows in output order, the removed count per rule, the flag counts and the
+    excluded tests.
+    """
     origins = origins or {}
     labels = Labels(fueleconomy)
     makes = Makes(rows, fueleconomy)
@@ -856,7 +862,7 @@ def excluded_row(first: dict, listings: list[dict], rule: str, detail: str, make
 
 
 def render(rows: list[dict], columns=COLUMNS) -> str:
-    """The CSV text of rows (fixed column order, ``\\n`` line ends): what :func:`write` writes."""
+    """The CSV text of rows (fixed column order, newline line ends): what :func:`write` writes."""
     import io
 
     handle = io.StringIO()
