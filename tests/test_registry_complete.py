@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from ui import components, labels, model, tune_component, uncertainty_figures
+from ui import components, fit_messages, model, tune_component, uncertainty_figures
 from willans_core import uncertainty
 from willans_core.params import PARAMS, REGISTRY
 
@@ -34,7 +34,6 @@ EXTENDED = (*REGISTRY, DUMMY)
 TABLES = {
     "uncertainty labels": (uncertainty.quantity_labels, "dummy load [W]"),
     "uncertainty figures' display": (uncertainty_figures.display_table, ("dummy load", "W", 1.0, 0)),
-    "fit message words": (labels._message_parameters, ("dummy load", 1.0, " W")),
     "sidebar lock labels": (components.lock_labels, "dummy load"),
     "chart labels": (model.display_table, ("dummy load", "W", 1.0)),
 }
@@ -67,3 +66,11 @@ def test_the_panel_is_sent_the_registrys_parameter_list():
     blob, _id = tune_component.panel_data(load_vehicle("bmw-i3-2017"), load_cycle("udds"), 5 * 0.44704, 1e9)
     data = json.loads(blob)
     assert data["tuned"] == [p.name for p in REGISTRY if p.tuned] == list(data["controls"])
+
+
+def test_fit_messages_name_a_new_parameter_from_its_entry(monkeypatch):
+    from willans_core.fitting import BoundHit
+
+    monkeypatch.setattr(fit_messages, "PARAMS", {p.name: p for p in EXTENDED})
+    hit = BoundHit(parameter="dummy_w", kind="hard-upper", value=2000.0, limit=2000.0)
+    assert fit_messages.bound_text(hit) == f"{DUMMY.display_label} at its hard upper limit 2000 W"
