@@ -188,6 +188,7 @@ NAVIGATION = (
     ("pages/5_Compare.py", "Compare", ":material/compare:"),
     ("pages/7_Fleet.py", "Fleet", ":material/scatter_plot:"),
     ("pages/8_Label_and_range.py", "Label & range", ":material/ev_station:"),
+    ("pages/9_Real_world_logs.py", "Real-world logs", ":material/route:"),
     ("pages/6_Report.py", "Report", ":material/description:"),
 )
 

@@ -555,3 +555,37 @@ def uploaded_cycle():
 
 def set_uploaded_cycle(name: str, data: bytes) -> None:
     st.session_state[UPLOAD] = (name, data)
+
+
+# ---- real-world logs (pages/9_Real_world_logs.py) -----------------------------------------------------------------
+
+LOG_FILES = "wl_log_files"  # {file name: bytes} of the trips loaded on the logs page (uploads and samples)
+LOG_SETTINGS = "wl_log_settings"  # {"vehicle", "extra_mass_kg", "sign"} of the logs page
+LOG_FIT = "wl_log_fit_inputs"  # what the last Fit click fitted (the fit is shown while the inputs stay the same)
+
+
+def log_files() -> dict:
+    """The loaded trips, {file name: bytes}, in the order they were added."""
+    return dict(st.session_state.get(LOG_FILES, {}))
+
+
+def set_log_files(files: dict) -> None:
+    st.session_state[LOG_FILES] = dict(files)
+
+
+def log_settings(defaults: dict) -> dict:
+    """The logs page's settings (``defaults`` where none were set)."""
+    return {**defaults, **st.session_state.get(LOG_SETTINGS, {})}
+
+
+def set_log_setting(key: str, value) -> None:
+    st.session_state[LOG_SETTINGS] = {**st.session_state.get(LOG_SETTINGS, {}), key: value}
+
+
+def log_fit_inputs():
+    """The inputs of the last requested logs fit, or None."""
+    return st.session_state.get(LOG_FIT)
+
+
+def set_log_fit_inputs(inputs) -> None:
+    st.session_state[LOG_FIT] = inputs

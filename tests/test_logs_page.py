@@ -1,0 +1,120 @@
+"""The Real-world logs page under AppTest: upload, predict, a bad file beside good ones, fit, use the fit on Tune.
+
+What the importer and the fit compute is tested with the core (willans_core.logs, logfit); here each path
+through the page runs once, on small shipped trips (assets/real_world/tum_bmw_i3/1hz, DOI 10.21227/6jr9-5235):
+TripB13 (355 s, winter) and TripA24 (533 s, summer). Two trips keep the fit fast (no bootstrap below three).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+from streamlit.testing.v1 import AppTest
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from ui import logs_view, state  # noqa: E402
+from willans_core.logfit import LogParams, fit_logs, predict_trip  # noqa: E402
+from willans_core.logs import read_log  # noqa: E402
+from willans_core.vehicles import load_vehicle  # noqa: E402
+
+PAGE = "pages/9_Real_world_logs.py"
+TUNE = "pages/2_Tune.py"
+TIMEOUT = 120
+TRIPS = ROOT / "assets" / "real_world" / "tum_bmw_i3" / "1hz"
+GOOD = ("TripB13.csv", "TripA24.csv")
+#: A log without a speed column: willans_core.logs names the file and says what is expected.
+NO_SPEED = b"time_s,battery_voltage_v,battery_current_a\n0,380,-10\n1,380,-12\n2,380,-11\n"
+
+
+@pytest.fixture(autouse=True)
+def _private_tunings_db(tmp_path, monkeypatch):
+    monkeypatch.setenv("WILLANS_TUNINGS_DB", str(tmp_path / "tunings.sqlite"))
+
+
+def problems(at: AppTest) -> list[str]:
+    return [f"exception: {e.message}" for e in at.exception] + [f"st.error: {e.value}" for e in at.error]
+
+
+def upload(at: AppTest, files: list[tuple[str, bytes]]) -> AppTest:
+    uploader = at.get("file_uploader")[0]
+    return uploader.set_value([(name, data, "text/csv") for name, data in files]).run()
+
+
+def trips_table(at: AppTest):
+    """The per-trip table (the first data frame whose first column is "file")."""
+    return next(df.value for df in at.dataframe if list(df.value.columns[:2]) == ["file", "distance [km]"])
+
+
+def good_files() -> list[tuple[str, bytes]]:
+    return [(name, (TRIPS / name).read_bytes()) for name in GOOD]
+
+
+def test_the_page_without_trips_says_what_to_do():
+    at = AppTest.from_file(str(ROOT / PAGE), default_timeout=TIMEOUT)
+    at.run()
+    assert not problems(at)
+    assert any("No trips loaded yet" in i.value for i in at.info)
+    assert not at.get("plotly_chart")
+
+
+def test_uploaded_trips_are_predicted_and_a_bad_file_is_named_beside_the_good_ones():
+    at = AppTest.from_file(str(ROOT / PAGE), default_timeout=TIMEOUT)
+    at.run()
+    at = upload(at, [*good_files(), ("no speed.csv", NO_SPEED)])
+    assert not at.exception, [e.message for e in at.exception]
+    [error] = at.error
+    assert "no speed.csv was not loaded" in error.value and "no speed column" in error.value
+    table = trips_table(at)
+    assert list(table["file"]) == list(GOOD)
+    # The table's numbers are the core's: predict_trip with the vehicle's preset (the page's default).
+    vehicle = load_vehicle(logs_view.DEFAULT_VEHICLE)
+    for name, data in good_files():
+        expected = predict_trip(read_log(data, name=name), vehicle, LogParams(powertrain=vehicle.preset)).result
+        row = table[table.file == name].iloc[0]
+        assert row["measured [Wh]"] == pytest.approx(expected.measured_wh, abs=1e-3)
+        assert row["predicted [Wh]"] == pytest.approx(expected.predicted_wh, abs=1e-3)
+        assert row["error [%]"] == pytest.approx(expected.error_pct, abs=1e-3)
+    assert len(at.get("plotly_chart")) == 2  # battery power over time and the Willans cloud (no fit yet)
+    assert at.session_state[state.LOG_FILES].keys() == {*GOOD, "no speed.csv"}  # nothing the user gave is lost
+
+
+def test_fit_compare_and_use_on_tune():
+    at = AppTest.from_file(str(ROOT / "app.py"), default_timeout=TIMEOUT)
+    at.run()
+    at.switch_page(PAGE).run()
+    at = upload(at, good_files())
+    at.button(key="w_logs_fit").click().run()
+    assert not problems(at), problems(at)
+    params = next(df.value for df in at.dataframe if "fit to the trips" in df.value.columns)
+    assert {"EPA Auto-fit", "preset", "90 % low", "90 % high", "bound"} <= set(params.columns)
+    assert len(params) == 5  # ME, offset, accessory, RF, cold
+    loo = next(df.value for df in at.dataframe if "predicted without it [Wh]" in df.value.columns)
+    assert sorted(loo["file"]) == sorted(GOOD)
+    assert len(at.get("plotly_chart")) == 3  # the cold curve joins once there is a fit
+    fitted = at.session_state[state.LOG_FIT]
+    assert fitted is not None
+    # Predict with the fit: the radio offers it now.
+    at.radio(key="w_logs_source").set_value("fit").run()
+    assert not problems(at)
+    vehicle = load_vehicle(logs_view.DEFAULT_VEHICLE)
+    expected = fit_logs([read_log(data, name=name) for name, data in good_files()], vehicle).fit.params.powertrain
+    at.button(key="w_logs_use").click().run()
+    assert not problems(at), problems(at)
+    assert at.session_state[state.VEHICLE] == logs_view.DEFAULT_VEHICLE
+    for name in ("marginal_efficiency", "offset_w", "accessory_w", "regen_fraction"):
+        assert at.session_state[state.PARAMS][name] == pytest.approx(getattr(expected, name), rel=1e-9), name
+    assert at.session_state[state.FIT_MESSAGE][1].startswith("Opened from the Real-world logs page")
+
+
+def test_the_sample_button_loads_the_shipped_trips_and_cites_them():
+    at = AppTest.from_file(str(ROOT / PAGE), default_timeout=TIMEOUT)
+    at.run()
+    at.button(key="w_logs_samples").click().run()
+    assert not problems(at)
+    assert list(trips_table(at)["file"]) == list(logs_view.SAMPLE_TRIPS)
+    assert any("10.21227/6jr9-5235" in c.value for c in at.caption)
