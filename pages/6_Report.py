@@ -2,7 +2,7 @@
 
 import streamlit as st
 
-from ui import components, export, report, state, text
+from ui import components, export, logs_view, report, state, text
 
 vehicle, cycle, params = components.page("Report")
 
@@ -14,18 +14,25 @@ st.markdown(
 )
 
 
+LOGS = logs_view.report_content()  # the Real-world logs page's trips and fit, when any are loaded
+
+
 def _html() -> bytes:
-    return report.html(vehicle, cycle, params).encode("utf-8")
+    return report.html(vehicle, cycle, params, LOGS).encode("utf-8")
 
 
 SLUG = state.slug()  # read now: the deferred download callables run outside the session
-VIEW = state.view_fingerprint()  # a prepared ZIP is offered only for the view it was made from
+VIEW = (
+    state.view_fingerprint() + logs_view.fingerprint()
+)  # a prepared ZIP is offered only for the view it was made from
 
 
 def _prepare_zip(status) -> tuple[bytes, int]:
     """Build the figures, then render each as PNG and SVG, with the progress in ``status``."""
     status.write("Building the figures from the model…")
     figs = report.all_figures(vehicle, cycle, params)
+    if LOGS:
+        figs.update(LOGS["figures"])
     named = {components.file_stem(name, SLUG): fig for name, (fig, _df) in figs.items()}
     bar = status.progress(0.0, text=f"Rendering {len(named)} figures as PNG and SVG…")
 
@@ -91,3 +98,10 @@ else:
 for name, df in report.tables(vehicle, cycle, params).items():
     st.subheader(text.plain(report.heading(name)))
     components.table(df, name, key=f"report_{name}")
+if LOGS:
+    st.subheader(text.plain(report.heading("logs")))
+    for line in LOGS["lines"]:
+        st.caption(text.plain(line))
+    for name, df in LOGS["tables"].items():
+        st.markdown(f"**{text.plain(report.heading(name))}**")
+        components.table(df, name, key=f"report_{name}")

@@ -179,7 +179,14 @@ m[2].metric("p90 |energy error|", f"{summary['p90_abs_pct']:.1f} %")
 m[3].metric("median R² of P_bat", f"{summary['median_r2']:.3f}")
 
 names = list(predictions)
-trip_name = st.selectbox("trip to plot", names, key="w_logs_trip")
+if settings.get("trip") in names:
+    state.set_widget("w_logs_trip", settings["trip"])
+trip_name = st.selectbox(
+    "trip to plot",
+    names,
+    key="w_logs_trip",
+    on_change=lambda: state.set_log_setting("trip", state.widget("w_logs_trip")),
+)
 by_name = {log.name: log for log in logs}
 view = logs_view.trip_view(predictions[trip_name], by_name[trip_name], params)
 shown_name = text.chart(trip_name)

@@ -118,3 +118,54 @@ def test_the_sample_button_loads_the_shipped_trips_and_cites_them():
     assert not problems(at)
     assert list(trips_table(at)["file"]) == list(logs_view.SAMPLE_TRIPS)
     assert any("10.21227/6jr9-5235" in c.value for c in at.caption)
+
+
+def test_the_report_page_shows_the_loaded_logs():
+    at = AppTest.from_file(str(ROOT / "app.py"), default_timeout=TIMEOUT)
+    at.run()
+    at.switch_page(PAGE).run()
+    at = upload(at, good_files())
+    at.button(key="w_logs_fit").click().run()
+    at.switch_page("pages/6_Report.py").run()
+    assert not problems(at), problems(at)
+    assert any("Real" in h.value and "world logs" in h.value for h in at.subheader)
+    assert list(trips_table(at)["file"]) == list(GOOD)
+    assert any("predicted without it [Wh]" in df.value.columns for df in at.dataframe)
+
+
+def _html_report_script():
+    """Loads two trips and a file with a hostile name, fits, and writes what the HTML report holds."""
+    from html import escape
+    from pathlib import Path
+
+    import streamlit as st
+
+    from ui import logs_view, report, state
+    from willans_core import load_cycle, load_vehicle
+
+    state.init()
+    folder = Path(logs_view.SAMPLE_DIR) / "1hz"
+    files = {name: (folder / name).read_bytes() for name in ("TripB13.csv", "TripA24.csv")}
+    files["<img src=x onerror=alert(1)>.csv"] = (folder / "TripB13.csv").read_bytes().replace(b"Velocity", b"Veloc")
+    state.set_log_files(files)
+    logs, errors = logs_view.read_all(files, "auto")
+    opts = logs_view.settings()
+    logs_view.request_fit(logs_view.fit_inputs(files, errors, "auto", logs_view.vehicle_key(opts["vehicle"]), 0.0))
+    content = logs_view.report_content()
+    vehicle = load_vehicle("bmw-i3-2017")
+    html = report.html(vehicle, load_cycle("udds"), vehicle.preset, content)
+    st.text(" | ".join(sorted(content["tables"])) + " || " + " | ".join(sorted(content["figures"])))
+    st.text(str(all(escape(report.heading(n)) in html for n in [*content["tables"], *content["figures"]])))
+    st.text(str("TripB13.csv" in html and "TripA24.csv" in html))
+    st.text(str("<img src=x" in html) + " " + str("&lt;img src=x onerror=alert(1)&gt;.csv" in html))
+
+
+def test_the_html_report_holds_the_logs_tables_and_figures_with_names_escaped():
+    at = AppTest.from_function(_html_report_script, default_timeout=TIMEOUT)
+    at.run()
+    assert not at.exception, [e.message for e in at.exception]
+    listed, headings, names, escaped = (t.value for t in at.text)
+    assert listed == "logs_loo | logs_params | logs_trips || logs_cold | logs_power | logs_willans"
+    assert headings == "True"
+    assert names == "True"
+    assert escaped == "False True"  # the bad file's name appears only escaped (in its "not loaded" line)

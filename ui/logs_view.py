@@ -506,3 +506,96 @@ def mass_limits() -> tuple[float, float]:
 
 def interval_level() -> float:
     return INTERVAL_LEVEL
+
+
+# ---- the report --------------------------------------------------------------------------------------------------
+
+
+def fingerprint() -> str:
+    """What the logs' report content depends on (empty when no trip is loaded)."""
+    trips = files()
+    if not trips:
+        return ""
+    return json.dumps(
+        {"trips": _trip_keys(trips), "settings": settings(), "fit": state.log_fit_inputs()},
+        sort_keys=True,
+        default=str,
+    )
+
+
+def report_content() -> dict | None:
+    """The logs' figures and tables for the HTML report and the figure ZIP, or None when no trip is loaded.
+
+    What the logs page shows with its current settings: the trips table with the chosen parameters, the
+    plotted trip's two charts, and (when the fit asked for is current) the fit's parameters, leave-one-out
+    table, trips left out and the cold curve. Returns ``{"lines": [...], "tables": {...}, "figures": {...}}``.
+    """
+    from ui import logs_figures
+
+    trips = files()
+    if not trips:
+        return None
+    opts = settings()
+    sign, extra_mass = opts["sign"], float(opts["extra_mass_kg"])
+    vkey = vehicle_key(opts["vehicle"])
+    try:
+        vehicle = vehicle_of(vkey)
+    except (ParameterError, KeyError, ValueError):
+        return None
+    logs, errors = read_all(trips, sign)
+    if not logs:
+        return None
+    report, _error, fit_state = current_fit(trips, errors, sign, vkey, extra_mass)
+    autofit, autofit_note = autofit_params(vehicle)
+    choices = {"preset": preset_params(vehicle), "autofit": autofit, "fit": report.fit.params if report else None}
+    source = opts["source"] if choices.get(opts["source"]) is not None else "preset"
+    params = choices[source]
+    label = {"preset": "preset", "autofit": "EPA Auto-fit", "fit": "fit to the trips"}[source]
+    predictions = predict_all(trips, errors, sign, vkey, extra_mass, params)
+    table = trips_table(predictions, logs)
+    summary = error_summary(table)
+    lines = [
+        f"{len(logs)} logged trip(s) of {vehicle.name} (+{extra_mass:.0f} kg), predicted with {SOURCES[source]}: "
+        f"median |trip energy error| {summary['median_abs_pct']:.1f} %, p90 {summary['p90_abs_pct']:.1f} %, "
+        f"median per-second R² {summary['median_r2']:.3f}."
+    ]
+    if errors:
+        lines.append("Not loaded: " + "; ".join(f"{name}: {message}" for name, message in errors.items()))
+    if has_samples():
+        lines.append(SAMPLE_CITATION)
+    tables = {"logs_trips": table}
+    name = opts.get("trip")
+    name = name if name in predictions else next(iter(predictions))
+    by_name = {log.name: log for log in logs}
+    view = trip_view(predictions[name], by_name[name], params)
+    shown = text.chart(name)
+    figures = {
+        "logs_power": logs_figures.power_over_time(
+            view, f"Battery power, measured and predicted ({label}): {shown} with {text.chart(vehicle.name)}"
+        ),
+        "logs_willans": logs_figures.willans_cloud(
+            view, f"Each second on the bi-directional Willans line: {shown}", label
+        ),
+    }
+    if report is not None and fit_state == "current":
+        loo = loo_summary(report)
+        lines.append(
+            f"Fit to {len(report.fit.trips_used)} trip(s): leave-one-trip-out median |error| {loo['median_abs_pct']:.1f} %, "
+            f"p90 {loo['p90_abs_pct']:.1f} %, median R² {loo['median_r2']:.3f}; {100 * report.level:.0f} % intervals "
+            f"from {report.resamples} bootstrap resamples of whole trips. {autofit_note}."
+        )
+        lines.extend(bound_lines(report))
+        tables["logs_params"] = params_table(report, preset_params(vehicle), autofit)
+        tables["logs_loo"] = loo_table(report)
+        excluded = excluded_table(report)
+        if len(excluded):
+            tables["logs_excluded"] = excluded
+        curve, marks = cold_inputs(report.fit.params, logs)
+        figures["logs_cold"] = logs_figures.cold_curve(
+            curve,
+            marks,
+            report.fit.params.cold_reference_c,
+            report.fit.params.cold_w_per_k,
+            f"Extra battery power of a cold battery, fitted: {text.chart(vehicle.name)}",
+        )
+    return {"lines": lines, "tables": tables, "figures": figures}

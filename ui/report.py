@@ -32,6 +32,14 @@ HEADINGS = {
     "label_values": "Label values and range",
     "label_tornado": "Label range: ±10 % of each input",
     "label_accessory_range": "Label range against the accessory load",
+    "logs": "Real-world logs",
+    "logs_trips": "Real-world logs: each trip, measured and predicted",
+    "logs_power": "Real-world logs: battery power over the trip",
+    "logs_willans": "Real-world logs: each second on the bi-directional Willans line",
+    "logs_params": "Real-world logs: the fit's parameters, intervals and the EPA Auto-fit",
+    "logs_loo": "Real-world logs: leave one trip out",
+    "logs_excluded": "Real-world logs: trips left out of the fit",
+    "logs_cold": "Real-world logs: the cold term",
 }
 
 
@@ -140,8 +148,12 @@ def tables(vehicle, cycle, params) -> dict:
 VIEW_INDEPENDENT_PAGES = ("compare", "fleet", "learn/willans_line")
 
 
-def html(vehicle, cycle, params) -> str:
-    """The one-file HTML report: parameters, tables and every figure under readable headings."""
+def html(vehicle, cycle, params, logs: dict | None = None) -> str:
+    """The one-file HTML report: parameters, tables and every figure under readable headings.
+
+    ``logs`` (``ui.logs_view.report_content()``, when trips are loaded) adds the Real-world logs page's
+    summary, tables and figures at the end.
+    """
     figs = all_figures(vehicle, cycle, params)
     tabs = tables(vehicle, cycle, params)
     sections = [
@@ -152,6 +164,10 @@ def html(vehicle, cycle, params) -> str:
         (heading("label_values"), label_items(vehicle, params)),
     ]
     sections += [(heading(name), [fig]) for name, (fig, _df) in figs.items()]
+    if logs:
+        sections.append((heading("logs"), list(logs["lines"])))
+        sections += [(heading(name), [df]) for name, df in logs["tables"].items()]
+        sections += [(heading(name), [fig]) for name, (fig, _df) in logs["figures"].items()]
     return export.html_report(f"Willans EV Lab report: {vehicle.name} on {cycle.name}", sections)
 
 
