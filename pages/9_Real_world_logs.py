@@ -126,7 +126,7 @@ with components.running(f"Reading {len(trips)} trip(s)…") as done:
     logs, errors = logs_view.read_all(trips, sign)
     done(f"{len(logs)} of {len(trips)} trip(s) read")
 for name, message in errors.items():
-    errors_slot.error(f"{text.plain(name)} was not loaded: {text.plain(message)}")
+    errors_slot.error(text.plain(logs_view.error_text(name, message)))
 if logs_view.has_samples():
     st.caption(text.plain(logs_view.SAMPLE_CITATION))
 if not logs:

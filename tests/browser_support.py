@@ -46,8 +46,9 @@ def _menu_labels() -> list[str]:
 
 
 PAGES = [(label.split()[0].lower(), label) for label in _menu_labels()]
-#: Pages with no Plotly chart of their own (Home links to Learn; the Report page offers downloads and tables).
-PAGES_WITHOUT_CHARTS = {"home", "report"}
+#: Pages with no Plotly chart of their own (Home links to Learn; the Report page offers downloads and tables;
+#: Real-world logs draws its charts once a trip is loaded).
+PAGES_WITHOUT_CHARTS = {"home", "report", "real-world"}
 MENU_LINKS = '[data-testid="stSidebar"] a[href]'
 
 CHROMIUM_ARGS = [

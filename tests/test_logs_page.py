@@ -68,7 +68,7 @@ def test_uploaded_trips_are_predicted_and_a_bad_file_is_named_beside_the_good_on
     at = upload(at, [*good_files(), ("no speed.csv", NO_SPEED)])
     assert not at.exception, [e.message for e in at.exception]
     [error] = at.error
-    assert "no speed.csv was not loaded" in error.value and "no speed column" in error.value
+    assert error.value.startswith("Not loaded: no speed.csv: no speed column")
     table = trips_table(at)
     assert list(table["file"]) == list(GOOD)
     # The table's numbers are the core's: predict_trip with the vehicle's preset (the page's default).

@@ -14,7 +14,7 @@ from plotly.subplots import make_subplots
 
 from ui.figures import COLORS, style
 
-MEASURED = "#333333"
+MEASURED = "#A8A8A8"
 HVAC = COLORS["accessory"]
 PHASE_LABELS = ("standing seconds", "propelling seconds", "braking seconds")
 PHASE_COLORS = (COLORS["idle"], COLORS["propel"], COLORS["brake"])
@@ -40,7 +40,7 @@ def power_over_time(view, title: str):
     )
     fig.add_trace(
         go.Scatter(
-            x=df.time_s, y=df.measured_battery_kw, name="measured P_bat [kW]", line={"color": MEASURED, "width": 1.2}
+            x=df.time_s, y=df.measured_battery_kw, name="measured P_bat [kW]", line={"color": MEASURED, "width": 2.4}
         ),
         row=2,
         col=1,
@@ -50,8 +50,7 @@ def power_over_time(view, title: str):
             x=df.time_s,
             y=df.predicted_battery_kw,
             name="predicted P_bat [kW]",
-            line={"color": COLORS["model"], "width": 1.2},
-            opacity=0.85,
+            line={"color": COLORS["model"], "width": 1.1},
         ),
         row=2,
         col=1,

@@ -212,6 +212,11 @@ def read_all(trips: dict, sign: str) -> tuple[list[TripLog], dict]:
     return logs, errors
 
 
+def error_text(name: str, message: str) -> str:
+    """Why a file was not loaded, naming the file once (the importer's messages start with its name)."""
+    return f"Not loaded: {message}" if message.startswith(f"{name}:") else f"{name} was not loaded: {message}"
+
+
 # ---- the vehicle -------------------------------------------------------------------------------------------------
 
 
