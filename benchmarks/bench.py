@@ -825,7 +825,7 @@ CASES: list[Case] = [
 
 UI_CASES_FILE = Path(__file__).with_name("ui_cases.py")
 #: Extra case files, imported in this order when present (each may define ``register(cases)``).
-EXTRA_CASE_MODULES = ("ui_cases", "catalogue_cases", "uncertainty_cases", "tune_cases", "logs_cases")
+EXTRA_CASE_MODULES = ("ui_cases", "catalogue_cases", "uncertainty_cases", "tune_cases", "logs_cases", "logs_page_cases")
 
 
 def load_extra_cases() -> str | None:

@@ -237,6 +237,8 @@ if report is not None:
     k[2].metric("leave-one-trip-out median R²", f"{loo['median_r2']:.3f}")
     st.markdown(
         f"**Parameters** ({100 * report.level:.0f} % intervals from {report.resamples:d} bootstrap resamples of whole trips)"
+        if report.intervals
+        else f"**Parameters** (no intervals: {text.plain(report.to_dict()['intervals_note'])})"
     )
     components.table(logs_view.params_table(report, preset, autofit), "logs_params", decimals=3)
     st.caption(

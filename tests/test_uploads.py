@@ -2,7 +2,7 @@
 when the session ends.
 
 The store is checked directly (files and bytes held, counted), and then on a real server on 127.0.0.1: one
-session PUTs 30 files of 1 MB straight to ``/_stcore/upload_file/<session>/<new id>`` (as the adversarial
+session PUTs more 1 MB files than its bounds allow (74 today) straight to ``/_stcore/upload_file/<session>/<new id>`` (as the adversarial
 review did), the server's own count of uploaded bytes (``/_stcore/metrics``) stays within the session's
 bound, and after the session closes it drops to nothing. On c061ce6 the server held all 30 MB, and still
 held them after the session had gone. Memory and the second visitor's Tune time under a flood are measured
@@ -31,11 +31,13 @@ def _rec(file_id: str, size: int) -> UploadedFileRec:
 
 def test_one_session_keeps_its_newest_files_within_its_bounds():
     manager = uploads.BoundedUploadedFileManager("/up", is_alive=lambda sid: True)
-    for k in range(40):  # a flood of small files: the count bound
+    n = limits.MAX_UPLOAD_FILES_PER_SESSION + 10
+    for k in range(n):  # a flood of small files: the count bound
         manager.add_file("s1", _rec(f"f{k}", 10))
     files, held = manager.held("s1")
     assert files == limits.MAX_UPLOAD_FILES_PER_SESSION and held == 10 * files
-    assert [r.file_id for r in manager.get_files("s1", ["f39", "f38"])] == ["f39", "f38"], "the newest are kept"
+    newest = [f"f{n - 1}", f"f{n - 2}"]
+    assert [r.file_id for r in manager.get_files("s1", newest)] == newest, "the newest are kept"
     size = limits.MAX_UPLOAD_MB * MB - 100
     for k in range(200):  # 200 uploads just under maxUploadSize: the bytes bound
         manager.add_file("s1", _rec(f"g{k}", size))
@@ -99,6 +101,10 @@ def _wait_for(condition, timeout_s: float, what: str):
         time.sleep(0.25)
 
 
+#: PUTs of 1 MB in the flood: past both per-session bounds (files and bytes), so the bound is what holds.
+PUTS = max(limits.MAX_UPLOAD_FILES_PER_SESSION, limits.MAX_UPLOAD_BYTES_PER_SESSION // MB) + 10
+
+
 def test_an_upload_flood_from_one_session_is_bounded_and_dropped_when_it_ends(server):
     from benchmarks.upload_flood import open_session, put_upload, xsrf_token
 
@@ -106,7 +112,7 @@ def test_an_upload_flood_from_one_session_is_bounded_and_dropped_when_it_ends(se
         session, session_id = await open_session(server.url)
         token = xsrf_token(server.url)
         payload = b"time_s,speed_mph\n" + b"0,0\n" * (MB // 4)
-        statuses = [put_upload(server.url, session_id, token, payload) for _ in range(30)]
+        statuses = [put_upload(server.url, session_id, token, payload) for _ in range(PUTS)]
         held = _wait_for(
             lambda: b if (b := _uploaded_bytes(server.url)) >= MB else None, 30, "the server counts the uploads"
         )
@@ -114,7 +120,7 @@ def test_an_upload_flood_from_one_session_is_bounded_and_dropped_when_it_ends(se
         return statuses, held
 
     statuses, held = asyncio.run(flood())
-    assert statuses == [204] * 30, "every upload was accepted (the oldest files made room)"
+    assert statuses == [204] * PUTS, "every upload was accepted (the oldest files made room)"
     assert held <= limits.MAX_UPLOAD_BYTES_PER_SESSION, f"{held / MB:.1f} MB held for one session"
     _wait_for(
         lambda: True if _uploaded_bytes(server.url) == 0 else None,

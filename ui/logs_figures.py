@@ -12,6 +12,7 @@ import pandas as pd
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
+from ui import text
 from ui.figures import COLORS, style
 
 MEASURED = "#A8A8A8"
@@ -148,7 +149,7 @@ def cold_curve(curve: dict, marks: list[dict], reference_c: float, k_w_per_k: fl
                 x=[m["temperature_c"] for m in marks],
                 y=[m["extra_kw"] for m in marks],
                 mode="markers",
-                text=[m["label"] for m in marks],
+                text=[text.chart(m["label"]) for m in marks],
                 hovertemplate="%{text}<br>%{x:.1f} °C, %{y:.2f} kW<extra></extra>",
                 marker={"color": COLORS["epa"], "size": 9, "symbol": "diamond"},
                 name="trips (mean temperature and term)",

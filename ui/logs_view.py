@@ -18,7 +18,7 @@ import pandas as pd
 import streamlit as st
 
 from ui import model, state, text
-from willans_core import CycleDataError, FitError, ParameterError
+from willans_core import CycleDataError, FitError, ParameterError, limits
 from willans_core.assets import ASSETS_DIR
 from willans_core.catalogue import catalogue_vehicle
 from willans_core.logfit import (
@@ -69,7 +69,7 @@ SOURCES = {
 #: Upload types the uploader accepts.
 UPLOAD_TYPES = ["csv", "tsv", "txt"]
 #: The most trips a session keeps at once (the fit handles more; a browser session need not).
-MAX_TRIPS = 200
+MAX_TRIPS = limits.MAX_LOG_TRIPS
 #: Parameters of the tables: label, unit, factor from SI.
 _SHOWN = {
     **{
@@ -106,6 +106,11 @@ def add_files(new: dict) -> list[str]:
             unique, k = f"{name} ({k})", k + 1
         if len(current) >= MAX_TRIPS:
             notes.append(f"{name}: not loaded, at most {MAX_TRIPS} trips at once")
+            continue
+        held = sum(len(d) for d in current.values())
+        if held + len(data) > limits.MAX_LOG_BYTES_PER_SESSION:
+            mb = limits.MAX_LOG_BYTES_PER_SESSION / 2**20
+            notes.append(f"{name}: not loaded, the loaded trips would pass {mb:.0f} MB; remove some first")
             continue
         current[unique] = data
     state.set_log_files(current)
@@ -390,7 +395,7 @@ def params_table(report: LogsFitReport, preset: LogParams, autofit: LogParams | 
     rows = []
     for name in LOG_PARAMETERS:
         label, unit, _factor = _SHOWN[name]
-        low, high = report.intervals[name]
+        low, high = report.intervals.get(name, (math.nan, math.nan))  # none from fewer than 3 trips
         hit = bounds.get(name)
         rows.append(
             {

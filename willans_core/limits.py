@@ -18,14 +18,23 @@ from .errors import ParameterError
 
 # ---- uploads (the Streamlit server's in-memory upload store, ui/uploads.py) -----------------------------------------
 
-#: Largest single upload [MB]: ``server.maxUploadSize`` in .streamlit/config.toml (a 100,000-row cycle is ~2 MB).
-MAX_UPLOAD_MB = 5
-#: Files one session's uploads may keep in the server's memory; older ones are dropped first.
-MAX_UPLOAD_FILES_PER_SESSION = 4
+#: Largest single upload [MB]: ``server.maxUploadSize`` in .streamlit/config.toml (a 100,000-row cycle is ~2 MB;
+#: a one-hour trip log at 10 Hz with 48 channels, as the TUM files are, ~6 MB).
+MAX_UPLOAD_MB = 20
+#: Files one session's uploads may keep in the server's memory; older ones are dropped first. A batch of trip
+#: logs goes up at once, so this is the Real-world logs page's batch size (MAX_LOG_TRIPS).
+MAX_UPLOAD_FILES_PER_SESSION = 60
 #: Bytes one session's uploads may keep in the server's memory; older files are dropped first.
-MAX_UPLOAD_BYTES_PER_SESSION = 12 * 2**20
+MAX_UPLOAD_BYTES_PER_SESSION = 64 * 2**20
 #: Bytes all sessions' uploads may keep together; an upload beyond it is refused (HTTP 429) until some end.
-MAX_UPLOAD_BYTES_TOTAL = 128 * 2**20
+MAX_UPLOAD_BYTES_TOTAL = 256 * 2**20
+
+# ---- trip logs (the Real-world logs page, ui/logs_view.py) ---------------------------------------------------------
+
+#: Trips one session may have loaded at once (47 shipped TUM trips fit; a fleet's logs go to the CLI or Dask).
+MAX_LOG_TRIPS = MAX_UPLOAD_FILES_PER_SESSION
+#: Bytes of trip logs one session may keep in its state (the page copies each file's bytes when it arrives).
+MAX_LOG_BYTES_PER_SESSION = 64 * 2**20
 #: Seconds between sweeps that drop the uploads of sessions that have ended.
 UPLOAD_SWEEP_S = 5.0
 
