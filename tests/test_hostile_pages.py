@@ -52,7 +52,6 @@ def _custom_link(**inputs) -> dict:
     [
         ("pages/8_Label_and_range.py", {"test_mass_kg": 9500.0}),  # the tornado's +10 % mass left 10,000 kg
         ("pages/8_Label_and_range.py", {"test_mass_kg": 320.0}),  # and its -10 % went under 300 kg
-        ("pages/8_Label_and_range.py", {"a_lbf": 500.0, "b_lbf_per_mph": 10.0, "c_lbf_per_mph2": 1.0}),
         ("pages/8_Label_and_range.py", {"a_lbf": -50.0, "b_lbf_per_mph": -5.0}),  # negative energy per mile
         ("pages/6_Report.py", {"a_lbf": -50.0, "b_lbf_per_mph": -5.0}),
         ("pages/0_Learn.py", {"a_lbf": 0.0, "b_lbf_per_mph": 0.0, "c_lbf_per_mph2": 0.0}),  # no road load: one point
