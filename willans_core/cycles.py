@@ -22,7 +22,7 @@ import numpy as np
 
 from .assets import ASSETS_DIR
 from .errors import AssetError, CycleDataError, UnknownIdError
-from .limits import MAX_UPLOAD_MB, MIN_CYCLE_DISTANCE_M
+from .limits import MAX_CYCLE_FILE_MB, MIN_CYCLE_DISTANCE_M
 from .units import M_PER_MI, MPS_PER_KMH, MPS_PER_MPH
 
 #: Highest plausible speed in a cycle [m/s] (250 km/h).
@@ -31,8 +31,8 @@ MAX_PLAUSIBLE_SPEED_MPS = 250.0 * MPS_PER_KMH
 MAX_PLAUSIBLE_ACCEL_MPS2 = 10.0
 #: Most samples a user cycle may have (about 28 h at 1 Hz).
 MAX_SAMPLES = 100_000
-#: Largest cycle file read by path [bytes]: the same as an upload's limit (willans_core.limits).
-MAX_FILE_BYTES = MAX_UPLOAD_MB * 2**20
+#: Largest cycle file read by path [bytes] (willans_core.limits; an upload's limit is the server's maxUploadSize).
+MAX_FILE_BYTES = MAX_CYCLE_FILE_MB * 2**20
 #: False while a file read by path is parsed: its messages then name lines and columns, never its text.
 _QUOTE_CONTENT: contextvars.ContextVar[bool] = contextvars.ContextVar("willans_quote_cycle_content", default=True)
 #: US06 bag boundaries [s]: bag 2 ("Highway") is the steps ending in (130, 495].

@@ -58,6 +58,9 @@ MAX_PANEL_LOCKS = 4
 
 # ---- cycles (willans_core/cycles.py) ------------------------------------------------------------------------------
 
+#: Largest cycle file the CLI reads by path [MB] (a wide log with extra columns; the samples are bounded apart).
+MAX_CYCLE_FILE_MB = 50
+
 #: Shortest distance a moving cycle must cover to have an energy per mile [m]: 10 cm. Shorter is a sensor's
 #: creep, not a drive: 1e-300 mph for 100 s gave "9.16e+302 Wh/mi" and a 300-digit label.
 MIN_CYCLE_DISTANCE_M = 0.1
@@ -117,6 +120,7 @@ def loads_json(text: str, *, what: str, max_chars: int, max_depth: int = MAX_JSO
 
 
 __all__ = [
+    "MAX_CYCLE_FILE_MB",
     "MAX_DELETED_LISTED",
     "MAX_JSON_DEPTH",
     "MAX_JSON_NUMBER_CHARS",

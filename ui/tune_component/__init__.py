@@ -158,7 +158,7 @@ def _tuned(params: PowertrainParams) -> dict:
 
 
 def _valid_seq(seq) -> bool:
-    """A panel value's ``seq``: a short string or a plain integer (the panel sends "<instance>-<step>")."""
+    """A panel value's ``seq``: a short string or a plain integer (the panel sends "<instance>:<step>")."""
     if isinstance(seq, str):
         return 0 < len(seq) <= limits.MAX_PANEL_SEQ_CHARS
     return isinstance(seq, int) and not isinstance(seq, bool) and abs(seq) < 2**53
