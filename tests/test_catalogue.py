@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support import read_csv, run_cli
+from support import load_tool, read_csv, run_cli
 
 from willans_core import catalogue as cat
 from willans_core import fleet as fl
@@ -130,10 +130,10 @@ def test_thesis_vehicles_in_the_catalogue_carry_the_thesis_road_load(rows):
         assert thesis_vehicle.preset != cat.CATALOGUE_PRESET
 
 
-def test_rebuild_gives_the_same_bytes(tmp_path, build, capsys):
+def test_rebuild_gives_the_same_bytes(tmp_path, capsys):
     # The base extract plus EPA's own MY2023 and MY2024 workbooks (the defaults), through the tools script.
     out = tmp_path / "epa_catalogue.csv"
-    assert build.main(["--base", str(SOURCE), "--out", str(tmp_path)]) == 0
+    assert load_tool("build_catalogue").main(["--base", str(SOURCE), "--out", str(tmp_path)]) == 0
     printed = capsys.readouterr().out
     assert out.read_bytes() == cat.CATALOGUE_FILE.read_bytes()
     assert (tmp_path / "epa_excluded.csv").read_bytes() == cat.EXCLUDED_FILE.read_bytes()
@@ -147,8 +147,8 @@ def test_rebuild_gives_the_same_bytes(tmp_path, build, capsys):
     assert f"| – | **kept** | **{KEPT}** |" in printed and f"| – | **kept** | **{KEPT}** |" in doc
 
 
-def test_build_refuses_missing_source(tmp_path, build, capsys):
-    assert build.main(["--base", str(tmp_path / "none.csv"), "--out", str(tmp_path / "x")]) == 2
+def test_build_refuses_missing_source(tmp_path, capsys):
+    assert load_tool("build_catalogue").main(["--base", str(tmp_path / "none.csv"), "--out", str(tmp_path / "x")]) == 2
     assert "not found" in capsys.readouterr().err
 
 

@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 import csv
 import re
-import sys
 from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
@@ -34,6 +33,7 @@ from pathlib import Path
 from .assets import ASSETS_DIR
 from .errors import ParameterError
 from .testcar import Release, check_release_path, merge_releases, read_release
+from .units import KG_PER_LB, WH_PER_GALLON_EQUIVALENT
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 #: Build inputs kept with the source checkout (tools/source_data/README.md); not in the wheel.
@@ -625,10 +625,6 @@ def repair_dropped_digit(row, make, years, udds, hwy, labels):
     return city, highway, found[2]
 
 
-#: Wall energy of one MPGe [Wh/mi]: 33,700 Wh/gal (docs/METHOD.md Eq. 3.21).
-WH_PER_GALLON_EQUIVALENT = 33_700.0
-
-
 def road_load_wh_per_mi(row: dict) -> dict[str, float]:
     """Energy the road load (A + Bv + Cv², no inertia) dissipates per mile on the UDDS and HWFET [Wh/mi].
 
@@ -638,7 +634,7 @@ def road_load_wh_per_mi(row: dict) -> dict[str, float]:
     import numpy as np
 
     from .cycles import load_cycle
-    from .units import road_load_to_si
+    from .units import J_PER_WH, M_PER_MI, road_load_to_si
 
     a, b, c = road_load_to_si(
         float(row["target_a_lbf"]), float(row["target_b_lbf_per_mph"]), float(row["target_c_lbf_per_mph2"])
@@ -649,8 +645,8 @@ def road_load_wh_per_mi(row: dict) -> dict[str, float]:
         v = 0.5 * (cycle.speed_mps[:-1] + cycle.speed_mps[1:])
         dt = np.diff(cycle.time_s) * cycle.step_mask
         energy_j = float(np.sum((a + b * v + c * v * v) * v * dt))
-        miles = float(np.sum(v * dt)) / 1609.344
-        out[key] = energy_j / 3600.0 / miles
+        miles = float(np.sum(v * dt)) / M_PER_MI
+        out[key] = energy_j / J_PER_WH / miles
     return out
 
 
@@ -735,7 +731,7 @@ def build(rows: list[dict], fueleconomy: list[dict], origins: dict[int, Release]
             rule, detail = "fe_implausibly_high", f"{fmt(reading['city'])} / {fmt(reading['highway'])} MPGe"
         if rule is None:
             city, highway = reading["city"], reading["highway"]
-            mass_kg = float(first["etw_lb"]) * 0.45359237
+            mass_kg = float(first["etw_lb"]) * KG_PER_LB
             if (
                 not (300 <= mass_kg <= 10_000 and 10 <= city <= 500 and 10 <= highway <= 500)
                 or float(first["target_c_lbf_per_mph2"]) < 0
@@ -1102,17 +1098,14 @@ def register_cli(add) -> None:
     build_parser.set_defaults(func=run_args)
 
 
-def main(argv: list[str] | None = None) -> int:
-    """``tools/build_catalogue.py``: the same options as ``python -m willans_core catalogue build``."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
-    add_arguments(parser)
-    args = parser.parse_args(argv)
-    try:
-        print(run_args(args)[1])
-    except ParameterError as exc:
-        print(f"catalogue build: {exc}", file=sys.stderr)
-        return 2
-    return 0
-
-
-__all__ = ["DEFAULT_RELEASES", "RULES", "build", "diff", "diff_text", "main", "register_cli", "run"]
+__all__ = [
+    "DEFAULT_RELEASES",
+    "RULES",
+    "add_arguments",
+    "build",
+    "diff",
+    "diff_text",
+    "register_cli",
+    "run",
+    "run_args",
+]
