@@ -13,8 +13,9 @@ from willans_core.search import models_by_year
 
 components.page("Fleet")
 st.title("Fleet")
+_YEARS = catalogue_facets()["years"]
 st.caption(
-    "Every battery-electric vehicle the EPA tested 2011–2023 (Test Car List, one row per test; a test EPA listed "
+    f"Every battery-electric vehicle the EPA tested {_YEARS[0]}–{_YEARS[-1]} (Test Car List, one row per test; a test EPA listed "
     "again for later model years counts once and answers to each of those years): the EPA net Willans line of each, "
     "an auto-fit of the four parameters (the Tune page's rule, vectorised) and why a fit fails. "
     "Click a point or a table row to tune that vehicle."
