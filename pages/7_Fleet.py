@@ -15,7 +15,7 @@ components.page("Fleet")
 st.title("Fleet")
 _YEARS = catalogue_facets()["years"]
 st.caption(
-    f"Every battery-electric vehicle the EPA tested {_YEARS[0]}–{_YEARS[-1]} (Test Car List, one row per test; a test EPA listed "
+    f"Every battery-electric vehicle the EPA tested {_YEARS[0]:d}–{_YEARS[-1]:d} (Test Car List, one row per test; a test EPA listed "
     "again for later model years counts once and answers to each of those years): the EPA net Willans line of each, "
     "an auto-fit of the four parameters (the Tune page's rule, vectorised) and why a fit fails. "
     "Click a point or a table row to tune that vehicle."
