@@ -1000,7 +1000,9 @@ def run(
         if not Path(path).is_file():
             raise ParameterError(f"fueleconomy.gov table {path} not found")
     given = {Path(p).resolve() for p in releases}
-    chosen = [*(d for d in DEFAULT_RELEASES if defaults and d.resolve() not in given), *releases]
+    # The shipped workbooks live in the source checkout; an installed package has only the user's releases.
+    shipped = [d for d in DEFAULT_RELEASES if defaults and d.is_file() and d.resolve() not in given]
+    chosen = [*shipped, *releases]
     rows, origins, total = load_releases(base, [Path(p) for p in chosen])
     labels = [r for path in fueleconomy for r in read_csv(Path(path))]
     kept, removed, flags, excluded = build(rows, labels, origins)
