@@ -233,8 +233,8 @@ class Makes:
     """What is a make, from fueleconomy.gov's EV table and the Test Car List itself (no list of bad names).
 
     * a **known make** is one fueleconomy.gov lists (compared letters and digits only: ``Rolls Royce``
-      = ``Rolls-Royce``), or one the Test Car List prints for rows of its manufacturer code whose
-      model does not name another make;
+      = ``Rolls-Royce``), or one the Test Car List prints in the make column where that passes the
+      tests below;
     * a make field is **not a make** when it is a year (``2024``), holds a digit (``Polestar 2``,
       ``C40 Recharge Twin``), is one of fueleconomy.gov's model names (``Model S``), is a known make
       followed by one of that make's model names (``Tesla Model S``), or names a make under which
