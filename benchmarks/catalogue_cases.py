@@ -2,10 +2,10 @@
 
 ``fleet_catalogue``: :func:`willans_core.fleet.fleet_results` on the whole catalogue, i.e. for
 every vehicle a UDDS and an HWFET simulation, the EPA net Willans line and the auto-fit (the same
-rule and grid as ``fitting.autofit``). Target: 1.5 s CPU for the MY2011-2024 catalogue (439
+rule and grid as ``fitting.autofit``). Target: 1.5 s CPU for the MY2011-2024 catalogue (442
 vehicles). ``fleet_catalogue_previous`` times the same call, in the same run, on the catalogue as it
 was before MY2024 was added (314 vehicles, MY2011-2023: the file at commit ``c061ce6`` when git can
-show it, else the build on the MY2011-2023 extract alone, 311 vehicles), and the ratio of the two is
+show it, else the build on the MY2011-2023 extract alone, 312 vehicles), and the ratio of the two is
 printed under ``fleet_catalogue``. The catalogue's vehicles are loaded once, untimed;
 ``fleet_catalogue_load`` (for information) times that load from the CSV.
 """

@@ -35,7 +35,7 @@ SOURCE = REPO_ROOT / "tools" / "source_data" / "epa_test_car_ev_configs.csv"
 CATALOGUE_MD = REPO_ROOT / "assets" / "vehicles" / "CATALOGUE.md"
 THESIS_FILE = REPO_ROOT / "assets" / "vehicles" / "thesis_vehicles.csv"
 #: Kept rows, CATALOGUE.md "Exclusion rules and counts".
-KEPT = 439  # MY2011-2024: the base extract plus EPA's MY2023 (2024-05-17) and MY2024 releases
+KEPT = 442  # MY2011-2024: the base extract plus EPA's MY2023 (2024-05-17) and MY2024 releases
 ID_PATTERN = re.compile(r"^epa-(\d{4})-([a-z0-9]+(?:-[a-z0-9]+)*)-(\d)$")
 #: Words that name a plug-in hybrid or range extender (none may remain).
 PHEV_WORDS = re.compile(r"phev|plug-in|\brex\b|energi|e-hybrid|hybrid|\bt8\b|a3 e-tron|volt\b|prius", re.I)
@@ -89,7 +89,7 @@ def test_every_kept_row_is_a_valid_battery_electric_vehicle(rows, build):
 def test_flagged_fuel_economy_is_derived_as_documented(rows):
     converted = [r for r in rows if "fe_converted_from_kwh_per_100mi" in r["flags"]]
     repeats = [r for r in rows if "fe_mean_of_repeats" in r["flags"]]
-    assert len(converted) == 44 and len(repeats) == 23  # CATALOGUE.md flag table
+    assert len(converted) == 47 and len(repeats) == 23  # CATALOGUE.md flag table
     for r in converted:
         # MPGe = 33.7 kWh/gal × 100 / (mean kWh/100 mi), Eq. (3.21); confirmed by a fueleconomy.gov id.
         for printed, used in ((r["cd_udds_as_printed"], r["city_mpge"]), (r["cd_hwy_as_printed"], r["highway_mpge"])):

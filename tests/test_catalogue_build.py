@@ -29,7 +29,7 @@ BASE = SOURCE / "epa_test_car_ev_configs.csv"
 XLSX_2023, XLSX_2024 = cb.DEFAULT_RELEASES
 EXTRACT = SOURCE / "epa_test_car_ev_configs_2023r_2024.csv"
 #: CATALOGUE.md counts table: kept rows of MY2011-2024.
-KEPT = 439
+KEPT = 442
 
 
 @pytest.fixture(scope="module")
@@ -145,6 +145,30 @@ def test_the_catalogue_reaches_my2024_without_placeholders_or_label_values():
     assert len(lucid) == 9 and {e["rule"] for e in lucid} == {"fe_placeholder"}
     assert excluded["epa-2024-gmx-rn1b4810-0"]["rule"] == "fe_label_values"  # Silverado 72 / 62 = its label
     assert "label 72 / 62" in excluded["epa-2024-gmx-rn1b4810-0"]["detail"]
+
+
+def test_the_unit_rule_is_decided_row_by_row():
+    """CATALOGUE.md rule 10: a reading confirmed by its own model's label stays although most of its maker's
+    readings in the file fail. MY2023 Rivian R1S 20in prints 28.8 / 32.5: 3370 / 28.8 = 117.01 and
+    3370 / 32.5 = 103.69 MPGe, +1.2 % / -0.7 % from fueleconomy.gov 47891's UCity / UHighway 115.6 / 104.4
+    (fueleconomy_gov_ev_vehicles_2024_2026.csv), inside the 1.5 % tolerance."""
+    rows = {r["vehicle_id"]: r for r in csv.DictReader(cat.CATALOGUE_FILE.open(encoding="utf-8", newline=""))}
+    kept = {
+        "epa-2023-riv-r1s0054r20c-0": "47891",
+        "epa-2023-riv-r1s0396r20-1": "47887",
+        "epa-2023-riv-r1s0054r22ap-0": "47886",
+    }
+    for vehicle_id, fe_id in kept.items():
+        row = rows[vehicle_id]
+        assert "fe_converted_from_kwh_per_100mi" in row["flags"] and row["fueleconomy_gov_id"] == fe_id
+        assert abs(float(row["label_gap_pct"])) <= 100 * cb.CONVERSION_MATCH_TOLERANCE
+    assert float(rows["epa-2023-riv-r1s0054r20c-0"]["city_mpge"]) == pytest.approx(117.014, abs=5e-4)
+    failed = [
+        e
+        for e in cat.excluded_tests()
+        if e["vehicle_id"].startswith("epa-2023-riv-") and e["rule"] == "fe_unit_unexplained"
+    ]
+    assert len(failed) == 13 > len(kept)  # 13 of the 16 checkable Rivian MY2023 readings fail on their own
 
 
 def test_every_removed_my2024_config_has_a_reason(releases):
@@ -293,7 +317,7 @@ def test_my2024_in_the_fleet_the_label_check_and_the_cli(capsys):
 
     status, out, _ = run_cli(capsys, "fleet", "--year", "2024", "--json")
     rows = json.loads(out)
-    assert status == 0 and len(rows) == 189  # CATALOGUE.md: 189 rows listed for MY2024
+    assert status == 0 and len(rows) == 192  # CATALOGUE.md: 192 rows listed for MY2024
     assert MODEL_3_2024 in [r["vehicle_id"] for r in rows]
     # The label check reaches MY2024 (fueleconomy_gov_ev_vehicles_2024_2026.csv): the 2024 Model 3 RWD matches
     # id 47909 "Model 3 RWD", label 140 / 125 MPGe = 0.7 x its 199.5 / 178 (139.65 / 124.6) rounded.

@@ -44,8 +44,8 @@ def names(text: str) -> list[str]:
 def test_every_listed_year_and_alias_finds_its_row(rows):
     """Each row answers to each model year EPA listed its test under, and to each carry-over id."""
     by_id = {r["vehicle_id"]: r for r in rows}
-    assert sum(len(r["model_years"]) for r in rows) == 719  # CATALOGUE.md counts table
-    assert sum(len(r["aliases"]) for r in rows) == 280
+    assert sum(len(r["model_years"]) for r in rows) == 725  # CATALOGUE.md counts table
+    assert sum(len(r["aliases"]) for r in rows) == 283
     for r in rows:
         assert r["model_years"] == tuple(sorted(r["model_years"])) and r["model_year"] == r["model_years"][0]
         vehicles = cat.catalogue_vehicles()
@@ -88,7 +88,7 @@ def test_year_filters_match_any_listed_year_and_statistics_count_each_test_once(
     f2023 = fl.fleet_results(year=2023)
     assert "epa-2019-hyx-os9f6eu03ac-0" in f2023.vehicle_ids
     assert len(set(f2023.vehicle_ids)) == len(f2023)
-    assert len(fleet) == len(set(fleet.vehicle_ids)) == 439
+    assert len(fleet) == len(set(fleet.vehicle_ids)) == 442
     assert cat.catalogue_facets()["years"] == list(range(2011, 2025))
 
 
@@ -168,11 +168,20 @@ def test_excluded_vehicles_name_their_rule(text, rule):
 
 
 def test_cli_search_prints_the_excluded_rule(capsys):
+    assert main(["vehicles", "--search", "rivian r1t"]) == 0
+    out = capsys.readouterr().out
+    # Every Rivian R1T test is excluded (PROVENANCE_2024.md §5: its values are not kWh/100 mi; MY2024 has MCT only).
+    assert "no vehicle matches 'rivian r1t'" in out and "rule 10" in out and "Rivian R1T" in out
+    assert "not in the catalogue, because its fuel economy is in a unit no known conversion explains" in out
+    # Three MY2023 R1S tests read as kWh/100 mi match fueleconomy.gov within 1.5 % (CATALOGUE.md rule 10:
+    # 28.8 / 32.5 -> 3370 / 28.8 = 117.0, 3370 / 32.5 = 103.7 MPGe against 47891's 115.6 / 104.4): listed
+    # first, the excluded R1S tests after them.
     assert main(["vehicles", "--search", "rivian"]) == 0
     out = capsys.readouterr().out
-    # Every Rivian test is excluded (PROVENANCE_2024.md §5: its values are not kWh/100 mi; MY2024 has MCT only).
-    assert "no vehicle matches 'rivian'" in out and "rule 10" in out and "Rivian R1S" in out
-    assert "not in the catalogue, because its fuel economy is in a unit no known conversion explains" in out
+    listed, _, after = out.partition("also matched, not in the catalogue: ")
+    for vehicle_id in ("epa-2023-riv-r1s0054r20c-0", "epa-2023-riv-r1s0396r20-1", "epa-2023-riv-r1s0054r22ap-0"):
+        assert vehicle_id in listed
+    assert "no vehicle matches" not in out and "Rivian R1S" in after and "rule 10" in after
 
 
 def test_display_names_are_clean_and_epa_names_kept(rows):
@@ -275,7 +284,7 @@ def test_catalogue_md_lists_each_correction():
         "fe_far_from_label",
         "epa-2023-fmx-pma00006-0",
         "GV70",
-        "| – | **kept** | **439** |",
+        "| – | **kept** | **442** |",
     ):
         assert text in doc, text
 

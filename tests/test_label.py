@@ -215,7 +215,7 @@ def test_matching_finds_the_documented_fueleconomy_ids(checked):
     assert ids["epa-2020-gmx-0050n002ea-0"] == "42191"
     assert ids["epa-2020-prx-fe-y1at-20-0"] == "42383"
     assert ids["epa-2019-tsl-xd219-126944-0"] == "41514"
-    assert len(checked) >= 250  # 280 of the 439 catalogue vehicles match (docs/METHOD.md)
+    assert len(checked) >= 250  # 280 of the 442 catalogue vehicles match (docs/METHOD.md)
 
 
 def test_matching_needs_the_base_model_words():

@@ -110,7 +110,7 @@ def implied_usable(vehicle) -> float | None:
 
 @st.cache_data(show_spinner=False)  # the page shows the running state (components.running)
 def label_check_table() -> pd.DataFrame:
-    """The model's label against fueleconomy.gov's for every matching catalogue vehicle (280 of 439)."""
+    """The model's label against fueleconomy.gov's for every matching catalogue vehicle (280 of 442)."""
     return pd.DataFrame([r.to_dict() for r in label_check()])
 
 

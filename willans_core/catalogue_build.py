@@ -106,7 +106,7 @@ RULES = (
     (
         "fe_unit_unexplained",
         "fuel economy below 50 that no known conversion brings to its own model's fueleconomy.gov values "
-        "(read as kWh/100 mi it is more than 1.5 % off, or most of that maker's such values in the file are)",
+        "(read as kWh/100 mi it is more than 1.5 % off)",
     ),
     (
         "fe_below_road_load",
@@ -683,8 +683,6 @@ def build(rows: list[dict], fueleconomy: list[dict], origins: dict[int, Release]
             continue
         groups.setdefault(test_key(row), []).append(row)
     kept = []
-    sources: dict[str, tuple[dict, list[dict], list[str]]] = {}
-    units: dict[tuple[str, str], Counter] = {}  # (mfr code, file year) -> kWh/100 mi readings confirmed / refuted
     for listings in groups.values():
         listings.sort(key=lambda r: int(r["source_file_year"]))  # stable: file order within a year
         first, later = listings[0], listings[1:]
@@ -737,15 +735,10 @@ def build(rows: list[dict], fueleconomy: list[dict], origins: dict[int, Release]
                 or float(first["target_c_lbf_per_mph2"]) < 0
             ):
                 rule = "out_of_model_range"
-        unit_group = (first["mfr_code"], first["source_file_year"])
-        if rule == "fe_unit_unexplained":
-            units.setdefault(unit_group, Counter())["refuted"] += 1
         if rule is not None:
             removed[rule] += 1
             excluded.append(excluded_row(first, listings, rule, detail, makes, spelled))
             continue
-        if "fe_converted_from_kwh_per_100mi" in reading["flags"]:
-            units.setdefault(unit_group, Counter())["confirmed"] += 1
         flags = list(reading["flags"])
         udds, hwy = reading["udds"], reading["hwy"]
         if len(udds) > 1 or len(hwy) > 1:
@@ -765,7 +758,6 @@ def build(rows: list[dict], fueleconomy: list[dict], origins: dict[int, Release]
         if thesis_id:
             flags.append("thesis_vehicle")
         flags_seen.update(flags)
-        sources[vehicle_id(first)] = (first, listings, flags)
         derived = len(udds) > 1 or len(hwy) > 1 or reading["match"] is not None
         worst = "" if label is None else fmt(100.0 * max(label[1], key=abs))
         kept.append(
@@ -808,22 +800,6 @@ def build(rows: list[dict], fueleconomy: list[dict], origins: dict[int, Release]
                 "source_release": source_release(first, origins.get(int(first["source_file_year"]))),
             }
         )
-    # A maker whose values below 50 mostly fail the kWh/100 mi check in a file prints another unit there
-    # (Rivian MY2022-2023: UCity x value ~ 2900, not 3370): its few rows that pass match by chance.
-    for row in list(kept):
-        first, listings, flags = sources[row["vehicle_id"]]
-        tally = units.get((first["mfr_code"], first["source_file_year"]), Counter())
-        if "fe_converted_from_kwh_per_100mi" in flags and tally["refuted"] > tally["confirmed"]:
-            kept.remove(row)
-            flags_seen.subtract(flags)
-            removed["fe_unit_unexplained"] += 1
-            detail = (
-                f"CD UDDS {row['cd_udds_as_printed']} / CD HWY {row['cd_hwy_as_printed']}; read as kWh/100 mi it "
-                f"matches fueleconomy.gov {row['fueleconomy_gov_id']}, but {tally['refuted']} of "
-                f"{tally['refuted'] + tally['confirmed']} such {first['mfr_code']} MY{first['source_file_year']} "
-                "readings that fueleconomy.gov can check do not: another unit"
-            )
-            excluded.append(excluded_row(first, listings, "fe_unit_unexplained", detail, makes, spelled))
     flags_seen = +flags_seen
     ids = Counter(r["vehicle_id"] for r in kept)
     ids.update(a for r in kept for a in r["aliases"].split(";") if a)
