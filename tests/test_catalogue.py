@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support import read_csv, run_cli
+from support import load_tool, read_csv, run_cli
 
 from willans_core import catalogue as cat
 from willans_core import fleet as fl
@@ -35,7 +35,7 @@ SOURCE = REPO_ROOT / "tools" / "source_data" / "epa_test_car_ev_configs.csv"
 CATALOGUE_MD = REPO_ROOT / "assets" / "vehicles" / "CATALOGUE.md"
 THESIS_FILE = REPO_ROOT / "assets" / "vehicles" / "thesis_vehicles.csv"
 #: Kept rows, CATALOGUE.md "Exclusion rules and counts".
-KEPT = 439  # MY2011-2024: the base extract plus EPA's MY2023 (2024-05-17) and MY2024 releases
+KEPT = 442  # MY2011-2024: the base extract plus EPA's MY2023 (2024-05-17) and MY2024 releases
 ID_PATTERN = re.compile(r"^epa-(\d{4})-([a-z0-9]+(?:-[a-z0-9]+)*)-(\d)$")
 #: Words that name a plug-in hybrid or range extender (none may remain).
 PHEV_WORDS = re.compile(r"phev|plug-in|\brex\b|energi|e-hybrid|hybrid|\bt8\b|a3 e-tron|volt\b|prius", re.I)
@@ -89,7 +89,7 @@ def test_every_kept_row_is_a_valid_battery_electric_vehicle(rows, build):
 def test_flagged_fuel_economy_is_derived_as_documented(rows):
     converted = [r for r in rows if "fe_converted_from_kwh_per_100mi" in r["flags"]]
     repeats = [r for r in rows if "fe_mean_of_repeats" in r["flags"]]
-    assert len(converted) == 44 and len(repeats) == 23  # CATALOGUE.md flag table
+    assert len(converted) == 47 and len(repeats) == 23  # CATALOGUE.md flag table
     for r in converted:
         # MPGe = 33.7 kWh/gal × 100 / (mean kWh/100 mi), Eq. (3.21); confirmed by a fueleconomy.gov id.
         for printed, used in ((r["cd_udds_as_printed"], r["city_mpge"]), (r["cd_hwy_as_printed"], r["highway_mpge"])):
@@ -130,10 +130,10 @@ def test_thesis_vehicles_in_the_catalogue_carry_the_thesis_road_load(rows):
         assert thesis_vehicle.preset != cat.CATALOGUE_PRESET
 
 
-def test_rebuild_gives_the_same_bytes(tmp_path, build, capsys):
+def test_rebuild_gives_the_same_bytes(tmp_path, capsys):
     # The base extract plus EPA's own MY2023 and MY2024 workbooks (the defaults), through the tools script.
     out = tmp_path / "epa_catalogue.csv"
-    assert build.main(["--base", str(SOURCE), "--out", str(tmp_path)]) == 0
+    assert load_tool("build_catalogue").main(["--base", str(SOURCE), "--out", str(tmp_path)]) == 0
     printed = capsys.readouterr().out
     assert out.read_bytes() == cat.CATALOGUE_FILE.read_bytes()
     assert (tmp_path / "epa_excluded.csv").read_bytes() == cat.EXCLUDED_FILE.read_bytes()
@@ -147,8 +147,8 @@ def test_rebuild_gives_the_same_bytes(tmp_path, build, capsys):
     assert f"| – | **kept** | **{KEPT}** |" in printed and f"| – | **kept** | **{KEPT}** |" in doc
 
 
-def test_build_refuses_missing_source(tmp_path, build, capsys):
-    assert build.main(["--base", str(tmp_path / "none.csv"), "--out", str(tmp_path / "x")]) == 2
+def test_build_refuses_missing_source(tmp_path, capsys):
+    assert load_tool("build_catalogue").main(["--base", str(tmp_path / "none.csv"), "--out", str(tmp_path / "x")]) == 2
     assert "not found" in capsys.readouterr().err
 
 

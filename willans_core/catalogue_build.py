@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 import csv
 import re
-import sys
 from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
@@ -34,6 +33,7 @@ from pathlib import Path
 from .assets import ASSETS_DIR
 from .errors import ParameterError
 from .testcar import Release, check_release_path, merge_releases, read_release
+from .units import KG_PER_LB, WH_PER_GALLON_EQUIVALENT
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 #: Build inputs kept with the source checkout (tools/source_data/README.md); not in the wheel.
@@ -106,7 +106,7 @@ RULES = (
     (
         "fe_unit_unexplained",
         "fuel economy below 50 that no known conversion brings to its own model's fueleconomy.gov values "
-        "(read as kWh/100 mi it is more than 1.5 % off, or most of that maker's such values in the file are)",
+        "(read as kWh/100 mi it is more than 1.5 % off)",
     ),
     (
         "fe_below_road_load",
@@ -233,8 +233,8 @@ class Makes:
     """What is a make, from fueleconomy.gov's EV table and the Test Car List itself (no list of bad names).
 
     * a **known make** is one fueleconomy.gov lists (compared letters and digits only: ``Rolls Royce``
-      = ``Rolls-Royce``), or one the Test Car List prints for rows of its manufacturer code whose
-      model does not name another make;
+      = ``Rolls-Royce``), or one the Test Car List prints in the make column where that passes the
+      tests below;
     * a make field is **not a make** when it is a year (``2024``), holds a digit (``Polestar 2``,
       ``C40 Recharge Twin``), is one of fueleconomy.gov's model names (``Model S``), is a known make
       followed by one of that make's model names (``Tesla Model S``), or names a make under which
@@ -628,10 +628,6 @@ def repair_dropped_digit(row, make, years, udds, hwy, labels):
     return city, highway, found[2]
 
 
-#: Wall energy of one MPGe [Wh/mi]: 33,700 Wh/gal (docs/METHOD.md Eq. 3.21).
-WH_PER_GALLON_EQUIVALENT = 33_700.0
-
-
 def road_load_wh_per_mi(row: dict) -> dict[str, float]:
     """Energy the road load (A + Bv + Cv², no inertia) dissipates per mile on the UDDS and HWFET [Wh/mi].
 
@@ -641,7 +637,7 @@ def road_load_wh_per_mi(row: dict) -> dict[str, float]:
     import numpy as np
 
     from .cycles import load_cycle
-    from .units import road_load_to_si
+    from .units import J_PER_WH, M_PER_MI, road_load_to_si
 
     a, b, c = road_load_to_si(
         float(row["target_a_lbf"]), float(row["target_b_lbf_per_mph"]), float(row["target_c_lbf_per_mph2"])
@@ -652,8 +648,8 @@ def road_load_wh_per_mi(row: dict) -> dict[str, float]:
         v = 0.5 * (cycle.speed_mps[:-1] + cycle.speed_mps[1:])
         dt = np.diff(cycle.time_s) * cycle.step_mask
         energy_j = float(np.sum((a + b * v + c * v * v) * v * dt))
-        miles = float(np.sum(v * dt)) / 1609.344
-        out[key] = energy_j / 3600.0 / miles
+        miles = float(np.sum(v * dt)) / M_PER_MI
+        out[key] = energy_j / J_PER_WH / miles
     return out
 
 
@@ -693,8 +689,6 @@ def build(rows: list[dict], fueleconomy: list[dict], origins: dict[int, Release]
             continue
         groups.setdefault(test_key(row), []).append(row)
     kept = []
-    sources: dict[str, tuple[dict, list[dict], list[str]]] = {}
-    units: dict[tuple[str, str], Counter] = {}  # (mfr code, file year) -> kWh/100 mi readings confirmed / refuted
     for listings in groups.values():
         listings.sort(key=lambda r: int(r["source_file_year"]))  # stable: file order within a year
         first, later = listings[0], listings[1:]
@@ -741,21 +735,16 @@ def build(rows: list[dict], fueleconomy: list[dict], origins: dict[int, Release]
             rule, detail = "fe_implausibly_high", f"{fmt(reading['city'])} / {fmt(reading['highway'])} MPGe"
         if rule is None:
             city, highway = reading["city"], reading["highway"]
-            mass_kg = float(first["etw_lb"]) * 0.45359237
+            mass_kg = float(first["etw_lb"]) * KG_PER_LB
             if (
                 not (300 <= mass_kg <= 10_000 and 10 <= city <= 500 and 10 <= highway <= 500)
                 or float(first["target_c_lbf_per_mph2"]) < 0
             ):
                 rule = "out_of_model_range"
-        unit_group = (first["mfr_code"], first["source_file_year"])
-        if rule == "fe_unit_unexplained":
-            units.setdefault(unit_group, Counter())["refuted"] += 1
         if rule is not None:
             removed[rule] += 1
             excluded.append(excluded_row(first, listings, rule, detail, makes, spelled))
             continue
-        if "fe_converted_from_kwh_per_100mi" in reading["flags"]:
-            units.setdefault(unit_group, Counter())["confirmed"] += 1
         flags = list(reading["flags"])
         udds, hwy = reading["udds"], reading["hwy"]
         if len(udds) > 1 or len(hwy) > 1:
@@ -775,7 +764,6 @@ def build(rows: list[dict], fueleconomy: list[dict], origins: dict[int, Release]
         if thesis_id:
             flags.append("thesis_vehicle")
         flags_seen.update(flags)
-        sources[vehicle_id(first)] = (first, listings, flags)
         derived = len(udds) > 1 or len(hwy) > 1 or reading["match"] is not None
         worst = "" if label is None else fmt(100.0 * max(label[1], key=abs))
         kept.append(
@@ -818,22 +806,6 @@ def build(rows: list[dict], fueleconomy: list[dict], origins: dict[int, Release]
                 "source_release": source_release(first, origins.get(int(first["source_file_year"]))),
             }
         )
-    # A maker whose values below 50 mostly fail the kWh/100 mi check in a file prints another unit there
-    # (Rivian MY2022-2023: UCity x value ~ 2900, not 3370): its few rows that pass match by chance.
-    for row in list(kept):
-        first, listings, flags = sources[row["vehicle_id"]]
-        tally = units.get((first["mfr_code"], first["source_file_year"]), Counter())
-        if "fe_converted_from_kwh_per_100mi" in flags and tally["refuted"] > tally["confirmed"]:
-            kept.remove(row)
-            flags_seen.subtract(flags)
-            removed["fe_unit_unexplained"] += 1
-            detail = (
-                f"CD UDDS {row['cd_udds_as_printed']} / CD HWY {row['cd_hwy_as_printed']}; read as kWh/100 mi it "
-                f"matches fueleconomy.gov {row['fueleconomy_gov_id']}, but {tally['refuted']} of "
-                f"{tally['refuted'] + tally['confirmed']} such {first['mfr_code']} MY{first['source_file_year']} "
-                "readings that fueleconomy.gov can check do not: another unit"
-            )
-            excluded.append(excluded_row(first, listings, "fe_unit_unexplained", detail, makes, spelled))
     flags_seen = +flags_seen
     ids = Counter(r["vehicle_id"] for r in kept)
     ids.update(a for r in kept for a in r["aliases"].split(";") if a)
@@ -1010,7 +982,9 @@ def run(
         if not Path(path).is_file():
             raise ParameterError(f"fueleconomy.gov table {path} not found")
     given = {Path(p).resolve() for p in releases}
-    chosen = [*(d for d in DEFAULT_RELEASES if defaults and d.resolve() not in given), *releases]
+    # The shipped workbooks live in the source checkout; an installed package has only the user's releases.
+    shipped = [d for d in DEFAULT_RELEASES if defaults and d.is_file() and d.resolve() not in given]
+    chosen = [*shipped, *releases]
     rows, origins, total = load_releases(base, [Path(p) for p in chosen])
     labels = [r for path in fueleconomy for r in read_csv(Path(path))]
     kept, removed, flags, excluded = build(rows, labels, origins)
@@ -1108,17 +1082,14 @@ def register_cli(add) -> None:
     build_parser.set_defaults(func=run_args)
 
 
-def main(argv: list[str] | None = None) -> int:
-    """``tools/build_catalogue.py``: the same options as ``python -m willans_core catalogue build``."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
-    add_arguments(parser)
-    args = parser.parse_args(argv)
-    try:
-        print(run_args(args)[1])
-    except ParameterError as exc:
-        print(f"catalogue build: {exc}", file=sys.stderr)
-        return 2
-    return 0
-
-
-__all__ = ["DEFAULT_RELEASES", "RULES", "build", "diff", "diff_text", "main", "register_cli", "run"]
+__all__ = [
+    "DEFAULT_RELEASES",
+    "RULES",
+    "add_arguments",
+    "build",
+    "diff",
+    "diff_text",
+    "register_cli",
+    "run",
+    "run_args",
+]
