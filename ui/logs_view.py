@@ -312,6 +312,7 @@ def request_fit(inputs: tuple) -> None:
     """The Fit button's callback: remember what to fit; the page fits on this run, with a running state."""
     state.set_log_fit_inputs(inputs)
     state.set_widget(_FIT_REQUEST, True)
+    state.set_log_setting("source", "fit")  # the page predicts and plots with the fit once it is there
 
 
 def take_fit_request() -> bool:
@@ -446,6 +447,7 @@ def bound_lines(report: LogsFitReport) -> list[str]:
     out = []
     for hit in report.fit.bounds:
         label, unit, _ = _SHOWN[hit.name]
+        label = label[:1].upper() + label[1:]
         value = f"{_shown(hit.name, hit.value):.4g} {unit}"
         if hit.kind in ("lower", "upper"):
             out.append(f"{label} is at its {hit.kind} limit ({value}): the trips ask for a value beyond it.")
