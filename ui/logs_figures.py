@@ -125,7 +125,7 @@ def willans_cloud(view, title: str, params_label: str):
                 name=f"the same, with this trip's mean cold term (+{view.cold_w / 1000:.2f} kW)",
             )
         )
-    style(fig, title, "tractive power P_TR [kW]", "battery power less HVAC, P_bat − P_HVAC [kW]", height=560)
+    style(fig, title, "tractive power P_TR [kW]", "P_bat − P_HVAC [kW]", height=560)
     return fig, df
 
 

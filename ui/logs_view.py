@@ -606,3 +606,38 @@ def report_content() -> dict | None:
             f"Extra battery power of a cold battery, fitted: {text.chart(vehicle.name)}",
         )
     return {"lines": lines, "tables": tables, "figures": figures}
+
+
+def sample_figures() -> dict:
+    """The logs page's three figures for one shipped winter trip fitted on its own ("logs/..." -> (figure, frame)).
+
+    For the figure-rendering test (``ui.report.page_figures``): the calls the page makes, without a session.
+    Empty when the sample is not in this installation.
+    """
+    from ui import logs_figures
+
+    name = "TripB03.csv"
+    try:
+        data = (SAMPLE_DIR / "1hz" / name).read_bytes()
+    except OSError:
+        return {}
+    log = read_log(data, name=name)
+    vehicle = load_vehicle(DEFAULT_VEHICLE)
+    params = fit_logs([log], vehicle, resamples=0).fit.params
+    view = trip_view(predict_trip(log, vehicle, params), log, params)
+    curve, marks = cold_inputs(params, [log])
+    return {
+        "logs/power": logs_figures.power_over_time(
+            view, f"Battery power, measured and predicted (fit to the trips): {text.chart(name)} with {vehicle.name}"
+        ),
+        "logs/willans": logs_figures.willans_cloud(
+            view, f"Each second on the bi-directional Willans line: {text.chart(name)}", "fit to the trips"
+        ),
+        "logs/cold": logs_figures.cold_curve(
+            curve,
+            marks,
+            params.cold_reference_c,
+            params.cold_w_per_k,
+            f"Extra battery power of a cold battery, fitted: {vehicle.name}",
+        ),
+    }

@@ -231,6 +231,9 @@ def page_figures(vehicle, cycle, params, *, view_independent: bool = True) -> di
         "fitted offset [W]",
         "fitted ME [%]",
     )
+    from ui import logs_view
+
+    out.update(logs_view.sample_figures())  # the Real-world logs page's figures, on a shipped trip
     import numpy as np
 
     p_out = np.linspace(0.0, 20.0, 200)
