@@ -317,6 +317,7 @@ def request_fit(inputs: tuple) -> None:
     """The Fit button's callback: remember what to fit; the page fits on this run, with a running state."""
     state.set_log_fit_inputs(inputs)
     state.set_widget(_FIT_REQUEST, True)
+    state.set_log_setting("source", "fit")  # the page predicts and plots with the fit once it is there
 
 
 def take_fit_request() -> bool:
@@ -451,6 +452,7 @@ def bound_lines(report: LogsFitReport) -> list[str]:
     out = []
     for hit in report.fit.bounds:
         label, unit, _ = _SHOWN[hit.name]
+        label = label[:1].upper() + label[1:]
         value = f"{_shown(hit.name, hit.value):.4g} {unit}"
         if hit.kind in ("lower", "upper"):
             out.append(f"{label} is at its {hit.kind} limit ({value}): the trips ask for a value beyond it.")
@@ -609,3 +611,38 @@ def report_content() -> dict | None:
             f"Extra battery power of a cold battery, fitted: {text.chart(vehicle.name)}",
         )
     return {"lines": lines, "tables": tables, "figures": figures}
+
+
+def sample_figures() -> dict:
+    """The logs page's three figures for one shipped winter trip fitted on its own ("logs/..." -> (figure, frame)).
+
+    For the figure-rendering test (``ui.report.page_figures``): the calls the page makes, without a session.
+    Empty when the sample is not in this installation.
+    """
+    from ui import logs_figures
+
+    name = "TripB03.csv"
+    try:
+        data = (SAMPLE_DIR / "1hz" / name).read_bytes()
+    except OSError:
+        return {}
+    log = read_log(data, name=name)
+    vehicle = load_vehicle(DEFAULT_VEHICLE)
+    params = fit_logs([log], vehicle, resamples=0).fit.params
+    view = trip_view(predict_trip(log, vehicle, params), log, params)
+    curve, marks = cold_inputs(params, [log])
+    return {
+        "logs/power": logs_figures.power_over_time(
+            view, f"Battery power, measured and predicted (fit to the trips): {text.chart(name)} with {vehicle.name}"
+        ),
+        "logs/willans": logs_figures.willans_cloud(
+            view, f"Each second on the bi-directional Willans line: {text.chart(name)}", "fit to the trips"
+        ),
+        "logs/cold": logs_figures.cold_curve(
+            curve,
+            marks,
+            params.cold_reference_c,
+            params.cold_w_per_k,
+            f"Extra battery power of a cold battery, fitted: {vehicle.name}",
+        ),
+    }

@@ -387,7 +387,9 @@ def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return np.linalg.lstsq(a, b, rcond=None)[0]
 
 
-def _box_qp(h: np.ndarray, g: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+def _box_qp(
+    h: np.ndarray, g: np.ndarray, low: np.ndarray, high: np.ndarray, warm: tuple | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Minimise ``βᵀHβ − 2gᵀβ`` over ``low ≤ β ≤ high`` (H positive semi-definite, a few dimensions).
 
     The primal active-set method for bound constraints (Nocedal and Wright,
@@ -395,13 +397,21 @@ def _box_qp(h: np.ndarray, g: np.ndarray, low: np.ndarray, high: np.ndarray) -> 
     for the free variables with the working set held, step as far as the box
     allows, add the blocking bound, and drop the bound whose multiplier has the
     wrong sign once no step is left. Finite for a convex problem; bounds may
-    be infinite, and a variable with ``low == high`` stays there.
+    be infinite, and a variable with ``low == high`` stays there. ``warm``,
+    the ``(x, working set)`` a neighbouring problem ended with, is the start
+    (a profile's next point usually ends on the same set in one solve).
+    Returns the minimiser and its working set (-1 at low, +1 at high, 0 free).
     """
     m = g.size
     fixed = low == high
-    x = np.where(np.isfinite(low), low, np.where(np.isfinite(high), high, 0.0))
-    x = np.where(fixed, low, x)
-    at = np.where(np.isfinite(low) | np.isfinite(high) | fixed, np.where(np.isfinite(low), -1, 1), 0)
+    if warm is not None:
+        x0, at0 = warm
+        at = np.where(fixed, -1, at0).astype(int)
+        x = np.where(at < 0, low, np.where(at > 0, high, np.clip(x0, low, high)))
+    else:
+        x = np.where(np.isfinite(low), low, np.where(np.isfinite(high), high, 0.0))
+        x = np.where(fixed, low, x)
+        at = np.where(np.isfinite(low) | np.isfinite(high) | fixed, np.where(np.isfinite(low), -1, 1), 0)
     scale = np.abs(h).max() * (1.0 + np.abs(x).max()) + np.abs(g).max() + 1e-300
     for _ in range(10 * m + 10):
         free = at == 0
@@ -415,7 +425,7 @@ def _box_qp(h: np.ndarray, g: np.ndarray, low: np.ndarray, high: np.ndarray) -> 
             grad = h @ x - g  # half the gradient of the objective
             wrong = (~fixed) & (((at < 0) & (grad < -1e-12 * scale)) | ((at > 0) & (grad > 1e-12 * scale)))
             if not wrong.any():
-                return x
+                return x, at
             j = int(np.argmax(np.where(wrong, np.abs(grad), -1.0)))
             at[j] = 0
             continue
@@ -432,7 +442,7 @@ def _box_qp(h: np.ndarray, g: np.ndarray, low: np.ndarray, high: np.ndarray) -> 
         if block >= 0:
             x[block] = low[block] if side < 0 else high[block]
             at[block] = side
-    return np.clip(x, low, high)
+    return np.clip(x, low, high), at
 
 
 class _Profile:
@@ -452,6 +462,7 @@ class _Profile:
                 low[k] = high[k] = value
                 self.unidentified.append(self.names[k])
         self.low, self.high = low, high
+        self._warm: tuple | None = None
 
     def theta(self, u: float, beta: np.ndarray) -> np.ndarray:
         return np.array([u, beta[0] / u, beta[1], beta[2], beta[3]])
@@ -464,7 +475,8 @@ class _Profile:
         a = np.array([u, 0.0, 0.0, 0.0, 0.0])
         h = b.T @ s.xtx @ b
         g = b.T @ (s.xty - s.xtx @ a)
-        beta = _box_qp(h, g, self.low, self.high)
+        beta, at = _box_qp(h, g, self.low, self.high, self._warm)
+        self._warm = (beta, at)
         return s.sse(self.theta(u, beta)), beta
 
 
@@ -482,7 +494,7 @@ def _solve_sums(sums: TripSums, limits: Mapping[str, tuple[float, float]], defau
         inf = np.inf
         low = np.array([-inf, -inf, prof.low[1], prof.low[2], prof.low[3]])
         high = np.array([inf, inf, prof.high[1], prof.high[2], prof.high[3]])
-        theta = _box_qp(sums.xtx, sums.xty, low, high)
+        theta, _ = _box_qp(sums.xtx, sums.xty, low, high)
         rf = theta[1] * theta[0]
         if np.all(np.isfinite(theta)) and u_low <= theta[0] <= u_high and prof.low[0] <= rf <= prof.high[0]:
             return theta, prof.unidentified
@@ -639,7 +651,7 @@ def _relaxed_sse(sums: TripSums, limits: Mapping[str, tuple[float, float]]) -> f
     names = ("offset_w", "accessory_w", "cold_w_per_k")
     low = np.array([-inf, -inf, *(limits[n][0] for n in names)])
     high = np.array([inf, inf, *(limits[n][1] for n in names)])
-    return sums.sse(_box_qp(sums.xtx, sums.xty, low, high))
+    return sums.sse(_box_qp(sums.xtx, sums.xty, low, high)[0])
 
 
 def _fit_at(sums: TripSums, j: int | None, base: PowertrainParams, locks: dict, limits: dict) -> LogFit:
