@@ -174,6 +174,10 @@ def _page_figures(vehicle, cycle, params, *, view_independent: bool) -> dict:
         pages["compare"] = page_figures.compare(thesis)
         pages["compare-per-tonne"] = page_figures.compare(thesis, per_tonne=True)
         pages["fleet"] = page_figures.fleet(pd.DataFrame(fleet_results(charge_efficiency=0.88).columns()))
+        from ui import logs_view
+
+        # The Real-world logs page's figures, on a shipped trip ("logs/..." keys), drawn once.
+        pages["logs"] = {key.split("/", 1)[1]: item for key, item in logs_view.sample_figures().items()}
     else:  # the same for every view: drawn once
         pages["learn"] = {"learn_net_line": pages["learn"]["learn_net_line"]}
     if cycle.cycle_id not in page_figures.BAG1_CYCLES:

@@ -1056,6 +1056,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run_args(args: argparse.Namespace) -> tuple[dict, str]:
+    """Run the build from the CLI's parsed arguments (``catalogue build``)."""
     return run(
         args.out,
         base=args.base,
