@@ -64,6 +64,8 @@ MIN_TRIPS_FOR_INTERVALS = 3
 #: Interval level of the bootstrap intervals.
 INTERVAL_LEVEL = 0.90
 _COLUMNS = ("propel", "regen", "moving", "always", "cold")
+#: Half-width of the narrow profile scan around a hinted 1/ME (about ±3 points of ME near 90 %).
+_U_HINT_HALF_WIDTH = 0.04
 _U_LIMITS = (1.0 / HARD_LIMITS["marginal_efficiency"][1], 1.0 / HARD_LIMITS["marginal_efficiency"][0])
 
 
@@ -480,7 +482,12 @@ class _Profile:
         return s.sse(self.theta(u, beta)), beta
 
 
-def _solve_sums(sums: TripSums, limits: Mapping[str, tuple[float, float]], defaults: Mapping[str, float]):
+def _solve_sums(
+    sums: TripSums,
+    limits: Mapping[str, tuple[float, float]],
+    defaults: Mapping[str, float],
+    u_hint: float | None = None,
+):
     """Column coefficients of the best fit in the box, and the parameters left unidentified."""
     prof = _Profile(sums, limits, defaults)
     me_low, me_high = limits["marginal_efficiency"]
@@ -499,14 +506,31 @@ def _solve_sums(sums: TripSums, limits: Mapping[str, tuple[float, float]], defau
         if np.all(np.isfinite(theta)) and u_low <= theta[0] <= u_high and prof.low[0] <= rf <= prof.high[0]:
             return theta, prof.unidentified
     # Profile over u: a scan, then Brent's method around the best point, then an exact polish.
+    # With a hint (the fit to all trips, for a resample or a left-out trip) the scan is a narrow one around it,
+    # widened to the whole range when its best point lies on its edge.
     grid = np.linspace(u_low, u_high, 13)
-    values = [prof.solve(u)[0] for u in grid]
+    if u_hint is not None and u_low < u_hint < u_high:
+        narrow = np.linspace(max(u_low, u_hint - _U_HINT_HALF_WIDTH), min(u_high, u_hint + _U_HINT_HALF_WIDTH), 5)
+        values = [prof.solve(u)[0] for u in narrow]
+        i = int(np.argmin(values))
+        if 0 < i < narrow.size - 1 or narrow[i] in (u_low, u_high):
+            grid = narrow
+        else:
+            values = [prof.solve(u)[0] for u in grid]
+    else:
+        values = [prof.solve(u)[0] for u in grid]
     i = int(np.argmin(values))
     lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-    u_best = _brent(lambda x: prof.solve(x)[0], lo, hi, grid[i], values[i])
-    candidates = [u_best, u_low, u_high]
-    best_u = min(candidates, key=lambda x: prof.solve(x)[0])
-    _, beta = prof.solve(best_u)
+    seen: dict[float, tuple[float, np.ndarray]] = {}
+
+    def sse_at(u: float) -> float:
+        if u not in seen:
+            seen[u] = prof.solve(u)
+        return seen[u][0]
+
+    u_best = _brent(sse_at, lo, hi, grid[i], values[i], tol=1e-9)
+    best_u = min([u_best, lo, hi], key=sse_at)  # the bracket's ends: the optimum may sit on a hard limit
+    beta = seen[best_u][1]
     theta = prof.theta(best_u, beta)
     return _polish(sums, prof, theta), prof.unidentified
 
@@ -601,6 +625,7 @@ def fit_sums(
     base: PowertrainParams,
     locks: Mapping[str, float] | None = None,
     regen_limit: str | int | None = "none",
+    u_hint: float | None = None,
 ) -> LogFit:
     """Fit the parameters to summed trips (see the module doc).
 
@@ -618,6 +643,9 @@ def fit_sums(
         best when it lowers the squared error by at least
         :data:`REGEN_LIMIT_MIN_GAIN` (the data says so); ``"none"``: no limit;
         an int: that grid index.
+    u_hint : float, optional
+        ``1/ME`` of a nearby fit (the fit to all trips, for a resample): the
+        profile then scans around it first.
 
     Returns
     -------
@@ -628,11 +656,11 @@ def fit_sums(
     if sums.duration_s <= 0:
         raise FitError("no seconds to fit")
     if regen_limit == "none" or regen_limit is None:
-        return _fit_at(sums, None, base, locks, limits)
+        return _fit_at(sums, None, base, locks, limits, u_hint)
     if isinstance(regen_limit, int) and not isinstance(regen_limit, bool):
         if not 0 <= regen_limit < REGEN_LIMIT_GRID_W.size:
             raise ParameterError(f"regen limit index {regen_limit} is outside 0..{REGEN_LIMIT_GRID_W.size - 1}")
-        return _fit_at(sums, regen_limit, base, locks, limits)
+        return _fit_at(sums, regen_limit, base, locks, limits, u_hint)
     if regen_limit != "auto":
         raise ParameterError(f"regen_limit {regen_limit!r:.40} is not 'auto', 'none' or a grid index")
     free = _fit_at(sums, None, base, locks, limits)
@@ -654,11 +682,13 @@ def _relaxed_sse(sums: TripSums, limits: Mapping[str, tuple[float, float]]) -> f
     return sums.sse(_box_qp(sums.xtx, sums.xty, low, high)[0])
 
 
-def _fit_at(sums: TripSums, j: int | None, base: PowertrainParams, locks: dict, limits: dict) -> LogFit:
+def _fit_at(
+    sums: TripSums, j: int | None, base: PowertrainParams, locks: dict, limits: dict, u_hint: float | None = None
+) -> LogFit:
     """The fit with the regen column limited at grid index ``j`` (None: no limit)."""
     limited = sums.with_limit(j)
     defaults = {n: float(getattr(base, n)) for n in TUNED_PARAMETERS} | {"cold_w_per_k": 0.0}
-    theta, unidentified = _solve_sums(limited, limits, defaults)
+    theta, unidentified = _solve_sums(limited, limits, defaults, u_hint)
     params = _params_of(theta, base)
     if locks:  # a locked value comes back exactly as given, not through 1/(1/ME)
         exact = {k: float(v) for k, v in locks.items() if k != "cold_w_per_k"}
@@ -926,7 +956,7 @@ def fit_logs(
         rest = [all_sums[j] for j in used if j != i]
         if not rest:
             continue
-        held_out = fit_sums(_total(rest), base=base, locks=locks, regen_limit=regen_limit)
+        held_out = fit_sums(_total(rest), base=base, locks=locks, regen_limit=regen_limit, u_hint=fit.theta[0])
         loo.append(
             _trip_result(log, all_sums[i].with_limit(held_out.limit_index), held_out.theta, log.name not in excluded)
         )
@@ -954,7 +984,7 @@ def _bootstrap(sums, fit: LogFit, base, locks, resamples: int, seed: int) -> dic
         weighted: dict = {k: np.tensordot(counts, v, axes=1) for k, v in stack.items()}
         resample = TripSums(names=(), **weighted)
         # The regen limit stays where the fit to all trips put it: intervals are conditional on it.
-        params = fit_sums(resample, base=base, locks=locks, regen_limit=fit.limit_index).params
+        params = fit_sums(resample, base=base, locks=locks, regen_limit=fit.limit_index, u_hint=fit.theta[0]).params
         for name in LOG_PARAMETERS:
             values[name].append(params.value(name))
     tail = 100.0 * (1.0 - INTERVAL_LEVEL) / 2.0
