@@ -246,3 +246,4 @@ with st.expander("Saved tunings (shared on this server)"):
 uncertainty_box = st.container()
 with tuned_box:
     _tuned(vehicle, cycle, selection_slot, uncertainty_box, {"fitting": FITTING})
+uncertainty_view.warm(vehicle, params)  # after the page is drawn: the uncertainty block's work, ahead of its toggle

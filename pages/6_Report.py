@@ -5,6 +5,7 @@ import streamlit as st
 from ui import components, export, report, state, text
 
 vehicle, cycle, params = components.page("Report")
+export.warm_renderer()  # Chromium for the ZIP starts while the page is read, not when Prepare is clicked
 
 st.title("Report & export")
 st.markdown(
@@ -56,7 +57,7 @@ if export.chromium_available():
         "Prepare a ZIP of all figures (PNG and SVG)",
         key="w_report_zip_prepare",
         icon=":material/folder_zip:",
-        help="Renders every figure on the server with kaleido and Chromium; it can take half a minute.",
+        help="Renders every figure on the server with kaleido and Chromium.",
     ):
         with zip_status.status("Preparing the ZIP of all figures…", state="running", expanded=True) as running:
             data, images = _prepare_zip(running)
@@ -82,7 +83,7 @@ if export.chromium_available():
         )
     else:
         zip_status.caption(
-            "The ZIP is rendered on the server when asked for (up to half a minute); a change of vehicle, cycle or "
+            "The ZIP is rendered on the server when asked for; a change of vehicle, cycle or "
             "parameters asks for a new one."
         )
 else:

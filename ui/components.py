@@ -48,7 +48,42 @@ PAGE_CSS = """<style>
   pointer-events: none; font-size: 12px !important; }
 .plotly-notifier .notifier-note { padding: 4px 10px !important; margin: 0 0 4px 0 !important;
   max-width: 460px !important; white-space: nowrap; overflow: hidden; text-overflow: ellipsis; }
+/* The SVG buttons under each chart (an HTML button: the browser saves the chart, see SVG_SCRIPT). */
+button.willans-svg { font: inherit; font-size: 0.875rem; line-height: 1.6; padding: 0.25rem 0.75rem;
+  min-height: 2.5rem; border-radius: 0.5rem; border: 1px solid rgba(49, 51, 63, 0.2); background: #fff;
+  color: inherit; cursor: pointer; white-space: nowrap; }
+button.willans-svg:hover { border-color: #ff4b4b; color: #ff4b4b; }
 </style>"""
+
+#: Saves a chart as SVG in the browser with Plotly's own downloadImage (the toolbar's camera button, switched to SVG
+#: for the one click): no server round trip and no kaleido. A button finds its chart by the chart's key, else as the
+#: nearest chart before it. Installed once per window; buttons are plain HTML (``svg_chart_button``).
+SVG_SCRIPT = """<script>
+(() => {
+  if (window.__willansSvg) return;
+  window.__willansSvg = true;
+  const chartOf = (button) => {
+    const key = button.dataset.chart;
+    const keyed = key && document.querySelector(".st-key-" + CSS.escape(key) + " .js-plotly-plot");
+    if (keyed) return keyed;
+    for (let el = button; el; el = el.parentElement) {
+      const plot = el.previousElementSibling && el.previousElementSibling.querySelector(".js-plotly-plot");
+      if (plot) return plot;
+    }
+    return null;
+  };
+  document.addEventListener("click", (event) => {
+    const button = event.target.closest && event.target.closest("button.willans-svg");
+    if (!button) return;
+    const gd = chartOf(button);
+    const camera = gd && gd.querySelector('.modebar-btn[data-title^="Download plot"]');
+    if (!camera || !gd._context) return;
+    const saved = gd._context.toImageButtonOptions || {};
+    gd._context.toImageButtonOptions = Object.assign({}, saved, { format: "svg", scale: 1 });
+    try { camera.click(); } finally { gd._context.toImageButtonOptions = saved; }
+  }, true);
+})();
+</script>"""
 
 
 #: The header's menu. With client.toolbarMode = "minimal" Streamlit draws its header toolbar, and with it the
@@ -124,6 +159,7 @@ def page(title: str, icon: str = ":material/battery_charging_full:", *, live_sel
     st.set_page_config(page_title=f"{title} · Willans EV Lab", page_icon=icon, layout="wide", menu_items=MENU_ITEMS)
     install_error_handler()
     st.html(PAGE_CSS)
+    st.html(SVG_SCRIPT, unsafe_allow_javascript=True)
     try:
         check_assets()
         state.init()
@@ -272,12 +308,25 @@ def chart(fig, df, name: str, *, key: str | None = None, missing_ok: tuple[str, 
     )
     row = st.container(horizontal=True, gap="small")
     csv_button(row, df, stem, key=f"csv_{key or name}", label="CSV data")
-    svg_button(row, fig, stem, key=f"svg_{key or name}")
+    svg_chart_button(row, key or f"chart_{name}")
     return event
 
 
+def svg_chart_button(where, chart_key: str) -> None:
+    """An SVG download of the chart drawn under ``chart_key``, saved by the browser (``SVG_SCRIPT``).
+
+    The chart is on the page already, so Plotly draws the SVG from it (about a tenth of a second); the file
+    name and size are the chart's toolbar settings (``export.toolbar_config``).
+    """
+    where.html(
+        f'<button type="button" class="willans-svg" data-chart="{text.html(chart_key)}">SVG image</button>',
+        width="content",
+    )
+
+
 def svg_button(where, figure, stem: str, *, key: str) -> None:
-    """A download button for a figure as SVG, rendered on the server when clicked (kaleido and Chromium).
+    """A download button for a figure not on the page as SVG, rendered on the server when clicked (kaleido and
+    Chromium); a chart on the page uses ``svg_chart_button``.
 
     ``figure``: a figure, or a callable that builds one (then only a click builds it).
     """

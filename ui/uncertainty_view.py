@@ -7,6 +7,7 @@ shows through the cached wrappers here; figures and tables come from ``ui.uncert
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
@@ -80,6 +81,40 @@ def prediction_rows(_result, key: tuple) -> list[dict]:
             }
         )
     return rows
+
+
+@st.cache_resource(max_entries=64, show_spinner=False)
+def _tune_figures(vehicle, params, level, spread_pct) -> dict:
+    """Tune's three uncertainty figures, cached: a rerun with the same parameters (the toggle, another control)
+    draws them again without building them (they took most of the block's server time)."""
+    from ui import page_figures
+
+    figs = page_figures.uncertainty(vehicle, None, params, level=level, spread_pct=spread_pct)
+    return {name: figs[name] for name in ("uncertainty_cloud", "uncertainty_net_line", "uncertainty_correlation")}
+
+
+_WARMED: set = set()
+_WARM_LOCK = threading.Lock()
+
+
+def warm(vehicle, params) -> None:
+    """In the background, once per vehicle and regen settings: import the uncertainty figures' plotting stack and
+    compute the posterior, so that switching "How sure are we?" on finds both ready."""
+    key = (vehicle, params.cutoff_mps, params.max_regen_w)
+    with _WARM_LOCK:
+        if key in _WARMED:
+            return
+        _WARMED.add(key)
+
+    def run() -> None:
+        try:
+            from ui import uncertainty_figures  # noqa: F401  (the import is the work)
+
+            result_or_none(vehicle, params)
+        except Exception:  # the block computes (and reports) it itself when shown
+            pass
+
+    threading.Thread(target=run, name="willans-uncertainty-warm", daemon=True).start()
 
 
 def result_or_none(vehicle, params, level: float | None = None, spread_pct=None):
@@ -182,8 +217,7 @@ def tune_section(vehicle, params) -> None:
             "Switch on to see how far each parameter can move."
         )
         return
-    from ui import page_figures  # with its plotting stack, only where a figure is drawn
-    from ui import uncertainty_figures as uf
+    from ui import uncertainty_figures as uf  # with its plotting stack, only where a figure is drawn
 
     with st.container(border=True):
         st.markdown(EXPLANATION_HEAD + text.plain(_spread_sentence()) + EXPLANATION_TAIL)
@@ -218,7 +252,7 @@ def tune_section(vehicle, params) -> None:
             "offset_net_kw": line.offset_net_kw,
         }
         components.table(uf.interval_table(result, current), "uncertainty_intervals", key="unc_intervals")
-        figs = page_figures.uncertainty(vehicle, None, params, level=level, spread_pct=spread_pct)
+        figs = _tune_figures(vehicle, params, level, spread_pct)
         components.chart(*figs["uncertainty_cloud"], "uncertainty_cloud", key="unc_cloud")
         components.chart(*figs["uncertainty_net_line"], "uncertainty_net_line", key="unc_net_line")
         components.chart(*figs["uncertainty_correlation"], "uncertainty_correlation", key="unc_corr")

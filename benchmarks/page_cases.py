@@ -1,0 +1,237 @@
+"""Every page's first chart in a fresh browser session, against a one-chart Streamlit app; SVG, ZIP, uncertainty.
+
+Run: ``python benchmarks/page_cases.py [--baseline DIR] [--rounds N]``. One server per tree (this tree, and
+``--baseline``, e.g. an export of an earlier commit: ``git archive c061ce6 | tar -x -C /tmp/c061ce6``) and one for
+the *floor*: a minimal Streamlit app that draws one Plotly chart and nothing else, Streamlit's own cost of a
+first chart on this machine. Every server is warmed first (each page opened once), so the figures are what a new
+visitor waits for on a running server. In each round every page of every tree, and the floor, is opened in a
+new browser context (a fresh session, an empty browser cache), in an order that rotates each round; the clock
+runs from the navigation to the first Plotly chart in the main column (Tune: its panel's first draw). Each figure
+is printed with its ratio to the floor's median from the same rounds, and the server's CPU time next to wall.
+
+Exports, per tree: the SVG download of the Plots page's first chart (click → file saved), the Report page's ZIP
+of every figure (click → ZIP offered), and Tune's "How sure are we?" (toggle → its first chart drawn).
+
+Browser cases are heavy: run this once, with nothing else running, and read the ratios, not the absolute times.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import tempfile
+import textwrap
+import time
+from contextlib import ExitStack
+from pathlib import Path
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+if str(REPO_ROOT) not in sys.path:
+    sys.path.insert(0, str(REPO_ROOT))
+
+from tests import browser_support as bs  # noqa: E402
+
+VIEWPORT = {"width": 1366, "height": 768}
+#: Menu label -> URL path of each page with a chart (Home and Report draw none).
+PAGES = {
+    "Learn": "Learn",
+    "Vehicle & cycle": "Vehicle_and_cycle",
+    "Tune": "Tune",
+    "Plots": "Plots",
+    "Validate": "Validate",
+    "Compare": "Compare",
+    "Fleet": "Fleet",
+    "Label & range": "Label_and_range",
+}
+FIRST_CHART = """() => {
+  const f = document.querySelector('iframe[src*="willans_tune"]');
+  try {
+    if (f && f.contentWindow && f.contentWindow.willansTune && f.contentWindow.willansTune.lastRender) return true;
+  } catch (err) {}
+  return !!document.querySelector('[data-testid="stMain"] [data-testid="stPlotlyChart"] .js-plotly-plot svg.main-svg');
+}"""
+IDLE = """() => {
+  const app = document.querySelector('[data-testid="stApp"]');
+  return app && app.getAttribute('data-test-script-state') !== 'running';
+}"""
+FLOOR_APP = textwrap.dedent(
+    """
+    import plotly.graph_objects as go
+    import streamlit as st
+
+    st.set_page_config(page_title="floor", layout="wide")
+    st.title("Floor")
+    st.plotly_chart(go.Figure(go.Scatter(x=[0, 1, 2], y=[1, 3, 2])), theme=None)
+    """
+)
+
+
+def _cpu_s(pid: int) -> float:
+    """User + system CPU time of a process and its children [s]."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return sum(int(fields[i]) for i in (11, 12, 13, 14)) / os.sysconf("SC_CLK_TCK")
+
+
+def first_chart(browser, server, path: str) -> tuple[float, float]:
+    """(wall, server CPU) [s] from navigation to the page's first chart, in a fresh browser context."""
+    context = browser.new_context(viewport=VIEWPORT)
+    try:
+        page = context.new_page()
+        cpu0, t0 = _cpu_s(server.process.pid), time.monotonic()
+        page.goto(f"{server.url}/{path}", wait_until="commit")
+        page.wait_for_function(FIRST_CHART, timeout=120_000, polling="raf")
+        wall = time.monotonic() - t0
+        cpu = _cpu_s(server.process.pid) - cpu0
+        page.wait_for_function(IDLE, timeout=120_000)
+        return wall, cpu
+    finally:
+        context.close()
+
+
+def _open(browser, server, path: str):
+    context = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
+    page = context.new_page()
+    page.goto(f"{server.url}/{path}", wait_until="commit")
+    page.wait_for_function(FIRST_CHART, timeout=120_000, polling="raf")
+    page.wait_for_function(IDLE, timeout=120_000)
+    bs.wait_for_quiet_dom(page, timeout=60_000)
+    return context, page
+
+
+def svg_download(browser, server) -> float:
+    """Click on the first chart's SVG button on Plots -> the file is saved [s]."""
+    context, page = _open(browser, server, "Plots")
+    try:
+        button = page.locator('[data-testid="stMain"] button, [data-testid="stMain"] a').filter(has_text="SVG image")
+        t0 = time.monotonic()
+        with page.expect_download(timeout=120_000) as info:
+            button.first.click()
+        info.value.path()  # the whole file is written
+        return time.monotonic() - t0
+    finally:
+        context.close()
+
+
+def zip_download(browser, server) -> float:
+    """Click on Report's "Prepare a ZIP" -> the ZIP's download button is offered [s]."""
+    context, page = _open(browser, server, "Report")
+    try:
+        t0 = time.monotonic()
+        page.get_by_role("button", name="Prepare a ZIP of all figures (PNG and SVG)").click()
+        page.get_by_text("Download the ZIP of all figures", exact=False).first.wait_for(timeout=300_000)
+        return time.monotonic() - t0
+    finally:
+        context.close()
+
+
+def uncertainty(browser, server) -> float:
+    """Toggle Tune's "How sure are we?" on -> its first chart drawn [s] (a new vehicle each time: no warm cache)."""
+    context, page = _open(browser, server, "Tune?vehicle=nissan-leaf-2016")
+    try:
+        before = page.locator('[data-testid="stPlotlyChart"]').count()
+        t0 = time.monotonic()
+        page.get_by_text("Show the uncertainty from EPA's test-to-test spread", exact=False).first.click()
+        page.wait_for_function(
+            "(n) => document.querySelectorAll('[data-testid=\"stPlotlyChart\"] svg.main-svg').length > n",
+            arg=before,
+            timeout=120_000,
+            polling="raf",
+        )
+        return time.monotonic() - t0
+    finally:
+        context.close()
+
+
+def measure(trees: dict[str, Path], rounds: int, exports: bool = True) -> dict:
+    """Samples per tree and case: {"floor": [(wall, cpu)], tree: {page: [(wall, cpu)], "svg": [...], ...}}."""
+    out: dict = {"floor": []}
+    with ExitStack() as stack, bs.chromium_browser() as browser:
+        tmp = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="willans-page-bench-")))
+        floor_dir = tmp / "floor"
+        floor_dir.mkdir()
+        (floor_dir / "app.py").write_text(FLOOR_APP, encoding="utf-8")
+        floor = stack.enter_context(bs.running_app(tmp / "floor-run", app_dir=floor_dir, timeout=120))
+        servers = {
+            name: stack.enter_context(bs.running_app(tmp / name, app_dir=d, timeout=180)) for name, d in trees.items()
+        }
+        first_chart(browser, floor, "")  # warm: every server has run each page once
+        for name, server in servers.items():
+            out[name] = {label: [] for label in PAGES}
+            for path in PAGES.values():
+                first_chart(browser, server, path)
+        jobs = [("floor", None)] + [(name, label) for name in servers for label in PAGES]
+        for r in range(rounds):
+            shift = r % len(jobs)
+            for name, label in jobs[shift:] + jobs[:shift]:
+                if name == "floor":
+                    out["floor"].append(first_chart(browser, floor, ""))
+                else:
+                    out[name][label].append(first_chart(browser, servers[name], PAGES[label]))
+            print(f"round {r + 1} of {rounds} done", flush=True)
+        if exports:
+            for name, server in servers.items():
+                for case, run in (("svg", svg_download), ("uncertainty", uncertainty), ("zip", zip_download)):
+                    try:
+                        out[name][case] = [(run(browser, server), None)]
+                    except Exception as exc:  # a tree without the control: reported, the others still run
+                        out[name][case] = str(exc).splitlines()[0][:120]
+                    print(f"{name} {case}: {out[name][case]}", flush=True)
+    return out
+
+
+def table(result: dict) -> str:
+    floor = statistics.median(w for w, _c in result["floor"])
+    floor_cpu = statistics.median(c for _w, c in result["floor"])
+    trees = [k for k in result if k != "floor"]
+    head = f"{'case':<16}" + "".join(f"{t + ' wall':>14}{'× floor':>9}{'CPU':>8}" for t in trees)
+    lines = [f"floor (one-chart app): median {floor:.2f} s wall, {floor_cpu:.2f} s server CPU", head]
+    cases = list(PAGES) + ["svg", "uncertainty", "zip"]
+    for case in cases:
+        row = f"{case:<16}"
+        for t in trees:
+            samples = result[t].get(case)
+            if isinstance(samples, str) or not samples:
+                row += f"{'n/a':>14}{'':>9}{'':>8}"
+                continue
+            wall = statistics.median(w for w, _c in samples)
+            cpus = [c for _w, c in samples if c is not None]
+            ratio = f"{wall / floor:.2f}" if case in PAGES else ""
+            cpu = f"{statistics.median(cpus):.2f}" if cpus else ""
+            row += f"{wall:>12.2f} s{ratio:>9}{cpu:>8}"
+        lines.append(row)
+    if len(trees) == 2:
+        a, b = trees
+        lines.append(f"{a} over {b}, median wall per page:")
+        for case in cases:
+            sa, sb = result[a].get(case), result[b].get(case)
+            if isinstance(sa, list) and isinstance(sb, list) and sa and sb:
+                ratio = statistics.median(w for w, _ in sa) / statistics.median(w for w, _ in sb)
+                lines.append(f"  {case:<16} {ratio:.2f}")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--baseline", type=Path, help="a second tree (an export of an earlier commit) side by side")
+    parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--no-exports", action="store_true", help="first charts only")
+    parser.add_argument("--json", type=Path, help="also write the samples here")
+    args = parser.parse_args(argv)
+    if bs.chromium_path() is None:
+        print("chromium is not on PATH: nothing to measure")
+        return 1
+    trees = {"this": REPO_ROOT}
+    if args.baseline:
+        trees["baseline"] = args.baseline.resolve()
+    result = measure(trees, args.rounds, exports=not args.no_exports)
+    if args.json:
+        args.json.write_text(json.dumps(result, indent=1), encoding="utf-8")
+    print(table(result))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
