@@ -135,7 +135,7 @@ def _open_point(event) -> None:
         _open(points[0]["customdata"][0])
 
 
-figs = page_figures.fleet(shown, color_by)
+figs = page_figures.fleet(shown, color_by, key=(charge, years, tuple(makes), tuple(drives), tuple(classes)))
 for name in ("fleet_netlines", "fleet_fits"):
     _open_point(components.chart(*figs[name], name, on_select="rerun"))
 

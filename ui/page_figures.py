@@ -6,12 +6,18 @@ HTML report and the figure ZIP join them (``ui.report``), and the figure-render 
 a chart changes here, in one place, and a page's regression fails the render test.
 
 A :class:`Figures` builds each figure when it is first read, so a page that draws its first chart
-does not wait for the figures further down (or for those a toggle keeps hidden).
+does not wait for the figures further down (or for those a toggle keeps hidden). Figures are also kept
+across sessions (:data:`CACHE_SIZE`, keyed by the page and its arguments): building a Plotly figure took
+a few hundred milliseconds, most of a page's server time before its first chart, and a new visitor's
+view (the default vehicle, cycle and parameters) is the one the last visitor saw. Nobody may change a
+figure these functions return.
 """
 
 from __future__ import annotations
 
 import math
+import threading
+from collections import OrderedDict
 from collections.abc import Callable, Iterator, Mapping
 
 import numpy as np
@@ -28,17 +34,45 @@ BAG1_CYCLES = ("udds", "ftp75")
 EFFICIENCY_TITLE = "Powertrain efficiency over the power range of City and Highway"
 
 
-class Figures(Mapping):
-    """Chart name -> (figure, data frame), each built on first read and kept."""
+#: Figures kept across sessions (each a few hundred kB at most).
+CACHE_SIZE = 128
+_CACHE: OrderedDict = OrderedDict()
+_CACHE_LOCK = threading.Lock()
 
-    def __init__(self, builders: dict[str, Callable[[], tuple]]):
+
+class Figures(Mapping):
+    """Chart name -> (figure, data frame), each built on first read and kept.
+
+    With a ``key`` (the page and every argument its figures depend on, hashable) a figure is also kept
+    across sessions; without one (or an unhashable one) only for this object.
+    """
+
+    def __init__(self, builders: dict[str, Callable[[], tuple]], key: tuple | None = None):
         self._builders = builders
         self._built: dict[str, tuple] = {}
+        try:
+            hash(key)
+        except TypeError:
+            key = None
+        self._key = key
 
     def __getitem__(self, name: str) -> tuple:
         if name not in self._built:
-            self._built[name] = self._builders[name]()
+            self._built[name] = self._shared(name) if self._key is not None else self._builders[name]()
         return self._built[name]
+
+    def _shared(self, name: str) -> tuple:
+        full = (self._key, name)
+        with _CACHE_LOCK:
+            if full in _CACHE:
+                _CACHE.move_to_end(full)
+                return _CACHE[full]
+        item = self._builders[name]()
+        with _CACHE_LOCK:
+            _CACHE[full] = item
+            while len(_CACHE) > CACHE_SIZE:
+                _CACHE.popitem(last=False)
+        return item
 
     def __iter__(self) -> Iterator[str]:
         return iter(self._builders)
@@ -70,12 +104,13 @@ def learn(vehicle, cycle, params, *, slope: float = 2.5, offset_kw: float = 1.0,
         )
 
     return Figures(
-        {
+        key=("learn", vehicle, slope, offset_kw, p_max_kw),
+        builders={
             "learn_willans_line": willans_line,
             "learn_net_line": lambda: figures.learn_net_line(
                 epa_net_line(vehicle), f"The EPA net Willans line: {vehicle_name}"
             ),
-        }
+        },
     )
 
 
@@ -96,7 +131,7 @@ def vehicle_and_cycle(vehicle, cycle, params) -> Figures:
     builders = {"speed_trace": lambda: figures.speed_trace(cycle, cycle.speed_mps / MPS_PER_MPH)}
     if model.run(vehicle, cycle, params).energies.distance_m > 0:
         builders["tractive_split"] = tractive_split
-    return Figures(builders)
+    return Figures(builders, key=("vehicle_and_cycle", vehicle, cycle, params))
 
 
 def tune(vehicle, cycle, params, *, family_color: str = "accessory_w") -> Figures:
@@ -115,12 +150,13 @@ def tune(vehicle, cycle, params, *, family_color: str = "accessory_w") -> Figure
         )
 
     return Figures(
-        {
+        key=("tune", vehicle, cycle, params, family_color),
+        builders={
             "net_line": net_line,
             "bidirectional": bidirectional,
             "efficiency": lambda: _efficiency(vehicle, params),
             "family": lambda: figures.family_heatmap(model.family(vehicle, params), params.as_dict(), family_color),
-        }
+        },
     )
 
 
@@ -151,7 +187,7 @@ def plots(vehicle, cycle, params, *, bag1: bool = False, sweeps=TUNED_PARAMETERS
     }
     for name in sweeps:
         builders[f"sensitivity_{name}"] = lambda name=name: sensitivity(name)
-    return Figures(builders)
+    return Figures(builders, key=("plots", vehicle, cycle, params, x_range, tuple(sweeps)))
 
 
 def validate(vehicle, cycle, params, *, extra_cycle=None) -> Figures:
@@ -174,7 +210,9 @@ def validate(vehicle, cycle, params, *, extra_cycle=None) -> Figures:
         )
         return figures.net_line(epa_line, model_line, title)
 
-    return Figures({"validation": validation, "netline_3pt": netline_3pt})
+    return Figures(
+        {"validation": validation, "netline_3pt": netline_3pt}, key=("validate", vehicle, params, extra_cycle)
+    )
 
 
 def uncertainty(vehicle, cycle, params, *, level: float | None = None, spread_pct=None) -> Figures:
@@ -200,12 +238,13 @@ def uncertainty(vehicle, cycle, params, *, level: float | None = None, spread_pc
         )
 
     return Figures(
-        {
+        key=("uncertainty", vehicle, params, result.level, spread_pct),
+        builders={
             "uncertainty_cloud": lambda: uf.family_cloud(model.family(vehicle, params), result, params.as_dict()),
             "uncertainty_net_line": net_line_band,
             "uncertainty_correlation": lambda: uf.correlation_heatmap(result),
             "prediction_intervals": prediction_intervals,
-        }
+        },
     )
 
 
@@ -239,7 +278,7 @@ def label(vehicle, cycle, params, *, usable_kwh="vehicle", whatif=None) -> Figur
         in_miles,
         f"Label range against accessory load: {vehicle_name}",
     )
-    return Figures(builders)
+    return Figures(builders, key=("label", vehicle, params, usable, whatif))
 
 
 def label_fleet(vehicle, cycle, params) -> Figures:
@@ -252,20 +291,30 @@ def label_fleet(vehicle, cycle, params) -> Figures:
     builders["label_check"] = lambda: label_figures.label_check_scatter(
         label_view.label_check_table(), current, "Combined label: model against fueleconomy.gov"
     )
-    return Figures(builders)
+    return Figures(builders, key=("label_fleet", current))
 
 
 def compare(vehicles, *, per_tonne: bool = False) -> Figures:
     """Compare: the chosen vehicles' net lines (per tonne of test mass with ``per_tonne``)."""
-    df = model.compare_rows(vehicles)
-    return Figures({"compare_netlines": lambda: figures.compare_lines(model.compare_lines(df, per_tonne), per_tonne)})
-
-
-def fleet(shown, color_by: str = "fit_class_text") -> Figures:
-    """Fleet: the shown vehicles' EPA net lines and auto-fits (``shown``: rows of ``fleet_results().columns()``)."""
-    plot = shown.assign(me_net_pct=100 * shown.marginal_efficiency_net, fit_me_pct=100 * shown.fit_marginal_efficiency)
     return Figures(
         {
+            "compare_netlines": lambda: figures.compare_lines(
+                model.compare_lines(model.compare_rows(vehicles), per_tonne), per_tonne
+            )
+        },
+        key=("compare", tuple(vehicles), per_tonne),
+    )
+
+
+def fleet(shown, color_by: str = "fit_class_text", *, key: tuple | None = None) -> Figures:
+    """Fleet: the shown vehicles' EPA net lines and auto-fits (``shown``: rows of ``fleet_results().columns()``).
+
+    ``key``: what ``shown`` was selected by (charging efficiency and filters), to keep the figures across sessions.
+    """
+    plot = shown.assign(me_net_pct=100 * shown.marginal_efficiency_net, fit_me_pct=100 * shown.fit_marginal_efficiency)
+    return Figures(
+        key=None if key is None else ("fleet", key, color_by),
+        builders={
             "fleet_netlines": lambda: figures.fleet_scatter(
                 plot, "offset_net_kw", "me_net_pct", color_by, "EPA net Willans lines", "offset_net [kW]", "ME_net [%]"
             ),
@@ -278,7 +327,7 @@ def fleet(shown, color_by: str = "fit_class_text") -> Figures:
                 "fitted offset [W]",
                 "fitted ME [%]",
             ),
-        }
+        },
     )
 
 
