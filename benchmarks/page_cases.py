@@ -91,11 +91,12 @@ def first_chart(browser, server, path: str) -> tuple[float, float]:
         context.close()
 
 
-def _open(browser, server, path: str):
+def _open(browser, server, path: str, chart: bool = True):
     context = browser.new_context(viewport=VIEWPORT, accept_downloads=True)
     page = context.new_page()
     page.goto(f"{server.url}/{path}", wait_until="commit")
-    page.wait_for_function(FIRST_CHART, timeout=120_000, polling="raf")
+    if chart:  # the Report page draws none
+        page.wait_for_function(FIRST_CHART, timeout=120_000, polling="raf")
     page.wait_for_function(IDLE, timeout=120_000)
     bs.wait_for_quiet_dom(page, timeout=60_000)
     return context, page
@@ -117,7 +118,7 @@ def svg_download(browser, server) -> float:
 
 def zip_download(browser, server) -> float:
     """Click on Report's "Prepare a ZIP" -> the ZIP's download button is offered [s]."""
-    context, page = _open(browser, server, "Report")
+    context, page = _open(browser, server, "Report", chart=False)
     try:
         t0 = time.monotonic()
         page.get_by_role("button", name="Prepare a ZIP of all figures (PNG and SVG)").click()
