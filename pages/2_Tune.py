@@ -221,15 +221,16 @@ def _downloads(v, c, p) -> None:
         if name == "energy_table":
             continue
         if svg_ok:
-            row.download_button(
-                "SVG image",
-                data=lambda build=build: export.figure_image(build(v, c, p)[0], "svg"),
-                file_name=f"{stem}.svg",
-                mime="image/svg+xml",
-                key=f"svg_{name}",
-                on_click="ignore",
-                icon=":material/image:",
-            )
+            with row:  # rendered by Chromium in seconds: a button that builds it under a spinner, then Save
+                components.slow_download(
+                    "SVG image",
+                    lambda build=build: export.figure_image(build(v, c, p)[0], "svg"),
+                    file_name=f"{stem}.svg",
+                    mime="image/svg+xml",
+                    key=f"svg_{name}",
+                    version=f"{name}:{state.view_fingerprint()}",
+                    what="the SVG image",
+                )
         else:
             row.button("SVG image", disabled=True, key=f"svg_{name}", help="Server-side export needs Chromium")
 

@@ -2,7 +2,9 @@
 
 import streamlit as st
 
-from ui import components, export, report, state, text
+from ui import components, export, page_inputs, report, state, text
+from willans_core import load_vehicle, vehicle_ids
+from willans_core.catalogue import catalogue_vehicle
 
 vehicle, cycle, params = components.page("Report")
 
@@ -22,10 +24,38 @@ SLUG = state.slug()  # read now: the deferred download callables run outside the
 VIEW = state.view_fingerprint()  # a prepared ZIP is offered only for the view it was made from
 
 
+def _whatif():
+    values = page_inputs.whatif_values()
+    return None if values is None else page_inputs.whatif_from_values(params, values)
+
+
+def _compared():
+    """The vehicles chosen on Compare (None when never chosen: the thesis vehicles, in page_figures already)."""
+    ids = page_inputs.chosen_compare()
+    if not ids:
+        return None
+    out = []
+    for vehicle_id in ids:
+        if vehicle_id == state.vehicle_id():
+            out.append(vehicle)
+        elif state.is_catalogue(vehicle_id):
+            out.append(catalogue_vehicle(vehicle_id, charge_efficiency=state.charge_efficiency()))
+        elif vehicle_id in vehicle_ids():
+            out.append(load_vehicle(vehicle_id))
+    return out or None
+
+
 def _prepare_zip(status) -> tuple[bytes, int]:
     """Build the figures, then render each as PNG and SVG, with the progress in ``status``."""
     status.write("Building the figures from the model…")
-    figs = report.all_figures(vehicle, cycle, params)
+    figs = report.zip_figures(
+        vehicle,
+        cycle,
+        params,
+        usable_kwh=page_inputs.usable_kwh(),
+        whatif=_whatif(),
+        compare_vehicles=_compared(),
+    )
     named = {components.file_stem(name, SLUG): fig for name, (fig, _df) in figs.items()}
     bar = status.progress(0.0, text=f"Rendering {len(named)} figures as PNG and SVG…")
 

@@ -14,7 +14,6 @@ from willans_core.whatif import (
     WhatIf,
     accessory_curve,
     tornado,
-    whatif_from_changes,
     whatif_label,
 )
 
@@ -110,22 +109,17 @@ if any(refused):
     st.warning("No what-if computed: correct the value marked above (the allowed range is beside it).")
 else:
     try:
-        whatif = whatif_from_changes(
-            params,
-            mass_delta_kg=mass_delta,
-            scale_a=scale_a / 100.0,
-            scale_b=scale_b / 100.0,
-            scale_c=scale_c / 100.0,
-            cda_delta_m2=cda_delta,
-            marginal_efficiency_delta=me_delta / 100.0,
-            offset_delta_w=offset_delta,
-            accessory_delta_w=acc_delta,
-            regen_fraction_delta=rf_delta / 100.0,
-            cutoff_delta_mph=cutoff_delta,
-            max_regen_kw=limit_kw if limit_kw > 0 else None,
-            extra_load_w=extra,
-            rolling_with_mass=rolling,
+        values = dict(
+            zip(
+                ("wi_mass", "wi_a", "wi_b", "wi_c", "wi_cda", "wi_me", "wi_off", "wi_acc", "wi_rf"),
+                inputs,
+                strict=True,
+            ),
+            wi_cut=cutoff_delta,
+            wi_limit=limit_kw,
+            wi_extra=extra,
         )
+        whatif = page_inputs.whatif_from_values(params, values, rolling_with_mass=rolling)
         result = whatif_label(vehicle, params, whatif, usable_kwh=usable)
     except ParameterError as exc:
         st.error(f"This what-if cannot be computed: {text.plain(exc)}")

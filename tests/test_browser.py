@@ -317,7 +317,10 @@ def test_report_downloads_an_html_report_and_a_zip_of_png_and_svg_figures(page, 
     with page.expect_download(timeout=WAIT_MS) as info:
         page.get_by_role("button", name="Download the ZIP of all figures (PNG and SVG)").click()
     download = info.value
-    assert download.suggested_filename.endswith(".zip") and "tesla-model-x-lr-2019_us06" in download.suggested_filename
+    assert (
+        download.suggested_filename.endswith(".zip")
+        and "2019-Tesla-Model-X-Long-Range_us06" in download.suggested_filename
+    )
     with zipfile.ZipFile(download.path()) as zf:
         names = zf.namelist()
         assert sum(n.endswith(".png") for n in names) >= 10 and sum(n.endswith(".svg") for n in names) >= 10

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import logging
 import math
@@ -293,18 +294,46 @@ def chart(fig, df, name: str, *, key: str | None = None, missing_ok: tuple[str, 
     row = st.container(horizontal=True, gap="small")
     csv_button(row, df, stem, key=f"csv_{key or name}", label="CSV data")
     if export.chromium_available():
-        row.download_button(
-            "SVG image",
-            data=lambda fig=fig: export.figure_image(fig, "svg"),
-            file_name=f"{stem}.svg",
-            mime="image/svg+xml",
-            key=f"svg_{key or name}",
-            on_click="ignore",
-            icon=":material/image:",
-        )
+        with row:
+            slow_download(
+                "SVG image",
+                lambda fig=fig: export.figure_image(fig, "svg"),
+                file_name=f"{stem}.svg",
+                mime="image/svg+xml",
+                key=f"svg_{key or name}",
+                version=hashlib.sha1(fig.to_json().encode("utf-8")).hexdigest(),
+                what="the SVG image",
+            )
     else:
         row.button("SVG image", disabled=True, key=f"svg_{key or name}", help="Server-side export needs Chromium")
     return event
+
+
+@st.fragment
+def slow_download(label: str, build, *, file_name: str, mime: str, key: str, version: str, what: str) -> None:
+    """A download that takes seconds to build (an SVG rendered by Chromium, a report): a button that builds it
+    under a spinner, then the download of what it built. A fragment: its clicks rerun it alone, not the page.
+
+    ``version`` names what ``build`` makes (a hash of the figure): a built file of another version is never
+    offered. The bytes stay in the session until the version changes.
+    """
+    stored = state.widget(f"{key}_built")
+    if stored is None or stored[0] != version:
+        if not st.button(label, key=f"{key}_build", icon=":material/image:", help=f"Builds {what} on the server"):
+            return
+        with st.spinner(f"Building {what} on the server (a few seconds)…"):
+            stored = (version, build())
+        state.set_widget(f"{key}_built", stored)
+    st.download_button(
+        f"Save {label}",
+        data=stored[1],
+        file_name=file_name,
+        mime=mime,
+        key=key,
+        on_click="ignore",
+        icon=":material/download:",
+        type="primary",
+    )
 
 
 def table(df, name: str, *, key: str | None = None, decimals: int = 3, no_data: tuple[str, ...] = (), on_select=None):

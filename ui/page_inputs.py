@@ -148,11 +148,52 @@ def number(where, label: str, key: str, **kwargs):
     return typed
 
 
+def whatif_from_values(params, values: dict, *, rolling_with_mass: bool = True):
+    """The Label & range page's what-if from its inputs (display units, as the boxes show them)."""
+    from willans_core.whatif import whatif_from_changes
+
+    return whatif_from_changes(
+        params,
+        mass_delta_kg=values["wi_mass"],
+        scale_a=values["wi_a"] / 100.0,
+        scale_b=values["wi_b"] / 100.0,
+        scale_c=values["wi_c"] / 100.0,
+        cda_delta_m2=values["wi_cda"],
+        marginal_efficiency_delta=values["wi_me"] / 100.0,
+        offset_delta_w=values["wi_off"],
+        accessory_delta_w=values["wi_acc"],
+        regen_fraction_delta=values["wi_rf"] / 100.0,
+        cutoff_delta_mph=values["wi_cut"],
+        max_regen_kw=values["wi_limit"] if values["wi_limit"] > 0 else None,
+        extra_load_w=values["wi_extra"],
+        rolling_with_mass=rolling_with_mass,
+    )
+
+
+def whatif_values() -> dict | None:
+    """The what-if inputs in use (None when one of them is refused: the page computes no what-if then)."""
+    values = {key: value(key) for key in NUMBERS if key.startswith("wi_")}
+    if any(NUMBERS[k].problem(v) is not None for k, v in values.items()):
+        return None
+    return values
+
+
+def usable_kwh() -> float | None:
+    """The usable energy in use for the range (None when unknown, zero or refused)."""
+    usable = value("usable_kwh")
+    return usable if usable and NUMBERS["usable_kwh"].problem(usable) is None else None
+
+
 def compare_list(default: list[str]) -> list[str]:
     """Compare's chosen vehicle ids (``default`` until the user or a link chose)."""
     store = _store()
     store["compare_default"] = list(default)
     return list(store.get(COMPARE, default))
+
+
+def chosen_compare() -> list[str] | None:
+    """Compare's vehicle ids when the user or a link chose them (None: the page's default, the thesis vehicles)."""
+    return _store().get(COMPARE)
 
 
 def set_compare_list(ids: list[str]) -> None:

@@ -12,7 +12,7 @@ from willans_core.cold import cold_fit
 from willans_core.label import vehicle_label
 from willans_core.params import REGISTRY
 from willans_core.units import MPS_PER_MPH
-from willans_core.whatif import TORNADO_FRACTION, accessory_curve, tornado
+from willans_core.whatif import TORNADO_FRACTION, WhatIf, accessory_curve, tornado
 
 #: Headings of the report's figures and tables, in words (never the file-name slugs).
 HEADINGS = {
@@ -221,4 +221,53 @@ def page_figures(vehicle, cycle, params, *, view_independent: bool = True) -> di
     out["learn/willans_line"] = figures.primer(
         p_out, willans_input_w(p_out, 2.5, 1.0), willans_efficiency(p_out, 2.5, 1.0), 2.5, 1.0
     )
+    return out
+
+
+#: page_figures keys whose chart the page names otherwise (components.chart's name, which is its file's stem).
+_PAGE_NAMES = {"report/label_tornado": "tornado", "report/label_accessory_range": "accessory_range"}
+#: Pages whose charts carry the page's name as a prefix (learn_net_line, compare_netlines, fleet_fits).
+_PREFIXED = ("learn", "compare", "fleet")
+
+
+#: The what-if of no change, which Label & range shows until an input is set.
+NO_CHANGE = WhatIf()
+
+
+def zip_figures(vehicle, cycle, params, *, usable_kwh=None, whatif=NO_CHANGE, compare_vehicles=None) -> dict:
+    """Every chart a user can see on any page for this view, by the name the page gives it: the ZIP's contents.
+
+    The Tune panel's four charts, every page's Streamlit charts (page_figures), the uncertainty block's, and the
+    charts that depend on a page's own inputs drawn with those inputs: Label & range's tornado and range per
+    accessory load with ``usable_kwh``, its what-if label with ``whatif`` (None: a refused input, so the page
+    draws none; by default the what-if of no change the page opens with), Compare's net lines with
+    ``compare_vehicles`` (the vehicles chosen there).
+    """
+    out = {}
+    for key, item in page_figures(vehicle, cycle, params).items():
+        page, name = key.split("/", 1)
+        out[_PAGE_NAMES.get(key, f"{page}_{name}" if page in _PREFIXED else name)] = item
+    if usable_kwh is not None:
+        rows = tornado(vehicle, params, usable_kwh=usable_kwh)
+        curve = accessory_curve(vehicle, params, usable_kwh=usable_kwh)
+        out["tornado"] = label_figures.tornado(
+            label_view.tornado_table(rows),
+            True,
+            TORNADO_FRACTION,
+            f"What ±10 % of each input is worth: {text.chart(vehicle.name)}",
+        )
+        out["accessory_range"] = label_figures.accessory_range(
+            curve, True, f"Label range against accessory load: {text.chart(vehicle.name)}"
+        )
+    if whatif is not None:
+        from willans_core.whatif import whatif_label
+
+        table = label_view.whatif_table(whatif_label(vehicle, params, whatif, usable_kwh=usable_kwh))
+        out["whatif_label"] = label_figures.label_compare(
+            table, f"Label MPGe, baseline and what-if: {text.chart(vehicle.name)}"
+        )
+    if compare_vehicles:
+        df = model.compare_rows(compare_vehicles)
+        out["compare_netlines"] = figures.compare_lines(model.compare_lines(df, False), False)
+        out["compare_netlines_per_tonne"] = figures.compare_lines(model.compare_lines(df, True), True)
     return out

@@ -513,6 +513,9 @@ def view_fingerprint() -> str:
         "upload": [upload[0], hashlib.sha256(upload[1]).hexdigest()] if upload else None,
         "params": current_params().as_dict(),
     }
+    from ui import page_inputs  # the pages' own inputs (usable energy, what-ifs, Compare's list) shape figures too
+
+    parts["page_inputs"] = page_inputs.url_values()
     return json.dumps(parts, sort_keys=True, default=str)
 
 
@@ -541,9 +544,14 @@ def set_prepared_zip(fingerprint: str, data: bytes, images: int) -> None:
     st.session_state[REPORT_ZIP] = (fingerprint, data, images)
 
 
+def slug_of(vehicle_name: str, cycle_id_: str) -> str:
+    """File-name part naming a vehicle by its name (people's words, not its id) and a cycle."""
+    return f"{vehicle_name}_{cycle_id_}".replace("/", "-")
+
+
 def slug() -> str:
     """File-name part naming the current vehicle and cycle."""
-    return f"{vehicle_id()}_{cycle_id()}".replace("/", "-")
+    return slug_of(current_vehicle().name, cycle_id())
 
 
 # ---- widget values and page messages: pages read and write session state only through these ----------------------

@@ -99,7 +99,7 @@ def panel_data(vehicle, cycle, cutoff_mps: float, max_regen_w: float) -> tuple[b
     ranges = family.ranges()
     # The frontend puts names into innerHTML and Plotly text: HTML-escaped here (ui.text.chart), as text.
     names = {**CYCLE_NAMES, cycle.cycle_id: CYCLE_NAMES.get(cycle.cycle_id, text.chart(cycle.name))}
-    slug = f"{vehicle.vehicle_id}_{cycle.cycle_id}".replace("/", "-")
+    slug = state.slug_of(vehicle.name, cycle.cycle_id)
     stems = {
         name: export.toolbar_config(ui_components.file_stem(name, slug))
         for name in ("net_line", "bidirectional", "efficiency", "family")
