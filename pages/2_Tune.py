@@ -113,8 +113,10 @@ with st.container(horizontal=True, gap="small", vertical_alignment="center"):
     )
     if "us06" in cycles_with_epa_data(vehicle):
         st.checkbox("fit to City, Highway and US06 (least squares)", key="w_fit_us06")
-    limit_text = "no limit" if math.isinf(params.max_regen_w) else f"{params.max_regen_w / 1000:.1f} kW"
-    with st.popover(f"Regen cutoff {params.cutoff_mph:.1f} mph · limit {limit_text}", icon=":material/tune:"):
+    limit_text = (
+        "no regen power limit" if math.isinf(params.max_regen_w) else f"limit {params.max_regen_w / 1000:.1f} kW"
+    )
+    with st.popover(f"Regen cutoff {params.cutoff_mph:.1f} mph · {limit_text}", icon=":material/tune:"):
         state.set_widget("w_cutoff", params.cutoff_mph)
         state.set_widget("w_nolimit", math.isinf(params.max_regen_w))
         state.set_widget(

@@ -83,10 +83,11 @@ columns = [
     "fitted accessory load [W]",
     "fitted RF [%]",
     "plausible fit",
+    "fit result",
 ]
 components.table(df[columns], "compare_table", key="compare_table", decimals=2)
 st.caption(
     "Preset: thesis Table 4.6 for a thesis vehicle, the middle of the plausible ranges for the others. "
-    "Fitted: this tool's Auto-fit to EPA City and Highway (RF 94 % unless the data need less; see the Tune page); "
-    "an empty cell means no exact fit exists."
+    "Fitted: this tool's Auto-fit to EPA City and Highway (RF 94 % unless the data need less; see the Tune page). "
+    "Where no exact fit exists the fitted columns hold the closest fit, and 'fit result' says how far it misses."
 )

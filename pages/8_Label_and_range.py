@@ -4,7 +4,7 @@ import math
 
 import streamlit as st
 
-from ui import components, glossary, label_figures, label_view, model, page_inputs, text
+from ui import components, glossary, label_figures, label_view, model, page_inputs, state, text
 from willans_core import ParameterError
 from willans_core.cold import COLD_RATIO_BAND, cold_fit
 from willans_core.label import vehicle_label
@@ -216,7 +216,7 @@ if label_view.has_cold_result(vehicle):
 else:
     st.info(
         f"{text.plain(vehicle.name)} has no confirmed 20 °F result. Try a heating load on it in the what-ifs above "
-        "(a what-if, not a measurement), or pick one of the vehicles below."
+        "(a what-if, not a measurement), or select a row of the table below to open that vehicle."
     )
 with components.running("Fitting the heating load of every vehicle with a 20 °F result…") as done:
     fits = label_view.cold_fits_table()
@@ -231,12 +231,20 @@ st.caption(
     "label implies (label range × kWh/100 mi × charging efficiency): an estimate, within 3 % of Table 4.1 for the "
     "thesis vehicles."
 )
-components.table(
+event = components.table(
     fits,
     "cold_fits",
     decimals=1,
     no_data=("usable kWh (label-implied)", "warm FTP range [mi]", "cold FTP range [mi]"),
+    on_select="rerun",
 )
+st.caption("Select a row (the box at its left) to open that vehicle on this page.")
+picked = (event or {}).get("selection", {}).get("rows", [])
+if picked:
+    state.pop_value("table_cold_fits")  # acted on once: the selection does not pull the page back later
+    if fits.iloc[picked[0]]["id"] != state.vehicle_id():
+        state.set_vehicle(str(fits.iloc[picked[0]]["id"]))
+    st.rerun()
 st.markdown("**Unit check of every 20 °F FTP test** (used and excluded, with the reason)")
 components.table(label_view.cold_tests_table(), "cold_tests", decimals=2, no_data=("cold kWh/100 mi",))
 

@@ -359,7 +359,7 @@ def test_no_regen_power_limit_off_again_restores_the_limit_it_replaced(context, 
     limit_box = page.get_by_role("spinbutton", name="maximum regen power [kW]")
     expect(limit_box).to_have_value("398.0")
     page.get_by_text("no regen power limit", exact=True).click()
-    expect(page.get_by_role("button", name=re.compile(r"limit no limit$"))).to_be_visible()
+    expect(page.get_by_role("button", name=re.compile(r"no regen power limit$"))).to_be_visible()
     wait_for_app(page)
     assert query(page).get("max_regen_kw") == "none", query(page)
     expect(limit_box).to_be_disabled()

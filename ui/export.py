@@ -164,9 +164,16 @@ def _unique_file_names(names) -> dict[str, str]:
     return out
 
 
-def params_json(params: PowertrainParams, vehicle_id: str) -> str:
-    """The parameter set as JSON (the registry's public names and units)."""
-    return json.dumps({"vehicle": vehicle_id, **params.to_dict()}, indent=2)
+def params_json(params: PowertrainParams, vehicle_id: str, *, significant: int | None = None) -> str:
+    """The parameter set as JSON (the registry's public names and units).
+
+    ``significant``: numbers to that many significant digits, for people to read (a report shows 0.936, not
+    0.9359999999999999); without it every bit is kept, so a loaded file gives back the same parameters.
+    """
+    values = params.to_dict()
+    if significant is not None:
+        values = {k: float(f"{v:.{significant}g}") if isinstance(v, float) else v for k, v in values.items()}
+    return json.dumps({"vehicle": vehicle_id, **values}, indent=2)
 
 
 def params_from_json(data: bytes | str, base: PowertrainParams) -> tuple[PowertrainParams, list[str]]:
@@ -229,7 +236,11 @@ def html_report(title: str, sections: list[tuple[str, list]]) -> str:
                 parts.append(pio.to_html(item, full_html=False, include_plotlyjs=True if first_fig else False))
                 first_fig = False
             elif isinstance(item, pd.DataFrame):
-                parts.append(item.to_html(index=False, float_format=lambda v: f"{v:.4g}", escape=True, border=0))
+                parts.append(
+                    item.to_html(
+                        index=False, float_format=lambda v: f"{v:.4g}", escape=True, border=0, na_rep="no data"
+                    )
+                )
             else:
                 parts.append(f"<p>{html.escape(str(item))}</p>")
     parts.append("</body></html>")

@@ -231,8 +231,13 @@ def compare_row(vehicle) -> dict:
     try:
         fit_ = autofit(vehicle, with_family=False)
         fitted, plausible = fit_.params, fit_.plausible
-    except FitError:
-        fitted, plausible = None, False
+        worst = max(abs(r) for r in fit_.residual_pct.values())
+        result = {
+            "exact": "exact",
+            "exact-implausible": "exact, outside the plausible ranges",
+        }.get(fit_.status, f"no exact fit: the closest misses by {worst:.1f} %")
+    except FitError as exc:
+        fitted, plausible, result = None, False, f"no fit: {exc}"
     source = "thesis" if vehicle.thesis_values else ("custom" if vehicle.vehicle_id == "custom" else "EPA catalogue")
 
     def fit(name, factor=1.0):
@@ -259,6 +264,7 @@ def compare_row(vehicle) -> dict:
         "fitted accessory load [W]": fit("accessory_w"),
         "fitted RF [%]": fit("regen_fraction", 100.0),
         "plausible fit": plausible,
+        "fit result": result,
     }
 
 

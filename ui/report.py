@@ -145,7 +145,7 @@ def html(vehicle, cycle, params) -> str:
     figs = all_figures(vehicle, cycle, params)
     tabs = tables(vehicle, cycle, params)
     sections = [
-        (heading("parameters"), [tabs["parameters"], export.params_json(params, vehicle.vehicle_id)]),
+        (heading("parameters"), [tabs["parameters"], export.params_json(params, vehicle.vehicle_id, significant=10)]),
         (heading("energy_table"), [tabs["energy_table"]]),
         (heading("transfer_function"), [tabs["transfer_function"]]),
         (heading("uncertainty_intervals"), [tabs["uncertainty_intervals"]]),

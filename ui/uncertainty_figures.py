@@ -324,7 +324,7 @@ def prediction_intervals(rows: list[dict], title: str):
     fig = go.Figure()
     fig.add_trace(
         go.Scatter(
-            x=df.cycle,
+            x=df.label if "label" in df else df.cycle,
             y=df.median_wh_per_mi,
             mode="markers",
             marker={"color": COLORS["model"], "size": 1},
@@ -343,7 +343,7 @@ def prediction_intervals(rows: list[dict], title: str):
     )
     fig.add_trace(
         go.Scatter(
-            x=df.cycle,
+            x=df.label if "label" in df else df.cycle,
             y=df.median_wh_per_mi,
             mode="markers",
             marker={"color": COLORS["model"], "size": 10},
@@ -362,7 +362,7 @@ def prediction_intervals(rows: list[dict], title: str):
     measured = df.dropna(subset=["measured_wh_per_mi"])
     fig.add_trace(
         go.Scatter(
-            x=measured.cycle,
+            x=measured.label if "label" in measured else measured.cycle,
             y=measured.measured_wh_per_mi,
             mode="markers",
             marker={"color": COLORS["epa"], "size": 13, "symbol": "diamond", "line": {"color": "white", "width": 1}},

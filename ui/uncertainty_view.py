@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import streamlit as st
 
-from ui import components, glossary, model, text
+from ui import components, glossary, labels, model, text
 from willans_core import FitError, ParameterError, UnknownIdError, autofit, cycle_ids, load_cycle, model_net_line
 from willans_core.epa import epa_dc_wh_per_mi
 from willans_core.uncertainty import (
@@ -80,6 +80,7 @@ def prediction_rows(_result, key: tuple) -> list[dict]:
         rows.append(
             {
                 "cycle": cid,
+                "label": labels.cycle_label(cid),  # the words the validation chart and table use
                 "name": cycle.name,
                 "median_wh_per_mi": p.median_wh_per_mi,
                 "low_wh_per_mi": p.interval[0],
@@ -256,7 +257,7 @@ def validate_section(vehicle, params) -> None:
     table = pd.DataFrame(
         [
             {
-                "cycle": r["cycle"],
+                "cycle": r["label"],
                 "predicted (median) [DC Wh/mi]": r["median_wh_per_mi"],
                 "model interval [DC Wh/mi]": f"{r['low_wh_per_mi']:.1f} to {r['high_wh_per_mi']:.1f}",
                 "a measurement's interval [DC Wh/mi]": f"{r['measurement_low']:.1f} to {r['measurement_high']:.1f}",
@@ -277,7 +278,8 @@ def validate_section(vehicle, params) -> None:
         f"Model interval: the spread of the predictions of every parameter set consistent with EPA's City and Highway "
         f"values moved by their test-to-test spread ({result.level * 100:g} %). A measurement's interval adds one "
         "test's own spread (the City spread off HWFET: the data hold no repeated US06 tests). City and Highway are "
-        "the fitted points."
+        "the fitted points. The median here is the middle of all those parameter sets' predictions, so it differs "
+        "from the prediction with the current parameters in the table above (one parameter set, not the middle)."
     )
     beyond = [r for r in rows if r["cycle"] not in ("udds", "hwfet") and epa_dc_wh_per_mi(vehicle, r["cycle"])]
     if beyond:
