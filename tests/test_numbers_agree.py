@@ -58,3 +58,15 @@ def test_the_prediction_chart_names_cycles_as_the_validation_chart_does():
     fig, _df = figs["prediction_intervals"]
     xs = {x for trace in fig.data if trace.x is not None for x in trace.x}
     assert {"City", "Highway", "US06 City"} <= xs and not xs & {"udds", "hwfet"}, xs
+
+
+def test_lookalike_vehicles_differ_before_their_id():
+    """ "mach-e 2021" listed two "Mustang Mach-E · AWD · 5250 lb"; only the trailing id (cut off at 1366 px) told
+    them apart. Labels now give EPA's City and Highway results before the id."""
+    from willans_core.search import search_rows
+
+    rows = [r for r in search_rows("mach-e 2021", limit=None) if "Mustang Mach-E · AWD · 5250 lb" in r["label"]]
+    assert len(rows) >= 2
+    heads = [r["label"].rsplit(" · ", 1)[0] for r in rows]
+    assert len(set(heads)) == len(heads), heads
+    assert all("City " in h and " MPGe" in h for h in heads)

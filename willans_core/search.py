@@ -254,6 +254,15 @@ def search_rows(text: str, limit: int | None = 20) -> list[dict]:
     return [vehicle_row(v) for v in search_vehicles(text, limit)]
 
 
+def _results(vehicle: Vehicle) -> str:
+    """ "City 132 / Highway 108 MPGe": EPA's unadjusted results, which differ between test configurations."""
+    mpge = dict(vehicle.epa_mpge)
+    city, highway = mpge.get("udds"), mpge.get("hwfet")
+    if city is None or highway is None:
+        return "no City/Highway result"
+    return f"City {city:.0f} / Highway {highway:.0f} MPGe"
+
+
 def vehicle_row(vehicle: Vehicle) -> dict:
     """One vehicle as a search row (see :func:`search_rows`)."""
     source = "catalogue" if vehicle.vehicle_id in _catalogue_id_set() else "thesis"
@@ -263,7 +272,9 @@ def vehicle_row(vehicle: Vehicle) -> dict:
     return {
         "id": vehicle.vehicle_id,
         "name": vehicle.name,
-        "label": f"{vehicle.name} · {vehicle.drive or '?'} · {mass_lb:.0f} lb{listed} · {vehicle.vehicle_id}",
+        # What tells lookalikes apart comes before the id (cut off first in a narrow box): EPA's own results.
+        "label": f"{vehicle.name} · {vehicle.drive or '?'} · {mass_lb:.0f} lb · {_results(vehicle)}{listed} · "
+        f"{vehicle.vehicle_id}",
         "source": source,
         "make": vehicle.make,
         "model": vehicle.model,
