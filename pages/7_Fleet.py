@@ -75,7 +75,8 @@ if drives:
 if classes:
     shown = shown[shown.fit_class.isin(classes)]
 
-metrics = st.columns(1 + len(FIT_CLASSES))
+# Widths by what each shows: "314 of 314" and "beyond the model at any η" did not fit an equal column at 1366 px.
+metrics = st.columns([1.7] + [1.6 if len(words) > 20 else 1.1 for words in FIT_CLASSES.values()])
 metrics[0].metric("vehicles shown", f"{len(shown)} of {len(df)}")
 for column, (key, words) in zip(metrics[1:], FIT_CLASSES.items(), strict=True):
     column.metric(words, int((shown.fit_class == key).sum()))
