@@ -99,7 +99,7 @@ def test_the_glossary_explains_the_jargon_and_the_thesis_is_cited():
     at = learn()
     headers = [h.value for h in at.header]
     assert "Glossary" in headers and "The thesis" in headers
-    subheaders = [s.value for s in at.subheader]
+    subheaders = [s.value.replace("\\", "") for s in at.subheader]  # the markdown source: escapes out
     for term in (
         "MPGe",
         "UDDS / City",
