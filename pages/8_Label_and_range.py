@@ -87,7 +87,12 @@ c1, c2, c3 = st.columns(3)
 # Any number may be typed; one out of range stays in its box with the reason below it, and no what-if is computed.
 with c1:
     mass_delta = page_inputs.number(st, "mass change [kg]", "wi_mass", step=10.0)
-    rolling = st.checkbox("A scales with the mass (rolling resistance)", True, key="w_wi_rolling")
+    state.set_widget("w_wi_rolling", state.widget("wl_wi_rolling", True))  # kept across pages, as the boxes
+    rolling = st.checkbox(
+        "A scales with the mass (rolling resistance)",
+        key="w_wi_rolling",
+        on_change=lambda: state.set_widget("wl_wi_rolling", state.widget("w_wi_rolling")),
+    )
     scale_a = page_inputs.number(st, "road load A [% of now]", "wi_a", step=1.0)
     scale_b = page_inputs.number(st, "road load B [% of now]", "wi_b", step=1.0)
     scale_c = page_inputs.number(st, "road load C [% of now]", "wi_c", step=1.0)
