@@ -54,7 +54,7 @@ def test_the_readme_gives_the_label_checks_count():
 
 def test_the_prediction_chart_names_cycles_as_the_validation_chart_does():
     vehicle = load_vehicle("tesla-model-x-lr-2019")
-    figs = uncertainty_view.report_figures(vehicle, vehicle.preset)
+    figs = uncertainty_view.more_figures(vehicle, vehicle.preset)
     fig, _df = figs["prediction_intervals"]
     xs = {x for trace in fig.data if trace.x is not None for x in trace.x}
     assert {"City", "Highway", "US06 City"} <= xs and not xs & {"udds", "hwfet"}, xs

@@ -69,8 +69,12 @@ def test_report_has_the_interval_table_and_figures():
     df = tables["uncertainty_intervals"]
     assert len(df) == len(QUANTITIES) and "90 % interval" in df.columns
     figs = uncertainty_view.report_figures(vehicle, vehicle.preset)
-    # Every uncertainty chart Tune and Validate draw (the report and the ZIP hold each).
-    assert set(figs) == {"uncertainty_cloud", "uncertainty_net_line", "uncertainty_correlation", "prediction_intervals"}
+    assert set(figs) == {"uncertainty_cloud", "uncertainty_net_line"}
+    # The ZIP also holds the other uncertainty charts Tune and Validate draw.
+    assert set(uncertainty_view.more_figures(vehicle, vehicle.preset)) == {
+        "uncertainty_correlation",
+        "prediction_intervals",
+    }
 
 
 def test_figure_builders_draw_what_the_core_computed():

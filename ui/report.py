@@ -247,6 +247,7 @@ def zip_figures(vehicle, cycle, params, *, usable_kwh=None, whatif=NO_CHANGE, co
     for key, item in page_figures(vehicle, cycle, params).items():
         page, name = key.split("/", 1)
         out[_PAGE_NAMES.get(key, f"{page}_{name}" if page in _PREFIXED else name)] = item
+    out.update(uncertainty_view.more_figures(vehicle, params))
     if usable_kwh is not None:
         rows = tornado(vehicle, params, usable_kwh=usable_kwh)
         curve = accessory_curve(vehicle, params, usable_kwh=usable_kwh)

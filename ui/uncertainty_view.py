@@ -329,10 +329,25 @@ def report_figures(vehicle, params) -> dict:
     epa_line, model_line = model.net_lines(vehicle, params)
     x_max = 1.15 * max(p.tractive_kw for p in epa_line.points)
     band = result.net_line_band([x_max * k / 40 for k in range(41)])
-    rows = prediction_rows(result, (vehicle, params.cutoff_mps, params.max_regen_w, result.level))
     return {
         "uncertainty_cloud": uf.family_cloud(model.family(vehicle, params), result, params.as_dict()),
         "uncertainty_net_line": uf.net_line_band(epa_line, model_line, result, band),
+    }
+
+
+def more_figures(vehicle, params) -> dict:
+    """The other uncertainty charts the pages draw (Tune's correlation matrix, Validate's prediction intervals),
+    for the figure ZIP (empty without intervals)."""
+    from ui import uncertainty_figures as uf  # with its plotting stack, only where a figure is drawn
+
+    try:
+        result = posterior(vehicle, params.cutoff_mps, params.max_regen_w)
+    except (FitError, UnknownIdError, ParameterError):
+        return {}
+    if not result.identified:
+        return {}
+    rows = prediction_rows(result, (vehicle, params.cutoff_mps, params.max_regen_w, result.level))
+    return {
         "uncertainty_correlation": uf.correlation_heatmap(result),
         "prediction_intervals": uf.prediction_intervals(
             rows, f"Predicted DC energy with {result.level * 100:g} % intervals: {vehicle.name}"
