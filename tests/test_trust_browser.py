@@ -232,7 +232,7 @@ def test_an_invalid_edit_of_the_custom_vehicle_in_use_keeps_it_and_shows_the_err
     # Usable 80 kWh with 70 kWh from the wall: a charging efficiency above 100 %.
     page.get_by_text("usable and AC recharge energy").click()
     fill_custom(page, {"usable battery [kWh]": "80", "AC recharge [kWh]": "70"})
-    error = page.locator(ERROR)
+    error = page.locator(ERROR, has_text="Custom vehicle not used:")  # below the form (a refused box: below it too)
     expect(error).to_contain_text("Custom vehicle not used:")
     expect(error).to_contain_text("Still using Student EV")
     error.scroll_into_view_if_needed()
@@ -245,8 +245,10 @@ def test_an_invalid_edit_of_the_custom_vehicle_in_use_keeps_it_and_shows_the_err
     # City = 5 MPGe (below the 10 MPGe the model allows), from a value again.
     page.get_by_text("a value", exact=True).click()
     fill_custom(page, {"City (UDDS) [MPGe]": "5"})
-    expect(error).to_contain_text("City")
-    assert in_view(page, error)
+    beside = page.locator(ERROR, has_text="City (UDDS) [MPGe]: 5 MPGe is out of range: allowed from 10 to 500 MPGe.")
+    expect(beside).to_be_visible()  # next to the box
+    expect(error).to_contain_text("marked above")
+    assert in_view(page, beside)
     assert_student_ev_everywhere(page)
     assert page.get_by_label("City (UDDS) [MPGe]", exact=True).input_value() == "5.00"
     assert page.get_by_label("A [lbf]", exact=True).input_value() == "35.500"
