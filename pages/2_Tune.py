@@ -120,8 +120,10 @@ with st.container(horizontal=True, gap="small", vertical_alignment="center"):
     )
     if "us06" in cycles_with_epa_data(vehicle):
         st.checkbox("fit to City, Highway and US06 (least squares)", key="w_fit_us06")
-    limit_text = "no limit" if math.isinf(params.max_regen_w) else f"{params.max_regen_w / 1000:.1f} kW"
-    with st.popover(f"Regen cutoff {params.cutoff_mph:.1f} mph · limit {limit_text}", icon=":material/tune:"):
+    limit_text = (
+        "no regen power limit" if math.isinf(params.max_regen_w) else f"limit {params.max_regen_w / 1000:.1f} kW"
+    )
+    with st.popover(f"Regen cutoff {params.cutoff_mph:.1f} mph · {limit_text}", icon=":material/tune:"):
         state.set_widget("w_cutoff", params.cutoff_mph)
         state.set_widget("w_nolimit", math.isinf(params.max_regen_w))
         state.set_widget(
@@ -195,7 +197,13 @@ def _downloads(v, c, p) -> None:
             row, lambda name=name: _built(v, c, p, name, 1), stem, key=f"csv_{name}", label="CSV data"
         )
         if name != "energy_table":
-            components.svg_button(row, lambda name=name: _built(v, c, p, name, 0), stem, key=f"svg_{name}")
+            components.svg_button(
+                row,
+                lambda name=name: _built(v, c, p, name, 0),
+                stem,
+                key=f"svg_{name}",
+                version=f"{name}:{state.view_fingerprint()}",
+            )
 
 
 def _params_json(v) -> None:

@@ -4,7 +4,7 @@ import math
 
 import streamlit as st
 
-from ui import components, glossary, label_view, labels, model, page_figures, page_inputs, text
+from ui import components, glossary, label_view, labels, model, page_figures, page_inputs, state, text
 from willans_core import ParameterError
 from willans_core.cold import COLD_RATIO_BAND, cold_fit
 from willans_core.label import vehicle_label
@@ -13,7 +13,6 @@ from willans_core.whatif import (
     TORNADO_FRACTION,
     WhatIf,
     accessory_curve,
-    whatif_from_changes,
     whatif_label,
 )
 
@@ -87,7 +86,12 @@ c1, c2, c3 = st.columns(3)
 # Any number may be typed; one out of range stays in its box with the reason below it, and no what-if is computed.
 with c1:
     mass_delta = page_inputs.number(st, "mass change [kg]", "wi_mass", step=10.0)
-    rolling = st.checkbox("A scales with the mass (rolling resistance)", True, key="w_wi_rolling")
+    state.set_widget("w_wi_rolling", state.widget("wl_wi_rolling", True))  # kept across pages, as the boxes
+    rolling = st.checkbox(
+        "A scales with the mass (rolling resistance)",
+        key="w_wi_rolling",
+        on_change=lambda: state.set_widget("wl_wi_rolling", state.widget("w_wi_rolling")),
+    )
     scale_a = page_inputs.number(st, "road load A [% of now]", "wi_a", step=1.0)
     scale_b = page_inputs.number(st, "road load B [% of now]", "wi_b", step=1.0)
     scale_c = page_inputs.number(st, "road load C [% of now]", "wi_c", step=1.0)
@@ -109,22 +113,17 @@ if any(refused):
     st.warning("No what-if computed: correct the value marked above (the allowed range is beside it).")
 else:
     try:
-        whatif = whatif_from_changes(
-            params,
-            mass_delta_kg=mass_delta,
-            scale_a=scale_a / 100.0,
-            scale_b=scale_b / 100.0,
-            scale_c=scale_c / 100.0,
-            cda_delta_m2=cda_delta,
-            marginal_efficiency_delta=me_delta / 100.0,
-            offset_delta_w=offset_delta,
-            accessory_delta_w=acc_delta,
-            regen_fraction_delta=rf_delta / 100.0,
-            cutoff_delta_mph=cutoff_delta,
-            max_regen_kw=limit_kw if limit_kw > 0 else None,
-            extra_load_w=extra,
-            rolling_with_mass=rolling,
+        values = dict(
+            zip(
+                ("wi_mass", "wi_a", "wi_b", "wi_c", "wi_cda", "wi_me", "wi_off", "wi_acc", "wi_rf"),
+                inputs,
+                strict=True,
+            ),
+            wi_cut=cutoff_delta,
+            wi_limit=limit_kw,
+            wi_extra=extra,
         )
+        whatif = page_inputs.whatif_from_values(params, values, rolling_with_mass=rolling)
         result = whatif_label(vehicle, params, whatif, usable_kwh=usable)
     except ParameterError as exc:
         st.error(f"This what-if cannot be computed: {text.plain(exc)}")
@@ -212,7 +211,7 @@ if label_view.has_cold_result(vehicle):
 else:
     st.info(
         f"{text.plain(vehicle.name)} has no confirmed 20 °F result. Try a heating load on it in the what-ifs above "
-        "(a what-if, not a measurement), or pick one of the vehicles below."
+        "(a what-if, not a measurement), or select a row of the table below to open that vehicle."
     )
 with components.running("Fitting the heating load of every vehicle with a 20 °F result…") as done:
     fits = label_view.cold_fits_table()
@@ -228,12 +227,20 @@ st.caption(
     "label implies (label range × kWh/100 mi × charging efficiency): an estimate, within 3 % of Table 4.1 for the "
     "thesis vehicles."
 )
-components.table(
+event = components.table(
     fits,
     "cold_fits",
     decimals=1,
     no_data=("usable kWh (label-implied)", "warm FTP range [mi]", "cold FTP range [mi]"),
+    on_select="rerun",
 )
+st.caption("Select a row (the box at its left) to open that vehicle on this page.")
+picked = (event or {}).get("selection", {}).get("rows", [])
+if picked:
+    state.pop_value("table_cold_fits")  # acted on once: the selection does not pull the page back later
+    if fits.iloc[picked[0]]["id"] != state.vehicle_id():
+        state.set_vehicle(str(fits.iloc[picked[0]]["id"]))
+    st.rerun()
 st.markdown("**Unit check of every 20 °F FTP test** (used and excluded, with the reason)")
 components.table(label_view.cold_tests_table(), "cold_tests", decimals=2, no_data=("cold kWh/100 mi",))
 

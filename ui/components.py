@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import logging
 import math
@@ -353,24 +354,59 @@ def svg_chart_button(where, chart_key: str) -> None:
     )
 
 
-def svg_button(where, figure, stem: str, *, key: str) -> None:
-    """A download button for a figure not on the page as SVG, rendered on the server when clicked (kaleido and
-    Chromium); a chart on the page uses ``svg_chart_button``.
+def svg_button(where, figure, stem: str, *, key: str, version: str | None = None) -> None:
+    """An SVG download of a figure not on the page, rendered on the server (kaleido and Chromium, a few
+    seconds): a button that builds it under a spinner, then saves it (``slow_download``); a chart on the page
+    uses ``svg_chart_button``.
 
-    ``figure``: a figure, or a callable that builds one (then only a click builds it).
+    ``figure``: a figure, or a callable that builds one (then only a click builds it, and ``version`` must name
+    what it builds: an image built for another version is never offered).
     """
     if not export.chromium_available():
         where.button("SVG image", disabled=True, key=key, help="Server-side export needs Chromium")
         return
-    build = figure if callable(figure) else (lambda: figure)
-    where.download_button(
-        "SVG image",
-        data=lambda: export.figure_image(build(), "svg"),
-        file_name=f"{stem}.svg",
-        mime="image/svg+xml",
+    if callable(figure):
+        if version is None:
+            raise TypeError("svg_button needs a version for a figure built on click")
+        build = figure
+    else:
+        build, version = (lambda: figure), version or hashlib.sha1(figure.to_json().encode("utf-8")).hexdigest()
+    with contextlib.nullcontext() if where is st else where:
+        slow_download(
+            "SVG image",
+            lambda: export.figure_image(build(), "svg"),
+            file_name=f"{stem}.svg",
+            mime="image/svg+xml",
+            key=key,
+            version=version,
+            what="the SVG image",
+        )
+
+
+@st.fragment
+def slow_download(label: str, build, *, file_name: str, mime: str, key: str, version: str, what: str) -> None:
+    """A download that takes seconds to build (an SVG rendered by Chromium, a report): a button that builds it
+    under a spinner, then the download of what it built. A fragment: its clicks rerun it alone, not the page.
+
+    ``version`` names what ``build`` makes (a hash of the figure): a built file of another version is never
+    offered. The bytes stay in the session until the version changes.
+    """
+    stored = state.widget(f"{key}_built")
+    if stored is None or stored[0] != version:
+        if not st.button(label, key=f"{key}_build", icon=":material/image:", help=f"Builds {what} on the server"):
+            return
+        with st.spinner(f"Building {what} on the server (a few seconds)…"):
+            stored = (version, build())
+        state.set_widget(f"{key}_built", stored)
+    st.download_button(
+        f"Save {label}",
+        data=stored[1],
+        file_name=file_name,
+        mime=mime,
         key=key,
         on_click="ignore",
-        icon=":material/image:",
+        icon=":material/download:",
+        type="primary",
     )
 
 

@@ -10,6 +10,7 @@ from ui import export, label_view, labels, model, page_figures, uncertainty_view
 from willans_core.cold import cold_fit
 from willans_core.label import vehicle_label
 from willans_core.params import REGISTRY
+from willans_core.whatif import WhatIf
 
 #: Headings of the report's figures and tables, in words (never the file-name slugs).
 HEADINGS = {
@@ -114,7 +115,7 @@ def html(vehicle, cycle, params, logs: dict | None = None) -> str:
     figs = all_figures(vehicle, cycle, params)
     tabs = tables(vehicle, cycle, params)
     sections = [
-        (heading("parameters"), [tabs["parameters"], export.params_json(params, vehicle.vehicle_id)]),
+        (heading("parameters"), [tabs["parameters"], export.params_json(params, vehicle.vehicle_id, significant=10)]),
         (heading("energy_table"), [tabs["energy_table"]]),
         (heading("transfer_function"), [tabs["transfer_function"]]),
         (heading("uncertainty_intervals"), [tabs["uncertainty_intervals"]]),
@@ -126,3 +127,45 @@ def html(vehicle, cycle, params, logs: dict | None = None) -> str:
         sections += [(heading(name), [df]) for name, df in logs["tables"].items()]
         sections += [(heading(name), [fig]) for name, (fig, _df) in logs["figures"].items()]
     return export.html_report(f"Willans EV Lab report: {vehicle.name} on {cycle.name}", sections)
+
+
+#: The what-if of no change, which Label & range shows until an input is set.
+NO_CHANGE = WhatIf()
+
+
+def zip_figures(
+    vehicle, cycle, params, *, usable_kwh="vehicle", whatif=NO_CHANGE, compare_vehicles=None, charge_efficiency=0.88
+) -> dict:
+    """Every chart a user can see on any page for this view, by the name the page gives it: the ZIP's contents.
+
+    The view's pages (``all_figures``: the Tune panel's four charts, Learn, Vehicle & cycle, Plots, Validate, the
+    uncertainty block, Label & range), the catalogue's charts on Label & range, Compare's net lines (of
+    ``compare_vehicles``, the vehicles chosen there; by default the page's, the thesis vehicles; per tonne as
+    ``compare_netlines_per_tonne``) and Fleet's over the whole catalogue at ``charge_efficiency``. Label & range's charts are drawn with its
+    inputs: ``usable_kwh`` (None: unknown; by default the vehicle's own) and the what-if ``whatif`` (None: a
+    refused input, so the page draws none; by default the what-if of no change the page opens with). The Real-world
+    logs page's figures, when trips are loaded, are the Report page's to add (``ui.logs_view.report_content``).
+    """
+    from willans_core import ParameterError, load_vehicle, vehicle_ids
+    from willans_core.fleet import fleet_results
+    from willans_core.whatif import whatif_label
+
+    usable = _usable(vehicle) if usable_kwh == "vehicle" else usable_kwh
+    try:
+        label_whatif = None if whatif is None else whatif_label(vehicle, params, whatif, usable_kwh=usable)
+    except ParameterError:  # the page says why and draws no what-if
+        label_whatif = None
+    pages = tuple(page for page in page_figures.VIEW_PAGES if page is not page_figures.label)
+    out = page_figures.view(vehicle, cycle, params, pages)
+    label = page_figures.label(vehicle, cycle, params, usable_kwh=usable, whatif=label_whatif)
+    out.update({name: label[name] for name in label})
+    fleet_marked = page_figures.label_fleet(vehicle, cycle, params)
+    out.update({name: fleet_marked[name] for name in fleet_marked})
+    compared = compare_vehicles or [load_vehicle(vid) for vid in vehicle_ids()] + (
+        [] if vehicle.vehicle_id in vehicle_ids() else [vehicle]
+    )
+    out["compare_netlines"] = page_figures.compare(compared)["compare_netlines"]
+    out["compare_netlines_per_tonne"] = page_figures.compare(compared, per_tonne=True)["compare_netlines"]
+    fleet = page_figures.fleet(pd.DataFrame(fleet_results(charge_efficiency=charge_efficiency).columns()))
+    out.update({name: fleet[name] for name in fleet})
+    return out
