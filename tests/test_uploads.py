@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import asyncio
 import re
+import threading
 import time
 import urllib.request
 
@@ -101,6 +102,25 @@ def _wait_for(condition, timeout_s: float, what: str):
         time.sleep(0.25)
 
 
+def _run_in_own_loop(make_coroutine):
+    """Run a coroutine to its end in a thread of its own: a browser test earlier in this worker process can leave
+    an event loop running here (Playwright's sync API), and ``asyncio.run`` refuses to start beside one."""
+    out: dict = {}
+
+    def target():
+        try:
+            out["value"] = asyncio.run(make_coroutine())
+        except BaseException as exc:  # noqa: BLE001 - re-raised in the test's thread
+            out["error"] = exc
+
+    thread = threading.Thread(target=target, daemon=True)
+    thread.start()
+    thread.join()
+    if "error" in out:
+        raise out["error"]
+    return out["value"]
+
+
 #: PUTs of 1 MB in the flood: past both per-session bounds (files and bytes), so the bound is what holds.
 PUTS = max(limits.MAX_UPLOAD_FILES_PER_SESSION, limits.MAX_UPLOAD_BYTES_PER_SESSION // MB) + 10
 
@@ -119,7 +139,7 @@ def test_an_upload_flood_from_one_session_is_bounded_and_dropped_when_it_ends(se
         await session.close()
         return statuses, held
 
-    statuses, held = asyncio.run(flood())
+    statuses, held = _run_in_own_loop(flood)
     assert statuses == [204] * PUTS, "every upload was accepted (the oldest files made room)"
     assert held <= limits.MAX_UPLOAD_BYTES_PER_SESSION, f"{held / MB:.1f} MB held for one session"
     _wait_for(
