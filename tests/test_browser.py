@@ -224,7 +224,7 @@ def test_chart_csv_and_parameters_json_downloads_parse(page, server, paths):
         page.get_by_role("button", name="CSV data").first.click()
     download = info.value
     assert download.suggested_filename.endswith(".csv")
-    assert "bmw-i3-2017" in download.suggested_filename
+    assert "2017-BMW-i3" in download.suggested_filename  # export file names carry the car's name, not its id
     with open(download.path(), newline="", encoding="utf-8") as f:
         rows = list(csv.reader(f))
     header, data = rows[0], rows[1:]
