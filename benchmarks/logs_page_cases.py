@@ -33,6 +33,7 @@ FLOOR_APP = textwrap.dedent(
     import plotly.graph_objects as go
     import streamlit as st
 
+    st.title("Upload floor")  # the pages' readiness check waits for a title
     f = st.file_uploader("a log", type=["csv"])
     if f is not None:
         df = pd.read_csv(io.BytesIO(f.getvalue()), sep=";", encoding="latin-1")
