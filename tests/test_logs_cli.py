@@ -91,4 +91,4 @@ def test_deeply_nested_params_are_refused_before_parsing(capsys, tmp_path):
     deep = tmp_path / "deep.json"
     deep.write_text("[" * 19000, encoding="utf-8")
     status, _, err = run_cli(capsys, "logs", "predict", "--vehicle", I3, "--params", str(deep), FILES[0])
-    assert status == 2 and "nests deeper than" in err
+    assert status == 2 and "nests 19000 levels deep; at most 20 are allowed" in err

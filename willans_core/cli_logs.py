@@ -8,13 +8,13 @@ takes the whole JSON that ``logs fit --json`` prints (or just its ``params``).
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from pathlib import Path
 
 from .errors import CycleDataError, ParameterError
 from .fitting import autofit
+from .limits import loads_json
 from .logfit import LOG_PARAMETERS, LogParams, fit_logs, predict_trip
 from .logs import SIGN_CHOICES, TripLog, read_log
 from .params import PARAMS
@@ -22,7 +22,7 @@ from .vehicles import load_vehicle
 
 #: Largest log file the CLI reads [bytes].
 MAX_LOG_BYTES = 200 * 1024 * 1024
-#: Largest parameters file [bytes] and nesting depth.
+#: Largest parameters file [bytes] and nesting depth (the fit's JSON nests 5 deep: trips, their quality lists).
 MAX_PARAMS_BYTES = 1024 * 1024
 MAX_JSON_DEPTH = 20
 
@@ -145,21 +145,10 @@ def _locks(items: list[str] | None) -> dict[str, float]:
 def _load_params(path: str) -> LogParams:
     data = _read_file(path, MAX_PARAMS_BYTES, "parameters")
     text = data.decode("utf-8", errors="replace")
-    depth = max_depth = 0
-    for ch in text:  # refuse deep nesting before json.loads can recurse into it
-        if ch in "[{":
-            depth += 1
-            max_depth = max(max_depth, depth)
-            if max_depth > MAX_JSON_DEPTH:
-                raise LogUsageError(f"parameters file {_display(path)!r} nests deeper than {MAX_JSON_DEPTH} levels")
-        elif ch in "]}":
-            depth -= 1
-    try:
-        doc = json.loads(text)
-    except (ValueError, RecursionError):
-        raise LogUsageError(
-            f"parameters file {_display(path)!r} is not valid JSON; give what 'logs fit --json' prints"
-        ) from None
+    # The project's one JSON reader: size, nesting (strings skipped) and number length checked before parsing.
+    doc = loads_json(
+        text, what=f"parameters file {_display(path)!r}", max_chars=MAX_PARAMS_BYTES, max_depth=MAX_JSON_DEPTH
+    )
     if isinstance(doc, dict) and isinstance(doc.get("params"), dict):
         doc = doc["params"]
     try:
