@@ -48,7 +48,7 @@ def _code_root() -> Path:
     return getattr(bench, "CODE_ROOT", REPO_ROOT)
 
 
-def _one(browser, url: str, data: bytes) -> float:
+def _one(browser, url: str, data: Path) -> float:
     from browser_support import CHART, WAIT_MS, new_context, wait_for_app
 
     context = new_context(browser)
@@ -58,9 +58,9 @@ def _one(browser, url: str, data: bytes) -> float:
         wait_for_app(page)
         page.locator('[data-testid="stFileUploader"] input[type="file"]').wait_for(state="attached", timeout=WAIT_MS)
         start = time.perf_counter()
-        page.locator('[data-testid="stFileUploader"] input[type="file"]').set_input_files(
-            [{"name": RAW.name, "mimeType": "text/csv", "buffer": data}]
-        )
+        # A file on disk, as a user picks one: Chromium reads it itself (a buffer handed over by Playwright
+        # travels through its driver as base64 and took longer than the page's own work).
+        page.locator('[data-testid="stFileUploader"] input[type="file"]').set_input_files(data)
         page.locator(CHART).first.wait_for(state="visible", timeout=WAIT_MS)
         page.locator(f"{CHART} svg.main-svg").first.wait_for(state="attached", timeout=WAIT_MS)
         return time.perf_counter() - start
@@ -72,7 +72,7 @@ def _measure(settings) -> None:
     from browser_support import chromium_browser, page_paths, running_app
 
     runs = 3 if settings.quick else 7
-    data = RAW.read_bytes()
+    data = RAW  # the shipped raw trip itself (its name is the file name the page shows)
     with tempfile.TemporaryDirectory(prefix="willans-floor-") as floor_dir:
         (Path(floor_dir) / "app.py").write_text(FLOOR_APP, encoding="utf-8")
         with (
