@@ -1,13 +1,13 @@
 """Learn: a student's path through the method, from one Willans line to the net line of a real car.
 
-Layout only: every number comes from willans_core (through ui.model) and every definition from ui.labels.
+Layout only: every number comes from willans_core (through ui.services) and every definition from ui.labels.
 """
 
 from dataclasses import replace
 
 import streamlit as st
 
-from ui import components, glossary, labels, model, page_figures, state, text
+from ui import components, glossary, labels, page_figures, services, state, text
 from willans_core import HARD_LIMITS, epa_net_line
 from willans_core.efficiency import willans_efficiency
 from willans_core.roadload import ROTATING_INERTIA_FACTOR
@@ -127,7 +127,7 @@ st.markdown(
     "fractions, the other parameters held."
 )
 components.table(
-    model.net_line_by_regen_fraction(vehicle, params, [0.0, 0.25, 0.5, 0.75, 0.94, 1.0]),
+    services.net_line_by_regen_fraction(vehicle, params, [0.0, 0.25, 0.5, 0.75, 0.94, 1.0]),
     "learn_me_net_by_rf",
     key="learn_me_net_by_rf",
     decimals=2,
@@ -136,7 +136,7 @@ try_this("set the regen fraction to 20 % and see model ME_net climb", key="learn
 
 # ---- 4. the other symbols --------------------------------------------------------------------------------------------
 st.header("4. The other symbols, in words")
-transfer = model.transfer_table(vehicle, params)
+transfer = services.transfer_table(vehicle, params)
 alpha = dict(zip(transfer["cycle"], transfer["α"], strict=True))  # cycle names (City, Highway) -> α
 beta = dict(zip(transfer["cycle"], transfer["β"], strict=True))
 rows = [

@@ -5,7 +5,7 @@ import math
 import pandas as pd
 import streamlit as st
 
-from ui import components, field_checks, labels, model, page_figures, state, text
+from ui import components, field_checks, labels, page_figures, services, state, text
 from willans_core import CycleDataError, cycle_from_csv, cycle_ids
 from willans_core.cycles import BUILT_IN_CYCLES, MAX_SAMPLES
 from willans_core.epa import epa_dc_wh_per_mi
@@ -284,7 +284,7 @@ with c2:
 figs = page_figures.vehicle_and_cycle(vehicle, cycle, params)
 components.chart(*figs["speed_trace"], "speed_trace")
 
-result = model.run(vehicle, cycle, params)
+result = services.run(vehicle, cycle, params)
 if "tractive_split" not in figs:
     st.info(
         f"{text.plain(cycle.name)} covers no distance, so energy per mile is undefined; the vehicle only draws its accessory load."

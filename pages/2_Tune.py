@@ -15,7 +15,7 @@ from ui import (
     export,
     fit_messages,
     labels,
-    model,
+    services,
     state,
     text,
     tune_component,
@@ -42,7 +42,7 @@ def _run_autofit() -> None:
     the fitted values (the fit takes milliseconds; the page's redraw is what takes seconds: see ``FITTING``)."""
     use_us06 = state.widget("w_fit_us06", False)
     cycles = ("udds", "hwfet", "us06") if use_us06 else ("udds", "hwfet")
-    result = model.fit(state.current_vehicle(), state.current_params(), state.locked_values(), cycles)
+    result = services.fit(state.current_vehicle(), state.current_params(), state.locked_values(), cycles)
     state.set_params(result.params)
     state.set_message(*fit_messages.autofit_message(result))  # from the fit's records, in the page's words
 

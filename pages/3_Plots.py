@@ -2,7 +2,7 @@
 
 import streamlit as st
 
-from ui import components, model, page_figures, text
+from ui import components, page_figures, services, text
 from willans_core import TUNED_PARAMETERS
 
 vehicle, cycle, params = components.page("Plots")
@@ -30,7 +30,7 @@ def _sensitivity(v, c, p) -> None:
     name = st.segmented_control(
         "input swept",
         TUNED_PARAMETERS,
-        format_func=lambda n: model.DISPLAY[n][0],
+        format_func=lambda n: services.DISPLAY[n][0],
         default=TUNED_PARAMETERS[0],
         required=True,
         key="w_plots_sweep",
@@ -41,4 +41,4 @@ def _sensitivity(v, c, p) -> None:
 _sensitivity(vehicle, cycle, params)
 
 st.subheader("Transfer function (Eq. 4.3) and derivatives (Eq. 4.5–4.8)")
-components.table(model.transfer_table(vehicle, params), "transfer_function", key="transfer")
+components.table(services.transfer_table(vehicle, params), "transfer_function", key="transfer")

@@ -2,7 +2,7 @@
 
 import streamlit as st
 
-from ui import components, labels, model, page_figures, text, uncertainty_view
+from ui import components, labels, page_figures, services, text, uncertainty_view
 from willans_core import CycleDataError, ParameterError
 from willans_core.cycles import cycle_from_csv
 
@@ -63,7 +63,7 @@ else:
 uncertainty_view.validate_section(vehicle, params)  # predictions with intervals
 
 st.subheader("Three-point net Willans line (City, Highway, whole US06)")
-epa_line, model_line, full = model.three_point_lines(vehicle, params)
+epa_line, model_line, full = services.three_point_lines(vehicle, params)
 components.chart(*figs["netline_3pt"], "netline_3pt")
 if full:
     c1, c2 = st.columns(2)

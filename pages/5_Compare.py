@@ -2,7 +2,7 @@
 
 import streamlit as st
 
-from ui import components, model, page_figures, page_inputs, state, text
+from ui import components, page_figures, page_inputs, services, state, text
 from willans_core import load_vehicle, vehicle_ids
 from willans_core.catalogue import catalogue_vehicle
 from willans_core.search import search_rows
@@ -60,7 +60,7 @@ def _vehicle(vehicle_id: str):
 
 vehicles = [_vehicle(v) for v in chosen]
 with st.spinner("Fitting the chosen vehicles…"):
-    df = model.compare_rows(vehicles)
+    df = services.compare_rows(vehicles)
 
 per_tonne = st.toggle(
     "normalise by test mass (per tonne)",

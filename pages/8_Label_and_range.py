@@ -4,7 +4,7 @@ import math
 
 import streamlit as st
 
-from ui import components, glossary, label_view, labels, model, page_figures, page_inputs, state, text
+from ui import components, glossary, label_view, labels, page_figures, page_inputs, services, state, text
 from willans_core import ParameterError
 from willans_core.cold import COLD_RATIO_BAND, cold_fit
 from willans_core.label import vehicle_label
@@ -48,7 +48,7 @@ else:
         st.caption("The EPA gives no usable energy for this vehicle; enter one to see the range in miles.")
 
 base = vehicle_label(vehicle, params, usable_kwh=usable)
-residuals = model.residuals_pct(vehicle, params)
+residuals = services.residuals_pct(vehicle, params)
 if max(abs(r) for r in residuals.values()) > 1.0:
     measured = label_view.measured_label(vehicle, usable)
     st.warning(

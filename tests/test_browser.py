@@ -39,7 +39,7 @@ from browser_support import (
     wait_for_charts,
 )
 
-from ui.model import DISPLAY
+from ui.services import DISPLAY
 
 pytestmark = pytest.mark.browser
 

@@ -13,7 +13,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from ui import figures, labels, model, report
+from ui import figures, labels, report, services
 from willans_core import autofit, load_cycle, load_vehicle
 
 
@@ -24,8 +24,8 @@ def bmw():
 
 def _sensitivity(vehicle, name):
     params = vehicle.preset
-    sweep = model.sweeps(vehicle, params, points=21)[name]
-    label, unit, factor = model.DISPLAY[name]
+    sweep = services.sweeps(vehicle, params, points=21)[name]
+    label, unit, factor = services.DISPLAY[name]
     return figures.sensitivity(sweep, getattr(params, name), label, factor, unit)[0]
 
 
@@ -54,8 +54,8 @@ def test_a_response_that_moves_keeps_an_autoscaled_axis(bmw):
 
 @pytest.mark.parametrize("x_range", [None, (0, 505)])
 def test_the_power_trace_puts_zero_speed_and_zero_power_at_one_height(bmw, x_range):
-    result = model.run(bmw, load_cycle("udds"), bmw.preset)
-    fig, df = figures.power_trace(model.plot_traces(result), "power", x_range)
+    result = services.run(bmw, load_cycle("udds"), bmw.preset)
+    fig, df = figures.power_trace(services.plot_traces(result), "power", x_range)
     (s_lo, s_hi), (p_lo, p_hi) = fig.layout.yaxis.range, fig.layout.yaxis2.range
     assert -s_lo / (s_hi - s_lo) == pytest.approx(-p_lo / (p_hi - p_lo), abs=1e-12)
     assert p_lo < float(df.battery_kw.min()) and p_hi > float(df.battery_kw.max())  # every value shows
@@ -68,7 +68,7 @@ def test_report_headings_are_words_and_percentages_never_read_minus_zero():
     vehicle = load_vehicle("nissan-leaf-2016")
     exact = autofit(vehicle).params
     params = replace(exact, accessory_w=exact.accessory_w - 1e-3)  # 1 mW less: the residuals go just below zero
-    residuals = model.residuals_pct(vehicle, params)
+    residuals = services.residuals_pct(vehicle, params)
     assert all(-1e-3 < r < 0 for r in residuals.values()), residuals  # the case that printed "-0.000 %"
     html = report.html(vehicle, load_cycle("udds"), params)
     headings = re.findall(r"<h2>(.*?)</h2>", html)

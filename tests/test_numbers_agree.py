@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from ui import model, page_figures, report  # noqa: E402
+from ui import page_figures, report, services  # noqa: E402
 from willans_core import autofit, load_cycle, load_vehicle  # noqa: E402
 from willans_core.label_check import label_check  # noqa: E402
 
@@ -37,7 +37,7 @@ def test_the_report_prints_no_nan_and_short_numbers():
 def test_compare_says_when_the_fit_is_not_exact():
     for vehicle_id in ("bmw-i3-2017", "tesla-model-x-lr-2019", "epa-2022-hyx-ne-u168ea135r-0", MACH_E):
         vehicle = load_vehicle(vehicle_id)
-        row = model.compare_rows([vehicle]).iloc[0]
+        row = services.compare_rows([vehicle]).iloc[0]
         fit = autofit(vehicle, with_family=False)
         expected = {"exact": "exact", "exact-implausible": "exact, outside the plausible ranges"}
         if fit.exact:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from ui import components, fit_messages, model, tune_component, uncertainty_figures
+from ui import components, fit_messages, services, tune_component, uncertainty_figures
 from willans_core import uncertainty
 from willans_core.params import PARAMS, REGISTRY
 
@@ -35,7 +35,7 @@ TABLES = {
     "uncertainty labels": (uncertainty.quantity_labels, "dummy load [W]"),
     "uncertainty figures' display": (uncertainty_figures.display_table, ("dummy load", "W", 1.0, 0)),
     "sidebar lock labels": (components.lock_labels, "dummy load"),
-    "chart labels": (model.display_table, ("dummy load", "W", 1.0)),
+    "chart labels": (services.display_table, ("dummy load", "W", 1.0)),
 }
 
 

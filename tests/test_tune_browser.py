@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from browser_support import MENU_LINKS, WAIT_MS, page_url, require_browser, wait_for_app, wait_for_param
 
-from ui.model import DISPLAY
+from ui.services import DISPLAY
 from willans_core import PowertrainParams, load_cycle, load_vehicle, model_net_line, simulate
 from willans_core.closed_form import tune_sums
 from willans_core.efficiency import efficiency_curves

@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 import streamlit as st
 
-from ui import model, state, text
+from ui import services, state, text
 from willans_core import CycleDataError, FitError, ParameterError, limits
 from willans_core.assets import ASSETS_DIR
 from willans_core.catalogue import catalogue_vehicle
@@ -250,7 +250,7 @@ def autofit_params(vehicle) -> tuple[LogParams | None, str]:
     """The EPA-based Auto-fit (City and Highway, the preset's cutoff and limit) as logged-drive parameters, and a
     sentence saying how exact it is (None and why when the vehicle has none)."""
     try:
-        result = model.opening_fit(vehicle)
+        result = services.opening_fit(vehicle)
     except (FitError, ParameterError) as exc:
         return None, f"no EPA-based Auto-fit: {exc}"
     worst = max(abs(r) for r in result.residual_pct.values())

@@ -22,7 +22,7 @@ from collections.abc import Callable, Iterator, Mapping
 
 import numpy as np
 
-from ui import figures, label_figures, label_view, model, text
+from ui import figures, label_figures, label_view, services, text
 from willans_core import TUNED_PARAMETERS, epa_net_line, load_cycle
 from willans_core.efficiency import willans_efficiency, willans_input_w
 from willans_core.units import MPS_PER_MPH
@@ -118,7 +118,7 @@ def vehicle_and_cycle(vehicle, cycle, params) -> Figures:
     """Vehicle & cycle: the speed trace, and the tractive energy split where the cycle covers a distance."""
 
     def tractive_split():
-        split = model.run(vehicle, cycle, params).energies.tractive_wh_per_mi
+        split = services.run(vehicle, cycle, params).energies.tractive_wh_per_mi
         return figures.tractive_split(
             {
                 "propel": float(split["propel"]),
@@ -129,7 +129,7 @@ def vehicle_and_cycle(vehicle, cycle, params) -> Figures:
         )
 
     builders = {"speed_trace": lambda: figures.speed_trace(cycle, cycle.speed_mps / MPS_PER_MPH)}
-    if model.run(vehicle, cycle, params).energies.distance_m > 0:
+    if services.run(vehicle, cycle, params).energies.distance_m > 0:
         builders["tractive_split"] = tractive_split
     return Figures(builders, key=("vehicle_and_cycle", vehicle, cycle, params))
 
@@ -139,12 +139,12 @@ def tune(vehicle, cycle, params, *, family_color: str = "accessory_w") -> Figure
     vehicle_name, cycle_name = _names(vehicle, cycle)
 
     def net_line():
-        epa_line, model_line = model.net_lines(vehicle, params)
+        epa_line, model_line = services.net_lines(vehicle, params)
         return figures.net_line(epa_line, model_line, f"Net Willans line: {vehicle_name}")
 
     def bidirectional():
-        result = model.run(vehicle, cycle, params)
-        traces, lines, points = model.bidirectional_inputs(result, vehicle, params)
+        result = services.run(vehicle, cycle, params)
+        traces, lines, points = services.bidirectional_inputs(result, vehicle, params)
         return figures.bidirectional(
             traces, lines, points, f"Bi-directional Willans line: {vehicle_name} on {cycle_name}"
         )
@@ -155,13 +155,13 @@ def tune(vehicle, cycle, params, *, family_color: str = "accessory_w") -> Figure
             "net_line": net_line,
             "bidirectional": bidirectional,
             "efficiency": lambda: _efficiency(vehicle, params),
-            "family": lambda: figures.family_heatmap(model.family(vehicle, params), params.as_dict(), family_color),
+            "family": lambda: figures.family_heatmap(services.family(vehicle, params), params.as_dict(), family_color),
         },
     )
 
 
 def _efficiency(vehicle, params):
-    return figures.efficiency(model.efficiency(vehicle, params), params.marginal_efficiency, EFFICIENCY_TITLE)
+    return figures.efficiency(services.efficiency(vehicle, params), params.marginal_efficiency, EFFICIENCY_TITLE)
 
 
 def plots(vehicle, cycle, params, *, bag1: bool = False, sweeps=TUNED_PARAMETERS) -> Figures:
@@ -171,18 +171,20 @@ def plots(vehicle, cycle, params, *, bag1: bool = False, sweeps=TUNED_PARAMETERS
     x_range = BAG1_RANGE_S if bag1 and cycle.cycle_id in BAG1_CYCLES else None
 
     def traces():
-        return model.plot_traces(model.run(vehicle, cycle, params))
+        return services.plot_traces(services.run(vehicle, cycle, params))
 
     def sensitivity(name):
-        label, unit, factor = model.DISPLAY[name]
-        return figures.sensitivity(model.sweep_one(vehicle, params, name), getattr(params, name), label, factor, unit)
+        label, unit, factor = services.DISPLAY[name]
+        return figures.sensitivity(
+            services.sweep_one(vehicle, params, name), getattr(params, name), label, factor, unit
+        )
 
     builders = {
         "power_trace": lambda: figures.power_trace(
             traces(), f"Speed and battery power: {vehicle_name} on {cycle_name}", x_range
         ),
         "cumulative": lambda: figures.cumulative(traces(), f"Cumulative energy: {vehicle_name} on {cycle_name}"),
-        "sankey": lambda: figures.sankey(*model.sankey_args(model.run(vehicle, cycle, params), cycle_name)),
+        "sankey": lambda: figures.sankey(*services.sankey_args(services.run(vehicle, cycle, params), cycle_name)),
         "efficiency": lambda: _efficiency(vehicle, params),
     }
     for name in sweeps:
@@ -198,11 +200,11 @@ def validate(vehicle, cycle, params, *, extra_cycle=None) -> Figures:
     vehicle_name, _ = _names(vehicle)
 
     def validation():
-        rows = model.validation_rows(vehicle, params, cycle_ids(), extra_cycle)
+        rows = services.validation_rows(vehicle, params, cycle_ids(), extra_cycle)
         return figures.validation_bars(rows, f"Predicted and measured DC energy: {vehicle_name}")
 
     def netline_3pt():
-        epa_line, model_line, full = model.three_point_lines(vehicle, params)
+        epa_line, model_line, full = services.three_point_lines(vehicle, params)
         title = (
             "Three-point net Willans line (least squares)"
             if full
@@ -226,7 +228,7 @@ def uncertainty(vehicle, cycle, params, *, level: float | None = None, spread_pc
     vehicle_name, _ = _names(vehicle)
 
     def net_line_band():
-        epa_line, model_line = model.net_lines(vehicle, params)
+        epa_line, model_line = services.net_lines(vehicle, params)
         x_max = 1.15 * max(p.tractive_kw for p in epa_line.points)
         band = result.net_line_band([x_max * k / 40 for k in range(41)])
         return uf.net_line_band(epa_line, model_line, result, band)
@@ -240,7 +242,7 @@ def uncertainty(vehicle, cycle, params, *, level: float | None = None, spread_pc
     return Figures(
         key=("uncertainty", vehicle, params, result.level, spread_pct),
         builders={
-            "uncertainty_cloud": lambda: uf.family_cloud(model.family(vehicle, params), result, params.as_dict()),
+            "uncertainty_cloud": lambda: uf.family_cloud(services.family(vehicle, params), result, params.as_dict()),
             "uncertainty_net_line": net_line_band,
             "uncertainty_correlation": lambda: uf.correlation_heatmap(result),
             "prediction_intervals": prediction_intervals,
@@ -299,7 +301,7 @@ def compare(vehicles, *, per_tonne: bool = False) -> Figures:
     return Figures(
         {
             "compare_netlines": lambda: figures.compare_lines(
-                model.compare_lines(model.compare_rows(vehicles), per_tonne), per_tonne
+                services.compare_lines(services.compare_rows(vehicles), per_tonne), per_tonne
             )
         },
         key=("compare", tuple(vehicles), per_tonne),
@@ -348,7 +350,7 @@ def view(vehicle, cycle, params, pages=VIEW_PAGES) -> dict:
 
 def energy_table(vehicle, cycle, params):
     """The energy table (Table 4.4 layout) of City, Highway and the current cycle."""
-    results = {cid: model.run(vehicle, load_cycle(cid), params) for cid in ("udds", "hwfet")}
+    results = {cid: services.run(vehicle, load_cycle(cid), params) for cid in ("udds", "hwfet")}
     if cycle.cycle_id not in results:
-        results[cycle.cycle_id] = model.run(vehicle, cycle, params)
-    return model.energy_table(results)
+        results[cycle.cycle_id] = services.run(vehicle, cycle, params)
+    return services.energy_table(results)

@@ -6,7 +6,7 @@ import math
 
 import pandas as pd
 
-from ui import export, label_view, labels, model, page_figures, uncertainty_view
+from ui import export, label_view, labels, page_figures, services, uncertainty_view
 from willans_core.cold import cold_fit
 from willans_core.label import vehicle_label
 from willans_core.params import REGISTRY
@@ -23,7 +23,7 @@ HEADINGS = {
     "cumulative": "Cumulative energy",
     "sankey": "Energy flow",
     "efficiency": "Powertrain efficiency",
-    **{f"sensitivity_{name}": f"Sensitivity to the {model.DISPLAY[name][0]}" for name in model.DISPLAY},
+    **{f"sensitivity_{name}": f"Sensitivity to the {services.DISPLAY[name][0]}" for name in services.DISPLAY},
     "parameters": "Parameters",
     "energy_table": "Energy by phase (Table 4.4 layout)",
     "transfer_function": "Transfer function (Eq. 4.3) and derivatives (Eq. 4.5–4.8)",
@@ -88,7 +88,7 @@ def label_items(vehicle, params) -> list:
 
 
 def tables(vehicle, cycle, params) -> dict:
-    residuals = model.residuals_pct(vehicle, params)
+    residuals = services.residuals_pct(vehicle, params)
     param_df = pd.DataFrame(
         [
             *((spec.display_label, spec.format_display(getattr(params, spec.name))) for spec in REGISTRY),
@@ -100,7 +100,7 @@ def tables(vehicle, cycle, params) -> dict:
     return {
         "parameters": param_df,
         "energy_table": page_figures.energy_table(vehicle, cycle, params),
-        "transfer_function": model.transfer_table(vehicle, params),
+        "transfer_function": services.transfer_table(vehicle, params),
         "uncertainty_intervals": uncertainty_view.report_table(vehicle, params),
         "label_values": label_view.label_table(vehicle_label(vehicle, params, usable_kwh=_usable(vehicle))),
     }

@@ -313,9 +313,9 @@ def _open_params(vehicle) -> None:
     ss[PARAMS] = vehicle.preset.as_dict()
     if not is_catalogue(vehicle.vehicle_id):
         return
-    from ui import model  # the service module (imports this module's neighbours only)
+    from ui import services  # the service module (imports this module's neighbours only)
 
-    result = model.opening_fit(vehicle)
+    result = services.opening_fit(vehicle)
     ss[PARAMS] = result.params.as_dict()  # exact or, failing that, the closest fit: far nearer EPA than the preset
     from ui import fit_messages
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import streamlit as st
 
-from ui import components, model, state, text, tunings
+from ui import components, services, state, text, tunings
 from willans_core import ParameterError, PowertrainParams, limits
 
 #: Session keys of the panel: a save waiting for "overwrite or keep both", the last delete (for undo),
@@ -171,8 +171,8 @@ def show(vehicle) -> None:
 
         rows = []
         for t in saved[: limits.MAX_TUNINGS_COMPARED]:
-            res = model.residuals_pct(vehicle, t.params)
-            lines = model.net_lines(vehicle, t.params)[1]
+            res = services.residuals_pct(vehicle, t.params)
+            lines = services.net_lines(vehicle, t.params)[1]
             rows.append(
                 {
                     "name": t.name,

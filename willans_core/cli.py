@@ -30,11 +30,11 @@ from .label import METHODS, label_from_unadjusted, vehicle_label
 from .netline import epa_points, fit_line, model_points
 from .params import NO_LIMIT, REGISTRY, from_public
 from .powertrain import TUNED_PARAMETERS, PowertrainParams
+from .prediction import predict
 from .roadload import GRADE_LIMITS_PCT
 from .search import search, vehicle_row
 from .sensitivity import sweep
 from .simulation import params_to_public, simulate
-from .validation import predict
 from .vehicles import DEFAULT_CHARGE_EFFICIENCY, all_vehicles, load_vehicle
 from .whatif import TORNADO_FRACTION, WhatIf, accessory_curve, tornado, whatif_label
 

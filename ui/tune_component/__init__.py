@@ -27,7 +27,7 @@ import numpy as np
 import streamlit.components.v1 as components
 
 from ui import components as ui_components
-from ui import export, model, state, text
+from ui import export, services, state, text
 from willans_core import TUNED_PARAMETERS, ParameterError, PowertrainParams, exact_fit_family, limits, load_cycle
 from willans_core.closed_form import tune_sums
 from willans_core.netline import CITY_HIGHWAY
@@ -111,7 +111,7 @@ def panel_data(vehicle, cycle, cutoff_mps: float, max_regen_w: float) -> tuple[b
         "current": cycle.cycle_id,
         "cycle_names": names,
         "table_cycles": [c.cycle_id for c in cycles],
-        "table_rows": model.ENERGY_ROWS,
+        "table_rows": services.ENERGY_ROWS,
         "point_labels": [CYCLE_NAMES[c] for c in CITY_HIGHWAY],
         "titles": {
             "net_line": f"Net Willans line: {text.chart(vehicle.name)}",

@@ -1,4 +1,4 @@
-"""Tests for willans_core.validation: prediction beyond City and Highway (docs/METHOD.md §8).
+"""Tests for willans_core.prediction: prediction beyond City and Highway (docs/METHOD.md §8).
 
 Source: docs/METHOD.md §9, Table 4.7 (measured US06 data of the
 2019 Tesla Model X Long Range: US06 City 353 DC Wh/mi, US06 Highway 304 DC Wh/mi).
@@ -12,8 +12,8 @@ from willans_core.cycles import cycle_from_csv, load_cycle
 from willans_core.epa import epa_dc_wh_per_mi
 from willans_core.errors import ParameterError
 from willans_core.powertrain import PowertrainParams
+from willans_core.prediction import Prediction, predict
 from willans_core.simulation import simulate
-from willans_core.validation import Prediction, predict
 
 # Thesis Table 4.7 (docs/METHOD.md §9): measured DC Wh/mi of the Tesla Model X LR.
 TABLE_4_7 = {"us06-city": 353, "us06-highway": 304}

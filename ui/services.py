@@ -1,4 +1,4 @@
-"""What the pages show, computed by ``willans_core`` and shaped into tables.
+"""The pages' cached services: what the pages show, computed by ``willans_core`` and shaped into tables.
 
 Pages call these; no page does arithmetic on physical quantities. Results are
 plain core objects or pandas frames with units in the column names.
@@ -31,9 +31,9 @@ from willans_core.flows import cumulative_wh, energy_flows
 from willans_core.netline import CITY_HIGHWAY, epa_points, fit_line, model_points
 from willans_core.params import REGISTRY
 from willans_core.powertrain import willans_lines_kw
+from willans_core.prediction import predict
 from willans_core.sensitivity import default_sweep_values, sweep, transfer_function
 from willans_core.units import MPS_PER_MPH
-from willans_core.validation import predict
 
 if TYPE_CHECKING:
     import pandas as pd
