@@ -306,7 +306,7 @@ def cmd_fleet(args):
     columns = list(FLEET_COLUMNS)
     spread_note = ""
     if args.uncertainty:
-        fleet_unc = unc.fleet_uncertainty(result.vehicles, **options)
+        fleet_unc = unc.fleet_uncertainty(result.vehicles, fits=result, **options)  # intervals hold the fits
         extra = [k for k in fleet_unc.rows()[0] if k not in ("vehicle_id", "name")] if rows else []
         for row, extra_row in zip(rows, fleet_unc.rows(), strict=True):
             row.update({k: extra_row[k] for k in extra})

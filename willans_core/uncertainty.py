@@ -33,6 +33,7 @@ import statistics
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -40,7 +41,7 @@ from .assets import read_rows
 from .cycles import Cycle, load_cycle
 from .epa import epa_dc_wh_per_mi, require_epa_dc_wh_per_mi
 from .errors import AssetError, FitError, ParameterError
-from .netline import CITY_HIGHWAY
+from .netline import CITY_HIGHWAY, line_through
 from .params import REGISTRY, TUNED_PARAMETERS
 from .powertrain import PLAUSIBLE_RANGES, PowertrainParams
 from .simulation import cycle_sums, vehicle_arrays, vehicle_cycle_sums
@@ -52,6 +53,9 @@ from .vehicles import (
     VEHICLES_DIR,
     Vehicle,
 )
+
+if TYPE_CHECKING:
+    from .fleet import FleetResults
 
 SPREAD_FILE = VEHICLES_DIR / "epa_repeat_spread.csv"
 #: Default level of every interval (equal-tailed).
@@ -219,6 +223,10 @@ class _Problem:
     extra_sums: tuple = ()  # CycleSums of extra measured cycles, batch shape (V,)
     extra_target_j: np.ndarray = field(default_factory=lambda: np.empty((0, 0)))  # (n_extra, V)
     extra_sigma: float = 0.0  # log spread of one extra-cycle measurement
+    #: (6, V) the reported fit's value of each of QUANTITIES: intervals are then the shortest containing it
+    point: np.ndarray | None = None
+    #: (6, V) values shown beside the fit that its intervals hold too (a fleet row's EPA net line)
+    shown: np.ndarray | None = None
 
 
 def _draw(problem: _Problem, n: int, spread: Spread, rng: np.random.Generator) -> dict:
@@ -304,25 +312,40 @@ def _draw(problem: _Problem, n: int, spread: Spread, rng: np.random.Generator) -
     }
 
 
+def _sorted_draws(values, weights) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each vehicle's draws in order: values, weights and cumulative weights, (V, n) from (n, V) arrays.
+
+    Draws of weight 0 (rejected) become +inf and sort last, so they take no part in a quantile or an interval;
+    sorted along a contiguous axis (vehicles first), stable, so equal values keep their draw order.
+    """
+    wt = np.ascontiguousarray(np.asarray(weights, dtype=float).T)
+    vt = np.where(wt > 0, np.asarray(values, dtype=float).T, np.inf)
+    order = np.argsort(vt, axis=1, kind="stable")
+    order += np.arange(vt.shape[0])[:, None] * vt.shape[1]  # flat indices: faster than take_along_axis
+    w = np.take(wt, order)
+    return np.take(vt, order), w, np.cumsum(w, axis=1)
+
+
+def _quantiles_of(v: np.ndarray, cw: np.ndarray, qs: Sequence[float]) -> np.ndarray:
+    """Weighted quantiles from :func:`_sorted_draws`: shape (len(qs), V); NaN where the weights sum to 0."""
+    total = cw[:, -1]
+    rows = np.arange(v.shape[0])
+    out = np.empty((len(qs), v.shape[0]))
+    for i, q in enumerate(qs):
+        idx = np.minimum((cw < q * total[:, None]).sum(axis=1), v.shape[1] - 1)
+        out[i] = v[rows, idx]
+    out[:, total <= 0] = np.nan
+    return out
+
+
 def _weighted_quantiles(values: np.ndarray, weight: np.ndarray, qs: Sequence[float]) -> np.ndarray:
     """Weighted quantiles along axis 0 of (n, V) arrays: shape (len(qs), V); NaN where the weights sum to 0.
 
     The inverse of the weighted empirical distribution (the smallest value whose cumulative weight
-    reaches ``q``); sorted along a contiguous axis (vehicles first).
+    reaches ``q``).
     """
-    vt = np.ascontiguousarray(values.T)
-    order = np.argsort(vt, axis=1)
-    order += np.arange(vt.shape[0])[:, None] * vt.shape[1]  # flat indices: faster than take_along_axis
-    v = np.take(vt, order)
-    cw = np.cumsum(np.take(np.ascontiguousarray(weight.T), order), axis=1)
-    total = cw[:, -1]
-    rows = np.arange(vt.shape[0])
-    out = np.empty((len(qs), vt.shape[0]))
-    for i, q in enumerate(qs):
-        idx = np.minimum((cw < q * total[:, None]).sum(axis=1), vt.shape[1] - 1)
-        out[i] = v[rows, idx]
-    out[:, total <= 0] = np.nan
-    return out
+    v, _w, cw = _sorted_draws(values, weight)
+    return _quantiles_of(v, cw, qs)
 
 
 def interval_containing(values, weights, point: float, level: float) -> tuple[float, float]:
@@ -332,23 +355,47 @@ def interval_containing(values, weights, point: float, level: float) -> tuple[fl
     reach ``point``, the narrowest (docs/METHOD.md "Uncertainty", "The fit and its interval"). A point inside
     the equal-tailed interval mostly gets an interval close to it; a point at a plausible bound gets one that
     reaches the bound; a point outside every draw (a fit outside the plausible ranges, where the prior puts no
-    weight) gets one that reaches out to it.
+    weight) gets one that reaches out to it. One vehicle's case of :func:`intervals_containing`.
     """
-    v = np.asarray(values, dtype=float)
-    w = np.asarray(weights, dtype=float)
-    order = np.argsort(v, kind="stable")
-    v, w = v[order], w[order]
-    cw = np.cumsum(w)
-    total = cw[-1]
+    v = np.asarray(values, dtype=float).reshape(-1, 1)
+    w = np.asarray(weights, dtype=float).reshape(-1, 1)
+    if not (w > 0).any():
+        raise ValueError("interval_containing needs at least one draw of positive weight")
+    low, high = intervals_containing(v, w, np.array([float(point)]), level)
+    return float(low[0]), float(high[0])
+
+
+def intervals_containing(values, weights, points, level: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`interval_containing` for V vehicles at once: draws and weights (n, V), points (V,).
+
+    ``points`` may also be (k, V): each interval then contains all k values of its vehicle. Returns ``(low,
+    high)``, each (V,); NaN for a vehicle whose weights sum to 0. Draws of weight 0 (rejected) take no part, so a
+    vehicle's interval is the same whether its rejected draws are passed or left out.
+    """
+    return _shortest_of(*_sorted_draws(values, weights), points, level)
+
+
+def _shortest_of(v: np.ndarray, w: np.ndarray, cw: np.ndarray, points, level: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`intervals_containing` from :func:`_sorted_draws`."""
+    n_v, n = v.shape
+    p = np.asarray(points, dtype=float).reshape(-1, n_v)
+    p_low, p_high = p.min(axis=0), p.max(axis=0)
+    total = cw[:, -1]
     before = cw - w  # weight below each draw
     # For each start i: the first j with weight from i to j at least level·total.
-    j = np.searchsorted(cw, before + level * total * (1.0 - 1e-12), side="left")
-    ok = j < v.size
-    i = np.flatnonzero(ok)
-    low = np.minimum(v[i], point)
-    high = np.maximum(v[j[ok]], point)
-    k = int(np.argmin(high - low))
-    return float(low[k]), float(high[k])
+    target = before + level * total[:, None] * (1.0 - 1e-12)
+    j = np.stack([np.searchsorted(cw[k], target[k], side="left") for k in range(n_v)]) if n_v else target
+    ok = (j < n) & np.isfinite(v)
+    flat = np.minimum(j, n - 1).astype(int) + np.arange(n_v)[:, None] * n
+    low = np.minimum(v, p_low[:, None])
+    high = np.maximum(np.take(v, flat), p_high[:, None])
+    k = np.argmin(np.where(ok, high - low, np.inf), axis=1)
+    rows = np.arange(n_v)
+    out_low, out_high = low[rows, k], high[rows, k]
+    dead = total <= 0
+    out_low[dead] = np.nan
+    out_high[dead] = np.nan
+    return out_low, out_high
 
 
 def _compact(draws: dict) -> dict:
@@ -362,15 +409,25 @@ def _compact(draws: dict) -> dict:
     return {k: np.take(np.ascontiguousarray(a), flat) for k, a in draws.items()}
 
 
-def _summaries(draws: dict, level: float) -> dict:
-    """Per vehicle: kept count, effective sample size, intervals, medians and the correlation matrix."""
+def _summaries(draws: dict, level: float, point: np.ndarray | None = None, shown: np.ndarray | None = None) -> dict:
+    """Per vehicle: kept count, effective sample size, intervals, medians and the correlation matrix.
+
+    Intervals are equal-tailed, or with ``point`` ((6, V), the fit's values) the shortest containing the point
+    (:func:`intervals_containing`), holding ``shown`` ((6, V)) too when given.
+    """
     draws = _compact(draws)
     w = draws["weight"]
     total = w.sum(axis=0)
     ess = np.where(total > 0, total**2 / np.maximum((w * w).sum(axis=0), 1e-300), 0.0)
     qs = (0.5 * (1.0 - level), 0.5, 0.5 * (1.0 + level))
     stack = np.stack([draws[q] for q in QUANTITIES])  # (6, n, V)
-    quant = np.stack([_weighted_quantiles(x, w, qs) for x in stack])  # (6, 3, V)
+    quant = np.empty((len(QUANTITIES), 3, w.shape[1]))
+    for i, x in enumerate(stack):
+        v, ws, cw = _sorted_draws(x, w)  # sorted once for the median and the interval
+        quant[i] = _quantiles_of(v, cw, qs)
+        if point is not None:
+            held = point[i] if shown is None else np.stack([point[i], shown[i]])
+            quant[i, 0], quant[i, 2] = _shortest_of(v, ws, cw, held, level)
     with np.errstate(invalid="ignore", divide="ignore"):
         wn = w / total
         mean = np.einsum("qnv,nv->qv", stack, wn)
@@ -378,7 +435,8 @@ def _summaries(draws: dict, level: float) -> dict:
         cov = np.einsum("inv,jnv,nv->vij", dev, dev, wn)
         sd = np.sqrt(np.einsum("vii->vi", cov))
         corr = cov / (sd[:, :, None] * sd[:, None, :])
-    return {
+    out = {} if point is None else {"point": np.asarray(point, dtype=float)}  # the values the intervals contain
+    return out | {
         "accepted": (w > 0).sum(axis=0),
         "ess": ess,
         "low": quant[:, 0],
@@ -394,8 +452,9 @@ def _run_blocks(problem_for, indices: np.ndarray, n: int, spread: Spread, rng, l
     per_block = max(1, _BLOCK_ELEMENTS // n)
     parts, kept = [], None
     for start in range(0, len(indices), per_block):
-        draws = _draw(problem_for(indices[start : start + per_block]), n, spread, rng)
-        parts.append(_summaries(draws, level))
+        problem = problem_for(indices[start : start + per_block])
+        draws = _draw(problem, n, spread, rng)
+        parts.append(_summaries(draws, level, problem.point, problem.shown))
         if keep_draws:
             kept = draws
     merged = {k: np.concatenate([p[k] for p in parts], axis=-1 if k != "correlation" else 0) for k in parts[0]}
@@ -630,6 +689,16 @@ def fit_uncertainty(
     sums = tuple(batch_sums(c) for c in CITY_HIGHWAY)
     eta0 = vehicle.charge_efficiency
     rel = np.array([[1.0, 1.0]]) if band is None else np.array([[band[0] / eta0, band[1] / eta0]])
+    point_values = None
+    if point is not None:
+        from .netline import model_net_line  # the point's own net line: its ME_net and offset_net
+
+        line = model_net_line(vehicle, point, grade_pct=grade_pct)
+        point_values = {
+            **{n: float(getattr(point, n)) for n in _FITTED},
+            "marginal_efficiency_net": float(line.marginal_efficiency_net),
+            "offset_net_kw": float(line.offset_net_kw),
+        }
     problem = _Problem(
         sums=sums,
         target_j=np.array([[_target_j(vehicle, c)] for c in CITY_HIGHWAY]),
@@ -639,6 +708,7 @@ def fit_uncertainty(
         extra_sums=tuple(batch_sums(c) for c in extra),
         extra_target_j=np.array([[_target_j(vehicle, c)] for c in extra]).reshape(len(extra), 1),
         extra_sigma=extra_spread_pct / 100.0,
+        point=None if point_values is None else np.array([[point_values[q]] for q in QUANTITIES]),
     )
     summary, draws, used = _run(lambda _indices: problem, 1, samples, spread, seed, level, keep_draws=True)
     keep = draws["weight"][:, 0] > 0
@@ -651,18 +721,6 @@ def fit_uncertainty(
     medians = {q: (float(summary["median"][i, 0]) if identified else None) for i, q in enumerate(QUANTITIES)}
     kept_draws = {q: np.ascontiguousarray(draws[q][keep, 0]) for q in (*QUANTITIES, "charge_efficiency_factor")}
     weights = np.ascontiguousarray(draws["weight"][keep, 0])
-    point_values = None
-    if point is not None:
-        from .netline import model_net_line  # the point's own net line: its ME_net and offset_net
-
-        line = model_net_line(vehicle, point, grade_pct=grade_pct)
-        point_values = {
-            **{n: float(getattr(point, n)) for n in _FITTED},
-            "marginal_efficiency_net": float(line.marginal_efficiency_net),
-            "offset_net_kw": float(line.offset_net_kw),
-        }
-        if identified:
-            intervals = {q: interval_containing(kept_draws[q], weights, point_values[q], level) for q in QUANTITIES}
     return ParameterUncertainty(
         vehicle=vehicle,
         base=base,
@@ -859,7 +917,11 @@ def three_point_comparison(vehicle: Vehicle, extra_cycle: str = "us06", **kwargs
 
 @dataclass(frozen=True, kw_only=True, eq=False)
 class FleetUncertainty:
-    """Intervals of many vehicles (axis 0 follows ``vehicles``); arrays (V, 6) in :data:`QUANTITIES` order."""
+    """Intervals of many vehicles (axis 0 follows ``vehicles``); arrays (V, 6) in :data:`QUANTITIES` order.
+
+    Without ``point`` the intervals are equal-tailed; with it (the fits they are reported with, (V, 6)) each is
+    the shortest at ``level`` that contains the fit's value, as :func:`fit_uncertainty` with ``point``.
+    """
 
     vehicles: tuple[Vehicle, ...]
     level: float
@@ -871,10 +933,17 @@ class FleetUncertainty:
     low: np.ndarray
     median: np.ndarray
     high: np.ndarray
+    point: np.ndarray | None = None
 
     def __post_init__(self):
-        for arr in (self.samples_used, self.accepted, self.low, self.median, self.high):
-            arr.setflags(write=False)
+        for arr in (self.samples_used, self.accepted, self.low, self.median, self.high, self.point):
+            if arr is not None:
+                arr.setflags(write=False)
+
+    @property
+    def interval_kind(self) -> str:
+        """How the intervals were chosen (the JSON's ``interval_kind``, as :meth:`ParameterUncertainty.to_dict`)."""
+        return "equal-tailed" if self.point is None else "shortest containing the fit"
 
     @property
     def identified(self) -> np.ndarray:
@@ -882,14 +951,26 @@ class FleetUncertainty:
         return self.accepted >= MIN_ACCEPTED
 
     def rows(self) -> list[dict]:
-        """One JSON-ready dict per vehicle: id, name, kept draws and ``<quantity>_low/_median/_high`` (None if not identified)."""
+        """One JSON-ready dict per vehicle: id, name, kept draws, ``interval_kind``, intervals.
+
+        ``<quantity>_low/_median/_high`` (None if not identified); with fits also ``<quantity>_point`` (the fit's value).
+        """
+        parts = [("low", self.low), ("median", self.median), ("high", self.high)]
+        if self.point is not None:
+            parts.append(("point", self.point))
         out = []
         for i, v in enumerate(self.vehicles):
             ok = bool(self.identified[i])
-            row = {"vehicle_id": v.vehicle_id, "name": v.name, "accepted": int(self.accepted[i]), "identified": ok}
+            row = {
+                "vehicle_id": v.vehicle_id,
+                "name": v.name,
+                "accepted": int(self.accepted[i]),
+                "identified": ok,
+                "interval_kind": self.interval_kind,
+            }
             for j, q in enumerate(QUANTITIES):
-                for part, arr in (("low", self.low), ("median", self.median), ("high", self.high)):
-                    row[f"{q}_{part}"] = float(arr[i, j]) if ok else None
+                for part, arr in parts:
+                    row[f"{q}_{part}"] = float(arr[i, j]) if ok or part == "point" else None
             out.append(row)
         return out
 
@@ -902,13 +983,22 @@ def fleet_uncertainty(
     charge_efficiency_band: tuple[float, float] | None | str = "auto",
     samples: int = FLEET_SAMPLES,
     seed: int = 0,
+    fits: FleetResults | None = None,
 ) -> FleetUncertainty:
-    """:func:`fit_uncertainty` (City + Highway) for many vehicles at once, vectorised over vehicles and draws."""
+    """:func:`fit_uncertainty` (City + Highway) for many vehicles at once, vectorised over vehicles and draws.
+
+    ``fits``: the fleet fit the intervals are reported with (:func:`willans_core.fleet.fleet_results` of the same
+    vehicles): each interval is then the shortest at ``level`` containing the fit's value (the rule of
+    :func:`fit_uncertainty` with ``point``, through the same :func:`intervals_containing`), ME_net and offset_net
+    those of the fit's model net line; the intervals of ME_net and offset_net also hold the EPA net line the
+    fleet's rows show (the same line, to rounding, where the fit is exact). Without fits they are equal-tailed.
+    """
     level = _check_level(level)
     samples = _check_samples(samples)
     spread = measured_spread() if spread is None else spread
     vehicles = tuple(vehicles)
     n_v = len(vehicles)
+    tuned = None if fits is None else _fleet_points(vehicles, fits)
     if n_v == 0:
         empty = np.empty((0, len(QUANTITIES)))
         return FleetUncertainty(
@@ -922,6 +1012,7 @@ def fleet_uncertainty(
             low=empty,
             median=empty.copy(),
             high=empty.copy(),
+            point=None if fits is None else empty.copy(),
         )
     for v in vehicles:
         for c in CITY_HIGHWAY:
@@ -939,18 +1030,33 @@ def fleet_uncertainty(
         if band is not None:
             rel[i] = (band[0] / v.charge_efficiency, band[1] / v.charge_efficiency)
 
+    if fits is not None:
+        epa_line = np.stack([fits.marginal_efficiency_net, fits.offset_net_kw])  # as the fleet's rows show it
+
     def problem_for(block: np.ndarray) -> _Problem:
         sub = {k: a[block] for k, a in arrays.items()}
         sums = tuple(cycle_sums(c, **sub, cutoff_mps=cutoff[block]) for c in cycles)
+        tractive_kw = np.stack([s.tractive_kw for s in sums])
+        point = shown = None
+        if tuned is not None:
+            fit = tuned[:, block]
+            me, off, acc, rf = fit
+            battery_kw = np.stack([s.battery_kw(me, off, acc, rf, max_regen[block]) for s in sums])  # model points
+            slope, offset_net = line_through(tractive_kw.T, battery_kw.T)  # its model net line
+            point = np.concatenate([fit, [1.0 / slope, offset_net]])
+            shown = np.concatenate([fit, epa_line[:, block]])
         return _Problem(
             sums=sums,
             target_j=target[:, block],
-            tractive_kw=np.stack([s.tractive_kw for s in sums]),
+            tractive_kw=tractive_kw,
             max_regen_w=max_regen[block],
             eta_band=rel[block],
+            point=point,
+            shown=shown,
         )
 
     summary, _, used = _run(problem_for, n_v, samples, spread, seed, level, keep_draws=False)
+    point_values = None if tuned is None else np.ascontiguousarray(summary["point"].T)
     return FleetUncertainty(
         vehicles=vehicles,
         level=level,
@@ -962,4 +1068,12 @@ def fleet_uncertainty(
         low=np.ascontiguousarray(summary["low"].T),
         median=np.ascontiguousarray(summary["median"].T),
         high=np.ascontiguousarray(summary["high"].T),
+        point=point_values,
     )
+
+
+def _fleet_points(vehicles: tuple[Vehicle, ...], fits: FleetResults) -> np.ndarray:
+    """The fits' tuned values, (4, V) in :data:`TUNED_PARAMETERS` order, checked to be of ``vehicles``."""
+    if [v.vehicle_id for v in fits.vehicles] != [v.vehicle_id for v in vehicles]:
+        raise ParameterError("fits must be the fleet fit of the same vehicles, in the same order")
+    return np.stack([np.asarray(getattr(fits, n), dtype=float) for n in _FITTED]).reshape(len(_FITTED), len(vehicles))
