@@ -81,16 +81,17 @@ def _prepare_zip(status) -> tuple[bytes, int]:
 
 
 c1, c2, c3 = st.columns(3)
-c1.download_button(
-    "HTML report (interactive figures)",
-    data=_html,
-    file_name=f"{components.file_stem('report')}.html",
-    mime="text/html",
-    key="w_report_html",
-    on_click="ignore",
-    icon=":material/description:",
-    type="primary",
-)
+with c1:  # built on click under a spinner (a few seconds), then offered; kept for this view only
+    components.slow_download(
+        "HTML report (interactive figures)",
+        _html,
+        file_name=f"{components.file_stem('report')}.html",
+        mime="text/html",
+        key="w_report_html",
+        version=VIEW,
+        what="the HTML report",
+        icon=":material/description:",
+    )
 zip_cell = c2.empty()  # the Prepare button, then (same place) the download of what it prepared
 components.params_json_button(c3, vehicle, params, key="w_report_json", label="Parameters (JSON)")
 zip_status = st.empty()  # the ZIP's running state and its result, one element whatever happens

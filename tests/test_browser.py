@@ -297,8 +297,9 @@ def test_a_bad_link_shows_a_notice_in_the_browser(page, server, paths):
 def test_report_downloads_an_html_report_and_a_zip_of_png_and_svg_figures(page, server, paths):
     open_page(page, server, paths["report"], "vehicle=tesla-model-x-lr-2019&cycle=us06", charts=False)
 
+    page.get_by_role("button", name="HTML report (interactive figures)", exact=True).click()  # built on click
     with page.expect_download(timeout=WAIT_MS) as info:
-        page.get_by_role("button", name="HTML report (interactive figures)").click()
+        page.get_by_role("button", name="Save HTML report (interactive figures)").click()
     html = open(info.value.path(), encoding="utf-8").read()
     assert "2019 Tesla Model X Long Range" in html and html.count("plotly-graph-div") >= 10
 

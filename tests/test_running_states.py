@@ -2,16 +2,18 @@
 
 The browser tests (tests/test_trust_browser.py) watch the states as they pass; here the page logic that
 needs no browser: the Label & range page's fleet-wide fits keep what they did, and the Report page builds
-its ZIP only on the run that asks for it and never offers a ZIP made for another view.
+its ZIP and its HTML report only on the run that asks for them and never offers one made for another view.
 """
 
 from __future__ import annotations
 
+import contextlib
 import re
 import sys
 from pathlib import Path
 
 import pytest
+import streamlit
 from streamlit.testing.v1 import AppTest
 from support import run_page
 
@@ -19,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from ui import export, state  # noqa: E402
+from ui import export, report, state  # noqa: E402
 
 REPORT = str(ROOT / "pages/6_Report.py")
 LABEL = str(ROOT / "pages/8_Label_and_range.py")
@@ -76,6 +78,48 @@ def test_the_zip_is_built_only_when_asked_and_never_offered_for_another_view(mon
     assert not _has(at, "w_report_zip") and _has(at, "w_report_zip_prepare"), "a stale ZIP is never offered"
     assert not [s for s in at.status if s.label.startswith("ZIP ready")]
     assert state.REPORT_ZIP not in at.session_state
+
+
+def test_the_html_report_is_built_only_when_asked_under_a_spinner(monkeypatch):
+    """The HTML report (about 3 s cold: every figure, 6 MB) was a deferred download: a click, seconds of nothing,
+    then the file. It is now built on its button's click under a spinner (``components.slow_download``, as Tune's
+    SVGs), then offered to save; another run of the view offers it without building again, another view drops it."""
+    calls, spinning = [], []
+    real_spinner = streamlit.spinner
+
+    @contextlib.contextmanager
+    def recording_spinner(text="", *args, **kwargs):
+        spinning.append(text)
+        try:
+            with real_spinner(text, *args, **kwargs):
+                yield
+        finally:
+            spinning.pop()
+
+    def fake_html(vehicle, cycle, params, logs=None):
+        """Stands in for the report's build (tests/test_browser.py downloads the real one): records the spinners."""
+        calls.append(list(spinning))
+        return f"<html>{vehicle.name}</html>"
+
+    monkeypatch.setattr(report, "html", fake_html)
+    monkeypatch.setattr(streamlit, "spinner", recording_spinner)
+    at = run(REPORT, {"vehicle": "nissan-leaf-2016"})
+    assert not calls, "nothing is built before it is asked for"
+    assert _has(at, "w_report_html_build") and not _has(at, "w_report_html")
+    at.button(key="w_report_html_build").click().run()
+    assert not at.exception, [e.message for e in at.exception]
+    assert calls == [["Building the HTML report on the server (a few seconds)…"]], "built once, under the spinner"
+    saves = [b for b in at.get("download_button") if b.proto.label == "Save HTML report (interactive figures)"]
+    assert len(saves) == 1, "the built report is offered to save (a fragment: only it reran)"
+
+    at.run()  # another run of the same view: the built report is offered in place of its button, not built again
+    assert len(calls) == 1 and _has(at, "w_report_html") and not _has(at, "w_report_html_build")
+
+    at.session_state[state.PARAMS] = dict(at.session_state[state.PARAMS], accessory_w=900.0)  # another view
+    at.run()
+    assert len(calls) == 1, "no report is built on a run that did not ask for one"
+    assert not _has(at, "w_report_html") and _has(at, "w_report_html_build"), "a stale report is never offered"
+    assert at.session_state["w_report_html_built"] is None
 
 
 def _has(at: AppTest, key: str) -> bool:

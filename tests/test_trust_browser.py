@@ -165,8 +165,9 @@ def test_autofit_shows_that_it_runs_and_the_header_can_show_streamlits_running_w
     # The report (fixed before, guarded here): after an exact Auto-fit (residuals of ±1e-13 %) the report read
     # "-0.000 %" and had slugs such as "sensitivity offset w" as headings. The downloaded report, drawn in a page.
     go(page, "Report")
+    page.get_by_role("button", name="HTML report (interactive figures)", exact=True).click()  # built on click
     with page.expect_download() as info:
-        page.get_by_role("button", name="HTML report (interactive figures)").click()
+        page.get_by_role("button", name="Save HTML report (interactive figures)").click()
     report = browser.new_context(java_script_enabled=False)  # its text, without drawing 20 figures
     try:
         shown = report.new_page()

@@ -384,23 +384,37 @@ def svg_button(where, figure, stem: str, *, key: str, version: str | None = None
 
 
 @st.fragment
-def slow_download(label: str, build, *, file_name: str, mime: str, key: str, version: str, what: str) -> None:
-    """A download that takes seconds to build (an SVG rendered by Chromium, a report): a button that builds it
-    under a spinner, then the download of what it built. A fragment: its clicks rerun it alone, not the page.
+def slow_download(
+    label: str,
+    build,
+    *,
+    file_name: str,
+    mime: str,
+    key: str,
+    version: str,
+    what: str,
+    icon: str = ":material/image:",
+) -> None:
+    """A download that takes seconds to build (an SVG rendered by Chromium, the HTML report): a button that builds
+    it under a spinner, then the download of what it built. A fragment: its clicks rerun it alone, not the page.
 
-    ``version`` names what ``build`` makes (a hash of the figure): a built file of another version is never
-    offered. The bytes stay in the session until the version changes.
+    ``version`` names what ``build`` makes (a hash of the figure, the view): a built file of another version is
+    never offered, and is dropped. The bytes stay in the session until the version changes; nothing is built on
+    a run that did not ask.
     """
     stored = state.widget(f"{key}_built")
-    if stored is None or stored[0] != version:
-        if not st.button(label, key=f"{key}_build", icon=":material/image:", help=f"Builds {what} on the server"):
+    if stored is not None and stored[0] != version:
+        state.set_widget(f"{key}_built", None)  # built for another view: never offered, not kept
+        stored = None
+    if stored is None:
+        if not st.button(label, key=f"{key}_build", icon=icon, help=f"Builds {what} on the server"):
             return
         with st.spinner(f"Building {what} on the server (a few seconds)…"):
             stored = (version, build())
         state.set_widget(f"{key}_built", stored)
     st.download_button(
         f"Save {label}",
-        data=stored[1],
+        data=lambda built=stored[1]: built,  # the bytes built above for this version: nothing is built again
         file_name=file_name,
         mime=mime,
         key=key,
