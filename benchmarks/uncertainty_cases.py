@@ -27,7 +27,7 @@ def _setup_fleet(settings):
 
     def run():
         fits = fleet.fleet_results(vehicles)
-        return fits, uncertainty.fleet_uncertainty(fits.vehicles)
+        return fits, uncertainty.fleet_uncertainty(fits.vehicles, fits=fits)  # intervals holding the fits, as the CLI
 
     run()  # warm caches, untimed
     cpu = time.process_time()

@@ -58,7 +58,7 @@ if TYPE_CHECKING:
     from .fleet import FleetResults
 
 SPREAD_FILE = VEHICLES_DIR / "epa_repeat_spread.csv"
-#: Default level of every interval (equal-tailed).
+#: Default level of every interval.
 DEFAULT_LEVEL = 0.9
 #: Allowed levels.
 LEVEL_LIMITS = (0.5, 0.99)
@@ -632,7 +632,8 @@ def fit_uncertainty(
     vehicle : Vehicle
         Needs EPA City and Highway energy (and a measurement on every ``extra_cycles``).
     level : float
-        Interval level, a fraction (default 0.9): equal-tailed weighted quantiles.
+        Interval level, a fraction (default 0.9): equal-tailed weighted quantiles, or with ``point`` the
+        shortest interval containing it.
     spread : Spread, optional
         Test-to-test spread; defaults to :func:`measured_spread`.
     extra_cycles : sequence of str
