@@ -11,6 +11,7 @@ import sqlite3
 import subprocess
 import sys
 import textwrap
+import types
 from pathlib import Path
 
 import pytest
@@ -234,9 +235,12 @@ def _save_many(path: str, user: str, count: int, barrier) -> None:
         store.save(BMW, f"{user} {k}", pp(offset_w=float(k)))
 
 
-def test_two_users_saving_at_once_both_keep_their_rows(tmp_path):
+def test_two_users_saving_at_once_both_keep_their_rows(tmp_path, monkeypatch):
     path = str(tmp_path / "t.sqlite")
     tunings.TuningStore(path)
+    # A spawned child re-runs the parent's __main__ by its file; after an AppTest.from_function in this process that is
+    # a temporary page script that cannot run alone. The children need only this module's _save_many.
+    monkeypatch.setitem(sys.modules, "__main__", types.ModuleType("__main__"))
     ctx = multiprocessing.get_context("spawn")
     barrier = ctx.Barrier(2)
     procs = [ctx.Process(target=_save_many, args=(path, user, 25, barrier)) for user in ("ann", "bob")]
