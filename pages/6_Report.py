@@ -56,8 +56,13 @@ def _compared():
     return out or None
 
 
-def _prepare_zip(status) -> tuple[bytes, int]:
-    """Build the figures, then render each as PNG and SVG, with the progress in ``status``."""
+#: What the ZIP holds: label -> image formats. SVG is vector (reports, print) and renders in about half the time of
+#: both; PNG is what every document tool opens. The default is both, as each chart's own toolbar offers PNG too.
+ZIP_FORMATS = {"PNG and SVG": ("png", "svg"), "SVG only": ("svg",), "PNG only": ("png",)}
+
+
+def _prepare_zip(status, formats: tuple[str, ...], label: str) -> tuple[bytes, int]:
+    """Build the figures, then render each in ``formats``, with the progress in ``status``."""
     status.write("Building the figures from the model…")
     figs = report.zip_figures(
         vehicle,
@@ -71,13 +76,13 @@ def _prepare_zip(status) -> tuple[bytes, int]:
     if LOGS:
         figs.update(LOGS["figures"])
     named = {components.file_stem(name, SLUG): fig for name, (fig, _df) in figs.items()}
-    bar = status.progress(0.0, text=f"Rendering {len(named)} figures as PNG and SVG…")
+    bar = status.progress(0.0, text=f"Rendering {len(named)} figures ({label})…")
 
     def show(done: int, total: int) -> None:
-        bar.progress(done / total, text=f"{done} of {total} images rendered ({len(named)} figures, PNG and SVG)")
+        bar.progress(done / total, text=f"{done} of {total} images rendered ({len(named)} figures, {label})")
 
-    data = export.figures_zip(named, progress=show)
-    return data, 2 * len(named)
+    data = export.figures_zip(named, formats=formats, progress=show)
+    return data, len(formats) * len(named)
 
 
 c1, c2, c3 = st.columns(3)
@@ -92,26 +97,36 @@ with c1:  # built on click under a spinner (a few seconds), then offered; kept f
         what="the HTML report",
         icon=":material/description:",
     )
+zip_label = next(iter(ZIP_FORMATS))
+if export.chromium_available():
+    zip_label = c2.radio(
+        "images in the ZIP",
+        list(ZIP_FORMATS),
+        key="w_report_zip_formats",
+        help="SVG is vector (it scales for print) and renders in about half the time of both; PNG is 3600 × 2100 px.",
+    )
+    zip_label = zip_label if zip_label in ZIP_FORMATS else next(iter(ZIP_FORMATS))
 zip_cell = c2.empty()  # the Prepare button, then (same place) the download of what it prepared
 components.params_json_button(c3, vehicle, params, key="w_report_json", label="Parameters (JSON)")
 zip_status = st.empty()  # the ZIP's running state and its result, one element whatever happens
 if export.chromium_available():
-    prepared = state.prepared_zip(VIEW)
+    zip_view = f"{VIEW}|{'+'.join(ZIP_FORMATS[zip_label])}"  # a ZIP of other formats is another ZIP
+    prepared = state.prepared_zip(zip_view)
     if prepared is None and zip_cell.button(
-        "Prepare a ZIP of all figures (PNG and SVG)",
+        f"Prepare a ZIP of all figures ({zip_label})",
         key="w_report_zip_prepare",
         icon=":material/folder_zip:",
         help="Renders every figure on the server with kaleido and Chromium.",
     ):
         with zip_status.status("Preparing the ZIP of all figures…", state="running", expanded=True) as running:
-            data, images = _prepare_zip(running)
+            data, images = _prepare_zip(running, ZIP_FORMATS[zip_label], zip_label)
             running.update(label=f"ZIP ready: {images} images", state="complete", expanded=False)
-        state.set_prepared_zip(VIEW, data, images)
+        state.set_prepared_zip(zip_view, data, images)
         prepared = data, images
     if prepared is not None:
         data, images = prepared
         zip_cell.download_button(
-            "Download the ZIP of all figures (PNG and SVG)",
+            f"Download the ZIP of all figures ({zip_label})",
             data=lambda data=data: data,  # the bytes prepared above for this view: nothing is rendered again
             file_name=f"{components.file_stem('figures')}.zip",
             mime="application/zip",
@@ -127,8 +142,8 @@ if export.chromium_available():
         )
     else:
         zip_status.caption(
-            "The ZIP is rendered on the server when asked for; a change of vehicle, cycle or "
-            "parameters asks for a new one."
+            "The ZIP is rendered on the server when asked for; a change of vehicle, cycle, parameters or "
+            "image formats asks for a new one."
         )
 else:
     zip_cell.button("All figures (ZIP)", disabled=True, help="Server-side image export needs Chromium on this machine")

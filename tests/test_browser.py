@@ -294,7 +294,7 @@ def test_a_bad_link_shows_a_notice_in_the_browser(page, server, paths):
     assert_healthy(page)
 
 
-def test_report_downloads_an_html_report_and_a_zip_of_png_and_svg_figures(page, server, paths):
+def test_report_downloads_an_html_report_and_a_zip_of_svg_figures(page, server, paths):
     open_page(page, server, paths["report"], "vehicle=tesla-model-x-lr-2019&cycle=us06", charts=False)
 
     page.get_by_role("button", name="HTML report (interactive figures)", exact=True).click()  # built on click
@@ -303,19 +303,23 @@ def test_report_downloads_an_html_report_and_a_zip_of_png_and_svg_figures(page, 
     html = open(info.value.path(), encoding="utf-8").read()
     assert "2019 Tesla Model X Long Range" in html and html.count("plotly-graph-div") >= 10
 
-    # Rendered on the server with kaleido once asked, with a running state (long work always shows that it runs). The "Prepare" click writes a running status before the work starts, a
-    # progress bar counts the images, Streamlit's header shows its running widget; then the download is offered.
-    assert page.get_by_role("button", name="Download the ZIP of all figures (PNG and SVG)").count() == 0
+    # Rendered on the server with kaleido once asked, with a running state (long work always shows that it runs). The
+    # "Prepare" click writes a running status before the work starts, a progress bar counts the images, Streamlit's
+    # header shows its running widget; then the download is offered. SVG only: every figure once (tests/test_escaping.py
+    # renders PNG and SVG for real, tests/test_running_states.py checks the formats reach the renderer).
+    page.get_by_text("SVG only", exact=True).click()
+    wait_for_app(page)
+    assert page.get_by_role("button", name="Download the ZIP of all figures (SVG only)").count() == 0
     page.evaluate(RUNNING_RECORDER)
-    page.get_by_role("button", name="Prepare a ZIP of all figures (PNG and SVG)").click()
+    page.get_by_role("button", name="Prepare a ZIP of all figures (SVG only)").click()
     expect(page.locator('[data-testid="stExpander"] summary', has_text="ZIP ready:")).to_be_visible(timeout=2 * WAIT_MS)
     seen = page.evaluate("() => window.__seen")
     assert "running: Preparing the ZIP of all figures…" in seen["statuses"], seen["statuses"]
     assert seen["header"], "Streamlit's running widget showed in the header while the ZIP rendered"
     totals = {int(m[1]) for m in (re.match(r"\d+ of (\d+) images rendered", t) for t in seen["progress"]) if m}
-    assert len(totals) == 1 and totals.pop() >= 20, seen["progress"]  # every figure as PNG and SVG
+    assert len(totals) == 1 and totals.pop() >= 20, seen["progress"]  # every figure
     with page.expect_download(timeout=WAIT_MS) as info:
-        page.get_by_role("button", name="Download the ZIP of all figures (PNG and SVG)").click()
+        page.get_by_role("button", name="Download the ZIP of all figures (SVG only)").click()
     download = info.value
     assert (
         download.suggested_filename.endswith(".zip")
@@ -323,7 +327,6 @@ def test_report_downloads_an_html_report_and_a_zip_of_png_and_svg_figures(page, 
     )
     with zipfile.ZipFile(download.path()) as zf:
         names = zf.namelist()
-        assert sum(n.endswith(".png") for n in names) >= 10 and sum(n.endswith(".svg") for n in names) >= 10
-        assert zf.read(next(n for n in names if n.endswith(".png")))[:8] == b"\x89PNG\r\n\x1a\n"
-        assert b"<svg" in zf.read(next(n for n in names if n.endswith(".svg")))[:2000]
+        assert len(names) >= 20 and all(n.endswith(".svg") for n in names), names
+        assert b"<svg" in zf.read(names[0])[:2000]
     assert_healthy(page)

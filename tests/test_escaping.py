@@ -148,6 +148,21 @@ def test_zip_entry_names_are_safe(monkeypatch):
     assert all("/" not in n and not n.startswith(".") for n in names), names
 
 
+@pytest.mark.skipif(not export.chromium_available(), reason="kaleido renders with the system Chromium")
+def test_a_zip_of_png_and_svg_holds_real_images_of_each_figure():
+    """The ZIP's renderer for real (the Report page's browser test asks for SVG only): each figure once per format."""
+    figs = {"net line": go.Figure(go.Scatter(x=[0, 1], y=[0, 2])), "bars": go.Figure(go.Bar(x=["a", "b"], y=[1, 3]))}
+    with zipfile.ZipFile(io.BytesIO(export.figures_zip(figs, formats=("png", "svg")))) as zf:
+        names = sorted(zf.namelist())
+        assert names == ["bars.png", "bars.svg", "net-line.png", "net-line.svg"], names
+        png = zf.read("bars.png")
+        assert png[:8] == b"\x89PNG\r\n\x1a\n"
+        # PNG header: width and height at report resolution (IMAGE_WIDTH x IMAGE_HEIGHT, times IMAGE_SCALE).
+        width, height = int.from_bytes(png[16:20], "big"), int.from_bytes(png[20:24], "big")
+        assert (width, height) == (export.IMAGE_WIDTH * export.IMAGE_SCALE, export.IMAGE_HEIGHT * export.IMAGE_SCALE)
+        assert b"<svg" in zf.read("net-line.svg")[:2000]
+
+
 # ---- the lint -----------------------------------------------------------------------------------------------------
 
 #: Streamlit calls whose first argument is rendered as Markdown.

@@ -49,11 +49,12 @@ def test_the_label_pages_fleet_wide_fits_keep_what_they_did():
 
 @pytest.mark.skipif(not export.chromium_available(), reason="the ZIP needs Chromium (kaleido)")
 def test_the_zip_is_built_only_when_asked_and_never_offered_for_another_view(monkeypatch):
-    calls = []
+    calls, formats_seen = [], []
 
     def fake_zip(figures, formats=("png", "svg"), progress=None):
-        """Stands in for kaleido (tests/test_trust_browser.py renders the real one): counts its calls."""
+        """Stands in for kaleido (tests/test_browser.py and test_escaping.py render real ones): counts its calls."""
         calls.append(sorted(figures))
+        formats_seen.append(tuple(formats))
         total = len(figures) * len(formats)
         for done in range(total + 1):
             progress(done, total)
@@ -78,6 +79,16 @@ def test_the_zip_is_built_only_when_asked_and_never_offered_for_another_view(mon
     assert not _has(at, "w_report_zip") and _has(at, "w_report_zip_prepare"), "a stale ZIP is never offered"
     assert not [s for s in at.status if s.label.startswith("ZIP ready")]
     assert state.REPORT_ZIP not in at.session_state
+
+    # SVG only: the formats reach the renderer, the count says so, and the ZIP of both formats is not offered for it.
+    at.radio(key="w_report_zip_formats").set_value("SVG only").run()
+    assert at.button(key="w_report_zip_prepare").label == "Prepare a ZIP of all figures (SVG only)"
+    at.button(key="w_report_zip_prepare").click().run()
+    assert len(calls) == 2 and formats_seen[-1] == ("svg",)
+    [ready] = [s for s in at.status if s.label.startswith("ZIP ready:")]
+    assert f"{len(calls[1])} images" in ready.label
+    at.radio(key="w_report_zip_formats").set_value("PNG and SVG").run()
+    assert not _has(at, "w_report_zip") and _has(at, "w_report_zip_prepare"), "a ZIP of other formats is not offered"
 
 
 def test_the_html_report_is_built_only_when_asked_under_a_spinner(monkeypatch):
