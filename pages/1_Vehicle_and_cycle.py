@@ -5,7 +5,7 @@ import math
 import pandas as pd
 import streamlit as st
 
-from ui import components, field_checks, labels, page_figures, services, state, text
+from ui import components, field_checks, glossary, labels, page_figures, services, state, text
 from willans_core import CycleDataError, cycle_from_csv, cycle_ids
 from willans_core.cycles import BUILT_IN_CYCLES, MAX_SAMPLES
 from willans_core.epa import epa_dc_wh_per_mi
@@ -13,6 +13,12 @@ from willans_core.search import search, search_rows
 
 components.page("Vehicle & cycle")
 st.title("Vehicle & cycle")
+st.caption(
+    f"Pick a vehicle (the thesis's eight, any battery-electric car of the EPA Test Car List, or your own "
+    f"{glossary.link('road load A, B, C', 'road load A, B, C')} and {glossary.link('test mass (ETW)', 'test mass')}) and a "
+    f"drive cycle ({glossary.link('UDDS / City', 'UDDS')}, {glossary.link('HWFET / Highway', 'HWFET')}, "
+    f"{glossary.link('US06')} or your own). Every page uses this choice."
+)
 
 # The eight thesis vehicles first, then every battery-electric vehicle of the EPA Test Car List.
 VEHICLE_NAMES = {row["id"]: row["label"] for row in search_rows("", limit=None)}

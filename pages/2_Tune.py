@@ -14,6 +14,7 @@ from ui import (
     components,
     export,
     fit_messages,
+    glossary,
     labels,
     services,
     state,
@@ -100,8 +101,10 @@ vehicle, cycle, params, selection_slot = components.page("Tune", live_selection=
 st.html('<style>[data-testid="stMainBlockContainer"]{padding-top:2.5rem}</style>')
 st.title("Tune")
 st.caption(
-    f"{text.plain(vehicle.name)}: match the model's net Willans line to EPA's City and Highway points. "
-    "Four unknowns and two data points: many parameter sets fit exactly (see the family of exact fits)."
+    f"{text.plain(vehicle.name)}: match the model's {glossary.link('net Willans line')} to EPA's City and Highway "
+    "points. Four unknowns and two data points: many parameter sets fit exactly (see the "
+    f"{glossary.link('exact fit / family', 'family of exact fits')}; Auto-fit stays in the "
+    f"{glossary.link('plausible range', 'plausible ranges')})."
 )
 
 

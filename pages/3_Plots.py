@@ -2,13 +2,16 @@
 
 import streamlit as st
 
-from ui import components, page_figures, services, text
+from ui import components, glossary, page_figures, services, text
 from willans_core import TUNED_PARAMETERS
 
 vehicle, cycle, params = components.page("Plots")
 
 st.title("Plots")
-st.caption(f"{text.plain(vehicle.name)} on {text.plain(cycle.name)}, with the current parameters.")
+st.caption(
+    f"{text.plain(vehicle.name)} on {text.plain(cycle.name)}, with the current parameters: the 1 Hz model behind the "
+    f"{glossary.link('Willans line')} ({glossary.link('Eq. 4.x, Table 4.x', 'equation numbers')} are the thesis's)."
+)
 
 view = "whole cycle"
 if cycle.cycle_id in page_figures.BAG1_CYCLES:

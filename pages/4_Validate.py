@@ -2,7 +2,7 @@
 
 import streamlit as st
 
-from ui import components, labels, page_figures, services, text, uncertainty_view
+from ui import components, glossary, labels, page_figures, services, text, uncertainty_view
 from willans_core import CycleDataError, ParameterError
 from willans_core.cycles import cycle_from_csv
 
@@ -11,7 +11,8 @@ vehicle, cycle, params = components.page("Validate")
 st.title("Validate")
 st.caption(
     f"{text.plain(vehicle.name)}: parameters tuned on City and Highway predict other cycles (docs/METHOD.md §8). "
-    "Measured data exist for the 2019 Tesla Model X on US06 City and US06 Highway (thesis Table 4.7)."
+    f"Measured data exist for the 2019 Tesla Model X on {glossary.link('US06')} City and US06 Highway (thesis "
+    f"{glossary.link('Eq. 4.x, Table 4.x', 'Table 4.7')}); each prediction has its {glossary.link('interval (90 %)')}."
 )
 
 extra = None

@@ -2,7 +2,7 @@
 
 import streamlit as st
 
-from ui import components, page_figures, page_inputs, services, state, text
+from ui import components, glossary, page_figures, page_inputs, services, state, text
 from willans_core import load_vehicle, vehicle_ids
 from willans_core.catalogue import catalogue_vehicle
 from willans_core.search import search_rows
@@ -10,7 +10,8 @@ from willans_core.search import search_rows
 current, _cycle, _params = components.page("Compare")
 st.title("Compare")
 st.caption(
-    "Any vehicles side by side: their EPA net Willans lines, ME_net and net offset, their preset parameters and "
+    f"Any vehicles side by side: their EPA {glossary.link('net Willans line', 'net Willans lines')}, ME_net and net "
+    "offset, their preset parameters and "
     "this tool's Auto-fit. The eight thesis vehicles come first; type part of a make, model or year to add any "
     "EPA catalogue vehicle, or your custom vehicle while it is the current one."
 )

@@ -5,7 +5,7 @@ from dataclasses import replace
 import pandas as pd
 import streamlit as st
 
-from ui import components, page_figures, state
+from ui import components, glossary, page_figures, state
 from willans_core import load_vehicle
 from willans_core.catalogue import catalogue_facets
 from willans_core.fleet import ETA_SEARCH_RANGE, FIT_CLASSES, fleet_results, platform_summary
@@ -16,7 +16,8 @@ st.title("Fleet")
 _YEARS = catalogue_facets()["years"]
 st.caption(
     f"Every battery-electric vehicle the EPA tested {_YEARS[0]:d}–{_YEARS[-1]:d} (Test Car List, one row per test; a test EPA listed "
-    "again for later model years counts once and answers to each of those years): the EPA net Willans line of each, "
+    "again for later model years counts once and answers to each of those years): the EPA "
+    f"{glossary.link('net Willans line')} of each, with its {glossary.link('charging efficiency η_chrg')}, "
     "an auto-fit of the four parameters (the Tune page's rule, vectorised) and why a fit fails. "
     "Click a point or a table row to tune that vehicle."
 )

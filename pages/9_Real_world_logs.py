@@ -2,14 +2,15 @@
 
 import streamlit as st
 
-from ui import components, logs_figures, logs_view, state, text
+from ui import components, glossary, logs_figures, logs_view, state, text
 from willans_core.search import search, search_rows
 
 components.page("Real-world logs")
 st.title("Real-world logs")
 st.caption(
     "Bring logged drives (speed with battery voltage and current, or battery power; optionally elevation, heating "
-    "and A/C power, temperatures): each second is a point on the bi-directional Willans line. The page predicts "
+    "and A/C power, temperatures): each second is a point on the bi-directional "
+    f"{glossary.link('Willans line')}. The page predicts "
     "every trip with the chosen parameters, fits ME, offset, accessory load, RF and a cold loss term to the trips "
     "(least squares on per-second battery power; intervals by a bootstrap over whole trips) and hands the fit to "
     'Tune. Logs at any rate are averaged over whole seconds (docs/METHOD.md, "Logged drives").'

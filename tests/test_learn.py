@@ -121,3 +121,34 @@ def test_the_glossary_explains_the_jargon_and_the_thesis_is_cited():
     assert "Dan Raymond Harvey" in shown and "Virginia Tech" in shown and "2021" in shown
     assert "Each button sets one parameter" not in shown, "one button sets two"
     assert glossary.TERMS["MPGe"][0] == "mpge"
+
+
+#: Every page but Learn itself (which holds the glossary) and Report (tables and downloads, no new words).
+JARGON_PAGES = [
+    "pages/1_Vehicle_and_cycle.py",
+    "pages/2_Tune.py",
+    "pages/3_Plots.py",
+    "pages/4_Validate.py",
+    "pages/5_Compare.py",
+    "pages/7_Fleet.py",
+    "pages/8_Label_and_range.py",
+    "pages/9_Real_world_logs.py",
+]
+
+
+@pytest.mark.parametrize("path", JARGON_PAGES)
+def test_every_page_links_its_jargon_to_the_glossary(path):
+    """Words such as MPGe, UDDS, net Willans line or plausible range were explained on Learn only: each page's own
+    text now links them to their glossary entry, and every link points at an entry that exists."""
+    import re
+
+    from ui import glossary
+
+    at = AppTest.from_file(str(ROOT / path), default_timeout=TIMEOUT).run()
+    assert_clean(at)
+    body = "\n".join(str(getattr(e, "value", "")) for e in (*at.caption, *at.markdown))
+    anchors = re.findall(rf"\]\({re.escape(glossary.LEARN_PATH)}#([a-z0-9-]+)\)", body)
+    entries = {anchor for anchor, _words in glossary.TERMS.values()}
+    term_links = [a for a in anchors if a != glossary.GLOSSARY_ANCHOR]
+    assert term_links, f"{path}: no word on the page links to its glossary entry"
+    assert set(term_links) <= entries, f"{path}: links to entries that do not exist: {set(term_links) - entries}"
