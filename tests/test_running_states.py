@@ -136,3 +136,28 @@ def test_the_html_report_is_built_only_when_asked_under_a_spinner(monkeypatch):
 def _has(at: AppTest, key: str) -> bool:
     """The page shows the widget with this key."""
     return any(getattr(w, "key", None) == key for w in [*at.button, *at.get("download_button")])
+
+
+def test_autofit_shows_its_running_state_before_the_page_draws_the_result(monkeypatch):
+    """Auto-fit ran in its callback with no feedback. Now, from the click until the panel has drawn the fitted values,
+    the place where the user clicked shows a running status naming what is fitted. Observed here deterministically:
+    the panel's drawing is made to stop the run, so the tree is what the user sees while the panel draws (the browser
+    test sees the result replace it)."""
+    from ui import tune_component
+
+    drawn = tune_component.panel
+    calls = []
+
+    def panel_that_stops(*args, **kwargs):
+        calls.append(1)
+        if len(calls) > 1:  # the first run draws as usual; the run after the click stops here
+            raise RuntimeError("stopped while the panel draws")
+        return drawn(*args, **kwargs)
+
+    monkeypatch.setattr(tune_component, "panel", panel_that_stops)
+    at = run(str(ROOT / "pages/2_Tune.py"), {"vehicle": "nissan-leaf-2016", "me": "0.85"})
+    assert not at.exception and len(calls) == 1
+    at.button(key="w_autofit").click().run()
+    running = [s for s in at.status if s.label.startswith("Auto-fit running: fitting")]
+    assert len(running) == 1 and running[0].state == "running", [(s.label, s.state) for s in at.status]
+    assert "marginal efficiency ME, offset, accessory load, regen fraction RF" in running[0].label
