@@ -210,6 +210,29 @@ st.caption(
 # ---- fit ----------------------------------------------------------------------------------------------------------
 
 st.subheader("Fit the powertrain to the trips")
+held = dict(settings.get("locks", {}))
+f1, f2 = st.columns([3, 2])
+state.set_widget("w_logs_locks", list(held))
+f1.multiselect(
+    "hold fixed (at the values the trips are predicted with above)",
+    list(logs_view.lock_labels()),
+    format_func=logs_view.lock_labels().get,
+    key="w_logs_locks",
+    on_change=lambda: logs_view.set_locks(state.widget("w_logs_locks"), params),
+    help="The fit leaves these at their value and fits the others (the CLI's --lock NAME=VALUE).",
+)
+state.set_widget("w_logs_regen_limit", settings.get("regen_limit", "none"))
+f2.radio(
+    "regen power limit",
+    list(logs_view.REGEN_LIMIT_LABELS),
+    format_func=logs_view.REGEN_LIMIT_LABELS.get,
+    key="w_logs_regen_limit",
+    on_change=lambda: state.set_log_setting("regen_limit", state.widget("w_logs_regen_limit")),
+    help="A limit on the battery power regen brakes with: none, or fitted from the trips' hardest braking "
+    "(the CLI's --regen-limit auto; every leave-one-out fit searches too).",
+)
+if held:
+    st.caption(f"Held fixed: {text.plain(logs_view.locks_text(held))}.")
 inputs = logs_view.fit_inputs(trips, errors, sign, vkey, extra_mass)
 st.button(
     "Fit to these trips",

@@ -169,3 +169,39 @@ def test_the_html_report_holds_the_logs_tables_and_figures_with_names_escaped():
     assert headings == "True"
     assert names == "True"
     assert escaped == "False True"  # the bad file's name appears only escaped (in its "not loaded" line)
+
+
+def test_a_held_parameter_and_a_fitted_regen_limit_reach_the_fit():
+    """The CLI could hold parameters (--lock) and fit a regen limit (--regen-limit auto); the page could not. Held
+    parameters keep the value the trips were predicted with, shown beside the control, and both choices are part of
+    what the fit is remembered by (a change asks for a new fit)."""
+    at = AppTest.from_file(str(ROOT / PAGE), default_timeout=TIMEOUT)
+    at.run()
+    at = upload(at, good_files())
+    vehicle = load_vehicle(logs_view.DEFAULT_VEHICLE)
+    preset = logs_view.preset_params(vehicle)
+    at.multiselect(key="w_logs_locks").set_value(["marginal_efficiency", "cold_w_per_k"]).run()
+    assert not problems(at), problems(at)
+    held = [c.value for c in at.caption if c.value.startswith("Held fixed:")]
+    assert held == [
+        f"Held fixed: marginal efficiency ME {100 * preset.powertrain.marginal_efficiency:.4g} %, "
+        f"cold loss k_cold {preset.cold_w_per_k:.4g} W/K."
+    ], held
+    at.radio(key="w_logs_regen_limit").set_value("auto").run()
+    at.button(key="w_logs_fit").click().run()
+    assert not problems(at), problems(at)
+    logs = [read_log(data, name=name) for name, data in good_files()]
+    locks = {"marginal_efficiency": preset.powertrain.marginal_efficiency, "cold_w_per_k": preset.cold_w_per_k}
+    expected = fit_logs(logs, vehicle, locks=locks, regen_limit="auto").fit.params
+    table = next(df.value for df in at.dataframe if "fit to the trips" in df.value.columns)
+    me_row = table.iloc[0]
+    assert me_row["fit to the trips"] == pytest.approx(100 * preset.powertrain.marginal_efficiency, rel=1e-9)
+    assert "locked" in str(me_row["bound"]), table
+    fitted = at.session_state[state.LOG_FIT]
+    assert fitted[4] == tuple(sorted(locks.items())) and fitted[5] == "auto"
+    at.radio(key="w_logs_source").set_value("fit").run()
+    shown = next(c.value for c in at.caption if c.value.startswith(vehicle.name.split()[0]) and "offset" in c.value)
+    assert f"offset {expected.powertrain.offset_w:.0f} W" in shown, shown
+    # Another choice is another fit: the page says the shown fit is not for these settings.
+    at.radio(key="w_logs_regen_limit").set_value("none").run()
+    assert any("fit again" in i.value for i in at.info), [i.value for i in at.info]

@@ -290,17 +290,61 @@ def predict_all(
     }
 
 
+#: How the fit treats the regen power limit: the core's ``regen_limit`` choices, in the page's words.
+REGEN_LIMIT_LABELS = {
+    "none": "no limit (the default)",
+    "auto": "fit one where the trips ask for it",
+}
+
+
+def lock_labels() -> dict[str, str]:
+    """The parameters a logs fit can hold fixed, by name: their label and unit."""
+    return {name: f"{_SHOWN[name][0]} [{_SHOWN[name][1]}]" for name in LOG_PARAMETERS}
+
+
+def lock_value(params: LogParams, name: str) -> float:
+    """The value (SI) of ``name`` in ``params``: the value a lock holds it at."""
+    return float(params.cold_w_per_k) if name == "cold_w_per_k" else float(getattr(params.powertrain, name))
+
+
+def set_locks(names: list[str], params: LogParams) -> None:
+    """Hold ``names`` fixed, each at its value in ``params`` (a lock kept from before keeps the value it had)."""
+    held = dict(settings().get("locks", {}))
+    state.set_log_setting("locks", {n: held.get(n, lock_value(params, n)) for n in LOG_PARAMETERS if n in names})
+
+
+def locks_text(locks: dict[str, float]) -> str:
+    """The held parameters and their values, in the page's units (empty when none is held)."""
+    return ", ".join(f"{_SHOWN[n][0]} {_shown(n, v):.4g} {_SHOWN[n][1]}" for n, v in locks.items())
+
+
 def fit_inputs(trips: dict, errors: dict, sign: str, vkey: tuple, extra_mass_kg: float) -> tuple:
-    """What a fit depends on (its cache key, and what the page remembers a Fit click by)."""
-    return (tuple(k for k in _trip_keys(trips) if k[0] not in errors), sign, vkey, float(extra_mass_kg))
+    """What a fit depends on (its cache key, and what the page remembers a Fit click by): the trips, the sign, the
+    vehicle, the extra mass, and the settings' held parameters and regen-limit choice."""
+    opts = settings()
+    locks = tuple(sorted((str(n), float(v)) for n, v in dict(opts.get("locks", {})).items()))
+    regen = opts.get("regen_limit", "none")
+    return (
+        tuple(k for k in _trip_keys(trips) if k[0] not in errors),
+        sign,
+        vkey,
+        float(extra_mass_kg),
+        locks,
+        regen if regen in REGEN_LIMIT_LABELS else "none",
+    )
 
 
 @st.cache_data(show_spinner=False, max_entries=64)
 def _fit(inputs: tuple, _trips: dict) -> tuple[LogsFitReport | None, str | None]:
-    keys, sign, vkey, extra_mass_kg = inputs
+    keys, sign, vkey, extra_mass_kg, locks, regen_limit = inputs
     logs = [_read(name, key, sign, _trips[name])[0] for name, key in keys]
     try:
-        return fit_logs(logs, vehicle_of(vkey), extra_mass_kg=extra_mass_kg), None
+        return (
+            fit_logs(
+                logs, vehicle_of(vkey), extra_mass_kg=extra_mass_kg, locks=dict(locks) or None, regen_limit=regen_limit
+            ),
+            None,
+        )
     except (FitError, ParameterError) as exc:
         return None, str(exc)
 
