@@ -14,7 +14,9 @@ In the browser each visible text element's box (getBoundingClientRect) is checke
 - every text box lies inside the figure, at least 4 px from its edge (no clipped or flush titles);
 - no axis title, tick label or figure title lies inside a plot area (the "ME_net [%]" title sat
   inside the neighbouring panel);
-- the power trace's twin axes put 0 mph and 0 kW at the same height.
+- the power trace's twin axes put 0 mph and 0 kW at the same height;
+- Plotly's toolbar (the modebar, drawn here always on, as it shows on hover in the app, with the
+  app's toolbar config) covers no text of the figure: no title, subtitle, legend or tick.
 """
 
 from __future__ import annotations
@@ -99,6 +101,17 @@ CHECKS_JS = r"""
       const xa = plots[id].xaxis, ya = plots[id].yaxis;
       areas.push({id, x0: xa._offset, x1: xa._offset + xa._length, y0: ya._offset, y1: ya._offset + ya._length});
     }
+    const bar = gd.querySelector('.modebar');
+    if (!bar) problems.push(`${name}: no toolbar was drawn`);
+    else {
+      const m = bar.getBoundingClientRect();
+      const mb = {x0: m.left - root.left, x1: m.right - root.left, y0: m.top - root.top, y1: m.bottom - root.top};
+      for (const b of boxes)
+        if (mb.x0 < b.x1 && b.x0 < mb.x1 && mb.y0 < b.y1 && b.y0 < mb.y1)
+          problems.push(`${name}: the toolbar (x ${mb.x0.toFixed(0)}–${mb.x1.toFixed(0)}, y ${mb.y0.toFixed(0)}–` +
+            `${mb.y1.toFixed(0)}) covers ${b.k} "${b.s.slice(0, 40)}" (x ${b.x0.toFixed(0)}–${b.x1.toFixed(0)}, ` +
+            `y ${b.y0.toFixed(0)}–${b.y1.toFixed(0)})`);
+    }
     const overlap = (a, b, tol) => a.x0 + tol < b.x1 && b.x0 + tol < a.x1 && a.y0 + tol < b.y1 && b.y0 + tol < a.y1;
     for (const b of boxes) {
       if (b.k === 'tick' && sigDigits(b.s) > MAX_TICK_DIGITS) problems.push(`${name}: tick "${b.s}" has ${sigDigits(b.s)} significant digits`);
@@ -129,8 +142,15 @@ CHECKS_JS = r"""
 
 
 def _gallery_html(figures: dict) -> str:
-    """One HTML page drawing every figure at every size, with a flag set when all are drawn."""
+    """One HTML page drawing every figure at every size, with a flag set when all are drawn.
+
+    Each is drawn with the app's toolbar config and the toolbar always on (in the app it shows on hover).
+    """
     import plotly.offline
+
+    from ui import export
+
+    config = dict(export.toolbar_config("figure"), displayModeBar=True)
 
     parts = [
         "<!DOCTYPE html><html><head><meta charset='utf-8'><script>",
@@ -149,7 +169,7 @@ def _gallery_html(figures: dict) -> str:
         "<script>window.DRAWN = new Promise(resolve => window.addEventListener('load', () => setTimeout(() =>"
         " resolve(Promise.all(FIGS.map(f => { const d = document.createElement('div');"
         " d.className = 'fig'; d.dataset.name = f.name; document.body.appendChild(d);"
-        " return Plotly.newPlot(d, f.data, f.layout, {staticPlot: true}); })).then(() => true)), 0)));</script>"
+        f" return Plotly.newPlot(d, f.data, f.layout, {json.dumps(config)}); }})).then(() => true)), 0)));</script>"
         "</body></html>"
     )
     return "\n".join(parts)

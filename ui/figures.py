@@ -32,6 +32,12 @@ PHASE_NAMES = {0: "idle", 1: "propel", 2: "brake"}
 #: Enough distinct colours for every make of the EPA catalogue (37) without repeats.
 FLEET_PALETTE = px_colors.qualitative.Alphabet + px_colors.qualitative.Dark24
 FONT = {"family": "Arial, Helvetica, sans-serif", "size": 14, "color": "#222"}
+#: The band across the figure's top that Plotly's toolbar (the modebar, top right, shown on hover) takes
+#: [px]: titles start below it, so the toolbar never covers a title or subtitle however long it is.
+MODEBAR_PX = 30
+#: Top margins [px]: the toolbar's band, then the title (17 px) and, when there is one, the subtitle (13 px).
+TOP_MARGIN_PX = MODEBAR_PX + 70
+TOP_MARGIN_NO_SUBTITLE_PX = MODEBAR_PX + 48
 #: Legends below the plot, at the foot of the figure (the bottom margin grows to hold them).
 LEGEND_BELOW = {
     "orientation": "h",
@@ -48,8 +54,8 @@ LEGEND_BELOW = {
 def _template() -> go.layout.Template:
     """The report look, built once: white background, readable fonts, framed axes with light grids.
 
-    Titles sit 12 px in from the left edge with the vehicle and cycle as a subtitle beneath (a long
-    title is never clipped by a narrow column); legends sit below the plot, where the figure's
+    Titles sit 12 px in from the left edge, below the toolbar's band (MODEBAR_PX), with the vehicle and
+    cycle as a subtitle beneath (a long title is never clipped by a narrow column); legends sit below the plot, where the figure's
     bottom margin grows to hold them; axes grow their margins to hold tick labels and titles.
     """
     template = go.layout.Template(pio.templates["plotly_white"])
@@ -57,7 +63,7 @@ def _template() -> go.layout.Template:
         font=FONT,
         paper_bgcolor="white",
         plot_bgcolor="white",
-        margin={"l": 16, "r": 24, "t": 78, "b": 16, "autoexpand": True},
+        margin={"l": 16, "r": 24, "t": TOP_MARGIN_PX, "b": 16, "autoexpand": True},
         legend=LEGEND_BELOW,
         title={
             "x": 0.0,
@@ -66,7 +72,7 @@ def _template() -> go.layout.Template:
             "y": 1.0,
             "yanchor": "top",
             "yref": "container",
-            "pad": {"l": 12, "t": 12},
+            "pad": {"l": 12, "t": MODEBAR_PX + 4},
             "font": {"size": 17},
             "subtitle": {"font": {"size": 13, "color": "#555"}},
         },
@@ -107,7 +113,7 @@ def style(
         title, subtitle = title.split(": ", 1)
     layout = {"title": {"text": title, "subtitle": {"text": subtitle or ""}}, "height": height}
     if not subtitle:
-        layout["margin"] = {"t": 56}  # no subtitle line to make room for
+        layout["margin"] = {"t": TOP_MARGIN_NO_SUBTITLE_PX}  # no subtitle line to make room for
     if x_title:
         layout["xaxis"] = {"title": {"text": x_title}}
     if y_title:
@@ -477,7 +483,7 @@ def sankey(flows: list[tuple[str, str, float]], title: str, unit: str = "Wh/mi")
         )
     )
     style(fig, title, height=560)
-    fig.update_layout(margin={"l": 20, "r": 20, "t": 78, "b": 20}, font={"size": 12})
+    fig.update_layout(margin={"l": 20, "r": 20, "t": TOP_MARGIN_PX, "b": 20}, font={"size": 12})
     df = pd.DataFrame(flows, columns=["from", "to", "wh_per_mi" if unit == "Wh/mi" else "wh"])
     return fig, df
 
@@ -651,7 +657,7 @@ def sensitivity(sweep, current_value: float, label: str, scale: float, unit: str
     )
     style(fig, f"Sensitivity to the {label}", None, None, height=660, subtitle="each input swept, the others held")
     fig.update_xaxes(title_text=f"{label} [{unit}]", row=2)
-    fig.update_layout(margin={"t": 96})
+    fig.update_layout(margin={"t": TOP_MARGIN_PX + 18})  # and the panel titles
     return fig, pd.DataFrame(rows)
 
 
@@ -757,7 +763,7 @@ def primer(p_out_kw: np.ndarray, p_in_kw: np.ndarray, eff: np.ndarray, slope: fl
         annotation_position="top right" if slope >= 1 / 0.93 else "bottom right",
     )
     style(fig, f"A generic Willans line: slope {slope:g}, offset {offset_kw:g} kW", None, None, height=480)
-    fig.update_layout(margin={"t": 100})
+    fig.update_layout(margin={"t": TOP_MARGIN_PX + 22})  # and the panel titles
     fig.update_xaxes(title_text="output power P_out [kW]")
     fig.update_yaxes(title_text="input power P_in [kW]", row=1, col=1)
     fig.update_yaxes(title_text="efficiency [%]", range=[0, 100], row=1, col=2)
@@ -871,7 +877,7 @@ def learn_net_line(line, title: str):
         ax=60,
         ay=-30,
     )
-    style(fig, title, "cycle-average net tractive power P_TR [kW]", "cycle-average battery power P_bat [kW]", 480)
+    style(fig, title, "cycle-average net tractive power P_TR [kW]", "cycle-average battery power P_bat [kW]", 520)
     fig.update_xaxes(range=[-0.05 * x_max, 1.3 * x_max])
     df = pd.DataFrame(
         [{"cycle": p.cycle, "tractive_kw": p.tractive_kw, "battery_kw": p.battery_kw} for p in line.points]

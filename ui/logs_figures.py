@@ -63,7 +63,7 @@ def power_over_time(view, title: str):
         row=2,
         col=1,
     )
-    style(fig, title, None, None, height=520)
+    style(fig, title, None, None, height=560)  # the lower panel holds its axis title at a column's width
     fig.update_yaxes(title_text="speed [km/h]", rangemode="tozero", row=1, col=1)
     fig.update_yaxes(title_text="battery power [kW] (+ discharge)", row=2, col=1)
     fig.update_xaxes(title_text="time [s]", row=2, col=1)
