@@ -86,9 +86,36 @@ columns = [
     "plausible fit",
     "fit result",
 ]
-components.table(df[columns], "compare_table", key="compare_table", decimals=2)
+#: Short headers without units, so the fifteen columns fit the main column at 1920 px; each header's
+#: tooltip and the CSV keep the full name with its unit.
+SHORT = {
+    "test mass [kg]": "mass",
+    "ME_net [%]": "ME_net",
+    "offset_net [kW]": "offset_net",
+    "preset ME [%]": "preset ME",
+    "preset offset [W]": "preset offset",
+    "preset accessory load [W]": "preset acc.",
+    "preset RF [%]": "preset RF",
+    "fitted ME [%]": "fit ME",
+    "fitted offset [W]": "fit offset",
+    "fitted accessory load [W]": "fit acc.",
+    "fitted RF [%]": "fit RF",
+    "plausible fit": "plausible",
+}
+#: Widths [px], each the header's or the widest value's, adding up to less than the main column's 1460 px
+#: at 1920 × 1080 (the grid's border takes a little).
+WIDTHS = dict(
+    zip(
+        columns,
+        (218, 96, 64, 70, 84, 76, 90, 80, 74, 64, 78, 68, 60, 72, 240),
+        strict=True,
+    )
+)
+components.table(df[columns], "compare_table", key="compare_table", decimals=2, short=SHORT, widths=WIDTHS)
 st.caption(
     "Preset: thesis Table 4.6 for a thesis vehicle, the middle of the plausible ranges for the others. "
     "Fitted: this tool's Auto-fit to EPA City and Highway (RF 94 % unless the data need less; see the Tune page). "
-    "Where no exact fit exists the fitted columns hold the closest fit, and 'fit result' says how far it misses."
+    "Where no exact fit exists the fitted columns hold the closest fit, and 'fit result' says how far it misses. "
+    "Units: mass kg, ME and RF %, offset_net kW, offset and accessory load (acc.) W; each header's tooltip "
+    "gives its full name."
 )

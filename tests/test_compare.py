@@ -67,3 +67,21 @@ def test_removing_every_vehicle_says_what_to_do():
     at.multiselect(key="w_compare_vehicles").set_value([]).run()
     assert_clean(at)
     assert any("at least one vehicle" in i.value for i in at.info)
+
+
+def test_the_table_fits_the_main_column_at_1920_with_every_name_and_unit_kept():
+    """Short headers (the full name with its unit in the tooltip and the CSV) and widths that add up to the
+    main column at 1920 × 1080 (1460 px, measured in Chromium), so the table needs no horizontal scroll."""
+    import json
+
+    at = compare()
+    config = {k: v for k, v in json.loads(at.dataframe[0].proto.columns).items() if not k.startswith("_")}
+    shown = table(at)
+    assert "fitted accessory load [W]" in shown.columns  # the data keep the full names (and the CSV)
+    widths = {column: entry.get("width") for column, entry in config.items()}
+    assert set(widths) == set(shown.columns) and all(isinstance(w, int) for w in widths.values()), widths
+    assert sum(widths.values()) <= 1450, sum(widths.values())  # and 10 px for the border
+    for column, entry in config.items():
+        if "[" in column:  # a unit: the short header drops it, the tooltip keeps the full name
+            assert entry["label"] != column and entry["help"] == column, (column, entry)
+    assert config["fitted accessory load [W]"]["label"] == "fit acc."

@@ -424,11 +424,24 @@ def slow_download(
     )
 
 
-def table(df, name: str, *, key: str | None = None, decimals: int = 3, no_data: tuple[str, ...] = (), on_select=None):
+def table(
+    df,
+    name: str,
+    *,
+    key: str | None = None,
+    decimals: int = 3,
+    no_data: tuple[str, ...] = (),
+    on_select=None,
+    short: dict[str, str] | None = None,
+    widths: dict[str, int] | None = None,
+):
     """A data table (floats shown to ``decimals`` places) with a CSV download of the full values.
 
     Missing values in the ``no_data`` columns are shown as "no data". With ``on_select`` (e.g.
-    ``"rerun"``) one row can be selected; the selection event is returned.
+    ``"rerun"``) one row can be selected; the selection event is returned. ``short`` maps a column
+    to a shorter header for a wide table; the full name becomes the header's tooltip and stays the
+    CSV's header. ``widths`` fixes columns' widths [px] (a text column wider than its width shows its
+    start; the cell's tooltip and the CSV hold all of it).
     """
     height = 35 * (len(df) + 1) + 3 if len(df) <= 25 else 600
     shown = df.round(decimals)
@@ -436,6 +449,13 @@ def table(df, name: str, *, key: str | None = None, decimals: int = 3, no_data: 
         if column in shown.columns:
             shown[column] = shown[column].astype(object).where(shown[column].notna(), "no data")
     extra = {"on_select": on_select, "selection_mode": "single-row", "key": f"table_{key or name}"} if on_select else {}
+    if short or widths:
+        extra["column_config"] = {
+            column: st.column_config.Column(
+                (short or {}).get(column), help=column if column in (short or {}) else None, width=(widths or {}).get(column)
+            )
+            for column in {**(short or {}), **(widths or {})}
+        }
     event = st.dataframe(shown, hide_index=True, width="stretch", height=height, **extra)
     csv_button(st, df, file_stem(name), key=f"tablecsv_{key or name}", label="CSV")
     return event if on_select else None
