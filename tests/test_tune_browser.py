@@ -253,8 +253,28 @@ def test_number_boxes_show_what_they_step_and_the_url_says(context, server):
     wait_url(page, "offset_w", "143.1")
 
 
+#: Every title and subtitle of the panel's charts: its text and its box, the chart's box and its toolbar's box.
+TITLE_BOXES_JS = """() => [...document.querySelectorAll('.chart')].flatMap((gd) => {
+  const box = (el) => { const r = el.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; };
+  const bar = gd.querySelector('.modebar');
+  return [...gd.querySelectorAll('.gtitle, .gtitle-subtitle')].map((t) => ({
+    chart: gd.id, text: t.textContent, box: box(t), svg: box(gd.querySelector('svg.main-svg')), bar: bar ? box(bar) : null,
+  }));
+})"""
+
+
 def test_at_1366x768_the_four_controls_and_the_net_line_show_without_scrolling(context, server):
-    page, frame = open_tune(context, server)
+    # The longest thesis vehicle name on the longest cycle name: every chart title shows whole.
+    page, frame = open_tune(context, server, "vehicle=ford-mach-e-er-2021&cycle=us06")
+    titles = frame.evaluate(TITLE_BOXES_JS)
+    for t in titles:
+        (x0, y0, x1, y1), (sx0, sy0, sx1, sy1) = t["box"], t["svg"]
+        assert sx0 <= x0 and x1 <= sx1 and sy0 <= y0 and y1 <= sy1, t  # inside its chart: not cut off
+        if t["bar"]:  # the toolbar (shown on hover) does not cover it
+            bx0, by0, bx1, by1 = t["bar"]
+            assert not (bx0 < x1 and x0 < bx1 and by0 < y1 and y0 < by1), t
+    texts = {t["text"] for t in titles}
+    assert f"2021 Ford Mach-E Extended Range on {load_cycle('us06').name}" in texts, texts
     top = page.locator('iframe[src*="willans_tune"]').bounding_box()["y"]
     bottoms = frame.evaluate(
         """() => [...document.querySelectorAll('.ctl'), document.getElementById('chart-net')]

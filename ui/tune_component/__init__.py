@@ -113,11 +113,16 @@ def panel_data(vehicle, cycle, cutoff_mps: float, max_regen_w: float) -> tuple[b
         "table_cycles": [c.cycle_id for c in cycles],
         "table_rows": services.ENERGY_ROWS,
         "point_labels": [CYCLE_NAMES[c] for c in CITY_HIGHWAY],
+        # Title and subtitle (the vehicle and cycle on a line of their own, as ui.figures.style draws them):
+        # a long vehicle and cycle name fits the panel's narrow chart column.
         "titles": {
-            "net_line": f"Net Willans line: {text.chart(vehicle.name)}",
-            "bidirectional": f"Bi-directional Willans line: {text.chart(vehicle.name)} on {text.chart(cycle.name)}",
-            "efficiency": "Powertrain efficiency over the power range of City and Highway",
-            "family": "Family of exact fits to EPA City and Highway",
+            "net_line": {"text": "Net Willans line", "subtitle": text.chart(vehicle.name)},
+            "bidirectional": {
+                "text": "Bi-directional Willans line",
+                "subtitle": f"{text.chart(vehicle.name)} on {text.chart(cycle.name)}",
+            },
+            "efficiency": {"text": "Powertrain efficiency", "subtitle": "over the power range of City and Highway"},
+            "family": {"text": "Family of exact fits", "subtitle": "to EPA City and Highway"},
         },
         "toolbar": stems,
         "net_height": 410,

@@ -242,11 +242,20 @@ function queueSend() {
 function flush() { if (S.dirty && S.timer === null) queueSend(); }
 
 // ---- charts --------------------------------------------------------------------------------------------------------
+// The band across a chart's top that Plotly's toolbar (the modebar, shown on hover) takes [px], as
+// ui.figures.MODEBAR_PX: the title and its subtitle start below it, so the toolbar never covers them.
+const MODEBAR_PX = 30;
+const TOP_PX = MODEBAR_PX + 54; // the band, a 15 px title and a 12 px subtitle
+// title: {text, subtitle}; the subtitle (vehicle and cycle) on a line of its own fits a narrow column.
 function baseLayout(title, xTitle, yTitle, height, extra) {
   return Object.assign({
-    title: { text: title, x: 0, xanchor: "left", font: { size: 15 } },
+    title: {
+      text: title.text, subtitle: { text: title.subtitle || "", font: { size: 12, color: "#555" } },
+      x: 0, xanchor: "left", xref: "container", y: 1, yanchor: "top", yref: "container",
+      pad: { l: 8, t: MODEBAR_PX + 4 }, font: { size: 15 },
+    },
     font: FONT, paper_bgcolor: "white", plot_bgcolor: "white", height: height,
-    margin: { l: 70, r: 16, t: 40, b: 52 },
+    margin: { l: 70, r: 16, t: TOP_PX, b: 52 },
     xaxis: Object.assign({ title: { text: xTitle, standoff: 6 } }, AXIS),
     yaxis: Object.assign({ title: { text: yTitle, standoff: 6 } }, AXIS),
     legend: { orientation: "h", yanchor: "top", y: -0.2, xanchor: "left", x: 0 },
@@ -370,7 +379,7 @@ function familyTraces() { // built once per data and colour: Plotly.react then s
 }
 function familyFigure() {
   const layout = baseLayout(S.data.titles.family, "marginal efficiency ME [%]", "regen fraction RF [%]", 470,
-    { legend: { orientation: "h", yanchor: "top", y: -0.16, xanchor: "left", x: 0, font: { size: 12 } }, margin: { l: 70, r: 16, t: 40, b: 100 } });
+    { legend: { orientation: "h", yanchor: "top", y: -0.16, xanchor: "left", x: 0, font: { size: 12 } }, margin: { l: 70, r: 16, t: TOP_PX, b: 100 } });
   const f = S.data.family;
   layout.xaxis.range = [f.me_pct[0], f.me_pct[f.me_pct.length - 1]];
   layout.yaxis.range = [f.rf_pct[0], f.rf_pct[f.rf_pct.length - 1]];
