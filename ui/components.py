@@ -452,7 +452,9 @@ def table(
     if short or widths:
         extra["column_config"] = {
             column: st.column_config.Column(
-                (short or {}).get(column), help=column if column in (short or {}) else None, width=(widths or {}).get(column)
+                (short or {}).get(column),
+                help=column if column in (short or {}) else None,
+                width=(widths or {}).get(column),
             )
             for column in {**(short or {}), **(widths or {})}
         }
