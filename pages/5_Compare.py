@@ -4,7 +4,6 @@ import streamlit as st
 
 from ui import components, glossary, page_figures, page_inputs, services, state, text
 from willans_core import load_vehicle, vehicle_ids
-from willans_core.catalogue import catalogue_vehicle
 from willans_core.search import search_rows
 
 current, _cycle, _params = components.page("Compare")
@@ -51,15 +50,7 @@ if not chosen:
     st.stop()
 
 
-def _vehicle(vehicle_id: str):
-    if vehicle_id == state.vehicle_id():
-        return current
-    if state.is_catalogue(vehicle_id):
-        return catalogue_vehicle(vehicle_id, charge_efficiency=state.charge_efficiency())
-    return load_vehicle(vehicle_id)
-
-
-vehicles = [_vehicle(v) for v in chosen]
+vehicles = [v for v in (state.compared_vehicle(vid, current) for vid in chosen) if v is not None]
 with st.spinner("Fitting the chosen vehicles…"):
     df = services.compare_rows(vehicles)
 

@@ -3,8 +3,7 @@
 import streamlit as st
 
 from ui import components, export, logs_view, page_inputs, report, state, text
-from willans_core import ParameterError, load_vehicle, vehicle_ids
-from willans_core.catalogue import catalogue_vehicle
+from willans_core import ParameterError
 
 vehicle, cycle, params = components.page("Report")
 export.warm_renderer()  # Chromium for the ZIP starts while the page is read, not when Prepare is clicked
@@ -45,14 +44,7 @@ def _compared():
     ids = page_inputs.chosen_compare()
     if not ids:
         return None
-    out = []
-    for vehicle_id in ids:
-        if vehicle_id == state.vehicle_id():
-            out.append(vehicle)
-        elif state.is_catalogue(vehicle_id):
-            out.append(catalogue_vehicle(vehicle_id, charge_efficiency=state.charge_efficiency()))
-        elif vehicle_id in vehicle_ids():
-            out.append(load_vehicle(vehicle_id))
+    out = [v for v in (state.compared_vehicle(vid, vehicle) for vid in ids) if v is not None]
     return out or None
 
 
@@ -105,7 +97,6 @@ if export.chromium_available():
         key="w_report_zip_formats",
         help="SVG is vector (it scales for print) and renders in about half the time of both; PNG is 3600 × 2100 px.",
     )
-    zip_label = zip_label if zip_label in ZIP_FORMATS else next(iter(ZIP_FORMATS))
 zip_cell = c2.empty()  # the Prepare button, then (same place) the download of what it prepared
 components.params_json_button(c3, vehicle, params, key="w_report_json", label="Parameters (JSON)")
 zip_status = st.empty()  # the ZIP's running state and its result, one element whatever happens

@@ -213,10 +213,11 @@ st.subheader("Fit the powertrain to the trips")
 held = dict(settings.get("locks", {}))
 f1, f2 = st.columns([3, 2])
 state.set_widget("w_logs_locks", list(held))
+lockable = logs_view.lock_labels()
 f1.multiselect(
     "hold fixed (at the values the trips are predicted with above)",
-    list(logs_view.lock_labels()),
-    format_func=logs_view.lock_labels().get,
+    list(lockable),
+    format_func=lockable.get,
     key="w_logs_locks",
     on_change=lambda: logs_view.set_locks(state.widget("w_logs_locks"), params),
     help="The fit leaves these at their value and fits the others (the CLI's --lock NAME=VALUE).",

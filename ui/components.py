@@ -449,14 +449,13 @@ def table(
         if column in shown.columns:
             shown[column] = shown[column].astype(object).where(shown[column].notna(), "no data")
     extra = {"on_select": on_select, "selection_mode": "single-row", "key": f"table_{key or name}"} if on_select else {}
+    short, widths = short or {}, widths or {}
     if short or widths:
         extra["column_config"] = {
             column: st.column_config.Column(
-                (short or {}).get(column),
-                help=column if column in (short or {}) else None,
-                width=(widths or {}).get(column),
+                short.get(column), help=column if column in short else None, width=widths.get(column)
             )
-            for column in {**(short or {}), **(widths or {})}
+            for column in {**short, **widths}
         }
     event = st.dataframe(shown, hide_index=True, width="stretch", height=height, **extra)
     csv_button(st, df, file_stem(name), key=f"tablecsv_{key or name}", label="CSV")

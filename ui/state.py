@@ -28,6 +28,7 @@ from willans_core import (
     limits,
     load_cycle,
     load_vehicle,
+    vehicle_ids,
 )
 from willans_core import params as params_registry
 from willans_core.catalogue import catalogue_vehicle
@@ -330,6 +331,18 @@ def current_vehicle():
     if is_catalogue(ss[VEHICLE]):
         return catalogue_vehicle(ss[VEHICLE], charge_efficiency=ss[CHARGE])
     return load_vehicle(ss[VEHICLE])
+
+
+def compared_vehicle(vehicle_id: str, current):
+    """A vehicle Compare lists, by id: ``current`` (the vehicle in use, also a custom one) for its own id, a
+    catalogue vehicle at the charging efficiency set, or a thesis vehicle; None for any other id."""
+    if vehicle_id == st.session_state[VEHICLE]:
+        return current
+    if is_catalogue(vehicle_id):
+        return catalogue_vehicle(vehicle_id, charge_efficiency=st.session_state[CHARGE])
+    if vehicle_id in vehicle_ids():
+        return load_vehicle(vehicle_id)
+    return None
 
 
 def is_catalogue(vehicle_id: str) -> bool:
