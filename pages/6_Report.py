@@ -2,7 +2,7 @@
 
 import streamlit as st
 
-from ui import components, export, logs_view, page_inputs, report, state, text
+from ui import components, export, logs_view, page_inputs, renderer, report, state, text
 from willans_core import ParameterError
 
 vehicle, cycle, params = components.page("Report")
@@ -90,7 +90,7 @@ with c1:  # built on click under a spinner (a few seconds), then offered; kept f
         icon=":material/description:",
     )
 zip_label = next(iter(ZIP_FORMATS))
-if export.chromium_available():
+if renderer.chromium_available():
     zip_label = c2.radio(
         "images in the ZIP",
         list(ZIP_FORMATS),
@@ -100,7 +100,7 @@ if export.chromium_available():
 zip_cell = c2.empty()  # the Prepare button, then (same place) the download of what it prepared
 components.params_json_button(c3, vehicle, params, key="w_report_json", label="Parameters (JSON)")
 zip_status = st.empty()  # the ZIP's running state and its result, one element whatever happens
-if export.chromium_available():
+if renderer.chromium_available():
     zip_view = f"{VIEW}|{'+'.join(ZIP_FORMATS[zip_label])}"  # a ZIP of other formats is another ZIP
     prepared = state.prepared_zip(zip_view)
     if prepared is None and zip_cell.button(

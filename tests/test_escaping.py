@@ -22,7 +22,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ui import export, text
+from ui import export, renderer, text
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -136,11 +136,11 @@ def test_html_report_escapes_user_text_in_titles_tables_and_figures():
 def test_zip_entry_names_are_safe(monkeypatch):
     """figures_zip names its entries with text.file_name, never a path taken from a name."""
 
-    def fake_write_images(figs, paths, **kwargs):
-        for path in paths:
-            Path(path).write_bytes(b"x")
+    def fake_write_images(specs):
+        for spec in specs:
+            Path(spec["path"]).write_bytes(b"x")
 
-    monkeypatch.setattr(export.pio, "write_images", fake_write_images)
+    monkeypatch.setattr(export.renderer, "write_images", fake_write_images)
     figs = {"../evil": go.Figure(), "a/b": go.Figure(), "a-b": go.Figure()}
     with zipfile.ZipFile(io.BytesIO(export.figures_zip(figs, formats=("svg",)))) as zf:
         names = zf.namelist()
@@ -148,7 +148,7 @@ def test_zip_entry_names_are_safe(monkeypatch):
     assert all("/" not in n and not n.startswith(".") for n in names), names
 
 
-@pytest.mark.skipif(not export.chromium_available(), reason="kaleido renders with the system Chromium")
+@pytest.mark.skipif(not renderer.chromium_available(), reason="kaleido renders with the system Chromium")
 def test_a_zip_of_png_and_svg_holds_real_images_of_each_figure():
     """The ZIP's renderer for real (the Report page's browser test asks for SVG only): each figure once per format."""
     figs = {"net line": go.Figure(go.Scatter(x=[0, 1], y=[0, 2])), "bars": go.Figure(go.Bar(x=["a", "b"], y=[1, 3]))}

@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from ui import export, report, state  # noqa: E402
+from ui import export, renderer, report, state  # noqa: E402
 
 REPORT = str(ROOT / "pages/6_Report.py")
 LABEL = str(ROOT / "pages/8_Label_and_range.py")
@@ -47,7 +47,7 @@ def test_the_label_pages_fleet_wide_fits_keep_what_they_did():
     assert labels[heating[0]] == labels[check[0]] == "complete"
 
 
-@pytest.mark.skipif(not export.chromium_available(), reason="the ZIP needs Chromium (kaleido)")
+@pytest.mark.skipif(not renderer.chromium_available(), reason="the ZIP needs Chromium (kaleido)")
 def test_the_zip_is_built_only_when_asked_and_never_offered_for_another_view(monkeypatch):
     calls, formats_seen = [], []
 

@@ -78,9 +78,9 @@ def test_an_svg_is_built_under_a_spinner_then_saved_with_the_cars_name():
     """Server-rendered SVG downloads took 5-7 s with no sign of work (a deferred download). Tune's (its charts are
     the panel's, not on the page as Plotly charts, whose SVG the browser draws) now build under a spinner
     (``components.slow_download``, a fragment: only it reruns), then are offered to save."""
-    from ui import export
+    from ui import renderer
 
-    if not export.chromium_available():
+    if not renderer.chromium_available():
         pytest.skip("server-side SVG export needs Chromium")
     at = AppTest.from_file(str(ROOT / "pages/2_Tune.py"), default_timeout=120)
     at.query_params["vehicle"] = MACH_E

@@ -17,7 +17,7 @@ import streamlit as st
 from streamlit.errors import StreamlitPageNotFoundError
 from streamlit.runtime.scriptrunner import get_script_run_ctx
 
-from ui import export, glossary, state, text, uploads
+from ui import export, glossary, renderer, state, text, uploads
 from willans_core import AssetError, all_vehicles, cycle_ids, load_cycle
 from willans_core.assets import ASSETS_DIR
 from willans_core.catalogue import catalogue_ids
@@ -362,7 +362,7 @@ def svg_button(where, figure, stem: str, *, key: str, version: str | None = None
     ``figure``: a figure, or a callable that builds one (then only a click builds it, and ``version`` must name
     what it builds: an image built for another version is never offered).
     """
-    if not export.chromium_available():
+    if not renderer.chromium_available():
         where.button("SVG image", disabled=True, key=key, help="Server-side export needs Chromium")
         return
     if callable(figure):

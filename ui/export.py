@@ -16,7 +16,7 @@ import numpy as np
 import plotly.graph_objects as go
 import plotly.io as pio
 
-from ui import text
+from ui import renderer, text
 from willans_core import ParameterError, PowertrainParams, limits
 from willans_core.params import REGISTRY, from_public
 
@@ -30,57 +30,13 @@ PARAM_FIELDS = tuple(p.public_name for p in REGISTRY)
 MAX_JSON_BYTES = limits.MAX_PARAM_FILE_BYTES
 
 
-#: Chromium tabs of the kept-open image renderer: two render side by side on a 2-core server.
-RENDER_TABS = 2
-_RENDERER_LOCK = threading.Lock()
-_RENDERER = {"state": "off"}
-_RENDERER_SETTLED = threading.Event()  # set once the start has succeeded or failed
-#: The longest an image waits for the renderer's start before rendering without it [s].
-RENDERER_START_WAIT_S = 60.0
-
-
 def warm_renderer() -> None:
-    """Start kaleido's Chromium once per server process, in the background, and keep it open.
+    """Start the kept-open image renderer (``ui.renderer``) in the background, once per server process.
 
-    Every server-side image (an SVG download of a chart not on the page, the ZIP of all figures) then
-    skips Chromium's start-up, which took most of a single image's time. Without Chromium, or when the
-    start fails, images are rendered as before (kaleido starts a Chromium per call).
+    Every server-side image (an SVG download of a chart not on the page, the ZIP of all figures) then skips
+    Chromium's start-up, which took most of a single image's time.
     """
-    with _RENDERER_LOCK:
-        if _RENDERER["state"] != "off" or not chromium_available():
-            return
-        _RENDERER["state"] = "starting"
-
-    def start() -> None:
-        import atexit
-        import logging
-
-        import kaleido
-
-        try:
-            kaleido.start_sync_server(n=RENDER_TABS, silence_warnings=True)
-        except Exception as exc:  # images fall back to a Chromium per call
-            logging.getLogger("willans_ev_lab").warning("image renderer not kept open: %s", exc)
-            _RENDERER["state"] = "failed"
-            _RENDERER_SETTLED.set()
-            return
-        atexit.register(kaleido.stop_sync_server, silence_warnings=True)
-        _RENDERER["state"] = "on"
-        _RENDERER_SETTLED.set()
-
-    threading.Thread(target=start, name="willans-image-renderer", daemon=True).start()
-
-
-def _renderer_ready() -> None:
-    """Start the kept-open renderer if it is not, and wait (bounded) for a start under way to settle."""
-    warm_renderer()
-    if _RENDERER["state"] == "starting":
-        _RENDERER_SETTLED.wait(RENDERER_START_WAIT_S)
-
-
-def chromium_available() -> bool:
-    """True when a Chromium for kaleido is on this machine."""
-    return any(shutil.which(name) for name in ("chromium", "chromium-browser", "google-chrome", "chrome"))
+    renderer.start()
 
 
 def toolbar_config(file_stem: str) -> dict:
@@ -99,10 +55,7 @@ def toolbar_config(file_stem: str) -> dict:
 
 def figure_image(fig: go.Figure, fmt: str) -> bytes:
     """Render a figure to PNG or SVG on the server."""
-    _renderer_ready()
-    return pio.to_image(
-        fig, format=fmt, width=IMAGE_WIDTH, height=IMAGE_HEIGHT, scale=IMAGE_SCALE if fmt == "png" else 1
-    )
+    return renderer.image(fig, fmt, IMAGE_WIDTH, IMAGE_HEIGHT, IMAGE_SCALE if fmt == "png" else 1)
 
 
 def csv_bytes(df: pd.DataFrame) -> bytes:
@@ -138,7 +91,7 @@ def _written(path: Path, fmt: str) -> bool:
 
 
 def figures_zip(figures: dict[str, go.Figure], formats=("png", "svg"), progress=None) -> bytes:
-    """A ZIP of every figure in each format, rendered on the server in one kaleido call.
+    """A ZIP of every figure in each format, rendered on the server in one call of the kept-open renderer.
 
     Kaleido renders in a worker thread while the caller watches its output folder: the ZIP is made as
     soon as every image is written, without waiting for kaleido to shut its Chromium down (which can take
@@ -146,7 +99,6 @@ def figures_zip(figures: dict[str, go.Figure], formats=("png", "svg"), progress=
     (a page's script run, so it may draw) as images are written. The worker removes its folder when it
     ends after the caller (who removes it otherwise), also when the caller stops early (the user left).
     """
-    _renderer_ready()  # the kept-open Chromium, its tabs side by side
     names = list(figures)
     safe = _unique_file_names(names)
     folder = Path(tempfile.mkdtemp(prefix="willans-zip-"))
@@ -156,13 +108,11 @@ def figures_zip(figures: dict[str, go.Figure], formats=("png", "svg"), progress=
 
     def render() -> None:
         try:
-            pio.write_images(
-                [fig for fig, _path, _fmt in jobs],
-                [path for _fig, path, _fmt in jobs],
-                format=[fmt for _fig, _path, fmt in jobs],
-                width=IMAGE_WIDTH,
-                height=IMAGE_HEIGHT,
-                scale=[IMAGE_SCALE if fmt == "png" else 1 for _fig, _path, fmt in jobs],
+            renderer.write_images(
+                [
+                    renderer.spec(fig, fmt, IMAGE_WIDTH, IMAGE_HEIGHT, IMAGE_SCALE if fmt == "png" else 1, path)
+                    for fig, path, fmt in jobs
+                ]
             )
         except BaseException as exc:  # handed to the caller
             outcome["error"] = exc
