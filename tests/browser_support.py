@@ -397,6 +397,55 @@ def exceptions(page) -> list[str]:
     return [e.inner_text() for e in page.locator(EXCEPTION).all()]
 
 
+ERROR_ALERT = '[data-testid="stAlertContentError"]'
+
+
+def tune_panel(page):
+    """The frame of the Tune page's in-browser panel, or None on other pages."""
+    return next((f for f in page.frames if "willans_tune" in f.url), None)
+
+
+def assert_healthy(page) -> None:
+    """No exception, error message or dialog on the page, and no JavaScript error (a page that collects them in
+    ``page.js_errors``)."""
+    assert not exceptions(page), exceptions(page)[0][:2000]
+    errors = page.locator(ERROR_ALERT).all_inner_texts()
+    assert not errors, errors
+    dialogs = page.locator('[role="dialog"]').all_inner_texts()
+    assert not dialogs, dialogs
+    assert not getattr(page, "js_errors", []), page.js_errors
+
+
+def assert_page_drew(page, name: str) -> None:
+    """The page has its title and the sidebar's selection, every chart on it has drawn (Plotly adds its SVG once
+    the data are plotted; the Tune page's charts are in its in-browser panel), and nothing went wrong."""
+    if name not in PAGES_WITHOUT_CHARTS:
+        charts = wait_for_charts(page)
+        assert charts >= 1, name
+        frame = tune_panel(page)
+        drawn = page.locator(f"{CHART} svg.main-svg").count()
+        drawn += frame.locator(".js-plotly-plot svg.main-svg").count() if frame else 0
+        assert drawn >= charts, name
+    assert page.locator("h1").first.inner_text().strip(), f"{name}: the page has a title"
+    assert "Current selection" in sidebar(page), name
+    assert_healthy(page)
+
+
+def assert_accessory_sweep_is_readable(page) -> None:
+    """On the Plots page: the accessory-load sweep's ME_net panel once zig-zagged over float noise, with one tick
+    reading 94.73666426700259535. It is drawn flat with a note, and every tick is short."""
+    from playwright.sync_api import expect
+
+    page.locator('[data-testid="stButtonGroup"] button', has_text="accessory load").first.click()
+    wait_for_app(page)
+    chart = page.locator(CHART, has=page.locator(".gtitle", has_text="accessory load")).first
+    expect(chart.locator(".annotation-text", has_text="ME_net does not depend")).to_have_count(1, timeout=WAIT_MS)
+    ticks = chart.locator(".xtick text, .ytick text").all_text_contents()
+    assert ticks, "the sweep has axes with ticks"
+    long = chart.evaluate_all(LONG_TICKS_JS)  # the rule tests/test_figures_render.py applies to every figure
+    assert not long, long
+
+
 def open_page(page, server: Server, path: str, query: str = "", charts: bool = True) -> int:
     """Go to a page and wait for it (and its charts) to render; returns the chart count."""
     page.goto(page_url(server, path, query), wait_until="domcontentloaded")

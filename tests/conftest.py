@@ -49,13 +49,26 @@ def browser():
 @pytest.fixture(scope="session")
 def server(tmp_path_factory):
     """One ``streamlit run app.py`` per test process, shared by the browser test modules (its saved tunings in a
-    temporary database). The security test and the deep-link test start their own: one plants hostile names, the
-    other needs a server's first session. A traceback in the server's log fails the run."""
+    temporary database). The security test starts its own: it plants hostile names, and opens a deep link on
+    its server's first session. A traceback in the server's log fails the run."""
     from browser_support import running_app
 
     with running_app(tmp_path_factory.mktemp("browser-app")) as app:
         yield app
         assert "Traceback" not in app.log(), app.log()[-4000:]
+
+
+@pytest.fixture(scope="session")
+def paths(server, browser) -> dict[str, str]:
+    """Screenshot name -> URL path of each page, read from the shared server's sidebar menu (the same for every
+    server of this app)."""
+    from browser_support import new_context, page_paths
+
+    context = new_context(browser)
+    try:
+        return dict(page_paths(context.new_page(), server))
+    finally:
+        context.close()
 
 
 @pytest.fixture(scope="session")

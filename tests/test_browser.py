@@ -1,6 +1,7 @@
-"""The running app in a real browser, used as a person would: every page draws its charts, the Tune
-page's slider and number input redraw the chart, downloads give files that parse, a copied URL
-reproduces the view, and a deep link works on a fresh server.
+"""The running app in a real browser, used as a person would: the Tune page's slider and number input
+redraw the chart, downloads give files that parse, a copied URL reproduces the view, a bad link shows its
+notice, and the Report page's exports download. The tour of every page from the sidebar menu, and a deep link
+on a fresh server's first session, are tests/test_security_browser.py's (its tour carries hostile names).
 
 The session fixture ``server`` (tests/conftest.py) starts ``streamlit run app.py`` on a free port with a temporary saved-tunings
 database, shared with the other browser modules; the browser is the system chromium through Playwright. Every wait is on the page's own state
@@ -21,20 +22,15 @@ import zipfile
 
 import pytest
 from browser_support import (
-    CHART,
-    LONG_TICKS_JS,
-    PAGES,
-    PAGES_WITHOUT_CHARTS,
     RUNNING_RECORDER,
     WAIT_MS,
-    exceptions,
+    assert_healthy,
     new_context,
     open_page,
-    page_paths,
     query,
     require_browser,
-    running_app,
     sidebar,
+    tune_panel,
     wait_for_app,
     wait_for_charts,
 )
@@ -52,17 +48,7 @@ expect = sync_api.expect
 # that redraws its charts on a loaded 2-core machine).
 expect.set_options(timeout=WAIT_MS)
 
-ERROR_ALERT = '[data-testid="stAlertContentError"]'
 SIDEBAR = '[data-testid="stSidebar"]'
-
-
-@pytest.fixture(scope="session")
-def paths(server, browser) -> dict[str, str]:
-    context = new_context(browser)
-    try:
-        return dict(page_paths(context.new_page(), server))
-    finally:
-        context.close()
 
 
 @pytest.fixture(scope="session")
@@ -82,20 +68,6 @@ def page(shared_context):
     pg.close()
 
 
-def assert_healthy(page) -> None:
-    assert not exceptions(page), exceptions(page)[0][:2000]
-    errors = page.locator(ERROR_ALERT).all_inner_texts()
-    assert not errors, errors
-    dialogs = page.locator('[role="dialog"]').all_inner_texts()
-    assert not dialogs, dialogs
-    assert not page.js_errors, page.js_errors
-
-
-def tune_panel(page):
-    """The frame of the Tune page's in-browser panel, or None on other pages."""
-    return next((f for f in page.frames if "willans_tune" in f.url), None)
-
-
 def panel_text(page, element_id: str) -> str:
     return tune_panel(page).locator(f"#{element_id}").inner_text()
 
@@ -105,77 +77,6 @@ def exact_label(name: str) -> str:
     from willans_core.params import PARAMS
 
     return f"{PARAMS[name].display_label} exact [{PARAMS[name].display_unit}]"
-
-
-# ---- every page -----------------------------------------------------------------------------------------------------
-
-
-def assert_page_drew(page, name: str) -> None:
-    """The page has its title and the sidebar's selection, every chart on it has drawn (Plotly adds its SVG once
-    the data are plotted; the Tune page's charts are in its in-browser panel), and nothing went wrong."""
-    if name not in PAGES_WITHOUT_CHARTS:
-        charts = wait_for_charts(page)
-        assert charts >= 1, name
-        frame = tune_panel(page)
-        drawn = page.locator(f"{CHART} svg.main-svg").count()
-        drawn += frame.locator(".js-plotly-plot svg.main-svg").count() if frame else 0
-        assert drawn >= charts, name
-    assert page.locator("h1").first.inner_text().strip(), f"{name}: the page has a title"
-    assert "Current selection" in sidebar(page), name
-    assert_healthy(page)
-
-
-def test_a_deep_link_works_on_a_fresh_servers_first_session(browser, paths, tmp_path):
-    """Streamlit's st.navigation showed 'Page not found' over a deep link on a server's first session."""
-    with running_app(tmp_path) as fresh:
-        context = new_context(browser)
-        try:
-            pg = context.new_page()
-            pg.js_errors = []
-            # The page itself is the point (not its charts, which the tour checks): its run is over, no "Page not found".
-            open_page(pg, fresh, paths["tune"], "vehicle=nissan-leaf-2016&me=0.95", charts=False)
-            assert pg.locator("h1").first.inner_text().strip() == "Tune"
-            assert "2016 Nissan Leaf" in sidebar(pg)
-            assert_healthy(pg)
-        finally:
-            context.close()
-
-
-def test_every_page_from_the_sidebar_menu_draws_its_charts_and_keeps_the_vehicle(page, server, paths):
-    """One tour of the app as a person makes it: a vehicle chosen in the select box, then every page of the
-    sidebar menu in turn. Each page draws every chart without an error, and keeps the vehicle and the link."""
-    open_page(page, server, paths["vehicle"])
-    assert_page_drew(page, "vehicle")
-    # Choose the Leaf in the vehicle select box, as a person would: open it, type, pick the option.
-    page.locator('[data-testid="stSelectbox"]').first.click()
-    page.keyboard.type("Nissan Leaf")
-    page.get_by_role("option", name=re.compile(r"^2016 Nissan Leaf")).first.click()
-    expect(page.locator(SIDEBAR)).to_contain_text("2016 Nissan Leaf")
-    wait_for_charts(page)
-    for name, label in PAGES:
-        link = page.locator(f"{SIDEBAR} a[href]", has_text=re.compile(rf"{re.escape(label)}\s*$")).first
-        link.click()
-        page.wait_for_url(re.compile(rf"/{re.escape(paths[name])}(\?|$)"))
-        expect(page).to_have_title(re.compile("^" + re.escape(label)))
-        expect(page.locator(SIDEBAR)).to_contain_text("2016 Nissan Leaf")
-        wait_for_app(page)
-        assert query(page).get("vehicle") == "nissan-leaf-2016", name
-        assert_page_drew(page, name)
-        if name == "plots":
-            assert_accessory_sweep_is_readable(page)
-
-
-def assert_accessory_sweep_is_readable(page) -> None:
-    """Float noise on the page: the accessory-load sweep's ME_net panel zig-zagged over float noise, with
-    one tick reading 94.73666426700259535. It is drawn flat with a note, and every tick is short."""
-    page.locator('[data-testid="stButtonGroup"] button', has_text="accessory load").first.click()
-    wait_for_app(page)
-    chart = page.locator(CHART, has=page.locator(".gtitle", has_text="accessory load")).first
-    expect(chart.locator(".annotation-text", has_text="ME_net does not depend")).to_have_count(1)
-    ticks = chart.locator(".xtick text, .ytick text").all_text_contents()
-    assert ticks, "the sweep has axes with ticks"
-    long = chart.evaluate_all(LONG_TICKS_JS)  # the rule tests/test_figures_render.py applies to every figure
-    assert not long, long
 
 
 # ---- Tune ---------------------------------------------------------------------------------------------------------

@@ -11,6 +11,10 @@ element pointing at the listener (img, a, style, iframe, any src/href), no javas
 inline event handler, that no dialog opened, and that each payload's marker is on the page as text
 (so the path was really exercised). ``PAYLOADS_TRIED`` counts payloads × paths.
 
+The tour of every page with those names is also the app's tour as a person makes it: each page, reached from the
+sidebar menu, draws all its charts without an error and keeps the vehicle in its link. The module's own server is
+also where a deep link is opened on a server's first session (the module's first test).
+
 Run time is kept small: payloads are batched per page load, and every wait is on a condition (the
 script run is over, the DOM is quiet), never a fixed sleep.
 """
@@ -27,12 +31,16 @@ import urllib.parse
 import pytest
 from browser_support import (
     PAGES,
+    assert_accessory_sweep_is_readable,
+    assert_healthy,
+    assert_page_drew,
     exceptions,
     new_context,
-    page_paths,
     page_url,
+    query,
     require_browser,
     running_app,
+    sidebar,
     wait_for_app,
     wait_for_charts,
     wait_for_param,
@@ -42,7 +50,7 @@ from browser_support import (
 # One worker runs the whole module: its listener, server and the payload count are the module's.
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("security")]
 
-require_browser()
+sync_api = require_browser()
 
 SIDEBAR = '[data-testid="stSidebar"]'
 #: Generous waits on conditions (on a loaded 2-core machine a page's first run can take 20 s).
@@ -94,26 +102,26 @@ def app(tmp_path_factory):
         assert "Traceback" not in log, log[-4000:]
 
 
-@pytest.fixture(scope="module")
-def paths(app, browser):
-    context = new_context(browser)
-    try:
-        warm = context.new_page()
-        warm.goto(app.url + "/", wait_until="domcontentloaded")
-        wait_for_app(warm, WAIT_MS)  # the first run fills the caches; page_paths then waits its usual 30 s
-        return dict(page_paths(warm, app))
-    finally:
-        context.close()
-
-
 @pytest.fixture
 def page(browser):
     context = new_context(browser)
     pg = context.new_page()
     pg.dialogs = []
+    pg.js_errors = []
     pg.on("dialog", lambda d: (pg.dialogs.append(d.message), d.dismiss()))
+    pg.on("pageerror", lambda exc: pg.js_errors.append(str(exc)))
     yield pg
     context.close()
+
+
+def test_a_deep_link_works_on_a_fresh_servers_first_session(page, app, paths):
+    """Streamlit's st.navigation showed 'Page not found' over a deep link on a server's first session. This module's
+    server has had no session before this test, the module's first (``paths`` are read on the shared server)."""
+    page.goto(page_url(app, paths["tune"], "vehicle=nissan-leaf-2016&me=0.95"), wait_until="domcontentloaded")
+    wait_for_app(page)
+    assert page.locator("h1").first.inner_text().strip() == "Tune"
+    assert "2016 Nissan Leaf" in sidebar(page)
+    assert_healthy(page)
 
 
 # ---- payloads ---------------------------------------------------------------------------------------------------
@@ -210,9 +218,9 @@ LINK_KEYS = ["vehicle", "cycle", "me", "offset_w", "accessory_w", "rf", "cutoff_
 
 #: Pages a hostile link is opened on. Every page reads the link through the same ``components.page()`` (whose notices
 #: quote the refused values), and tests/test_pages.py checks that every page shows a bad link's notice; so the
-#: browser opens it on four: the light Home and Report pages, Compare, and Tune, whose in-browser panel is given
-#: the link's values. Four loads of 8 query parameters carry each of the 16 payloads twice.
-LINK_PAGES = ("home", "tune", "compare", "report")
+#: browser opens it on two: the light Home page, and Tune, whose in-browser panel is given the link's values. Two
+#: loads of 8 query parameters carry each of the 16 payloads once.
+LINK_PAGES = ("home", "tune")
 
 
 def test_links_on_pages(page, app, paths, listener):
@@ -245,9 +253,18 @@ def _csv(rows: int = 60) -> str:
 
 
 def test_cycle_csv_uploads_and_their_names_on_every_page(page, app, paths, listener):
+    """Hostile text in the vehicle search, cycle CSVs and the custom vehicle's name, then one tour of the app as a
+    person makes it: every page of the sidebar menu in turn draws every chart without an error, keeps the vehicle
+    and the link, and shows both names as text."""
     host = f"127.0.0.1:{listener.server_address[1]}"
     items = payloads(host)
     _open(page, app, paths["vehicle"])
+    # Choose the Leaf in the vehicle select box, as a person would: open it, type, pick the option.
+    page.locator('[data-testid="stSelectbox"]').first.click()
+    page.keyboard.type("Nissan Leaf")
+    page.get_by_role("option", name=re.compile(r"^2016 Nissan Leaf")).first.click()
+    sync_api.expect(page.locator(SIDEBAR)).to_contain_text("2016 Nissan Leaf", timeout=WAIT_MS)
+    assert query(page).get("vehicle") == "nissan-leaf-2016"
     tried = 0
     # The vehicle search box: its notes quote what was typed.
     search = page.locator('[data-testid="stTextInput"] input').first
@@ -299,7 +316,12 @@ def test_cycle_csv_uploads_and_their_names_on_every_page(page, app, paths, liste
         link = page.locator(f"{SIDEBAR} a[href]", has_text=re.compile(rf"{re.escape(label)}\s*$")).first
         link.click()
         page.wait_for_url(re.compile(rf"/{re.escape(paths[name])}(\?|$)"))
+        sync_api.expect(page).to_have_title(re.compile("^" + re.escape(label)), timeout=WAIT_MS)
         settled(page)
+        assert query(page).get("vehicle") == "custom", name
+        assert_page_drew(page, name)
+        if name == "plots":
+            assert_accessory_sweep_is_readable(page)
         assert_nothing_got_through(page, listener, host, f"uploaded cycle and custom vehicle names on {name}")
         assert visible_markers(page, ["XA01", "XA05"]), f"{name} shows neither name"
         assert not chart_markup(page), f"{name}: a chart renders markup from a name: {chart_markup(page)[:3]}"
