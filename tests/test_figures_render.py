@@ -3,9 +3,10 @@
 The figures come from ``ui.page_figures``, the functions the pages draw their charts from, for three
 views: a thesis vehicle on a built-in cycle, an EPA catalogue vehicle, and an uploaded cycle (with each
 page's other views: UDDS bag 1, the family coloured by offset, Compare per tonne). All of them go
-into one HTML file that one Chromium page loads once; each is drawn at the export size (1200 × 700,
-what the PNG, SVG, ZIP and HTML exports use, and about the main column's width at 1366 × 768) and at
-the narrowest width a page gives a chart (a Tune-page column at 1366 × 768, about 640 px).
+into one HTML file that one Chromium page loads once, which draws and checks them one at a time. The
+thesis view's figures are drawn at the export size (1200 × 700, what the PNG, SVG, ZIP and HTML exports use,
+and about the main column's width at 1366 × 768) and at the narrowest width a page gives a chart (a Tune-page
+column at 1366 × 768, about 640 px); the other views' at the narrowest width only.
 In the browser each visible text element's box (getBoundingClientRect) is checked:
 
 - no tick label holds a number with more than 6 significant digits (float noise such as
@@ -37,6 +38,14 @@ pytestmark = pytest.mark.browser
 
 #: (name, width, height or None for the figure's own height).
 SIZES = [("export", 1200, 700), ("column", 640, None)]
+#: The view whose figures are drawn at every size; the other views' are drawn at the narrowest, where text crowds
+#: first (each draw costs Plotly 0.3-3 s here, so every size of every view would double the test's time).
+EVERY_SIZE_VIEW = "thesis"
+
+
+def sizes_of(key: str) -> list:
+    """The sizes a gallery figure ("view:page/name") is drawn at."""
+    return SIZES if key.split(":", 1)[0] == EVERY_SIZE_VIEW else SIZES[-1:]
 #: How far every text stays from the figure's edge [px].
 EDGE_PX = 4
 
@@ -61,7 +70,7 @@ def _views():
 
 
 CHECKS_JS = r"""
-() => {
+(root) => {
   const problems = [];
   const sigDigits = SIG_DIGITS_JS;
   const visible = (el) => {
@@ -82,7 +91,7 @@ CHECKS_JS = r"""
     if (/annotation/.test(cls) || t.closest('.annotation')) return 'annotation';
     return cls || 'text';
   };
-  for (const gd of document.querySelectorAll('.fig')) {
+  for (const gd of root.querySelectorAll('.fig')) {
     const name = gd.dataset.name;
     const root = gd.querySelector('svg.main-svg').getBoundingClientRect();
     const W = root.width, H = root.height;
@@ -142,7 +151,8 @@ CHECKS_JS = r"""
 
 
 def _gallery_html(figures: dict) -> str:
-    """One HTML page drawing every figure at every size, with a flag set when all are drawn.
+    """One HTML page drawing every figure at every size, each checked (``CHECKS_JS``) while it is on the page;
+    ``window.RESULT`` resolves to the number drawn and the problems found.
 
     Each is drawn with the app's toolbar config and the toolbar always on (in the app it shows on hover).
     """
@@ -159,17 +169,25 @@ def _gallery_html(figures: dict) -> str:
     ]
     for key, fig in figures.items():
         spec = json.loads(fig.to_json())
-        for size, width, height in SIZES:
+        for size, width, height in sizes_of(key):
             layout = dict(spec.get("layout", {}), width=width, height=height or spec["layout"].get("height", 450))
             parts.append(
                 f"<script>FIGS.push({json.dumps({'name': f'{key} @{size}', 'data': spec['data'], 'layout': layout})});"
                 "</script>"
             )
+    # One figure at a time: drawn, checked, then removed. (Drawn all at once, each plot's text measurement laid out
+    # the whole growing page: 174 figures took 89 s.)
     parts.append(
-        "<script>window.DRAWN = new Promise(resolve => window.addEventListener('load', () => setTimeout(() =>"
-        " resolve(Promise.all(FIGS.map(f => { const d = document.createElement('div');"
-        " d.className = 'fig'; d.dataset.name = f.name; document.body.appendChild(d);"
-        f" return Plotly.newPlot(d, f.data, f.layout, {json.dumps(config)}); }})).then(() => true)), 0)));</script>"
+        f"<script>const CHECK = {CHECKS_JS};\n"
+        "window.RESULT = new Promise(resolve => window.addEventListener('load', async () => {"
+        " await new Promise(r => setTimeout(r, 0));"  # after the load event, which goto waits for
+        " const problems = []; let drawn = 0;"
+        " for (const f of FIGS) { const box = document.createElement('div'); const d = document.createElement('div');"
+        " d.className = 'fig'; d.dataset.name = f.name; box.appendChild(d); document.body.appendChild(box);"
+        f" await Plotly.newPlot(d, f.data, f.layout, {json.dumps(config)});"
+        " if (d.querySelector('svg.main-svg')) drawn += 1;"
+        " problems.push(...CHECK(box)); Plotly.purge(d); box.remove(); }"
+        " resolve({drawn, problems}); }));</script>"
         "</body></html>"
     )
     return "\n".join(parts)
@@ -224,10 +242,10 @@ def test_every_figure_has_sane_ticks_and_no_overlapping_text(gallery, request):
         page = browser.new_page(viewport={"width": 1600, "height": 1000})
         try:
             page.goto(path.as_uri(), wait_until="load")
-            page.evaluate("() => window.DRAWN")
-            drawn = page.evaluate("() => document.querySelectorAll('.fig .main-svg').length")
-            problems = page.evaluate(CHECKS_JS)
+            result = page.evaluate("() => window.RESULT")
+            drawn, problems = result["drawn"], result["problems"]
         finally:
             page.close()
-    assert drawn >= len(gallery) * len(SIZES), f"only {drawn} of {len(gallery) * len(SIZES)} figures were drawn"
+    expected = sum(len(sizes_of(key)) for key in gallery)
+    assert drawn >= expected, f"only {drawn} of {expected} figures were drawn"
     assert not problems, f"{len(problems)} problem(s):\n" + "\n".join(problems[:80])
