@@ -14,6 +14,7 @@ developer changed before the run are not counted; ignored files such as caches a
 
 from __future__ import annotations
 
+import functools
 import os
 import subprocess
 from pathlib import Path
@@ -34,6 +35,21 @@ settings.register_profile(
 )
 settings.register_profile("explore", parent=settings.get_profile("willans"), derandomize=False, max_examples=500)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "willans"))
+
+
+def _scan_installed_components_once() -> None:
+    """Streamlit's AppTest looks for custom components in the metadata of every installed distribution, anew for
+    each AppTest: 0.3-1 s of a page's 0.05-0.3 s run here (150 distributions). The installed packages do not
+    change during a run, so the scan's answer is kept for the run (the suite makes about 600 AppTests)."""
+    try:
+        from streamlit.components.v2 import manifest_scanner
+    except ImportError:  # a Streamlit without v2 components scans nothing
+        return
+    if not hasattr(manifest_scanner.scan_component_manifests, "cache_info"):
+        manifest_scanner.scan_component_manifests = functools.cache(manifest_scanner.scan_component_manifests)
+
+
+_scan_installed_components_once()
 
 
 @pytest.fixture(scope="session")
