@@ -46,6 +46,8 @@ EVERY_SIZE_VIEW = "thesis"
 def sizes_of(key: str) -> list:
     """The sizes a gallery figure ("view:page/name") is drawn at."""
     return SIZES if key.split(":", 1)[0] == EVERY_SIZE_VIEW else SIZES[-1:]
+
+
 #: How far every text stays from the figure's edge [px].
 EDGE_PX = 4
 
