@@ -50,11 +50,20 @@ SNAPSHOT = """() => {
 }"""
 
 
-@pytest.fixture
-def context(browser):
+@pytest.fixture(scope="module")
+def shared_context(browser):
+    """One browser context for the module: Streamlit's JavaScript is fetched and compiled once, not per test."""
     ctx = browser.new_context(viewport={"width": 1366, "height": 768})
     yield ctx
     ctx.close()
+
+
+@pytest.fixture
+def context(shared_context):
+    """The shared context; the pages a test opened (each a Streamlit session of its own) close after it."""
+    yield shared_context
+    for page in shared_context.pages:
+        page.close()
 
 
 def panel(page):
@@ -92,7 +101,14 @@ def wait_url(page, key: str, value: str) -> None:
     page.wait_for_function(IDLE, timeout=WAIT_MS)
 
 
-def test_moving_a_slider_updates_every_tune_chart(context, server):
+def test_a_slider_step_and_a_box_step_redraw_and_the_panels_arithmetic_equals_the_core(context, server):
+    """Three checks on one Tune page (one page load):
+
+    - Moving a slider updates every chart of the panel (each of its seven views changes), with ASCII signs.
+    - A box shows what it steps: the offset box once stepped 0.1 W but showed no decimals (URL 143.1, box 143).
+    - The browser evaluation equals the core: at least 200 random parameter sets, regen limits binding in many, the
+      panel's arithmetic against simulate.
+    """
     page, frame = open_tune(context, server)
     before = frame.evaluate(SNAPSHOT)
     n = renders(frame)
@@ -103,12 +119,22 @@ def test_moving_a_slider_updates_every_tune_chart(context, server):
     changed = {name for name in before if before[name] != after[name]}
     assert changed == set(before), f"not redrawn: {set(before) - changed}"
     assert "−" not in after["residuals"]  # signs are ASCII as in the rest of the app
+    # The server has the step before the box is stepped (a move from the panel does not redraw the panel).
+    wait_url(page, "me", "0.919")
+
+    # A box shows what it steps.
+    box = frame.get_by_label(OFFSET_BOX)
+    assert box.input_value() == "143.0"
+    n = renders(frame)
+    box.press("ArrowUp")
+    frame.wait_for_function(RENDERED, arg=n)
+    assert box.input_value() == "143.1"
+    box.press("Enter")
+    wait_url(page, "offset_w", "143.1")
     assert not page.js_errors
 
-
-def test_the_browser_evaluation_equals_the_core(context, server):
-    """At least 200 random parameter sets, regen limits binding in many: the panel's arithmetic against simulate."""
-    _page, frame = open_tune(context, server)
+    # The panel's arithmetic against the core (window.willansTune.evaluateWith takes its sums and parameters as
+    # arguments: what the panel shows does not enter it).
     rng = np.random.default_rng(20_261_216)
     cases = 0
     binding = 0
@@ -160,41 +186,17 @@ def test_the_browser_evaluation_equals_the_core(context, server):
     assert binding >= 60, f"only {binding} runs with a binding regen limit"
 
 
-def test_the_url_plots_and_a_saved_tuning_get_the_released_value(context, server):
-    page, frame = open_tune(context, server)
-    slider = frame.get_by_role("slider", name=ME)
-    n = renders(frame)
-    slider.press("ArrowLeft")
-    slider.press("ArrowLeft")
-    frame.wait_for_function(RENDERED, arg=n)
-    assert shown_me(frame) == "91.80"
-    wait_url(page, "me", "0.918")
-    sidebar = page.locator('[data-testid="stSidebar"]')
-    assert "ME 91.80 %" in sidebar.inner_text()
-    # A saved tuning: the saved-tunings block stores the value the server learnt.
-    page.locator('[data-testid="stExpander"] summary', has_text="Saved tunings").click()
-    box = page.get_by_label("name for the current parameters")
-    box.fill("released")
-    box.press("Enter")  # the name reaches the server on its own run, not in the same message as the click
-    wait_for_app(page)
-    page.get_by_role("button", name="Save", exact=True).click()
-    page.get_by_text("ME 91.80 %, offset").first.wait_for(timeout=WAIT_MS)  # other tests save tunings too
-    # The Plots page.
-    page.locator(MENU_LINKS, has_text="Plots").first.click()
-    page.wait_for_function("() => document.querySelector('[data-testid=\"stMain\"] h1')?.innerText === 'Plots'")
-    wait_for_app(page)
-    assert "ME 91.80 %" in page.locator('[data-testid="stSidebar"]').inner_text()
-    assert url_param(page, "me") == "0.918"
-    # Back on Tune the panel shows it (a new page visit gets the state, not the panel's old arguments).
-    page.locator(MENU_LINKS, has_text="Tune").first.click()
-    frame = panel(page)
-    assert shown_me(frame) == "91.80"
+def test_fast_key_steps_reach_the_url_plots_a_saved_tuning_and_a_copied_link(context, server, browser):
+    """Four checks on one Tune session (one page load, then Plots and Tune by the sidebar menu):
 
-
-def test_streamlits_plotly_code_loads_once_after_the_panel_has_drawn(context, server):
-    """The first Plotly chart of a session (Plots after Tune, whose panel has its own plotly.js) waited 1.3 s for
-    Streamlit's Plotly chart code. It now loads once the page is idle and the panel has drawn
-    (ui.components.PRELOAD_SCRIPT), and Plots draws with it instead of fetching it again."""
+    - Streamlit's Plotly code loads once after the panel has drawn: the first Plotly chart of a session (Plots after
+      Tune, whose panel has its own plotly.js) waited 1.3 s for Streamlit's Plotly chart code. It now loads once the
+      page is idle and the panel has drawn (ui.components.PRELOAD_SCRIPT), and Plots draws with it instead of
+      fetching it again.
+    - No step is lost: 4 x ArrowLeft once lost steps; the URL said 0.92 while the thumb showed 91.9.
+    - The URL, the Plots page and a saved tuning get the released value, and back on Tune the panel shows it.
+    - A copied URL opened in a fresh browser context shows the same value.
+    """
     page, frame = open_tune(context, server)
     page.wait_for_function("() => window.__willansPlotlyPreload === 'done'", timeout=WAIT_MS)
     # The browser's own record of when the chunk was requested (Tune draws no Streamlit Plotly chart, so only the
@@ -206,20 +208,8 @@ def test_streamlits_plotly_code_loads_once_after_the_panel_has_drawn(context, se
     drawn = frame.evaluate("() => window.willansTune.firstDrawnAt")
     assert requested is not None and drawn is not None, (requested, drawn)
     assert requested >= drawn, f"the chunk was requested {drawn - requested:.0f} ms before the panel drew"
-    page.locator(MENU_LINKS, has_text="Plots").first.click()
-    page.wait_for_function("() => document.querySelector('[data-testid=\"stMain\"] h1')?.innerText === 'Plots'")
-    wait_for_app(page)
-    page.wait_for_selector('[data-testid="stPlotlyChart"] .js-plotly-plot svg.main-svg', timeout=WAIT_MS)
-    names = page.evaluate("() => performance.getEntriesByType('resource').map((e) => e.name)")
-    assert len(names) < 250, "the resource timing buffer (250 entries) is not full, so the count below is whole"
-    chunks = [n for n in names if "/PlotlyChart." in n]
-    assert len(chunks) == 1, chunks
-    assert not page.js_errors
 
-
-def test_fast_key_steps_are_not_lost_and_the_url_equals_the_view(context, server, browser):
-    """No step is lost: 4 × ArrowLeft once lost steps; the URL said 0.92 while the thumb showed 91.9."""
-    page, frame = open_tune(context, server)
+    # No step is lost.
     slider = frame.get_by_role("slider", name=ME)
     slider.focus()
     for _ in range(4):
@@ -239,18 +229,30 @@ def test_fast_key_steps_are_not_lost_and_the_url_equals_the_view(context, server
     finally:
         fresh.close()
 
-
-def test_number_boxes_show_what_they_step_and_the_url_says(context, server):
-    """A box shows what it steps: the offset box once stepped 0.1 W but showed no decimals (URL 143.1, box 143)."""
-    page, frame = open_tune(context, server)
-    box = frame.get_by_label(OFFSET_BOX)
-    assert box.input_value() == "143.0"
-    n = renders(frame)
-    box.press("ArrowUp")
-    frame.wait_for_function(RENDERED, arg=n)
-    assert box.input_value() == "143.1"
-    box.press("Enter")
-    wait_url(page, "offset_w", "143.1")
+    # A saved tuning: the saved-tunings block stores the value the server learnt.
+    page.locator('[data-testid="stExpander"] summary', has_text="Saved tunings").click()
+    box = page.get_by_label("name for the current parameters")
+    box.fill("released")
+    box.press("Enter")  # the name reaches the server on its own run, not in the same message as the click
+    wait_for_app(page)
+    page.get_by_role("button", name="Save", exact=True).click()
+    page.get_by_text("ME 91.60 %, offset").first.wait_for(timeout=WAIT_MS)  # other tests save tunings too
+    # The Plots page: it has the released value, and draws with the preloaded Plotly code.
+    page.locator(MENU_LINKS, has_text="Plots").first.click()
+    page.wait_for_function("() => document.querySelector('[data-testid=\"stMain\"] h1')?.innerText === 'Plots'")
+    wait_for_app(page)
+    assert "ME 91.60 %" in page.locator('[data-testid="stSidebar"]').inner_text()
+    assert url_param(page, "me") == "0.916"
+    page.wait_for_selector('[data-testid="stPlotlyChart"] .js-plotly-plot svg.main-svg', timeout=WAIT_MS)
+    names = page.evaluate("() => performance.getEntriesByType('resource').map((e) => e.name)")
+    assert len(names) < 250, "the resource timing buffer (250 entries) is not full, so the count below is whole"
+    chunks = [n for n in names if "/PlotlyChart." in n]
+    assert len(chunks) == 1, chunks
+    # Back on Tune the panel shows it (a new page visit gets the state, not the panel's old arguments).
+    page.locator(MENU_LINKS, has_text="Tune").first.click()
+    frame = panel(page)
+    assert shown_me(frame) == "91.60"
+    assert not page.js_errors
 
 
 #: Every title and subtitle of the panel's charts: its text and its box, the chart's box and its toolbar's box.
