@@ -499,3 +499,21 @@ def wait_for_param(page, key: str, value: str, timeout: float = WAIT_MS) -> None
 def query(page) -> dict[str, str]:
     """The page's link query parameters, as the address bar shows them."""
     return dict(urllib.parse.parse_qsl(urllib.parse.urlparse(page.url).query))
+
+
+#: Browser contexts shared by the browser test modules that ask for one (``shared_context``), by browser.
+_SHARED_CONTEXTS: dict[int, object] = {}
+
+
+def shared_context(browser):
+    """One ``new_context`` per browser, shared by the test modules that ask for it: the app's JavaScript is fetched
+    and compiled once per browser, not once per module (each new context compiles it again).
+
+    The context is never closed here: it closes with its browser. Callers open a page per test (a page is a
+    Streamlit session of its own), set the page's viewport if they need another, and close their pages.
+    """
+    context = _SHARED_CONTEXTS.get(id(browser))
+    if context is None or context.browser is not browser or not browser.is_connected():
+        context = new_context(browser)
+        _SHARED_CONTEXTS[id(browser)] = context
+    return context

@@ -14,7 +14,16 @@ from __future__ import annotations
 import uuid
 
 import pytest
-from browser_support import TUNE_PANEL, WAIT_MS, page_url, query, require_browser, sidebar, wait_for_app
+from browser_support import (
+    TUNE_PANEL,
+    WAIT_MS,
+    page_url,
+    query,
+    require_browser,
+    shared_context,
+    sidebar,
+    wait_for_app,
+)
 
 from willans_core import TUNED_PARAMETERS
 from willans_core.catalogue import catalogue_vehicle
@@ -29,6 +38,7 @@ expect.set_options(timeout=WAIT_MS)
 MACH_E = "epa-2021-fmx-mma00030-0"  # 2021 Mustang Mach-E RWD: opens at its Auto-fit
 ME_SLIDER = "{} [{}]".format(PARAMS["marginal_efficiency"].display_label, PARAMS["marginal_efficiency"].display_unit)
 ME_BOX = "{} exact [{}]".format(PARAMS["marginal_efficiency"].display_label, PARAMS["marginal_efficiency"].display_unit)
+OFFSET_BOX = "{} exact [{}]".format(PARAMS["offset_w"].display_label, PARAMS["offset_w"].display_unit)
 #: True when the panel's last drawn parameters are ``want`` (SI; to the URL's six significant digits).
 PANEL_SHOWS = """(want) => {
   const r = window.willansTune && window.willansTune.lastRender;
@@ -41,10 +51,12 @@ PANEL_MS = 30_000
 
 @pytest.fixture
 def context(browser):
-    ctx = browser.new_context(viewport={"width": 1366, "height": 768}, accept_downloads=True)
-    ctx.set_default_timeout(WAIT_MS)
-    yield ctx
-    ctx.close()
+    """The browser modules' shared context (``browser_support.shared_context``: the app's JavaScript is compiled once);
+    each page a test opens is a Streamlit session of its own and closes after the test."""
+    shared = shared_context(browser)
+    yield shared
+    for page in shared.pages:
+        page.close()
 
 
 def frame_of(page):
@@ -80,9 +92,17 @@ def slider_to_minimum(page, frame) -> None:
     wait_for_app(page)
 
 
-def test_autofit_reset_and_load_after_slider_moves_show_in_the_panel(context, server):
+def test_autofit_reset_and_load_show_in_the_panel_and_a_refused_box_says_why(context, server):
+    """Two checks on one Tune page of the Mach-E RWD (one page load):
+
+    - Defect 1: after a slider move, Auto-fit back to the opening fit, Reset twice and a saved tuning loaded at the
+      values the panel was sent before all show in the panel (panel = URL = sidebar).
+    - A refused box says why beside it and keeps the entry: ME 105 and offset -50 snapped back with no word; now
+      each stays in its box with the reason beside it, nothing refused reaches the server, and a correction applies.
+    """
     preset = catalogue_vehicle(MACH_E).preset
     page = context.new_page()
+    page.set_viewport_size({"width": 1366, "height": 768})
     page.goto(page_url(server, "Tune", f"vehicle={MACH_E}"), wait_until="domcontentloaded")
     wait_for_app(page)
     frame = frame_of(page)
@@ -123,16 +143,8 @@ def test_autofit_reset_and_load_after_slider_moves_show_in_the_panel(context, se
     )
     assert_panel_is_the_state(page, frame, "Load")
 
-
-OFFSET_BOX = "{} exact [{}]".format(PARAMS["offset_w"].display_label, PARAMS["offset_w"].display_unit)
-
-
-def test_a_refused_tune_box_says_why_beside_it_and_keeps_the_entry(context, server):
-    """ME 105 and offset -50 snapped back with no word; now each stays in its box with the reason beside it."""
-    page = context.new_page()
-    page.goto(page_url(server, "Tune"), wait_until="domcontentloaded")
+    # A refused box, on the same page.
     wait_for_app(page)
-    frame = frame_of(page)
     me_url = query(page)["me"]
     for label, typed, why in (
         (ME_BOX, "105", "105 % is out of range: allowed 60 to 100 %. Not applied."),

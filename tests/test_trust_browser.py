@@ -37,6 +37,7 @@ from browser_support import (
     page_url,
     query,
     require_browser,
+    shared_context,
     sidebar,
     wait_for_app,
 )
@@ -52,6 +53,7 @@ MAIN = '[data-testid="stMain"]'
 STATUS = '[data-testid="stExpander"]'  # st.status is an expander with a state icon
 ERROR = '[data-testid="stAlertContentError"]'
 CUSTOM_OPTION = "Custom vehicle (your own A, B, C and EPA results)"
+ME_BOX = "marginal efficiency ME exact [%]"  # the Tune panel's box for ME
 
 #: A button's label shows whole: not cut (ellipsis or overflow) and on one line.
 WHOLE_LABEL = """(b) => {
@@ -63,9 +65,12 @@ WHOLE_LABEL = """(b) => {
 
 @pytest.fixture
 def context(browser):
-    ctx = new_context(browser)
-    yield ctx
-    ctx.close()
+    """The browser modules' shared context (``browser_support.shared_context``: the app's JavaScript is compiled once);
+    each page a test opens is a Streamlit session of its own and closes after the test."""
+    shared = shared_context(browser)
+    yield shared
+    for page in shared.pages:
+        page.close()
 
 
 def open_url(context, url: str):
@@ -300,10 +305,14 @@ def saved_names(page) -> list[str]:
     return [t.split(":")[0].strip() for t in saved_block(page).locator("strong").all_inner_texts()]
 
 
-def test_a_taken_name_asks_before_replacing_keeps_both_and_a_delete_can_be_undone(context, server):
-    """Saved tunings: saving under an existing name overwrote it silently, and Delete acted at once with no undo."""
+def test_a_taken_name_asks_a_delete_can_be_undone_and_no_regen_limit_off_restores_the_limit(context, server):
+    """Two checks on one Tune page of the Model X (one page load):
+
+    - Saved tunings: saving under an existing name overwrote it silently, and Delete acted at once with no undo.
+    - The regen limit: toggling "no regen power limit" on and off replaced the Model X's 398 kW limit with 100.
+    """
     name = f"class run {uuid.uuid4().hex[:6]}"  # the worker's server keeps its tunings for the whole run
-    page = open_app(context, server, "Tune", "vehicle=bmw-i3-2017&me=0.9")
+    page = open_app(context, server, "Tune", "vehicle=tesla-model-x-lr-2019&me=0.9")
     tune_frame(page)
     saved_block(page).locator("summary").click()
     expect(page.get_by_text("Saved tunings are shared")).to_be_visible()
@@ -314,10 +323,15 @@ def test_a_taken_name_asks_before_replacing_keeps_both_and_a_delete_can_be_undon
     def block() -> str:
         return saved_block(page).inner_text()
 
-    # The same name again, with other parameters: the page asks, and nothing is stored until the user says.
-    page.goto(page_url(server, "Tune", "vehicle=bmw-i3-2017&me=0.95"), wait_until="domcontentloaded")
+    # The same name again, with other parameters (ME 95 % typed into the panel's box; the saved-tunings block stays
+    # open): the page asks, and nothing is stored until the user says.
+    me_box = tune_frame(page).get_by_label(ME_BOX)
+    me_box.fill("95")
+    me_box.press("Enter")
+    page.wait_for_function("() => new URLSearchParams(location.search).get('me') === '0.95'")
     wait_for_app(page)
-    saved_block(page).locator("summary").click()
+    assert "ME 95.00 %" in sidebar(page), sidebar(page)
+    expect(page.get_by_label("name for the current parameters")).to_be_visible()
     save_tuning(page, name)
     asked = f"A tuning named '{name}' exists for this vehicle. Replace it, or keep both?"
     expect(page.get_by_text(asked)).to_be_visible()
@@ -348,11 +362,7 @@ def test_a_taken_name_asks_before_replacing_keeps_both_and_a_delete_can_be_undon
     assert f"{name}: ME 95.00 %" in block()
     healthy(page)
 
-
-def test_no_regen_power_limit_off_again_restores_the_limit_it_replaced(context, server):
-    """The regen limit: toggling "no regen power limit" on and off replaced the Model X's 398 kW limit with 100."""
-    page = open_app(context, server, "Tune", "vehicle=tesla-model-x-lr-2019")
-    tune_frame(page)
+    # The regen limit, on the same page: off and on again gives back the 398 kW it replaced.
     advanced = page.get_by_role("button", name=re.compile(r"^Regen cutoff .* limit 398\.0 kW"))
     advanced.click()
     limit_box = page.get_by_role("spinbutton", name="maximum regen power [kW]")

@@ -12,7 +12,15 @@ import urllib.parse
 
 import numpy as np
 import pytest
-from browser_support import MENU_LINKS, WAIT_MS, page_url, require_browser, wait_for_app, wait_for_param
+from browser_support import (
+    MENU_LINKS,
+    WAIT_MS,
+    page_url,
+    require_browser,
+    shared_context,
+    wait_for_app,
+    wait_for_param,
+)
 
 from ui.services import DISPLAY
 from willans_core import PowertrainParams, load_cycle, load_vehicle, model_net_line, simulate
@@ -26,6 +34,7 @@ OFFSET_BOX = "{} exact [{}]".format(*DISPLAY["offset_w"][:2])
 
 require_browser()
 
+LAPTOP = {"width": 1366, "height": 768}  # the window every page of this module opens in
 ME = "marginal efficiency ME [%]"
 ME_BOX = "marginal efficiency ME exact [%]"
 RENDERED = "(n) => window.willansTune && window.willansTune.lastRender && window.willansTune.lastRender.n > n"
@@ -50,19 +59,13 @@ SNAPSHOT = """() => {
 }"""
 
 
-@pytest.fixture(scope="module")
-def shared_context(browser):
-    """One browser context for the module: Streamlit's JavaScript is fetched and compiled once, not per test."""
-    ctx = browser.new_context(viewport={"width": 1366, "height": 768})
-    yield ctx
-    ctx.close()
-
-
 @pytest.fixture
-def context(shared_context):
-    """The shared context; the pages a test opened (each a Streamlit session of its own) close after it."""
-    yield shared_context
-    for page in shared_context.pages:
+def context(browser):
+    """The browser modules' shared context (``browser_support.shared_context``: the app's JavaScript is compiled once);
+    each page a test opens is a Streamlit session of its own, 1366 x 768, and closes after the test."""
+    shared = shared_context(browser)
+    yield shared
+    for page in shared.pages:
         page.close()
 
 
@@ -76,6 +79,7 @@ def panel(page):
 
 def open_tune(context, server, query: str = ""):
     page = context.new_page()
+    page.set_viewport_size(LAPTOP)
     page.js_errors = []
     page.on("pageerror", lambda exc: page.js_errors.append(str(exc)))
     page.goto(page_url(server, "Tune", query), wait_until="domcontentloaded")
@@ -221,7 +225,7 @@ def test_fast_key_steps_reach_the_url_plots_a_saved_tuning_and_a_copied_link(con
     assert frame.get_by_role("slider", name=ME).input_value() == "91.6"
     assert "ME 91.60 %" in page.locator('[data-testid="stSidebar"]').inner_text()
     # A copied URL opened in a fresh browser context shows the same value.
-    fresh = browser.new_context(viewport={"width": 1366, "height": 768})
+    fresh = browser.new_context(viewport=LAPTOP)
     try:
         other = fresh.new_page()
         other.goto(page.url, wait_until="domcontentloaded")
