@@ -183,17 +183,6 @@ def test_autofit_shows_that_it_runs_and_the_header_can_show_streamlits_running_w
     assert not re.search(r"[-\u2212]0\.0+ %", body), re.findall(r".{40}[-\u2212]0\.0+ %", body)
 
 
-def test_the_fleet_fit_shows_its_running_state_and_what_it_did(context, server):
-    """Running states: the fleet fit showed only a spinner that appears after a delay, and nothing once done. It now
-    writes a status before its work and keeps what it did (Label & range's fleet-wide fits do the same:
-    tests/test_running_states.py)."""
-    page = open_app(context, server, "Fleet")
-    lines = status_lines(page)
-    assert any(re.fullmatch(r"\d{3} vehicles fitted at charging efficiency 0\.880", s) for s in lines), lines
-    expect(page.locator(f"{STATUS} [data-testid='stExpanderIconCheck']")).to_have_count(1)
-    healthy(page)
-
-
 # ---- the custom vehicle: an invalid edit keeps the one in use, a link reproduces it ----------------------------------
 
 
@@ -305,11 +294,14 @@ def saved_names(page) -> list[str]:
     return [t.split(":")[0].strip() for t in saved_block(page).locator("strong").all_inner_texts()]
 
 
-def test_a_taken_name_asks_a_delete_can_be_undone_and_no_regen_limit_off_restores_the_limit(context, server):
-    """Two checks on one Tune page of the Model X (one page load):
+def test_a_taken_name_asks_a_delete_undoes_the_regen_limit_comes_back_and_the_fleet_fit_shows_it_ran(context, server):
+    """Three checks in one session (one page load: Tune of the Model X, then Fleet by the sidebar menu):
 
     - Saved tunings: saving under an existing name overwrote it silently, and Delete acted at once with no undo.
     - The regen limit: toggling "no regen power limit" on and off replaced the Model X's 398 kW limit with 100.
+    - Running states: the fleet fit showed only a spinner that appears after a delay, and nothing once done. It now
+      writes a status before its work and keeps what it did (Label & range's fleet-wide fits do the same:
+      tests/test_running_states.py).
     """
     name = f"class run {uuid.uuid4().hex[:6]}"  # the worker's server keeps its tunings for the whole run
     page = open_app(context, server, "Tune", "vehicle=tesla-model-x-lr-2019&me=0.9")
@@ -379,4 +371,11 @@ def test_a_taken_name_asks_a_delete_can_be_undone_and_no_regen_limit_off_restore
     expect(limit_box).to_be_enabled()
     expect(limit_box).to_have_value("398.0")
     assert query(page)["max_regen_kw"] == "398", query(page)
+    healthy(page)
+
+    # The fleet fit (at the default charging efficiency: nothing above changed it) shows that it ran and what it did.
+    go(page, "Fleet")
+    lines = status_lines(page)
+    assert any(re.fullmatch(r"\d{3} vehicles fitted at charging efficiency 0\.880", s) for s in lines), lines
+    expect(page.locator(f"{STATUS} [data-testid='stExpanderIconCheck']")).to_have_count(1)
     healthy(page)
