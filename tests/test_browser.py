@@ -29,6 +29,7 @@ from browser_support import (
     open_page,
     query,
     require_browser,
+    shared_context,
     sidebar,
     tune_panel,
     wait_for_app,
@@ -51,17 +52,10 @@ expect.set_options(timeout=WAIT_MS)
 SIDEBAR = '[data-testid="stSidebar"]'
 
 
-@pytest.fixture(scope="session")
-def shared_context(browser):
-    context = new_context(browser)
-    yield context
-    context.close()
-
-
 @pytest.fixture
-def page(shared_context):
-    """A new page (a new Streamlit session) in the shared context; JS errors are collected."""
-    pg = shared_context.new_page()
+def page(browser):
+    """A new page (a new Streamlit session) in the browser modules' shared context; JS errors are collected."""
+    pg = shared_context(browser).new_page()
     pg.js_errors = []
     pg.on("pageerror", lambda exc: pg.js_errors.append(str(exc)))
     yield pg
