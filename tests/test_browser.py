@@ -25,7 +25,6 @@ from browser_support import (
     RUNNING_RECORDER,
     WAIT_MS,
     assert_healthy,
-    new_context,
     open_page,
     query,
     require_browser,
@@ -164,9 +163,8 @@ def test_typing_an_exact_value_redraws_and_a_copied_url_reproduces_it(page, brow
     assert_healthy(page)
     link = page.url  # what a person copies from the address bar
 
-    other = new_context(browser)
+    pg = page.context.new_page()  # a new tab: a new Streamlit session, which only the link tells the view
     try:
-        pg = other.new_page()
         pg.js_errors = []
         pg.on("pageerror", lambda exc: pg.js_errors.append(str(exc)))
         pg.goto(link, wait_until="domcontentloaded")
@@ -177,7 +175,7 @@ def test_typing_an_exact_value_redraws_and_a_copied_url_reproduces_it(page, brow
         assert tune_panel(pg).locator("#net-equations").inner_text() == equations.inner_text()
         assert_healthy(pg)
     finally:
-        other.close()
+        pg.close()
 
 
 def test_a_bad_link_shows_a_notice_in_the_browser(page, server, paths):

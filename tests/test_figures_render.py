@@ -227,10 +227,15 @@ def _page_figures(vehicle, cycle, params, *, view_independent: bool) -> dict:
 
 @pytest.fixture(scope="module")
 def gallery():
-    figures = {}
+    """Every view's figures, each drawn once: a figure another view already has (the uncertainty block does not
+    depend on the cycle, so the upload view's equal the thesis view's) is left out."""
+    figures, seen = {}, set()
     for view, (vehicle, cycle, params) in _views().items():
         for key, (fig, _df) in _page_figures(vehicle, cycle, params, view_independent=view == "thesis").items():
-            figures[f"{view}:{key}"] = fig
+            spec = fig.to_json()
+            if spec not in seen:
+                seen.add(spec)
+                figures[f"{view}:{key}"] = fig
     return figures
 
 

@@ -33,7 +33,6 @@ from browser_support import (
     TUNE_PANEL,
     WAIT_MS,
     exceptions,
-    new_context,
     page_url,
     query,
     require_browser,
@@ -255,9 +254,8 @@ def test_an_invalid_edit_of_the_custom_vehicle_in_use_keeps_it_and_shows_the_err
     link = page.url
     assert query(page)["vehicle"] == "custom" and json.loads(query(page)["custom"])["name"] == "Student EV"
     shown = sidebar(page)
-    fresh = new_context(browser)
+    other = open_url(context, link)  # a new tab: a new Streamlit session, which only the link tells the view
     try:
-        other = open_url(fresh, link)
         other_frame = tune_frame(other)
         wait_for_app(other)
         assert sidebar(other) == shown, "the same vehicle, parameters and lock"
@@ -268,7 +266,7 @@ def test_an_invalid_edit_of_the_custom_vehicle_in_use_keeps_it_and_shows_the_err
         assert query(other) == query(page)
         healthy(other)
     finally:
-        fresh.close()
+        other.close()
     healthy(page)
 
 

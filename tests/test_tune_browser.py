@@ -199,7 +199,7 @@ def test_fast_key_steps_reach_the_url_plots_a_saved_tuning_and_a_copied_link(con
       fetching it again.
     - No step is lost: 4 x ArrowLeft once lost steps; the URL said 0.92 while the thumb showed 91.9.
     - The URL, the Plots page and a saved tuning get the released value, and back on Tune the panel shows it.
-    - A copied URL opened in a fresh browser context shows the same value.
+    - A copied URL opened in a new tab (a new session) shows the same value.
     """
     page, frame = open_tune(context, server)
     page.wait_for_function("() => window.__willansPlotlyPreload === 'done'", timeout=WAIT_MS)
@@ -224,14 +224,14 @@ def test_fast_key_steps_reach_the_url_plots_a_saved_tuning_and_a_copied_link(con
     assert shown_me(frame) == "91.60", "the server's reruns did not move the view back"
     assert frame.get_by_role("slider", name=ME).input_value() == "91.6"
     assert "ME 91.60 %" in page.locator('[data-testid="stSidebar"]').inner_text()
-    # A copied URL opened in a fresh browser context shows the same value.
-    fresh = browser.new_context(viewport=LAPTOP)
+    # A copied URL opened in a new tab (a new Streamlit session: the link alone carries the view) shows the same value.
+    other = page.context.new_page()
     try:
-        other = fresh.new_page()
+        other.set_viewport_size(LAPTOP)
         other.goto(page.url, wait_until="domcontentloaded")
         assert shown_me(panel(other)) == "91.60"
     finally:
-        fresh.close()
+        other.close()
 
     # A saved tuning: the saved-tunings block stores the value the server learnt.
     page.locator('[data-testid="stExpander"] summary', has_text="Saved tunings").click()
