@@ -50,15 +50,14 @@ def test_a_toolbar_png_toast_does_not_cover_the_report_pages_text(app):
     page.locator(MENU_LINKS, has_text="Report").first.click()
     page.wait_for_selector('[data-testid="stMain"] h1:has-text("Report")', timeout=WAIT_MS)
     wait_for_app(page)
-    # The toast lasts a few seconds; if it has gone, put the same toast back to see where it would be.
-    page.evaluate(
-        "(html) => { if (!document.querySelector('.plotly-notifier .notifier-note'))"
-        " document.body.insertAdjacentHTML('beforeend', html); }",
-        toast_html,
-    )
+    # The toast lasts a few seconds; if it has gone, put the same toast back to see where it would be. One script
+    # does both, so Plotly cannot remove the toast between the look and the measurement.
     toast = page.evaluate(
-        "() => { const r = document.querySelector('.plotly-notifier .notifier-note').getBoundingClientRect();"
-        " return {x0: r.left, x1: r.right, y0: r.top, y1: r.bottom}; }"
+        "(html) => { if (!document.querySelector('.plotly-notifier .notifier-note'))"
+        " document.body.insertAdjacentHTML('beforeend', html);"
+        " const r = document.querySelector('.plotly-notifier .notifier-note').getBoundingClientRect();"
+        " return {x0: r.left, x1: r.right, y0: r.top, y1: r.bottom}; }",
+        toast_html,
     )
     assert toast["x1"] > toast["x0"] and toast["y1"] > toast["y0"], toast
     covered = [
