@@ -1,6 +1,7 @@
 """The running app in a real browser, used as a person would: the Tune page's slider and number input
-redraw the chart, downloads give files that parse, a copied URL reproduces the view, a bad link shows its
-notice, and the Report page's exports download. The tour of every page from the sidebar menu, and a deep link
+redraw the chart, downloads give files that parse, a copied URL reproduces the view,
+and the Report page's exports download (a bad link's notice is checked with hostile links in
+tests/test_security_browser.py). The tour of every page from the sidebar menu, and a deep link
 on a fresh server's first session, are tests/test_security_browser.py's (its tour carries hostile names).
 
 The session fixture ``server`` (tests/conftest.py) starts ``streamlit run app.py`` on a free port with a temporary saved-tunings
@@ -176,15 +177,6 @@ def test_typing_an_exact_value_redraws_and_a_copied_url_reproduces_it(page, brow
         assert_healthy(pg)
     finally:
         pg.close()
-
-
-def test_a_bad_link_shows_a_notice_in_the_browser(page, server, paths):
-    open_page(page, server, paths["tune"], "me=abc&vehicle=..%2F..%2Fetc")
-    alerts = page.locator('[data-testid="stAlertContentWarning"]').all_inner_texts()
-    assert any("me='abc'" in a for a in alerts) and any("'../../etc'" in a for a in alerts), alerts
-    assert "2017 BMW i3" in sidebar(page)
-    assert query(page)["me"] == "0.92"
-    assert_healthy(page)
 
 
 def test_report_downloads_an_html_report_and_a_zip_of_svg_figures(page, server, paths):

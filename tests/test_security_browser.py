@@ -232,10 +232,15 @@ def test_links_on_pages(page, app, paths, listener):
         # Each page load carries one payload per query parameter, rotated so that every payload reaches
         # several pages and every parameter several payloads.
         batch = [items[(k * len(LINK_KEYS) + j) % len(items)] for j in range(len(LINK_KEYS))]
-        query = urllib.parse.urlencode(dict(zip(LINK_KEYS, [p for _m, p in batch], strict=True)))
-        page.goto(page_url(app, paths[name], query), wait_until="domcontentloaded")
+        link = urllib.parse.urlencode(dict(zip(LINK_KEYS, [p for _m, p in batch], strict=True)))
+        page.goto(page_url(app, paths[name], link), wait_until="domcontentloaded")
         assert_nothing_got_through(page, listener, host, f"link to {name}")
         shown |= visible_markers(page, [m for m, _p in batch])
+        # Every value is refused: a notice quotes each, and the view and its link fall back to the defaults.
+        notices = page.locator('[data-testid="stAlertContentWarning"]').all_inner_texts()
+        assert any("me='" in n for n in notices) and any("link's vehicle '" in n for n in notices), notices
+        assert "2017 BMW i3" in sidebar(page), name
+        assert query(page)["me"] == "0.92" and query(page)["vehicle"] == "bmw-i3-2017", query(page)
         tried += len(batch)
     PAYLOADS_TRIED.append((f"links (8 query parameters × {len(LINK_PAGES)} pages)", tried))
     assert shown == {m for m, _p in items}, f"payloads not shown as text: {sorted({m for m, _ in items} - shown)}"
