@@ -59,3 +59,17 @@ def test_every_citation_names_an_existing_section():
             bad.append(f"{rel}: cites MODEL.md, which is not in the repository (use docs/METHOD.md)")
     assert not bad, bad
     assert any(CITATION.search(p.read_text(encoding="utf-8", errors="replace")) for p in _text_files())
+
+
+#: The README is what a newcomer reads first, in about five minutes; measurement logs live in docs/BENCHMARKS.md.
+README_MAX_LINES = 180
+
+
+def test_the_readme_is_short_and_every_file_it_links_is_in_the_repository():
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert len(readme.splitlines()) <= README_MAX_LINES, f"README.md has {len(readme.splitlines())} lines"
+    targets = re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", readme)
+    local = [t for t in targets if not re.match(r"[a-z]+:", t)]
+    assert local, "the README links the docs it relies on"
+    missing = [t for t in local if not (ROOT / t).exists()]
+    assert not missing, f"README.md links files that are not in the repository: {missing}"
