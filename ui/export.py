@@ -53,9 +53,14 @@ def toolbar_config(file_stem: str) -> dict:
     }
 
 
+def _image_job(fig: go.Figure, fmt: str, path: Path | None = None) -> dict:
+    """A figure at report resolution (PNG at IMAGE_SCALE, SVG at 1) as a renderer job."""
+    return renderer.job(fig, fmt, IMAGE_WIDTH, IMAGE_HEIGHT, IMAGE_SCALE if fmt == "png" else 1, path)
+
+
 def figure_image(fig: go.Figure, fmt: str) -> bytes:
     """Render a figure to PNG or SVG on the server."""
-    return renderer.image(fig, fmt, IMAGE_WIDTH, IMAGE_HEIGHT, IMAGE_SCALE if fmt == "png" else 1)
+    return renderer.image(_image_job(fig, fmt))
 
 
 def csv_bytes(df: pd.DataFrame) -> bytes:
@@ -108,12 +113,7 @@ def figures_zip(figures: dict[str, go.Figure], formats=("png", "svg"), progress=
 
     def render() -> None:
         try:
-            renderer.write_images(
-                [
-                    renderer.spec(fig, fmt, IMAGE_WIDTH, IMAGE_HEIGHT, IMAGE_SCALE if fmt == "png" else 1, path)
-                    for fig, path, fmt in jobs
-                ]
-            )
+            renderer.write_images([_image_job(fig, fmt, path) for fig, path, fmt in jobs])
         except BaseException as exc:  # handed to the caller
             outcome["error"] = exc
         finally:

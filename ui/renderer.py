@@ -8,7 +8,7 @@ what a long-lived tab accumulates bounded.
 
 The renderer runs kaleido's event loop in a thread of its own, started once per server process
 (``start``), so concurrent sessions share its tabs. When it cannot start (no Chromium, or kaleido
-fails), ``render`` falls back to ``plotly.io``'s one-shot export, which starts a Chromium per call.
+fails), ``image`` and ``write_images`` fall back to ``plotly.io``'s one-shot export, which starts a Chromium per call.
 """
 
 from __future__ import annotations
@@ -38,12 +38,13 @@ def _kaleido_class():
     class BatchKaleido(kaleido.Kaleido):
         """Kaleido whose tabs reload after every RELOAD_EVERY images, not after each."""
 
-        _drawn: dict[int, int]
+        def __init__(self, *args, **kwargs) -> None:
+            super().__init__(*args, **kwargs)
+            self._drawn: dict[int, int] = {}  # images drawn, by tab
 
         async def _return_kaleido_tab(self, tab) -> None:
-            drawn = self.__dict__.setdefault("_drawn", {})
-            drawn[id(tab)] = drawn.get(id(tab), 0) + 1
-            if drawn[id(tab)] % RELOAD_EVERY == 0:
+            self._drawn[id(tab)] = self._drawn.get(id(tab), 0) + 1
+            if self._drawn[id(tab)] % RELOAD_EVERY == 0:
                 await tab.reload()
             await self.tabs_ready.put(tab)
 
@@ -59,9 +60,9 @@ class _Renderer:
         self._kaleido = None
 
     def start(self) -> None:
-        """Start the renderer in the background (once; later calls do nothing)."""
+        """Start the renderer in the background (once; later calls do nothing; without Chromium it stays off)."""
         with self._lock:
-            if self.state != "off":
+            if self.state != "off" or not chromium_available():
                 return
             self.state = "starting"
         threading.Thread(target=self._serve, name="willans-image-renderer", daemon=True).start()
@@ -100,32 +101,31 @@ class _Renderer:
             self._settled.wait(START_WAIT_S)
         return self.state == "on"
 
-    def render(self, specs: list[dict]) -> None | bytes:
-        """Draw kaleido specs (``{"fig": dict, "path": Path or None, "opts": {...}}``).
+    def _call(self, coroutine):
+        """Run a coroutine of the kept-open kaleido on its loop and wait for its result."""
+        assert self._loop is not None
+        return asyncio.run_coroutine_threadsafe(coroutine, self._loop).result(timeout=CALL_TIMEOUT_S)
 
-        With paths, every image is written to its path; with one spec and no path, its bytes are returned.
-        """
+    def image(self, job: dict) -> bytes:
+        """One kaleido job's image as bytes (its ``path`` is not used)."""
         if self.ready():
-            assert self._loop is not None and self._kaleido is not None
-            if len(specs) == 1 and specs[0].get("path") is None:
-                call = self._kaleido.calc_fig(specs[0]["fig"], opts=specs[0]["opts"])
-            else:
-                call = self._kaleido.write_fig_from_object(specs, cancel_on_error=True)
-            return asyncio.run_coroutine_threadsafe(call, self._loop).result(timeout=CALL_TIMEOUT_S)
+            return self._call(self._kaleido.calc_fig(job["fig"], opts=job["opts"]))
         import plotly.io as pio
 
-        if len(specs) == 1 and specs[0].get("path") is None:
-            opts = specs[0]["opts"]
-            return pio.to_image(specs[0]["fig"], **opts)
+        return pio.to_image(job["fig"], **job["opts"])
+
+    def write(self, jobs: list[dict]) -> None:
+        """Write every kaleido job's image to its ``path``."""
+        if self.ready():
+            self._call(self._kaleido.write_fig_from_object(jobs, cancel_on_error=True))
+            return
+        import plotly.io as pio
+
         pio.write_images(
-            [s["fig"] for s in specs],
-            [s["path"] for s in specs],
-            format=[s["opts"]["format"] for s in specs],
-            width=[s["opts"]["width"] for s in specs],
-            height=[s["opts"]["height"] for s in specs],
-            scale=[s["opts"]["scale"] for s in specs],
+            [j["fig"] for j in jobs],
+            [j["path"] for j in jobs],
+            **{key: [j["opts"][key] for j in jobs] for key in ("format", "width", "height", "scale")},
         )
-        return None
 
 
 RENDERER = _Renderer()
@@ -138,12 +138,11 @@ def chromium_available() -> bool:
 
 def start() -> None:
     """Start the kept-open renderer in the background (a page that offers server-side images calls this)."""
-    if chromium_available():
-        RENDERER.start()
+    RENDERER.start()
 
 
-def spec(fig, fmt: str, width: int, height: int, scale: float, path: Path | None = None) -> dict:
-    """One kaleido job: the figure as a dict (validated by plotly), its format, size and where it goes."""
+def job(fig, fmt: str, width: int, height: int, scale: float, path: Path | None = None) -> dict:
+    """One renderer job (kaleido's spec): the figure as a dict (validated by plotly), its format, size and where it goes."""
     return {
         "fig": fig.to_dict(),
         "path": path,
@@ -151,13 +150,11 @@ def spec(fig, fmt: str, width: int, height: int, scale: float, path: Path | None
     }
 
 
-def image(fig, fmt: str, width: int, height: int, scale: float) -> bytes:
-    """One figure as PNG or SVG bytes."""
-    out = RENDERER.render([spec(fig, fmt, width, height, scale)])
-    assert isinstance(out, bytes)
-    return out
+def image(job: dict) -> bytes:
+    """One job's figure as PNG or SVG bytes."""
+    return RENDERER.image(job)
 
 
-def write_images(specs: list[dict]) -> None:
-    """Write every spec's image to its path."""
-    RENDERER.render(specs)
+def write_images(jobs: list[dict]) -> None:
+    """Write every job's image to its path."""
+    RENDERER.write(jobs)
