@@ -5,18 +5,25 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# Playwright browser tests and Kaleido figure export use the system chromium;
-# browsers that playwright would download cannot be fetched here. apt installs it in the background
-# while the Python packages install.
+# Playwright browser tests and Kaleido figure export use the system chromium; browsers that playwright would
+# download cannot be fetched here. When it is missing, apt installs it in the background while the Python packages
+# install and the tests that need no Chromium run (tests/conftest.py: RUN_BEFORE_CHROMIUM); every other test waits
+# for the file that receives apt-get's exit code (WILLANS_CHROMIUM_INSTALL_STATUS, its log beside it).
 apt_pid=""
-apt_log="$(mktemp)"
 if ! command -v chromium >/dev/null 2>&1; then
     sudo=""
     if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+    status_dir="$(mktemp -d)"
+    export WILLANS_CHROMIUM_INSTALL_STATUS="$status_dir/apt-status"
     (
+        set +e
         export DEBIAN_FRONTEND=noninteractive
         $sudo apt-get update && $sudo apt-get install -y chromium
-    ) >"$apt_log" 2>&1 &
+        code=$?
+        echo "$code" >"$WILLANS_CHROMIUM_INSTALL_STATUS.tmp"
+        mv "$WILLANS_CHROMIUM_INSTALL_STATUS.tmp" "$WILLANS_CHROMIUM_INSTALL_STATUS"
+        exit "$code"
+    ) >"$WILLANS_CHROMIUM_INSTALL_STATUS.log" 2>&1 &
     apt_pid=$!
 fi
 
@@ -30,19 +37,16 @@ else
     python -m pip install -r requirements-dev.txt
 fi
 
-if [ -n "$apt_pid" ]; then
-    if ! wait "$apt_pid"; then
-        cat "$apt_log" >&2
-        echo "setup_test.sh: apt-get could not install chromium" >&2
-        exit 1
-    fi
-fi
-rm -f "$apt_log"
-
 # Two workers (pytest-xdist): one core's worth of browser drawing waits on the other core's server, so
-# the run takes about half the time of one process. PYTEST_WORKERS=0 runs in this process.
+# the run takes about half the time of one process. PYTEST_WORKERS=0 runs in this process. The order of the
+# tests is tests/conftest.py's (--no-loadscope-reorder keeps it).
 status=0
-python -m pytest -n "${PYTEST_WORKERS:-2}" --dist loadgroup "$@" || status=$?
+python -m pytest -n "${PYTEST_WORKERS:-2}" --dist loadgroup --no-loadscope-reorder "$@" || status=$?
+if [ -n "$apt_pid" ] && ! wait "$apt_pid"; then
+    cat "$WILLANS_CHROMIUM_INSTALL_STATUS.log" >&2
+    echo "setup_test.sh: apt-get could not install chromium" >&2
+    exit 1
+fi
 if [ "$status" -eq 5 ]; then
     echo "setup_test.sh: pytest collected no tests; treating that as a failure" >&2
     exit 1

@@ -73,7 +73,7 @@ def require_browser():
     """
     import pytest
 
-    if chromium_path() is None:
+    if chromium_path() is None and not chromium_install_pending():
         pytest.skip(
             "chromium is not on PATH: the browser tests drive the system chromium (apt-get install chromium)",
             allow_module_level=True,
@@ -83,6 +83,40 @@ def require_browser():
 
 def chromium_path() -> str | None:
     return shutil.which("chromium")
+
+
+#: Set by scripts/setup_test.sh when it installs Chromium in the background while the tests start: the file that
+#: will hold apt-get's exit code once the install is over (its log is beside it, ``<file>.log``).
+CHROMIUM_INSTALL_ENV = "WILLANS_CHROMIUM_INSTALL_STATUS"
+#: The longest a test waits for that install [s] (apt-get took 15-45 s here; a slow mirror can take minutes).
+CHROMIUM_INSTALL_WAIT_S = 900.0
+
+
+def chromium_install_pending() -> bool:
+    """True while scripts/setup_test.sh is still installing Chromium in the background."""
+    status = os.environ.get(CHROMIUM_INSTALL_ENV)
+    return bool(status) and not Path(status).exists()
+
+
+def wait_for_chromium_install() -> None:
+    """Return once a background install of Chromium (``CHROMIUM_INSTALL_ENV``) is over; raise if it failed.
+
+    A wait on the install's own result file, polled; without a background install it returns at once.
+    """
+    status = os.environ.get(CHROMIUM_INSTALL_ENV)
+    if not status:
+        return
+    path = Path(status)
+    deadline = time.monotonic() + CHROMIUM_INSTALL_WAIT_S
+    while not path.exists():
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"apt-get has not installed chromium within {CHROMIUM_INSTALL_WAIT_S:.0f} s")
+        time.sleep(0.2)
+    code = path.read_text().strip()
+    if code != "0":
+        log = Path(f"{status}.log")
+        tail = log.read_text(errors="replace")[-3000:] if log.exists() else "(no log)"
+        raise RuntimeError(f"apt-get could not install chromium (exit code {code}):\n{tail}")
 
 
 def free_port() -> int:

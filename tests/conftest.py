@@ -136,6 +136,86 @@ def us06():
     return load_cycle("us06")
 
 
+#: Test modules that never start Chromium: not through a browser, kaleido, or a page that asks whether Chromium is
+#: there (the Report page and the server-side SVG buttons do). On a fresh machine scripts/setup_test.sh installs
+#: Chromium in the background; these run first, meanwhile, and every other test waits for the install to be over
+#: (``pytest_runtest_setup``). A module left out of this list waits too: that costs time, never a wrong result.
+RUN_BEFORE_CHROMIUM = frozenset(
+    {
+        "test_catalogue",
+        "test_chromium_wait",
+        "test_cli",
+        "test_cli_label",
+        "test_cli_uncertainty",
+        "test_closed_form",
+        "test_cold",
+        "test_cycles",
+        "test_docs",
+        "test_efficiency",
+        "test_engine",
+        "test_fitting",
+        "test_fleet_point_in_interval",
+        "test_fuzz_api",
+        "test_hostile_cli",
+        "test_import_graph",
+        "test_install",
+        "test_label",
+        "test_lint",
+        "test_logfit",
+        "test_logplot",
+        "test_logs_cli",
+        "test_logs_dask",
+        "test_logs_import",
+        "test_netline",
+        "test_package",
+        "test_prediction",
+        "test_real_world_docs",
+        "test_sensitivity",
+        "test_simulation",
+        "test_spread",
+        "test_state_access",
+        "test_typecheck",
+        "test_uncertainty",
+        "test_uncertainty_calibration",
+        "test_uploads",
+        "test_vehicles",
+        "test_whatif",
+    }
+)
+
+
+def _module_name(item) -> str:
+    return Path(str(item.fspath)).stem
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """Run order: the tests that need no Chromium (they run while a fresh machine installs it), then the browser
+    tests, the security group first (the longest unit of work: started early, it does not end the run alone),
+    then the rest, short tests that fill both workers to the end. Within each part the order is unchanged.
+    ``scripts/setup_test.sh`` passes ``--no-loadscope-reorder`` so that pytest-xdist keeps this order."""
+
+    def part(item) -> int:
+        if _module_name(item) in RUN_BEFORE_CHROMIUM:
+            return 0
+        if any(m.args == ("security",) for m in item.iter_markers("xdist_group")):
+            return 1
+        if item.get_closest_marker("browser") is not None:
+            return 2
+        return 3
+
+    items.sort(key=part)  # stable
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtest_setup(item):
+    """Every test outside RUN_BEFORE_CHROMIUM waits for a background install of Chromium to be over, before its
+    fixtures are set up and its skip conditions are read."""
+    if _module_name(item) not in RUN_BEFORE_CHROMIUM:
+        from browser_support import wait_for_chromium_install
+
+        wait_for_chromium_install()
+
+
 REPO_ROOT = Path(__file__).resolve().parents[1]
 _TREE_BEFORE: dict[str, str] | None = None
 

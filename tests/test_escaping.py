@@ -148,9 +148,10 @@ def test_zip_entry_names_are_safe(monkeypatch):
     assert all("/" not in n and not n.startswith(".") for n in names), names
 
 
-@pytest.mark.skipif(not renderer.chromium_available(), reason="kaleido renders with the system Chromium")
 def test_a_zip_of_png_and_svg_holds_real_images_of_each_figure():
     """The ZIP's renderer for real (the Report page's browser test asks for SVG only): each figure once per format."""
+    if not renderer.chromium_available():  # read here, after conftest's wait for a background install
+        pytest.skip("kaleido renders with the system Chromium")
     figs = {"net line": go.Figure(go.Scatter(x=[0, 1], y=[0, 2])), "bars": go.Figure(go.Bar(x=["a", "b"], y=[1, 3]))}
     with zipfile.ZipFile(io.BytesIO(export.figures_zip(figs, formats=("png", "svg")))) as zf:
         names = sorted(zf.namelist())

@@ -47,8 +47,9 @@ def test_the_label_pages_fleet_wide_fits_keep_what_they_did():
     assert labels[heating[0]] == labels[check[0]] == "complete"
 
 
-@pytest.mark.skipif(not renderer.chromium_available(), reason="the ZIP needs Chromium (kaleido)")
 def test_the_zip_is_built_only_when_asked_and_never_offered_for_another_view(monkeypatch):
+    if not renderer.chromium_available():  # read here, after conftest's wait for a background install
+        pytest.skip("the ZIP needs Chromium (kaleido)")
     calls, formats_seen = [], []
 
     def fake_zip(figures, formats=("png", "svg"), progress=None):
