@@ -28,9 +28,12 @@ if ! command -v chromium >/dev/null 2>&1; then
 fi
 
 # The Python packages, with uv (from PyPI) into this python: on a fresh machine pip took 142 s (115 s of CPU)
-# for requirements-dev.txt, uv 7 s. If uv cannot be had, pip installs them.
+# for requirements-dev.txt, uv 7 s. If uv cannot be had, pip installs them. uv compiles the bytecode as pip
+# does (--compile-bytecode): without it, and with PYTHONDONTWRITEBYTECODE set, every process of the run compiled
+# streamlit, pandas and plotly from source (1.6 -> 4.8 s to import them), about 110 s more CPU in all.
 if python -m pip install --disable-pip-version-check -q "uv>=0.9,<1" &&
-    python -m uv pip install --python "$(python -c 'import sys; print(sys.executable)')" -r requirements-dev.txt; then
+    python -m uv pip install --compile-bytecode --python "$(python -c 'import sys; print(sys.executable)')" \
+        -r requirements-dev.txt; then
     :
 else
     echo "setup_test.sh: uv did not install the requirements; installing them with pip" >&2
