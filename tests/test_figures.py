@@ -90,3 +90,30 @@ def test_every_figure_title_of_the_form_what_colon_which_gets_a_subtitle(bmw):
     assert fig.layout.title.text == "Speed trace"
     assert fig.layout.title.subtitle.text == "UDDS (EPA City)"
     assert figures.pio.templates["willans"].layout.title.pad.l >= 8  # the default template: not flush at the edge
+
+
+def test_figures_keep_the_report_look_whichever_of_ui_and_streamlit_is_imported_first():
+    """Importing Streamlit makes its own Plotly template the default. A script that imported the figures first, then
+    Streamlit (``from ui import page_figures`` does, through ui.services), drew every figure on Streamlit's template:
+    the title centred and the legend at the top right, over the uncertainty cloud's colour bar."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = (
+        "from ui import page_figures\n"
+        "import streamlit\n"
+        "from willans_core import load_cycle, load_vehicle\n"
+        "v = load_vehicle('bmw-i3-2017')\n"
+        "fig = page_figures.plots(v, load_cycle('udds'), v.preset)['cumulative'][0]\n"
+        "print(fig.layout.template.layout.legend.orientation, fig.layout.template.layout.title.x)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", script],
+        cwd=Path(__file__).resolve().parents[1],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["h", "0.0"], out.stdout  # figures._template: legend below, title at the left edge

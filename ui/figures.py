@@ -91,7 +91,11 @@ def _template() -> go.layout.Template:
     return template
 
 
-# Applying a template per figure costs tens of milliseconds; as the default it costs nothing.
+# Applying a template per figure costs tens of milliseconds; as the default it costs nothing. Importing Streamlit
+# makes its own template plotly's default, so it is imported first: whatever imports this module and Streamlit, in
+# either order, builds figures on the report look.
+import streamlit  # noqa: E402, F401
+
 pio.templates["willans"] = _template()
 pio.templates.default = "willans"
 

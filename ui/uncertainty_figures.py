@@ -19,7 +19,7 @@ from willans_core.powertrain import PLAUSIBLE_RANGES
 from willans_core.uncertainty import LABELS, QUANTITIES
 
 #: Most draws drawn in the cloud (a weighted resample of the kept draws; the browser stays quick).
-CLOUD_POINTS = 2500
+CLOUD_POINTS = 1000
 
 
 def display_table(registry=REGISTRY) -> dict[str, tuple]:
