@@ -248,7 +248,9 @@ def test_every_figure_has_sane_ticks_and_no_overlapping_text(gallery, request):
         path.write_text(_gallery_html(gallery), encoding="utf-8")
         page = browser.new_page(viewport={"width": 1600, "height": 1000})
         try:
-            page.goto(path.as_uri(), wait_until="load")
+            # The page holds plotly.js and every figure (several MB): on a loaded machine its load alone took longer
+            # than Playwright's default 30 s, so the bound is the suite's generous wait on a condition.
+            page.goto(path.as_uri(), wait_until="load", timeout=browser_support.WAIT_MS)
             result = page.evaluate("() => window.RESULT")
             drawn, problems = result["drawn"], result["problems"]
         finally:
