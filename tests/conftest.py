@@ -189,19 +189,20 @@ def _module_name(item) -> str:
 
 
 def pytest_collection_modifyitems(session, config, items):
-    """Run order: the tests that need no Chromium (they run while a fresh machine installs it), then the browser
-    tests, the security group first (the longest unit of work: started early, it does not end the run alone),
-    then the rest, short tests that fill both workers to the end. Within each part the order is unchanged.
-    ``scripts/setup_test.sh`` passes ``--no-loadscope-reorder`` so that pytest-xdist keeps this order."""
+    """Run order: the tests that need no Chromium (they run while a fresh machine installs it), then the security
+    group (the longest unit of work: started early, it does not end the run alone), then the rest in file order,
+    where browser tests and AppTests alternate. ``scripts/setup_test.sh`` passes ``--no-loadscope-reorder`` so that
+    pytest-xdist keeps this order.
+
+    With the browser tests all together both workers drove Chromium at once, and in a fresh-machine run each
+    browser module took 1.6-2.9 times its time in file order while the AppTests took 0.6 times theirs."""
 
     def part(item) -> int:
         if _module_name(item) in RUN_BEFORE_CHROMIUM:
             return 0
         if any(m.args == ("security",) for m in item.iter_markers("xdist_group")):
             return 1
-        if item.get_closest_marker("browser") is not None:
-            return 2
-        return 3
+        return 2
 
     items.sort(key=part)  # stable
 
