@@ -521,6 +521,7 @@ def save_all_screenshots(
     shows (a laptop's 1366 x 768, for example).
     """
     context = browser.new_context(viewport=viewport or VIEWPORT, accept_downloads=True)
+    context.set_default_timeout(WAIT_MS)
     try:
         page = context.new_page()
         paths = page_paths(page, server)
