@@ -45,10 +45,13 @@ fi
 # tests is tests/conftest.py's (--no-loadscope-reorder keeps it).
 status=0
 python -m pytest -n "${PYTEST_WORKERS:-2}" --dist loadgroup --no-loadscope-reorder "$@" || status=$?
-if [ -n "$apt_pid" ] && ! wait "$apt_pid"; then
-    cat "$WILLANS_CHROMIUM_INSTALL_STATUS.log" >&2
-    echo "setup_test.sh: apt-get could not install chromium" >&2
-    exit 1
+if [ -n "$apt_pid" ]; then
+    if ! wait "$apt_pid"; then
+        cat "$WILLANS_CHROMIUM_INSTALL_STATUS.log" >&2
+        echo "setup_test.sh: apt-get could not install chromium" >&2
+        exit 1
+    fi
+    rm -rf "$status_dir"
 fi
 if [ "$status" -eq 5 ]; then
     echo "setup_test.sh: pytest collected no tests; treating that as a failure" >&2

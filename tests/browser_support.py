@@ -293,7 +293,9 @@ WAIT_MS = 180_000
 
 
 def new_context(browser, **kwargs):
-    context = browser.new_context(viewport=VIEWPORT, accept_downloads=True, **kwargs)
+    """A browser context with downloads on and the suite's wait on conditions (WAIT_MS, not Playwright's 30 s) as
+    every step's bound; ``kwargs`` go to ``browser.new_context`` (a ``viewport`` replaces VIEWPORT)."""
+    context = browser.new_context(**{"viewport": VIEWPORT, "accept_downloads": True, **kwargs})
     context.set_default_timeout(WAIT_MS)
     return context
 
@@ -520,8 +522,7 @@ def save_all_screenshots(
     ``viewport`` is the browser window (default ``VIEWPORT``); ``full_page=False`` saves only what the window
     shows (a laptop's 1366 x 768, for example).
     """
-    context = browser.new_context(viewport=viewport or VIEWPORT, accept_downloads=True)
-    context.set_default_timeout(WAIT_MS)
+    context = new_context(browser, viewport=viewport or VIEWPORT)
     try:
         page = context.new_page()
         paths = page_paths(page, server)

@@ -10,6 +10,7 @@ from browser_support import (
     MENU_LINKS,
     WAIT_MS,
     exceptions,
+    new_context,
     open_page,
     page_paths,
     wait_for_app,
@@ -31,8 +32,7 @@ MAIN_TEXT_BOXES_JS = """() => Array.from(document.querySelectorAll(
 
 @pytest.fixture(scope="module")
 def app(server, browser):
-    context = browser.new_context(viewport=LAPTOP, accept_downloads=True)
-    context.set_default_timeout(WAIT_MS)  # the suite's wait on conditions, not Playwright's 30 s
+    context = new_context(browser, viewport=LAPTOP)
     page = context.new_page()
     yield server, page, page_paths(page, server)
     context.close()

@@ -33,6 +33,7 @@ from browser_support import (
     TUNE_PANEL,
     WAIT_MS,
     exceptions,
+    new_context,
     page_url,
     query,
     require_browser,
@@ -168,8 +169,7 @@ def test_autofit_shows_that_it_runs_and_the_header_can_show_streamlits_running_w
     page.get_by_role("button", name="HTML report (interactive figures)", exact=True).click()  # built on click
     with page.expect_download() as info:
         page.get_by_role("button", name="Save HTML report (interactive figures)").click()
-    report = browser.new_context(java_script_enabled=False)  # its text, without drawing 20 figures
-    report.set_default_timeout(WAIT_MS)  # a page of several MB: the suite's wait, not Playwright's 30 s
+    report = new_context(browser, java_script_enabled=False)  # its text, without drawing 20 figures
     try:
         shown = report.new_page()
         shown.set_content(Path(info.value.path()).read_text(encoding="utf-8"))
