@@ -53,7 +53,7 @@ def toolbar_config(file_stem: str) -> dict:
     }
 
 
-def _image_job(fig: go.Figure, fmt: str, path: Path | None = None) -> dict:
+def _image_job(fig: go.Figure | dict, fmt: str, path: Path | None = None) -> dict:
     """A figure at report resolution (PNG at IMAGE_SCALE, SVG at 1) as a renderer job."""
     return renderer.job(fig, fmt, IMAGE_WIDTH, IMAGE_HEIGHT, IMAGE_SCALE if fmt == "png" else 1, path)
 
@@ -107,7 +107,8 @@ def figures_zip(figures: dict[str, go.Figure], formats=("png", "svg"), progress=
     names = list(figures)
     safe = _unique_file_names(names)
     folder = Path(tempfile.mkdtemp(prefix="willans-zip-"))
-    jobs = [(figures[n], folder / f"{safe[n]}.{fmt}", fmt) for fmt in formats for n in names]
+    specs = {n: figures[n].to_dict() for n in names}  # one dict per figure: PNG and SVG of it are drawn once
+    jobs = [(specs[n], folder / f"{safe[n]}.{fmt}", fmt) for fmt in formats for n in names]
     outcome: dict = {"error": None, "finished": False, "abandoned": False}
     lock = threading.Lock()
 

@@ -9,12 +9,19 @@ what a long-lived tab accumulates bounded.
 The renderer runs kaleido's event loop in a thread of its own, started once per server process
 (``start``), so concurrent sessions share its tabs. When it cannot start (no Chromium, or kaleido
 fails), ``image`` and ``write_images`` fall back to ``plotly.io``'s one-shot export, which starts a Chromium per call.
+
+A figure wanted as both PNG and SVG (the ZIP's default) is drawn once (``write_png_and_svg``): kaleido's
+PNG is Plotly's SVG of the figure rasterised on a canvas, so the tab asks Plotly for the SVG and
+rasterises that same SVG with Plotly's own ``Snapshot.svgToImg``, where two kaleido jobs would lay the
+figure out and draw it twice. ``tests/test_renderer.py`` checks the pixels against kaleido's own PNG.
 """
 
 from __future__ import annotations
 
 import asyncio
 import atexit
+import base64
+import json
 import logging
 import shutil
 import threading
@@ -30,6 +37,18 @@ START_WAIT_S = 60.0
 CALL_TIMEOUT_S = 600.0
 
 _log = logging.getLogger("willans_ev_lab")
+
+#: Run in a kaleido tab: one Plotly layout and draw, returned as the SVG and as the PNG rasterised from it.
+#: Plotly.toImage's own PNG is svgToImg of the same SVG at ``scale`` (plotly.js src/plot_api/to_image.js).
+PNG_AND_SVG_JS = """async function(fig, width, height, scale) {
+    const spec = {data: fig.data || [], layout: fig.layout || {}, config: fig.config || {}};
+    const svg = await Plotly.toImage(spec, {format: 'svg', width: width, height: height, imageDataOnly: true});
+    const png = await Plotly.Snapshot.svgToImg({
+        format: 'png', width: width, height: height, scale: scale, svg: svg,
+        canvas: document.createElement('canvas'), promise: true,
+    });
+    return JSON.stringify({svg: svg, png: png.slice(png.indexOf(',') + 1)});  // the data URL's base64
+}"""
 
 
 def _kaleido_class():
@@ -47,6 +66,44 @@ def _kaleido_class():
             if self._drawn[id(tab)] % RELOAD_EVERY == 0:
                 await tab.reload()
             await self.tabs_ready.put(tab)
+
+        async def png_and_svg(self, fig: dict, width: int, height: int, scale: float) -> tuple[bytes, bytes]:
+            """One figure drawn once in a tab: its PNG (at ``scale``) and its SVG (at 1) as bytes."""
+            tab = await self._get_kaleido_tab()
+            try:
+                reply = await asyncio.wait_for(
+                    tab.tab.send_command(
+                        "Runtime.callFunctionOn",
+                        params={
+                            "functionDeclaration": PNG_AND_SVG_JS,
+                            "arguments": [{"value": v} for v in (fig, width, height, scale)],
+                            "returnByValue": True,
+                            "awaitPromise": True,
+                            "executionContextId": tab._current_js_id,
+                        },
+                    ),
+                    self._timeout,
+                )
+            finally:
+                await self._return_kaleido_tab(tab)
+            result = reply.get("result", {})
+            if "error" in reply or "exceptionDetails" in result:
+                raise RuntimeError(f"the tab could not draw the figure: {reply.get('error') or result['exceptionDetails']}")
+            images = json.loads(result["result"]["value"])
+            return base64.b64decode(images["png"]), images["svg"].encode("utf-8")
+
+        async def write_png_and_svg(self, jobs: list[tuple[dict, dict]]) -> None:
+            """Each (png job, svg job) pair of one figure drawn once; the tabs share the pairs."""
+
+            async def one(png: dict, svg: dict) -> None:
+                o = png["opts"]
+                png_bytes, svg_bytes = await self.png_and_svg(png["fig"], o["width"], o["height"], o["scale"])
+                for spec, data in ((png, png_bytes), (svg, svg_bytes)):
+                    part = Path(spec["path"]).with_name(Path(spec["path"]).name + ".part")
+                    await asyncio.to_thread(part.write_bytes, data)
+                    part.replace(spec["path"])  # whole or absent: the ZIP's progress counts files
+
+            await asyncio.gather(*(one(png, svg) for png, svg in jobs))
 
     return BatchKaleido
 
@@ -115,9 +172,13 @@ class _Renderer:
         return pio.to_image(job["fig"], **job["opts"])
 
     def write(self, jobs: list[dict]) -> None:
-        """Write every kaleido job's image to its ``path``."""
+        """Write every kaleido job's image to its ``path``; a figure asked for as PNG and SVG is drawn once."""
         if self.ready():
-            self._call(self._kaleido.write_fig_from_object(jobs, cancel_on_error=True))
+            pairs, rest = _png_svg_pairs(jobs)
+            if pairs:
+                self._call(self._kaleido.write_png_and_svg(pairs))
+            if rest:
+                self._call(self._kaleido.write_fig_from_object(rest, cancel_on_error=True))
             return
         import plotly.io as pio
 
@@ -126,6 +187,26 @@ class _Renderer:
             [j["path"] for j in jobs],
             **{key: [j["opts"][key] for j in jobs] for key in ("format", "width", "height", "scale")},
         )
+
+
+def _png_svg_pairs(jobs: list[dict]) -> tuple[list[tuple[dict, dict]], list[dict]]:
+    """Split jobs into (png, svg) pairs of one figure at one size (drawn once) and the rest."""
+    svgs: dict[tuple, list[dict]] = {}
+    for j in jobs:
+        if j["opts"]["format"] == "svg" and j["opts"].get("scale", 1) == 1:
+            svgs.setdefault(_figure_key(j), []).append(j)
+    pairs, rest = [], []
+    for j in jobs:
+        if j["opts"]["format"] == "png" and svgs.get(_figure_key(j)):
+            pairs.append((j, svgs[_figure_key(j)].pop(0)))
+        elif j["opts"]["format"] != "svg" or j["opts"].get("scale", 1) != 1:
+            rest.append(j)
+    rest += [j for left in svgs.values() for j in left]
+    return pairs, rest
+
+
+def _figure_key(job: dict) -> tuple:
+    return id(job["fig"]), job["opts"]["width"], job["opts"]["height"]
 
 
 RENDERER = _Renderer()
@@ -142,9 +223,12 @@ def start() -> None:
 
 
 def job(fig, fmt: str, width: int, height: int, scale: float, path: Path | None = None) -> dict:
-    """One renderer job (kaleido's spec): the figure as a dict (validated by plotly), its format, size and where it goes."""
+    """One renderer job (kaleido's spec): the figure as a dict (validated by plotly), its format, size and where it goes.
+
+    ``fig`` may be the figure's dict already: jobs that share one dict are one figure (drawn once for PNG and SVG).
+    """
     return {
-        "fig": fig.to_dict(),
+        "fig": fig if isinstance(fig, dict) else fig.to_dict(),
         "path": path,
         "opts": {"format": fmt, "width": width, "height": height, "scale": scale},
     }
