@@ -88,7 +88,9 @@ def _kaleido_class():
                 await self._return_kaleido_tab(tab)
             result = reply.get("result", {})
             if "error" in reply or "exceptionDetails" in result:
-                raise RuntimeError(f"the tab could not draw the figure: {reply.get('error') or result['exceptionDetails']}")
+                raise RuntimeError(
+                    f"the tab could not draw the figure: {reply.get('error') or result['exceptionDetails']}"
+                )
             images = json.loads(result["result"]["value"])
             return base64.b64decode(images["png"]), images["svg"].encode("utf-8")
 
