@@ -3,7 +3,8 @@
 ``logs_upload_to_chart``: a fresh browser session (the server warm: one session ran before) opens the
 Real-world logs page, uploads ``assets/real_world/tum_bmw_i3/raw/TripB03.csv`` (10 Hz, 2.5 MB, Latin-1)
 through the page's file input, and the clock runs from ``set_input_files`` to the first Plotly chart on
-the page. Target 1.5 s. Its same-run reference ``upload_floor`` is the same measurement on a minimal
+the page that draws the trip (its title: ``TRIP_CHART_TITLE``; before an upload the page draws the vehicle's Willans
+line alone, which also loads Plotly into the tab). Target 1.5 s. Its same-run reference ``upload_floor`` is the same measurement on a minimal
 Streamlit app that reads the uploaded file with pandas and draws one Plotly chart of its speed: Streamlit's
 own floor for "upload a file, see a chart" on this machine. The two are measured alternately, session by
 session, so both see the same load. Wall time only: the work is in the server process and the browser.
@@ -48,7 +49,13 @@ def _code_root() -> Path:
     return getattr(bench, "CODE_ROOT", REPO_ROOT)
 
 
-def _one(browser, url: str, data: Path) -> float:
+#: The title of the trip's first chart on the Real-world logs page (before an upload the page shows the vehicle's
+#: Willans line alone, so "the first chart" is the one that draws the uploaded trip).
+TRIP_CHART_TITLE = "Battery power, measured and predicted"
+
+
+def _one(browser, url: str, data: Path, title: str | None = None) -> float:
+    """Seconds from choosing the file to its chart drawn: the first chart, or the one whose title has ``title``."""
     from browser_support import CHART, WAIT_MS, new_context, wait_for_app
 
     context = new_context(browser)
@@ -61,8 +68,11 @@ def _one(browser, url: str, data: Path) -> float:
         # A file on disk, as a user picks one: Chromium reads it itself (a buffer handed over by Playwright
         # travels through its driver as base64 and took longer than the page's own work).
         page.locator('[data-testid="stFileUploader"] input[type="file"]').set_input_files(data)
-        page.locator(CHART).first.wait_for(state="visible", timeout=WAIT_MS)
-        page.locator(f"{CHART} svg.main-svg").first.wait_for(state="attached", timeout=WAIT_MS)
+        if title is None:
+            page.locator(CHART).first.wait_for(state="visible", timeout=WAIT_MS)
+            page.locator(f"{CHART} svg.main-svg").first.wait_for(state="attached", timeout=WAIT_MS)
+        else:  # a chart's title is drawn in its SVG, with the chart
+            page.locator(f"{CHART} .gtitle", has_text=title).first.wait_for(state="attached", timeout=WAIT_MS)
         return time.perf_counter() - start
     finally:
         context.close()
@@ -85,10 +95,10 @@ def _measure(settings) -> None:
             path = page_paths(probe, app)["real-world"]
             probe.close()
             page_url, floor_url = f"{app.url}/{path.lstrip('/')}", floor.url
-            _one(browser, page_url, data), _one(browser, floor_url, data)  # warm both servers: untimed
+            _one(browser, page_url, data, TRIP_CHART_TITLE), _one(browser, floor_url, data)  # warm both servers: untimed
             page_s, floor_s = [], []
             for _ in range(runs):
-                page_s.append(_one(browser, page_url, data))
+                page_s.append(_one(browser, page_url, data, TRIP_CHART_TITLE))
                 floor_s.append(_one(browser, floor_url, data))
     _STATE.update(page=page_s, floor=floor_s)
 

@@ -27,13 +27,16 @@ def test_a_raw_tum_trip_uploads_and_draws_its_charts_beside_a_bad_file(server, b
         page = context.new_page()
         paths = page_paths(page, server)
         open_page(page, server, paths["real-world"], charts=False)
-        assert page.locator(CHART).count() == 0  # nothing to plot before a trip is loaded
+        # Before a trip is loaded: the chosen vehicle's Willans line alone (it also loads Plotly into the tab).
+        expect(page.locator(f"{CHART} .gtitle", has_text="The line each second of a trip is drawn against")).to_have_count(1)
+        assert page.locator(CHART).count() == 1
         page.locator('[data-testid="stFileUploader"] input[type="file"]').set_input_files(
             [
                 {"name": RAW.name, "mimeType": "text/csv", "buffer": RAW.read_bytes()},
                 {"name": "no speed.csv", "mimeType": "text/csv", "buffer": NO_SPEED},
             ]
         )
+        expect(page.locator(f"{CHART} .gtitle", has_text="Battery power, measured and predicted")).to_have_count(1)
         charts = wait_for_charts(page, minimum=2)
         assert charts == 2  # battery power over time and the Willans cloud (the cold curve needs a fit)
         assert page.locator(f"{CHART} svg.main-svg").count() >= 2

@@ -8,6 +8,7 @@ TripB13 (355 s, winter) and TripA24 (533 s, summer). Two trips keep the fit fast
 from __future__ import annotations
 
 import sys
+import json
 from pathlib import Path
 
 import pytest
@@ -59,7 +60,30 @@ def test_the_page_without_trips_says_what_to_do():
     at.run()
     assert not problems(at)
     assert any("No trips loaded yet" in i.value for i in at.info)
-    assert not at.get("plotly_chart")
+    # One chart: the chosen vehicle's preset Willans line, the line a trip's seconds are drawn against. Its slopes are
+    # the preset's 1/ME above zero and ME·RF below (Eq. 3.12-3.16), checked against the preset's own numbers.
+    [chart] = at.get("plotly_chart")
+    fig = json.loads(chart.proto.spec)
+    assert fig["layout"]["title"]["text"] == "The line each second of a trip is drawn against"
+    assert fig["layout"]["title"]["subtitle"]["text"].lower().startswith("2014 bmw i3")
+    pt = load_vehicle(logs_view.DEFAULT_VEHICLE).preset
+    slopes = {}
+    for trace in fig["data"]:
+        x, y = (_values(trace[k]) for k in ("x", "y"))
+        slopes[trace["name"].split(": ")[1].split(",")[0]] = (y[1] - y[0]) / (x[1] - x[0])
+    assert slopes["propel"] == pytest.approx(1 / pt.marginal_efficiency, rel=1e-9)
+    assert slopes["brake"] == pytest.approx(pt.marginal_efficiency * pt.regen_fraction, rel=1e-9)
+
+
+def _values(data) -> list[float]:
+    """A Plotly JSON array: a list, or plotly.py's typed array ({"dtype", "bdata"} in base64)."""
+    if isinstance(data, dict):
+        import base64
+
+        import numpy as np
+
+        return np.frombuffer(base64.b64decode(data["bdata"]), dtype=data["dtype"]).tolist()
+    return list(data)
 
 
 def test_uploaded_trips_are_predicted_and_a_bad_file_is_named_beside_the_good_ones():

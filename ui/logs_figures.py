@@ -71,6 +71,42 @@ def power_over_time(view, title: str):
     return fig, df
 
 
+def _willans_lines(fig, lines: dict, params_label: str) -> None:
+    fig.add_trace(
+        go.Scatter(
+            x=lines["propel_x_kw"],
+            y=lines["propel_y_kw"],
+            mode="lines",
+            line={"color": COLORS["model"], "width": 2.5},
+            name=f"{params_label}: propel, slope 1/ME",
+        )
+    )
+    fig.add_trace(
+        go.Scatter(
+            x=lines["brake_x_kw"],
+            y=lines["brake_y_kw"],
+            mode="lines",
+            line={"color": COLORS["epa"], "width": 2.5},
+            name=f"{params_label}: brake, slope ME·RF",
+        )
+    )
+
+
+def willans_lines(lines: dict, title: str, params_label: str):
+    """The bi-directional Willans line alone (the page before any trip is loaded), on the cloud's axes."""
+    df = pd.DataFrame(
+        {
+            "tractive_kw": np.concatenate([lines["brake_x_kw"], lines["propel_x_kw"]]),
+            "battery_less_hvac_kw": np.concatenate([lines["brake_y_kw"], lines["propel_y_kw"]]),
+            "part": ["brake"] * len(lines["brake_x_kw"]) + ["propel"] * len(lines["propel_x_kw"]),
+        }
+    )
+    fig = go.Figure()
+    _willans_lines(fig, lines, params_label)
+    style(fig, title, "tractive power P_TR [kW]", "P_bat − P_HVAC [kW]", height=420)
+    return fig, df
+
+
 def willans_cloud(view, title: str, params_label: str):
     """Each second's (P_TR, P_bat − P_HVAC) with the bi-directional Willans line of ``params_label`` over it."""
     pts = view.points
@@ -96,25 +132,7 @@ def willans_cloud(view, title: str, params_label: str):
                 marker={"color": color, "size": 5, "opacity": 0.45},
             )
         )
-    lines = view.lines
-    fig.add_trace(
-        go.Scatter(
-            x=lines["propel_x_kw"],
-            y=lines["propel_y_kw"],
-            mode="lines",
-            line={"color": COLORS["model"], "width": 2.5},
-            name=f"{params_label}: propel, slope 1/ME",
-        )
-    )
-    fig.add_trace(
-        go.Scatter(
-            x=lines["brake_x_kw"],
-            y=lines["brake_y_kw"],
-            mode="lines",
-            line={"color": COLORS["epa"], "width": 2.5},
-            name=f"{params_label}: brake, slope ME·RF",
-        )
-    )
+    _willans_lines(fig, view.lines, params_label)
     if view.cold_lines is not None:
         cold = view.cold_lines
         fig.add_trace(

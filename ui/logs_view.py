@@ -537,6 +537,19 @@ def trip_view(prediction: TripPrediction, log: TripLog, params: LogParams) -> Tr
     )
 
 
+#: The drive cycle whose tractive power spans the model preview's axis (US06, EPA's hardest: full power and braking).
+PREVIEW_CYCLE = "us06"
+
+
+def model_preview(vehicle) -> dict:
+    """The preset's bi-directional Willans line over the tractive power the vehicle needs on US06 [kW], for the page
+    before any trip is loaded: the line every second of a loaded trip is drawn against."""
+    from willans_core import load_cycle
+
+    p = services.run(vehicle, load_cycle(PREVIEW_CYCLE), vehicle.preset).traces["p_tractive_w"]
+    return fitted_lines_kw(preset_params(vehicle), float(np.min(p)), float(np.max(p)))
+
+
 def cold_inputs(params: LogParams, logs: list[TripLog]) -> tuple[dict, list[dict]]:
     """The cold curve and each trip's mean temperature with its mean cold term [kW]."""
     temps = [(log.name, trip_temperature_c(log)) for log in logs]
