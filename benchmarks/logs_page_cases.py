@@ -95,7 +95,10 @@ def _measure(settings) -> None:
             path = page_paths(probe, app)["real-world"]
             probe.close()
             page_url, floor_url = f"{app.url}/{path.lstrip('/')}", floor.url
-            _one(browser, page_url, data, TRIP_CHART_TITLE), _one(browser, floor_url, data)  # warm both servers: untimed
+            (
+                _one(browser, page_url, data, TRIP_CHART_TITLE),
+                _one(browser, floor_url, data),
+            )  # warm both servers: untimed
             page_s, floor_s = [], []
             for _ in range(runs):
                 page_s.append(_one(browser, page_url, data, TRIP_CHART_TITLE))

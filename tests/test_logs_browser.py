@@ -28,7 +28,9 @@ def test_a_raw_tum_trip_uploads_and_draws_its_charts_beside_a_bad_file(server, b
         paths = page_paths(page, server)
         open_page(page, server, paths["real-world"], charts=False)
         # Before a trip is loaded: the chosen vehicle's Willans line alone (it also loads Plotly into the tab).
-        expect(page.locator(f"{CHART} .gtitle", has_text="The line each second of a trip is drawn against")).to_have_count(1)
+        expect(
+            page.locator(f"{CHART} .gtitle", has_text="The line each second of a trip is drawn against")
+        ).to_have_count(1)
         assert page.locator(CHART).count() == 1
         page.locator('[data-testid="stFileUploader"] input[type="file"]').set_input_files(
             [

@@ -7,8 +7,8 @@ TripB13 (355 s, winter) and TripA24 (533 s, summer). Two trips keep the fit fast
 
 from __future__ import annotations
 
-import sys
 import json
+import sys
 from pathlib import Path
 
 import pytest
