@@ -116,12 +116,7 @@ if not trips:
         "No trips loaded yet: upload one or more logs above, or load the sample trips. A log needs a speed column "
         "(km/h, mph or m/s) and battery voltage and current, or battery power (W or kW)."
     )
-    preview = logs_view.vehicle_of(logs_view.vehicle_key(settings["vehicle"]))
-    fig, df = logs_figures.willans_lines(
-        logs_view.model_preview(preview),
-        f"The line each second of a trip is drawn against: {text.chart(preview.name)}, preset",
-        "preset",
-    )
+    fig, df = logs_view.model_line_figure(logs_view.vehicle_of(logs_view.vehicle_key(settings["vehicle"])))
     components.chart(fig, df, "logs_model_line")
     st.caption(
         "The chosen vehicle's bi-directional Willans line with its preset parameters, over the tractive power it "

@@ -550,6 +550,17 @@ def model_preview(vehicle) -> dict:
     return fitted_lines_kw(preset_params(vehicle), float(np.min(p)), float(np.max(p)))
 
 
+def model_line_figure(vehicle):
+    """The page's chart before any trip is loaded: ``model_preview`` drawn (figure, frame)."""
+    from ui import logs_figures
+
+    return logs_figures.willans_lines(
+        model_preview(vehicle),
+        f"The line each second of a trip is drawn against: {text.chart(vehicle.name)}, preset",
+        "preset",
+    )
+
+
 def cold_inputs(params: LogParams, logs: list[TripLog]) -> tuple[dict, list[dict]]:
     """The cold curve and each trip's mean temperature with its mean cold term [kW]."""
     temps = [(log.name, trip_temperature_c(log)) for log in logs]
@@ -671,7 +682,8 @@ def report_content() -> dict | None:
 
 
 def sample_figures() -> dict:
-    """The logs page's three figures for one shipped winter trip fitted on its own ("logs/..." -> (figure, frame)).
+    """The logs page's figures: the vehicle's line before an upload, and the three of one shipped winter trip fitted on
+    its own ("logs/..." -> (figure, frame)).
 
     For the figure-rendering test (``ui.report.page_figures``): the calls the page makes, without a session.
     Empty when the sample is not in this installation.
@@ -689,6 +701,7 @@ def sample_figures() -> dict:
     view = trip_view(predict_trip(log, vehicle, params), log, params)
     curve, marks = cold_inputs(params, [log])
     return {
+        "logs/model_line": model_line_figure(vehicle),
         "logs/power": logs_figures.power_over_time(
             view, f"Battery power, measured and predicted (fit to the trips): {text.chart(name)} with {vehicle.name}"
         ),
