@@ -142,8 +142,8 @@ def figures_zip(figures: dict[str, go.Figure], formats=("png", "svg"), progress=
             raise RuntimeError(f"the image export wrote {done} of {len(jobs)} images")
         buffer = io.BytesIO()
         with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as zf:
-            for _fig, path, _fmt in jobs:
-                zf.write(path, arcname=path.name)
+            for _fig, path, fmt in jobs:  # a PNG is compressed already: stored as it is, SVG text deflated
+                zf.write(path, arcname=path.name, compress_type=zipfile.ZIP_STORED if fmt == "png" else None)
         return buffer.getvalue()
     finally:
         with lock:

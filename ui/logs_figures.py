@@ -72,24 +72,16 @@ def power_over_time(view, title: str):
 
 
 def _willans_lines(fig, lines: dict, params_label: str) -> None:
-    fig.add_trace(
-        go.Scatter(
-            x=lines["propel_x_kw"],
-            y=lines["propel_y_kw"],
-            mode="lines",
-            line={"color": COLORS["model"], "width": 2.5},
-            name=f"{params_label}: propel, slope 1/ME",
+    for part, color, slope in (("propel", COLORS["model"], "1/ME"), ("brake", COLORS["epa"], "ME·RF")):
+        fig.add_trace(
+            go.Scatter(
+                x=lines[f"{part}_x_kw"],
+                y=lines[f"{part}_y_kw"],
+                mode="lines",
+                line={"color": color, "width": 2.5},
+                name=f"{params_label}: {part}, slope {slope}",
+            )
         )
-    )
-    fig.add_trace(
-        go.Scatter(
-            x=lines["brake_x_kw"],
-            y=lines["brake_y_kw"],
-            mode="lines",
-            line={"color": COLORS["epa"], "width": 2.5},
-            name=f"{params_label}: brake, slope ME·RF",
-        )
-    )
 
 
 def willans_lines(lines: dict, title: str, params_label: str):
