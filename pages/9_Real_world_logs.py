@@ -2,7 +2,7 @@
 
 import streamlit as st
 
-from ui import components, glossary, logs_figures, logs_view, state, text
+from ui import components, glossary, logs_view, state, text
 from willans_core.search import search, search_rows
 
 components.page("Real-world logs")
@@ -168,7 +168,7 @@ st.radio(
     on_change=lambda: state.set_log_setting("source", state.widget("w_logs_source")),
 )
 params = {"preset": preset, "autofit": autofit, "fit": report.fit.params if report is not None else None}[chosen]
-params_label = {"preset": "preset", "autofit": "EPA Auto-fit", "fit": "fit to the trips"}[chosen]
+params_label = logs_view.PARAMS_LABELS[chosen]
 pt = params.powertrain
 st.caption(
     f"{text.plain(vehicle.name)}: ME {100 * pt.marginal_efficiency:.2f} %, offset {pt.offset_w:.0f} W, accessory "
@@ -197,16 +197,10 @@ trip_name = st.selectbox(
 )
 by_name = {log.name: log for log in logs}
 view = logs_view.trip_view(predictions[trip_name], by_name[trip_name], params)
-shown_name = text.chart(trip_name)
-fig, df = logs_figures.power_over_time(
-    view, f"Battery power, measured and predicted ({params_label}): {shown_name} with {text.chart(vehicle.name)}"
-)
-components.chart(fig, df, "logs_power")
+trip_charts = logs_view.trip_figures(view, trip_name, vehicle.name, params_label)
+components.chart(*trip_charts["logs_power"], "logs_power")
 components.table(table, "logs_trips", decimals=3)
-fig, df = logs_figures.willans_cloud(
-    view, f"Each second on the bi-directional Willans line: {shown_name}", params_label
-)
-components.chart(fig, df, "logs_willans")
+components.chart(*trip_charts["logs_willans"], "logs_willans")
 st.caption(
     "Measured battery power less the measured HVAC power against the model's tractive power (road load, mass and "
     "grade from elevation). Above zero the line rises by 1/ME, below it by ME·RF; seconds at a stop draw the "
@@ -309,15 +303,7 @@ st.subheader("Cold")
 no_temp = [log.name for log in logs if log.temperature_c is None]
 if report is not None:
     cold_params = report.fit.params
-    curve, marks = logs_view.cold_inputs(cold_params, logs)
-    fig, df = logs_figures.cold_curve(
-        curve,
-        marks,
-        cold_params.cold_reference_c,
-        cold_params.cold_w_per_k,
-        f"Extra battery power of a cold battery, fitted: {text.chart(vehicle.name)}",
-    )
-    components.chart(fig, df, "logs_cold")
+    components.chart(*logs_view.cold_figure(cold_params, logs, vehicle.name), "logs_cold")
     st.caption(
         f"The fitted cold term adds {cold_params.cold_w_per_k:.0f} W per kelvin of battery temperature below "
         f"{cold_params.cold_reference_c:g} °C (ambient temperature stands in where a log has no battery "

@@ -561,6 +561,40 @@ def model_line_figure(vehicle):
     )
 
 
+#: How a figure names the parameters a trip is predicted with, by source.
+PARAMS_LABELS = {"preset": "preset", "autofit": "EPA Auto-fit", "fit": "fit to the trips"}
+
+
+def trip_figures(view: TripView, trip_name: str, vehicle_name: str, params_label: str) -> dict:
+    """One trip's two charts (``logs_power``, ``logs_willans`` -> (figure, frame)): the page, the report and the
+    render test draw these."""
+    from ui import logs_figures
+
+    shown = text.chart(trip_name)
+    return {
+        "logs_power": logs_figures.power_over_time(
+            view, f"Battery power, measured and predicted ({params_label}): {shown} with {text.chart(vehicle_name)}"
+        ),
+        "logs_willans": logs_figures.willans_cloud(
+            view, f"Each second on the bi-directional Willans line: {shown}", params_label
+        ),
+    }
+
+
+def cold_figure(params: LogParams, logs: list[TripLog], vehicle_name: str):
+    """The fitted cold term as a curve with each trip's mean (figure, frame)."""
+    from ui import logs_figures
+
+    curve, marks = cold_inputs(params, logs)
+    return logs_figures.cold_curve(
+        curve,
+        marks,
+        params.cold_reference_c,
+        params.cold_w_per_k,
+        f"Extra battery power of a cold battery, fitted: {text.chart(vehicle_name)}",
+    )
+
+
 def cold_inputs(params: LogParams, logs: list[TripLog]) -> tuple[dict, list[dict]]:
     """The cold curve and each trip's mean temperature with its mean cold term [kW]."""
     temps = [(log.name, trip_temperature_c(log)) for log in logs]
@@ -610,8 +644,6 @@ def report_content() -> dict | None:
     plotted trip's two charts, and (when the fit asked for is current) the fit's parameters, leave-one-out
     table, trips left out and the cold curve. Returns ``{"lines": [...], "tables": {...}, "figures": {...}}``.
     """
-    from ui import logs_figures
-
     trips = files()
     if not trips:
         return None
@@ -630,7 +662,7 @@ def report_content() -> dict | None:
     choices = {"preset": preset_params(vehicle), "autofit": autofit, "fit": report.fit.params if report else None}
     source = opts["source"] if choices.get(opts["source"]) is not None else "preset"
     params = choices[source]
-    label = {"preset": "preset", "autofit": "EPA Auto-fit", "fit": "fit to the trips"}[source]
+    label = PARAMS_LABELS[source]
     predictions = predict_all(trips, errors, sign, vkey, extra_mass, params)
     table = trips_table(predictions, logs)
     summary = error_summary(table)
@@ -647,16 +679,7 @@ def report_content() -> dict | None:
     name = opts.get("trip")
     name = name if name in predictions else next(iter(predictions))
     by_name = {log.name: log for log in logs}
-    view = trip_view(predictions[name], by_name[name], params)
-    shown = text.chart(name)
-    figures = {
-        "logs_power": logs_figures.power_over_time(
-            view, f"Battery power, measured and predicted ({label}): {shown} with {text.chart(vehicle.name)}"
-        ),
-        "logs_willans": logs_figures.willans_cloud(
-            view, f"Each second on the bi-directional Willans line: {shown}", label
-        ),
-    }
+    figures = trip_figures(trip_view(predictions[name], by_name[name], params), name, vehicle.name, label)
     if report is not None and fit_state == "current":
         loo = loo_summary(report)
         lines.append(
@@ -670,14 +693,7 @@ def report_content() -> dict | None:
         excluded = excluded_table(report)
         if len(excluded):
             tables["logs_excluded"] = excluded
-        curve, marks = cold_inputs(report.fit.params, logs)
-        figures["logs_cold"] = logs_figures.cold_curve(
-            curve,
-            marks,
-            report.fit.params.cold_reference_c,
-            report.fit.params.cold_w_per_k,
-            f"Extra battery power of a cold battery, fitted: {text.chart(vehicle.name)}",
-        )
+        figures["logs_cold"] = cold_figure(report.fit.params, logs, vehicle.name)
     return {"lines": lines, "tables": tables, "figures": figures}
 
 
@@ -688,8 +704,6 @@ def sample_figures() -> dict:
     For the figure-rendering test (``ui.report.page_figures``): the calls the page makes, without a session.
     Empty when the sample is not in this installation.
     """
-    from ui import logs_figures
-
     name = "TripB03.csv"
     try:
         data = (SAMPLE_DIR / "1hz" / name).read_bytes()
@@ -699,20 +713,10 @@ def sample_figures() -> dict:
     vehicle = load_vehicle(DEFAULT_VEHICLE)
     params = fit_logs([log], vehicle, resamples=0).fit.params
     view = trip_view(predict_trip(log, vehicle, params), log, params)
-    curve, marks = cold_inputs(params, [log])
+    trip = trip_figures(view, name, vehicle.name, PARAMS_LABELS["fit"])
     return {
         "logs/model_line": model_line_figure(vehicle),
-        "logs/power": logs_figures.power_over_time(
-            view, f"Battery power, measured and predicted (fit to the trips): {text.chart(name)} with {vehicle.name}"
-        ),
-        "logs/willans": logs_figures.willans_cloud(
-            view, f"Each second on the bi-directional Willans line: {text.chart(name)}", "fit to the trips"
-        ),
-        "logs/cold": logs_figures.cold_curve(
-            curve,
-            marks,
-            params.cold_reference_c,
-            params.cold_w_per_k,
-            f"Extra battery power of a cold battery, fitted: {vehicle.name}",
-        ),
+        "logs/power": trip["logs_power"],
+        "logs/willans": trip["logs_willans"],
+        "logs/cold": cold_figure(params, [log], vehicle.name),
     }
