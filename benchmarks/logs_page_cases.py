@@ -3,10 +3,10 @@
 ``logs_upload_to_chart``: a fresh browser session (the server warm: one session ran before) opens the
 Real-world logs page, uploads ``assets/real_world/tum_bmw_i3/raw/TripB03.csv`` (10 Hz, 2.5 MB, Latin-1)
 through the page's file input, and the clock runs from ``set_input_files`` to the first Plotly chart on
-the page that draws the trip (its title: ``TRIP_CHART_TITLE``; before an upload the page draws the vehicle's Willans
-line alone, which also loads Plotly into the tab). Target 1.5 s. Its same-run reference ``upload_floor`` is the same measurement on a minimal
-Streamlit app that reads the uploaded file with pandas and draws one Plotly chart of its speed: Streamlit's
-own floor for "upload a file, see a chart" on this machine. The two are measured alternately, session by
+the page that draws the trip (titled ``TRIP_CHART_TITLE``; before an upload the page draws the vehicle's
+Willans line alone, which also loads Plotly into the tab). Target 1.5 s. Its same-run reference
+``upload_floor`` is the same measurement on a minimal Streamlit app that reads the uploaded file with pandas
+and draws one Plotly chart of its speed: Streamlit's own floor for "upload a file, see a chart" on this machine. The two are measured alternately, session by
 session, so both see the same load. Wall time only: the work is in the server process and the browser.
 """
 
@@ -95,10 +95,8 @@ def _measure(settings) -> None:
             path = page_paths(probe, app)["real-world"]
             probe.close()
             page_url, floor_url = f"{app.url}/{path.lstrip('/')}", floor.url
-            (
-                _one(browser, page_url, data, TRIP_CHART_TITLE),
-                _one(browser, floor_url, data),
-            )  # warm both servers: untimed
+            _one(browser, page_url, data, TRIP_CHART_TITLE)  # warm both servers: untimed
+            _one(browser, floor_url, data)
             page_s, floor_s = [], []
             for _ in range(runs):
                 page_s.append(_one(browser, page_url, data, TRIP_CHART_TITLE))

@@ -45,7 +45,7 @@ def _pixels(png: bytes) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGBA"), dtype=np.int16)
 
 
-def test_the_one_draw_png_is_kaledios_png(rendered):
+def test_the_one_draw_png_is_kaleidos_png(rendered):
     ours, own = rendered
     a, b = _pixels(ours["png"]), _pixels(own["png"])
     assert a.shape == b.shape == (export.IMAGE_HEIGHT * export.IMAGE_SCALE, export.IMAGE_WIDTH * export.IMAGE_SCALE, 4)
@@ -54,12 +54,15 @@ def test_the_one_draw_png_is_kaledios_png(rendered):
     assert (a[..., :3] < 128).any(axis=2).mean() > 0.001  # dark marks and text are drawn, not a blank canvas
 
 
+def _texts(svg: str) -> list[str]:
+    return re.findall(r"<text[^>]*>(.*?)</text>", svg)
+
+
 def test_the_one_draw_svg_draws_kaleidos_marks_and_text(rendered):
     ours, own = rendered
     a, b = ours["svg"].decode(), own["svg"].decode()
     assert a.startswith("<svg") and b.startswith("<svg")
-    texts = lambda s: re.findall(r"<text[^>]*>(.*?)</text>", s)  # noqa: E731
-    assert texts(a) == texts(b) and "2017 BMW i3" in " ".join(texts(a))
+    assert _texts(a) == _texts(b) and "2017 BMW i3" in " ".join(_texts(a))
     assert len(re.findall(r"<path", a)) == len(re.findall(r"<path", b))
 
 

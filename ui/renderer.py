@@ -193,17 +193,20 @@ class _Renderer:
 
 def _png_svg_pairs(jobs: list[dict]) -> tuple[list[tuple[dict, dict]], list[dict]]:
     """Split jobs into (png, svg) pairs of one figure at one size (drawn once) and the rest."""
+
+    def svg_at_1(j: dict) -> bool:
+        return j["opts"]["format"] == "svg" and j["opts"].get("scale", 1) == 1
+
     svgs: dict[tuple, list[dict]] = {}
-    for j in jobs:
-        if j["opts"]["format"] == "svg" and j["opts"].get("scale", 1) == 1:
-            svgs.setdefault(_figure_key(j), []).append(j)
+    for j in filter(svg_at_1, jobs):
+        svgs.setdefault(_figure_key(j), []).append(j)
     pairs, rest = [], []
     for j in jobs:
         if j["opts"]["format"] == "png" and svgs.get(_figure_key(j)):
             pairs.append((j, svgs[_figure_key(j)].pop(0)))
-        elif j["opts"]["format"] != "svg" or j["opts"].get("scale", 1) != 1:
+        elif not svg_at_1(j):
             rest.append(j)
-    rest += [j for left in svgs.values() for j in left]
+    rest += [j for left in svgs.values() for j in left]  # SVGs without their PNG
     return pairs, rest
 
 
