@@ -104,6 +104,10 @@ def test_sigint_exits_130_with_one_line():
         import signal, sys
         from willans_core import cli
 
+        # A process started in the background by a non-interactive shell inherits SIGINT ignored, and Python then
+        # installs no handler of its own: set Python's default one, as an interactive terminal gets it.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
         real = cli.fleet_results
 
         def interrupted(*args, **kwargs):
