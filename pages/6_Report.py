@@ -95,7 +95,7 @@ if renderer.chromium_available():
         "images in the ZIP",
         list(ZIP_FORMATS),
         key="w_report_zip_formats",
-        help="SVG is vector (it scales for print) and renders in about half the time of both; PNG is 3600 × 2100 px.",
+        help="SVG is vector (it scales for print) and renders in about half the time of both; PNG is 2400 × 1400 px (8 inches at 300 dpi).",
     )
 zip_cell = c2.empty()  # the Prepare button, then (same place) the download of what it prepared
 components.params_json_button(c3, vehicle, params, key="w_report_json", label="Parameters (JSON)")

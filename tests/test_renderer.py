@@ -7,6 +7,7 @@ anti-aliasing, and its SVG must draw the same marks and text.
 
 from __future__ import annotations
 
+import asyncio
 import io
 import re
 
@@ -77,3 +78,33 @@ def test_png_and_svg_jobs_pair_only_when_they_share_one_figure(tmp_path):
     pairs, rest = renderer._png_svg_pairs(jobs)
     assert [(p["path"].name, s["path"].name) for p, s in pairs] == [("a.png", "a.svg")]
     assert [j["path"].name for j in rest] == ["b.svg"]
+
+
+def test_a_tab_due_for_its_reload_is_reloaded_only_when_no_tab_draws(rendered, tmp_path, monkeypatch):
+    """A tab is reloaded after RELOAD_EVERY images, but never while a batch (a ZIP) draws: each reload starts with no
+    tab out of the queue, and every due tab is reloaded once the batch is over."""
+    from kaleido._kaleido_tab._tab import _KaleidoTab
+
+    kaleido = renderer.RENDERER._kaleido
+    busy_at_reload = []
+    real_reload = _KaleidoTab.reload
+
+    async def reload(tab):
+        busy_at_reload.append(kaleido._busy)
+        return await real_reload(tab)
+
+    monkeypatch.setattr(_KaleidoTab, "reload", reload)
+    monkeypatch.setattr(renderer, "RELOAD_EVERY", 2)
+    spec = _figure().to_dict()
+    renderer.write_images(
+        [export._image_job(spec, fmt, tmp_path / f"{i}.{fmt}") for i in range(6) for fmt in ("png", "svg")]
+    )
+
+    async def reloads_done():
+        while kaleido._reloads is not None:
+            await asyncio.shield(kaleido._reloads)
+
+    renderer.RENDERER._call(reloads_done())
+    assert len(list(tmp_path.glob("*.png"))) == len(list(tmp_path.glob("*.svg"))) == 6
+    assert busy_at_reload and set(busy_at_reload) == {0}, busy_at_reload  # some tab drew 2 or more of the 6
+    assert max(kaleido._drawn.values()) < 2  # every tab due for its reload had it

@@ -23,8 +23,10 @@ from willans_core.params import REGISTRY, from_public
 if TYPE_CHECKING:
     import pandas as pd
 
-#: Report resolution of exported images.
-IMAGE_WIDTH, IMAGE_HEIGHT, IMAGE_SCALE = 1200, 700, 3
+#: Report resolution of exported images: PNG at 2400 × 1400 px, 8 inches wide at 300 dpi (a full page width in
+#: print; SVG for more). At 3× (3600 × 2100) a ZIP of 30 figures spent 2.8 s of one tab's time making its PNGs
+#: instead of 1.6 s, for pixels no printed page shows.
+IMAGE_WIDTH, IMAGE_HEIGHT, IMAGE_SCALE = 1200, 700, 2
 #: Fields of a parameter-set JSON file: the registry's public names (fractions, W, mph, kW).
 PARAM_FIELDS = tuple(p.public_name for p in REGISTRY)
 MAX_JSON_BYTES = limits.MAX_PARAM_FILE_BYTES

@@ -29,8 +29,10 @@ from pathlib import Path
 
 #: Chromium tabs of the kept-open renderer: two draw side by side on a 2-core server.
 TABS = 2
-#: Images a tab draws between reloads.
+#: Images a tab draws before it is reloaded (Chromium's memory for the page grows with each), once idle.
 RELOAD_EVERY = 25
+#: How long the renderer must have drawn nothing before due tabs are reloaded [s].
+IDLE_S = 0.2
 #: The longest an image waits for the renderer's start before rendering without it [s].
 START_WAIT_S = 60.0
 #: The longest one call may take before it is abandoned [s] (kaleido's own per-image bound is 90 s).
@@ -59,13 +61,43 @@ def _kaleido_class():
 
         def __init__(self, *args, **kwargs) -> None:
             super().__init__(*args, **kwargs)
-            self._drawn: dict[int, int] = {}  # images drawn, by tab
+            self._drawn: dict[int, int] = {}  # images drawn since the tab's last reload, by tab
+            self._busy = 0  # tabs out of the queue, drawing
+            self._reloads: asyncio.Task | None = None
+
+        async def _get_kaleido_tab(self):
+            tab = await super()._get_kaleido_tab()
+            self._busy += 1
+            return tab
 
         async def _return_kaleido_tab(self, tab) -> None:
+            """Back into the queue at once. A tab due for its reload is reloaded once the renderer is idle
+            (``_reload_when_idle``): reloaded in the middle of a ZIP, it stopped drawing for half a second."""
+            self._busy -= 1
             self._drawn[id(tab)] = self._drawn.get(id(tab), 0) + 1
-            if self._drawn[id(tab)] % RELOAD_EVERY == 0:
-                await tab.reload()
             await self.tabs_ready.put(tab)
+            if self._busy == 0 and self._reloads is None and max(self._drawn.values()) >= RELOAD_EVERY:
+                self._reloads = asyncio.get_running_loop().create_task(self._reload_when_idle())
+
+        async def _reload_when_idle(self) -> None:
+            """Reload the tabs due for it, if no tab has drawn for ``IDLE_S``; a later image asks again if not."""
+            try:
+                await asyncio.sleep(IDLE_S)
+                if self._busy:
+                    return
+                idle = []
+                while not self.tabs_ready.empty():  # every tab: nothing is drawing; a new image waits for these
+                    idle.append(self.tabs_ready.get_nowait())
+                try:
+                    for tab in idle:
+                        if self._drawn.get(id(tab), 0) >= RELOAD_EVERY:
+                            await tab.reload()
+                            self._drawn[id(tab)] = 0
+                finally:
+                    for tab in idle:
+                        self.tabs_ready.put_nowait(tab)
+            finally:
+                self._reloads = None
 
         async def png_and_svg(self, fig: dict, width: int, height: int, scale: float) -> tuple[bytes, bytes]:
             """One figure drawn once in a tab: its PNG (at ``scale``) and its SVG (at 1) as bytes."""
