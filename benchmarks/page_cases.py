@@ -9,8 +9,10 @@ new browser context (a fresh session, an empty browser cache), in an order that 
 runs from the navigation to the first Plotly chart in the main column (Tune: its panel's first draw). Each figure
 is printed with its ratio to the floor's median from the same rounds, and the server's CPU time next to wall.
 
-Exports, per tree: the SVG download of the Plots page's first chart (click → file saved), the Report page's ZIP
-of every figure (click → ZIP offered), and Tune's "How sure are we?" (toggle → its first chart drawn).
+From Home, per tree: Home in a fresh session, left idle, then Vehicle & cycle or Compare from the sidebar menu (a
+new visitor's usual first step; click → that page's first chart). Exports, per tree: the SVG download of the Plots page's first chart (click → file saved), the Report page's ZIP
+of every figure (click → ZIP offered), each ``--rounds`` times after one untimed run, and Tune's "How sure are
+we?" (toggle → its first chart drawn), once.
 
 Browser cases are heavy: run this once, with nothing else running, and read the ratios, not the absolute times.
 """
@@ -102,6 +104,26 @@ def _open(browser, server, path: str, chart: bool = True):
     return context, page
 
 
+#: Pages reached from Home by the sidebar menu, a new visitor's usual first step (cases "Home → <page>").
+FROM_HOME = ("Vehicle & cycle", "Compare")
+#: Home's idle-time loads (``ui.components.PRELOAD_SCRIPT``) are over, or the tree has none.
+PRELOADED = """() => !window.__willansPlotlyPreload || ['done', 'failed'].includes(window.__willansPlotlyPreload)"""
+
+
+def from_home(browser, server, label: str) -> float:
+    """Home in a fresh session, left idle, then ``label`` from the sidebar menu -> that page's first chart [s]."""
+    context, page = _open(browser, server, "", chart=False)
+    try:
+        page.wait_for_function(PRELOADED, timeout=120_000)
+        link = page.locator('[data-testid="stSidebar"] a[href]', has_text=label).first
+        t0 = time.monotonic()
+        link.click()
+        page.wait_for_function(FIRST_CHART, timeout=120_000, polling="raf")
+        return time.monotonic() - t0
+    finally:
+        context.close()
+
+
 def svg_download(browser, server) -> float:
     """Click on the first chart's SVG button on Plots -> the file is saved [s]."""
     context, page = _open(browser, server, "Plots")
@@ -173,25 +195,45 @@ def measure(trees: dict[str, Path], rounds: int, exports: bool = True) -> dict:
                     out[name][label].append(first_chart(browser, servers[name], PAGES[label]))
             print(f"round {r + 1} of {rounds} done", flush=True)
         if exports:
+            for _round in range(rounds):
+                for name, server in servers.items():
+                    for label in FROM_HOME:
+                        out[name].setdefault(f"Home → {label}", []).append((from_home(browser, server, label), None))
+            # The SVG and the ZIP: one untimed run per tree first (the ZIP's renderer starts with the Report page,
+            # and a first ZIP waited for its Chromium), then ``rounds`` samples, alternating trees. The uncertainty
+            # block once per tree: its cache is warm after the first run.
+            samples = {"svg": svg_download, "zip": zip_download}
             for name, server in servers.items():
-                for case, run in (("svg", svg_download), ("uncertainty", uncertainty), ("zip", zip_download)):
-                    try:
-                        out[name][case] = [(run(browser, server), None)]
-                    except Exception as exc:  # a tree without the control: reported, the others still run
-                        out[name][case] = str(exc).splitlines()[0][:120]
-                    print(f"{name} {case}: {out[name][case]}", flush=True)
+                out[name]["uncertainty"] = _export(uncertainty, browser, server)
+                for case, run in samples.items():
+                    out[name][case] = [] if isinstance(_export(run, browser, server), list) else "n/a"
+            for r in range(rounds):
+                for name in list(servers)[:: 1 if r % 2 == 0 else -1]:
+                    for case, run in samples.items():
+                        if isinstance(out[name][case], list):
+                            out[name][case] += _export(run, browser, servers[name])
+            for name in servers:
+                print(f"{name}: " + ", ".join(f"{case} {out[name][case]}" for case in ("uncertainty", *samples)))
     return out
+
+
+def _export(run, browser, server):
+    """[(wall, None)] of one run of an export case, or its error's first line (a tree without the control)."""
+    try:
+        return [(run(browser, server), None)]
+    except Exception as exc:  # reported, the other cases still run
+        return str(exc).splitlines()[0][:120]
 
 
 def table(result: dict) -> str:
     floor = statistics.median(w for w, _c in result["floor"])
     floor_cpu = statistics.median(c for _w, c in result["floor"])
     trees = [k for k in result if k != "floor"]
-    head = f"{'case':<16}" + "".join(f"{t + ' wall':>14}{'× floor':>9}{'CPU':>8}" for t in trees)
+    head = f"{'case':<24}" + "".join(f"{t + ' wall':>14}{'× floor':>9}{'CPU':>8}" for t in trees)
     lines = [f"floor (one-chart app): median {floor:.2f} s wall, {floor_cpu:.2f} s server CPU", head]
-    cases = list(PAGES) + ["svg", "uncertainty", "zip"]
+    cases = list(PAGES) + [f"Home → {label}" for label in FROM_HOME] + ["svg", "uncertainty", "zip"]
     for case in cases:
-        row = f"{case:<16}"
+        row = f"{case:<24}"
         for t in trees:
             samples = result[t].get(case)
             if isinstance(samples, str) or not samples:
@@ -210,7 +252,7 @@ def table(result: dict) -> str:
             sa, sb = result[a].get(case), result[b].get(case)
             if isinstance(sa, list) and isinstance(sb, list) and sa and sb:
                 ratio = statistics.median(w for w, _ in sa) / statistics.median(w for w, _ in sb)
-                lines.append(f"  {case:<16} {ratio:.2f}")
+                lines.append(f"  {case:<24} {ratio:.2f}")
     return "\n".join(lines)
 
 

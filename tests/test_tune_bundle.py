@@ -29,16 +29,18 @@ def test_every_trace_type_the_panel_draws_is_in_the_bundle():
     assert used and used <= registered, used - registered
 
 
-def test_the_pages_preload_streamlits_own_plotly_chunk():
-    """ui.components.PRELOAD_SCRIPT imports the chunk Streamlit's index script imports for its Plotly charts
-    (the same file, so the browser runs it once); a Streamlit build without it would leave the script empty."""
+def test_the_pages_preload_streamlits_own_plotly_and_table_chunks():
+    """ui.components.PRELOAD_SCRIPT imports the chunks Streamlit's index script imports for its Plotly charts and
+    its tables (the same files, so the browser runs each once); a Streamlit build without the Plotly one would
+    leave the script empty."""
     import streamlit as st
 
     from ui import components
 
-    chunk = components._PLOTLY_CHUNK
-    assert chunk is not None and components.PRELOAD_SCRIPT, "Streamlit's build has exactly one PlotlyChart chunk"
-    assert f'"{chunk}"' in components.PRELOAD_SCRIPT
+    chunks = (components._PLOTLY_CHUNK, components._TABLE_CHUNK)
+    assert None not in chunks and components.PRELOAD_SCRIPT, "Streamlit's build has one PlotlyChart, one DataFrame"
     js = Path(st.__file__).parent / "static" / "static" / "js"
-    index = [p for p in js.glob("index.*.js") if f"./{chunk}" in p.read_text(encoding="utf-8", errors="replace")]
-    assert index, f"no index script of Streamlit imports ./{chunk}"
+    for chunk in chunks:
+        assert f'"{chunk}"' in components.PRELOAD_SCRIPT
+        index = [p for p in js.glob("index.*.js") if f"./{chunk}" in p.read_text(encoding="utf-8", errors="replace")]
+        assert index, f"no index script of Streamlit imports ./{chunk}"

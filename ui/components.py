@@ -97,12 +97,13 @@ MENU_ITEMS = {
 }
 
 
-def _plotly_chunk() -> str | None:
-    """The file name of Streamlit's Plotly chart code (its web build loads it on a session's first Plotly chart)."""
-    found = [p.name for p in (Path(st.__file__).parent / "static" / "static" / "js").glob("PlotlyChart.*.js")]
-    ok = [name for name in found if re.fullmatch(r"PlotlyChart\.[A-Za-z0-9_-]+\.js", name)]
+def _streamlit_chunk(element: str) -> str | None:
+    """The file name of the code Streamlit's web build loads on a session's first ``element`` (``PlotlyChart``,
+    ``DataFrame``), or None if its build has not exactly one."""
+    found = [p.name for p in (Path(st.__file__).parent / "static" / "static" / "js").glob(f"{element}.*.js")]
+    ok = [name for name in found if re.fullmatch(rf"{element}\.[A-Za-z0-9_-]+\.js", name)]
     if len(ok) != 1:
-        _LOG.warning("Streamlit's Plotly chart code not found once (%s): pages will not load it ahead", ok or "none")
+        _LOG.warning("Streamlit's %s code not found once (%s): pages will not load it ahead", element, ok or "none")
         return None
     return ok[0]
 
@@ -131,7 +132,7 @@ _PRELOAD_TEMPLATE = """<script>
   };
   const load = () => {
     window.__willansPlotlyPreload = "loading";
-    import(new URL(CHUNK, main.src).href)
+    Promise.all(CHUNKS.map((chunk) => import(new URL(chunk, main.src).href)))
       .then(() => { window.__willansPlotlyPreload = "done"; })
       .catch(() => { window.__willansPlotlyPreload = "failed"; });
   };
@@ -141,13 +142,20 @@ _PRELOAD_TEMPLATE = """<script>
 })();
 </script>"""
 
-_PLOTLY_CHUNK = _plotly_chunk()
-#: Loads Streamlit's Plotly chart code (4.7 MB) once the page in view has drawn and the browser is idle, so that
-#: the first Plotly chart of a session (the first page visited after Tune, Home or Report, which draw none) does
-#: not wait 1.3 s for it. The import is Streamlit's own chunk at the URL its page would import it from, so the
-#: browser runs it once. Tune's panel is waited for: its own first draw comes first. It relies on Streamlit's
-#: build (the chunk's name, its index script, ``data-test-script-state``); without them it does nothing.
-PRELOAD_SCRIPT = "" if _PLOTLY_CHUNK is None else _PRELOAD_TEMPLATE.replace("CHUNK", json.dumps(_PLOTLY_CHUNK))
+_PLOTLY_CHUNK = _streamlit_chunk("PlotlyChart")
+_TABLE_CHUNK = _streamlit_chunk("DataFrame")
+#: Loads Streamlit's Plotly chart code (4.7 MB) and its table code (the grid and Arrow, 1.2 MB) once the page in
+#: view has drawn and the browser is idle, so that the first page of a session with a chart or a table (the first
+#: page visited after Tune, Home or Report) does not wait for them: Plotly's took 1.3 s; a table cost Compare's
+#: first chart 0.4 s (docs/BENCHMARKS.md). The imports are Streamlit's own chunks at the URLs its page would import
+#: them from, so the browser runs each once. Tune's panel is waited for: its own first draw comes first. It relies
+#: on Streamlit's build (the chunks' names, its index script, ``data-test-script-state``); without them it does
+#: nothing.
+PRELOAD_SCRIPT = (
+    ""
+    if _PLOTLY_CHUNK is None
+    else _PRELOAD_TEMPLATE.replace("CHUNKS", json.dumps([c for c in (_PLOTLY_CHUNK, _TABLE_CHUNK) if c is not None]))
+)
 
 
 def page(title: str, icon: str = ":material/battery_charging_full:", *, live_selection: bool = False):
