@@ -10,9 +10,10 @@ runs from the navigation to the first Plotly chart in the main column (Tune: its
 is printed with its ratio to the floor's median from the same rounds, and the server's CPU time next to wall.
 
 From Home, per tree: Home in a fresh session, left idle, then Vehicle & cycle or Compare from the sidebar menu (a
-new visitor's usual first step; click → that page's first chart). Exports, per tree: the SVG download of the Plots page's first chart (click → file saved), the Report page's ZIP
-of every figure (click → ZIP offered), each ``--rounds`` times after one untimed run, and Tune's "How sure are
-we?" (toggle → its first chart drawn), once.
+new visitor's usual first step; click → that page's first chart). Exports, per tree: the SVG download of the Plots
+page's first chart (click → file saved) and the Report page's ZIP of every figure (click → ZIP offered), each
+``--rounds`` times after one untimed run, and Tune's "How sure are we?" (toggle → its first chart drawn), once.
+The rounds of both alternate the order of the trees.
 
 Browser cases are heavy: run this once, with nothing else running, and read the ratios, not the absolute times.
 """
@@ -195,10 +196,11 @@ def measure(trees: dict[str, Path], rounds: int, exports: bool = True) -> dict:
                     out[name][label].append(first_chart(browser, servers[name], PAGES[label]))
             print(f"round {r + 1} of {rounds} done", flush=True)
         if exports:
-            for _round in range(rounds):
-                for name, server in servers.items():
+            for r in range(rounds):
+                for name in list(servers)[:: 1 if r % 2 == 0 else -1]:
                     for label in FROM_HOME:
-                        out[name].setdefault(f"Home → {label}", []).append((from_home(browser, server, label), None))
+                        sample = (from_home(browser, servers[name], label), None)
+                        out[name].setdefault(f"Home → {label}", []).append(sample)
             # The SVG and the ZIP: one untimed run per tree first (the ZIP's renderer starts with the Report page,
             # and a first ZIP waited for its Chromium), then ``rounds`` samples, alternating trees. The uncertainty
             # block once per tree: its cache is warm after the first run.
@@ -206,7 +208,8 @@ def measure(trees: dict[str, Path], rounds: int, exports: bool = True) -> dict:
             for name, server in servers.items():
                 out[name]["uncertainty"] = _export(uncertainty, browser, server)
                 for case, run in samples.items():
-                    out[name][case] = [] if isinstance(_export(run, browser, server), list) else "n/a"
+                    warm = _export(run, browser, server)  # untimed; an error's first line is kept for the table
+                    out[name][case] = [] if isinstance(warm, list) else warm
             for r in range(rounds):
                 for name in list(servers)[:: 1 if r % 2 == 0 else -1]:
                     for case, run in samples.items():
