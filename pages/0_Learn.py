@@ -75,6 +75,7 @@ p_max_kw = c3.slider(
 )
 figs = page_figures.learn(vehicle, cycle, params, slope=slope, offset_kw=offset_kw, p_max_kw=p_max_kw)
 components.chart(*figs["learn_willans_line"], "learn_willans_line")
+components.rest_of_page()
 eff_end = float(willans_efficiency(p_max_kw, slope, offset_kw))
 if offset_kw > 0:
     st.caption(

@@ -257,7 +257,7 @@ with c1:
             )
     rows.append(("source", vehicle.source))
     vdf = pd.DataFrame(rows, columns=["quantity", "value"])
-    components.table(vdf, "vehicle", key="vehicle")
+    components.table(vdf, "vehicle", key="vehicle", static=True)
     if vehicle.charge_efficiency_suspect:
         st.warning(
             "The charging efficiency is outside 85–92 %, the range the method calls plausible (docs/METHOD.md §4)."
@@ -279,7 +279,7 @@ with c2:
         ],
         columns=["statistic", "value"],
     )
-    components.table(sdf, "cycle_stats", key="cycle_stats")
+    components.table(sdf, "cycle_stats", key="cycle_stats", static=True)
     for note in cycle.notes:
         st.caption(f"Note: {text.plain(note)}")
     if cycle.cycle_id in ("us06-city", "us06-highway"):
@@ -289,6 +289,7 @@ with c2:
 
 figs = page_figures.vehicle_and_cycle(vehicle, cycle, params)
 components.chart(*figs["speed_trace"], "speed_trace")
+components.rest_of_page()
 
 result = services.run(vehicle, cycle, params)
 if "tractive_split" not in figs:

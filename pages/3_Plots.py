@@ -17,7 +17,9 @@ view = "whole cycle"
 if cycle.cycle_id in page_figures.BAG1_CYCLES:
     view = st.radio("view", ["whole cycle", "first 505 s (UDDS bag 1)"], horizontal=True, key="w_plots_view")
 figs = page_figures.plots(vehicle, cycle, params, bag1=view.startswith("first"))
-for name in ("power_trace", "cumulative", "sankey", "efficiency"):
+components.chart(*figs["power_trace"], "power_trace")
+components.rest_of_page()
+for name in ("cumulative", "sankey", "efficiency"):
     components.chart(*figs[name], name)
 
 st.subheader("Sensitivity (each input swept, the others held)")

@@ -35,6 +35,7 @@ except ParameterError as exc:
     figs = page_figures.validate(vehicle, cycle, params)
     fig, df = figs["validation"]
 components.chart(fig, df, "validation", missing_ok=("measured_wh_per_mi", "pct_diff"))
+components.rest_of_page()
 TABLE_NAMES = {
     "predicted_wh_per_mi": "predicted [DC Wh/mi]",
     "measured_wh_per_mi": "measured [DC Wh/mi]",

@@ -60,6 +60,7 @@ per_tonne = st.toggle(
     help="Divide each power by the vehicle's EPA test mass in tonnes, so heavy and light cars share one scale.",
 )
 components.chart(*page_figures.compare(vehicles, per_tonne=per_tonne)["compare_netlines"], "compare_netlines")
+components.rest_of_page()
 columns = [
     "vehicle",
     "source",

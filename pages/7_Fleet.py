@@ -83,27 +83,30 @@ metrics[0].metric("vehicles shown", f"{len(shown)} of {len(df)}")
 for column, (key, words) in zip(metrics[1:], FIT_CLASSES.items(), strict=True):
     column.metric(words, int((shown.fit_class == key).sum()))
 
-with st.expander("Why a fit fails: η_chrg, platforms and the City/Highway ratio", expanded=False):
-    st.markdown(
-        "The Test Car List gives AC energy; the model needs the battery's DC energy, **η_chrg × AC** (Eq. 3.22). "
-        "No source gives η_chrg per vehicle, so every catalogue vehicle uses the same guess "
-        f"({charge:.2f}). For each vehicle the page finds the **η window**: the lowest and highest η_chrg in "
-        f"{ETA_SEARCH_RANGE[0]:.2f}–{ETA_SEARCH_RANGE[1]:.2f} at which a fit inside the plausible ranges hits "
-        "both EPA values exactly, and the bound that closes each end.\n\n"
-        "- **fits at the default η**: the guess is inside the window.\n"
-        "- **needs a lower / higher η**: the window lies below / above the guess. This is a wrong guess for that "
-        "car, not a fault of the model. Such cars cluster by **platform** (table below): VW MEB, Toyota e-TNGA, "
-        "Volvo/Polestar, Audi e-tron and Hyundai E-GMP fit only at lower η, Mercedes EQS/EQE only at higher η. "
-        "Cars sharing a motor, inverter and charger share their losses, so a platform needing another η is what "
-        "one would expect.\n"
-        "- **beyond the model at any η**: η scales City and Highway alike, so it cannot change a car's "
-        "**City/Highway MPGe ratio**. With plausible parameters the model reaches only a band of ratios for each "
-        "car's road load (columns *model ratio min/max*, typically about 0.9 to 1.3); a car outside its band, or "
-        "one needing η outside the range searched, is beyond what this model represents.\n"
-        "- **suspect data**: no plausible fit, and the row is more than 5 % from its own model's fueleconomy.gov "
-        "label (flag `fe_far_from_label`): the data are more likely wrong than the model."
-    )
-    components.table(platforms, "fleet_platforms", key="fleet_platforms")
+# Drawn only while open (a rerun on each toggle): its table would load the grid's code ahead of the first chart.
+why = st.expander("Why a fit fails: η_chrg, platforms and the City/Highway ratio", key="w_fleet_why", on_change="rerun")
+if why.open:
+    with why:
+        st.markdown(
+            "The Test Car List gives AC energy; the model needs the battery's DC energy, **η_chrg × AC** (Eq. 3.22). "
+            "No source gives η_chrg per vehicle, so every catalogue vehicle uses the same guess "
+            f"({charge:.2f}). For each vehicle the page finds the **η window**: the lowest and highest η_chrg in "
+            f"{ETA_SEARCH_RANGE[0]:.2f}–{ETA_SEARCH_RANGE[1]:.2f} at which a fit inside the plausible ranges hits "
+            "both EPA values exactly, and the bound that closes each end.\n\n"
+            "- **fits at the default η**: the guess is inside the window.\n"
+            "- **needs a lower / higher η**: the window lies below / above the guess. This is a wrong guess for that "
+            "car, not a fault of the model. Such cars cluster by **platform** (table below): VW MEB, Toyota e-TNGA, "
+            "Volvo/Polestar, Audi e-tron and Hyundai E-GMP fit only at lower η, Mercedes EQS/EQE only at higher η. "
+            "Cars sharing a motor, inverter and charger share their losses, so a platform needing another η is what "
+            "one would expect.\n"
+            "- **beyond the model at any η**: η scales City and Highway alike, so it cannot change a car's "
+            "**City/Highway MPGe ratio**. With plausible parameters the model reaches only a band of ratios for each "
+            "car's road load (columns *model ratio min/max*, typically about 0.9 to 1.3); a car outside its band, or "
+            "one needing η outside the range searched, is beyond what this model represents.\n"
+            "- **suspect data**: no plausible fit, and the row is more than 5 % from its own model's fueleconomy.gov "
+            "label (flag `fe_far_from_label`): the data are more likely wrong than the model."
+        )
+        components.table(platforms, "fleet_platforms", key="fleet_platforms")
 
 if shown.empty:
     st.info("No vehicle matches these filters; widen the years or clear the makes, drives and classes.")
@@ -139,8 +142,9 @@ def _open_point(event) -> None:
 
 
 figs = page_figures.fleet(shown, color_by, key=(charge, years, tuple(makes), tuple(drives), tuple(classes)))
-for name in ("fleet_netlines", "fleet_fits"):
-    _open_point(components.chart(*figs[name], name, on_select="rerun"))
+_open_point(components.chart(*figs["fleet_netlines"], "fleet_netlines", on_select="rerun"))
+components.rest_of_page()
+_open_point(components.chart(*figs["fleet_fits"], "fleet_fits", on_select="rerun"))
 
 columns = [
     "vehicle_id",

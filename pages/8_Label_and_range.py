@@ -64,7 +64,7 @@ m[2].metric("Combined label", f"{base.combined.label_mpge:.0f} MPGe")
 m[3].metric("Combined [kWh/100 mi]", f"{base.combined.label_kwh_per_100mi:.1f}")
 m[4].metric("Range", "unknown" if base.range_mi is None else f"{base.range_mi:.0f} mi")
 st.caption(f"Method used: **{text.plain(base.method)}**; charging efficiency {base.charge_efficiency:.3f}.")
-components.table(label_view.label_table(base), "label_values", decimals=2, no_data=("range [mi]",))
+components.table(label_view.label_table(base), "label_values", decimals=2, no_data=("range [mi]",), static=True)
 printed = label_view.printed_label(vehicle)
 if printed is not None:
     st.caption(
@@ -152,9 +152,10 @@ if result is not None:
     if extra > 0:
         st.info(f"The {extra:.0f} W heating or cooling load is a what-if on the model, not a measurement.")
     table = label_view.whatif_table(result)
-    components.table(table, "whatif", decimals=3, no_data=("baseline", "what-if", "Δ"))
+    components.table(table, "whatif", decimals=3, no_data=("baseline", "what-if", "Δ"), static=True)
     figs = page_figures.label(vehicle, cycle, params, usable_kwh=usable, whatif=result)
     components.chart(*figs["whatif_label"], "whatif_label")
+    components.rest_of_page()
 
 in_miles = usable is not None
 st.subheader(f"Tornado: ±{100 * TORNADO_FRACTION:.0f} % of each input → Δ range")

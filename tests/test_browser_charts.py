@@ -1,4 +1,4 @@
-"""Browser checks of the chart pages at a laptop's 1366 × 768: the toolbar-PNG toast and the Learn page.
+"""Browser checks of the chart pages at a laptop's 1366 × 768: the toolbar-PNG toast, a first visit and Learn.
 
 Run against the real ``streamlit run app.py`` (tests/browser_support.py) in the system chromium.
 """
@@ -13,7 +13,9 @@ from browser_support import (
     new_context,
     open_page,
     page_paths,
+    page_url,
     wait_for_app,
+    wait_for_charts,
 )
 
 pytestmark = pytest.mark.browser
@@ -68,3 +70,21 @@ def test_a_toolbar_png_toast_does_not_cover_the_report_pages_text(app):
     ]
     assert not covered, f"the toast at {toast} covers {covered}"
     assert not exceptions(page)
+
+
+def test_a_new_visitors_first_page_draws_its_first_chart_then_all_the_rest(server, browser, paths):
+    """A new session's first page stops after its first chart, and the browser asks for the rest once that chart
+    is drawn (ui.components.rest_of_page). In the end every chart and heading of the page is there, no stand-in
+    for the rest is left, and the browser asked because the chart was drawn, not because it gave up waiting."""
+    context = new_context(browser, viewport=LAPTOP)
+    try:
+        page = context.new_page()
+        page.goto(page_url(server, paths["plots"]), wait_until="domcontentloaded")
+        # Plots: the power trace, cumulative energy, the Sankey, the efficiency curve and one sensitivity sweep.
+        assert wait_for_charts(page, minimum=5) == 5
+        assert page.evaluate("() => document.documentElement.dataset.willansRest") == "chart"
+        assert page.locator("[data-willans-rest-pending]").count() == 0
+        assert page.get_by_text("Sensitivity (each input swept, the others held)").count() == 1
+        assert not exceptions(page)
+    finally:
+        context.close()

@@ -280,6 +280,63 @@ def check_assets() -> None:
     catalogue_ids()
 
 
+#: The browser side of ``rest_of_page``: it asks for the rest of the page (a trigger, so one rerun) one frame after
+#: the first chart in the main column has drawn, and marks the document with why (``data-willans-rest``: "chart",
+#: or "timeout" after REST_TIMEOUT_MS, for a chart that never draws: the rest of the page still comes).
+REST_TIMEOUT_MS = 60_000
+_REST_JS = """
+export default function (component) {
+  const { setTriggerValue } = component;
+  let done = false;
+  const ask = (why) => {
+    if (done) return;
+    done = true;
+    document.documentElement.dataset.willansRest = why;
+    setTriggerValue("drawn", why);
+  };
+  const main = '[data-testid="stMain"]';
+  const drawn = () => !!document.querySelector(main + ' [data-testid="stPlotlyChart"] .js-plotly-plot svg.main-svg');
+  const look = () => {
+    if (done) return;
+    if (drawn()) requestAnimationFrame(() => ask("chart"));  // one frame: the chart is painted first
+    else requestAnimationFrame(look);
+  };
+  look();
+  const timer = setTimeout(() => ask("timeout"), TIMEOUT);
+  return () => { done = true; clearTimeout(timer); };
+}
+""".replace("TIMEOUT", str(REST_TIMEOUT_MS))
+#: What stands in for the rest of the page meanwhile. ``data-willans-rest-pending`` tells a test that more is
+#: coming (tests/browser_support.IDLE_JS).
+_REST_HTML = '<p data-willans-rest-pending style="color: rgba(49, 51, 63, 0.6)">Drawing the rest of the page…</p>'
+_rest_gate = None
+
+
+def _drawn(*_args) -> None:
+    """The rest of the page was asked for: the rerun that follows draws it (``state.first_run`` is over)."""
+
+
+def rest_of_page() -> None:
+    """Call right after a page's first chart: on a session's first run, the rest of the page waits for it.
+
+    A new visitor's browser has none of Streamlit's chart and table code yet, and loads and runs it on one
+    thread: Plotly's (4.7 MB), then each further kind of element (tables, inputs, more charts) on the page.
+    Everything sent with the first chart delays it (docs/BENCHMARKS.md: Plots' first chart 1.44 -> 1.20x a
+    one-chart app). So the first run of a session stops here; the browser asks for the rest once the chart
+    is drawn, and that rerun draws the whole page. Every later run (and a session without a browser, such as
+    a unit test's) draws the whole page at once.
+    """
+    global _rest_gate
+    if not state.first_run():
+        return
+    if _rest_gate is None:
+        import streamlit.components.v2 as components_v2
+
+        _rest_gate = components_v2.component("willans_rest", html=_REST_HTML, js=_REST_JS, isolate_styles=False)
+    _rest_gate(key="willans_rest", on_drawn_change=_drawn)
+    st.stop()
+
+
 def sidebar(vehicle, cycle, params, *, live_selection: bool = False):
     """The menu and the current selection; returns the slot of the parameter lines (filled unless ``live_selection``)."""
     with st.sidebar:
@@ -442,6 +499,7 @@ def table(
     on_select=None,
     short: dict[str, str] | None = None,
     widths: dict[str, int] | None = None,
+    static: bool = False,
 ):
     """A data table (floats shown to ``decimals`` places) with a CSV download of the full values.
 
@@ -450,12 +508,21 @@ def table(
     to a shorter header for a wide table; the full name becomes the header's tooltip and stays the
     CSV's header. ``widths`` fixes columns' widths [px] (a text column wider than its width shows its
     start; the cell's tooltip and the CSV hold all of it).
+
+    ``static``: a plain table of text (``static_table``) for a few rows above a page's first chart, which
+    needs none of the interactive grid's code (1.2 MB that a new visitor's browser loads and runs first).
     """
     height = 35 * (len(df) + 1) + 3 if len(df) <= 25 else 600
     shown = df.round(decimals)
     for column in no_data:
         if column in shown.columns:
             shown[column] = shown[column].astype(object).where(shown[column].notna(), "no data")
+    if static:
+        if on_select or short or widths:
+            raise TypeError("a static table has no selection, short headers or widths")
+        static_table(shown)
+        csv_button(st, df, file_stem(name), key=f"tablecsv_{key or name}", label="CSV")
+        return None
     extra = {"on_select": on_select, "selection_mode": "single-row", "key": f"table_{key or name}"} if on_select else {}
     short, widths = short or {}, widths or {}
     if short or widths:
@@ -468,6 +535,25 @@ def table(
     event = st.dataframe(shown, hide_index=True, width="stretch", height=height, **extra)
     csv_button(st, df, file_stem(name), key=f"tablecsv_{key or name}", label="CSV")
     return event if on_select else None
+
+
+def _shown(value):
+    """A cell's value as the static table shows it: NaN and None empty."""
+    return "" if value is None or (isinstance(value, float) and math.isnan(value)) else value
+
+
+def static_table(df) -> None:
+    """``df`` as a Markdown table: every header and cell shown literally (``text.plain``), no index."""
+    st.markdown(
+        "| "
+        + " | ".join(text.plain(column) for column in df.columns)
+        + " |\n|"
+        + " --- |" * len(df.columns)
+        + "\n"
+        + "\n".join(
+            "| " + " | ".join(text.plain(_shown(value)) for value in row) + " |" for row in df.itertuples(index=False)
+        )
+    )
 
 
 def csv_button(where, df, stem: str, *, key: str, label: str) -> None:

@@ -63,6 +63,7 @@ TUNE_SENT = "wl_tune_sent"  # parameters, locks and revision in the panel's argu
 PARAMS_REV = "wl_params_rev"
 LAST_REGEN_LIMIT = "wl_last_regen_limit_w"  # the finite regen limit "no regen power limit" replaced
 AUTOFIT_REQUEST = "wl_autofit_requested"  # Auto-fit was clicked: the page body runs it, with a running state
+FIRST_RUN = "wl_first_run"  # this run is the session's first, in a browser (ui.components.rest_of_page)
 REPORT_ZIP = "wl_report_zip"  # (view fingerprint, ZIP bytes, image count) of the ZIP prepared on the Report page
 
 DEFAULT_VEHICLE = "bmw-i3-2017"
@@ -90,11 +91,20 @@ CUSTOM_DEFAULTS = {
 NO_LIMIT = params_registry.NO_LIMIT
 
 
+def first_run() -> bool:
+    """This run is the session's first, in a browser: the first page a new visitor opens."""
+    return bool(st.session_state.get(FIRST_RUN))
+
+
 def init() -> None:
     """Set defaults on a session's first run, reading the URL's query parameters."""
     ss = st.session_state
     if ss.get(INITIALISED):
+        ss[FIRST_RUN] = False
         return
+    # Streamlit's web client sends its locale with every run; a session without one (a unit test's AppTest)
+    # has no browser to say when a chart is drawn, so nothing on its pages waits for that.
+    ss[FIRST_RUN] = st.context.locale is not None
     ss[NOTICES] = []
     ss[LOCKS] = set()
     ss[CUSTOM] = dict(CUSTOM_DEFAULTS)

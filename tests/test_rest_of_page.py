@@ -1,0 +1,105 @@
+"""A session's first page draws its first chart first (ui.components.rest_of_page), under Streamlit's AppTest.
+
+A browser sends its locale with every run; AppTest sends one when ``at.context`` names it. With one, the first
+run of a session stops right after the page's first chart and the browser asks for the rest (tested in a real
+browser in tests/test_browser_charts.py); the next run draws the whole page. Without one (a session that no
+browser drives), every run draws the whole page. The static tables above first charts are checked here too.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from streamlit.testing.v1 import AppTest
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from ui import components  # noqa: E402
+
+TIMEOUT = 120
+BROWSER = {"locale": "en-US", "timezone": "UTC"}
+#: Every page that defers its rest, and a heading only that rest draws.
+PAGES = {
+    "pages/0_Learn.py": "2. The net Willans line of a real car",
+    "pages/1_Vehicle_and_cycle.py": None,  # its rest is a second chart and notes, no heading
+    "pages/3_Plots.py": "Sensitivity (each input swept, the others held)",
+    "pages/4_Validate.py": None,
+    "pages/5_Compare.py": None,
+    "pages/7_Fleet.py": "Browse a make",
+    "pages/8_Label_and_range.py": "Cold weather: the EPA's 20 °F FTP tests",
+}
+
+
+def _run(page: str, context: dict | None) -> AppTest:
+    at = AppTest.from_file(str(ROOT / page), default_timeout=TIMEOUT)
+    if context:
+        at.context = dict(context)
+    at.run()
+    assert not at.exception, [e.message for e in at.exception]
+    return at
+
+
+def _headings(at: AppTest) -> list[str]:
+    return [h.value for h in at.subheader] + [h.value for h in at.header]
+
+
+def _element_count(at: AppTest) -> int:
+    return sum(1 for _ in at.main)
+
+
+@pytest.mark.parametrize("page", list(PAGES), ids=lambda p: Path(p).stem)
+def test_a_browsers_first_run_stops_after_the_first_chart_and_the_next_draws_the_rest(page):
+    at = _run(page, BROWSER)
+    first_charts = len(at.get("plotly_chart"))
+    first_elements = _element_count(at)
+    assert first_charts == 1, f"{page}: the first run draws the first chart and no other ({first_charts})"
+    heading = PAGES[page]
+    if heading is not None:
+        assert heading not in _headings(at), f"{page}: {heading!r} waits for the first chart"
+    at.run()  # what the browser's request for the rest does
+    assert not at.exception, [e.message for e in at.exception]
+    assert _element_count(at) > first_elements, f"{page}: the second run draws the rest"
+    if heading is not None:
+        assert heading in _headings(at), page
+
+
+@pytest.mark.parametrize("page", ["pages/3_Plots.py", "pages/8_Label_and_range.py"], ids=lambda p: Path(p).stem)
+def test_without_a_browser_the_first_run_draws_the_whole_page(page):
+    at = _run(page, None)
+    assert len(at.get("plotly_chart")) > 1, page
+    assert PAGES[page] in _headings(at), page
+
+
+def test_the_first_run_of_a_session_is_its_only_stopped_one():
+    """The session's first page (Home here) takes the first run; a page opened next draws all of itself."""
+    at = AppTest.from_file(str(ROOT / "app.py"), default_timeout=TIMEOUT)
+    at.context = dict(BROWSER)
+    at.run()
+    assert not at.exception
+    at.switch_page("pages/3_Plots.py").run()
+    assert not at.exception, [e.message for e in at.exception]
+    assert len(at.get("plotly_chart")) > 1
+    assert PAGES["pages/3_Plots.py"] in _headings(at)
+
+
+def test_a_static_table_shows_every_cell_literally(monkeypatch):
+    """Markup in a cell (a pipe would split the row, an asterisk make italics) is shown as typed; NaN is empty.
+    (A backslash before punctuation is Markdown's escape: "1\\.25" shows as 1.25.)"""
+    drawn = []
+    monkeypatch.setattr(components.st, "markdown", lambda body, **_kw: drawn.append(body))
+    components.static_table(
+        pd.DataFrame({"quantity": ["a|b", "*x*", "range"], "value [kWh]": [1.25, 12.5, float("nan")]})
+    )
+    [table] = drawn
+    lines = table.split("\n")
+    assert lines[0] == "| quantity | value \\[kWh\\] |"
+    assert lines[1] == "| --- | --- |"
+    assert lines[2] == "| a\\|b | 1\\.25 |"
+    assert lines[3] == "| \\*x\\* | 12\\.5 |"
+    assert lines[4] == "| range |  |"
+    assert len(lines) == 5
