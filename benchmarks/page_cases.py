@@ -56,8 +56,10 @@ FIRST_CHART = """() => {
   } catch (err) {}
   return !!document.querySelector('[data-testid="stMain"] [data-testid="stPlotlyChart"] .js-plotly-plot svg.main-svg');
 }"""
+#: The run is over, and so is a first page's second run (the rest of it, drawn after its first chart).
 IDLE = """() => {
   const app = document.querySelector('[data-testid="stApp"]');
+  if (document.querySelector('[data-willans-rest-pending]')) return false;
   return app && app.getAttribute('data-test-script-state') !== 'running';
 }"""
 FLOOR_APP = textwrap.dedent(

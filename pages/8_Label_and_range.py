@@ -75,6 +75,19 @@ if printed is not None:
         f"unadjusted (label factor {printed['city_label_mpge'] / printed['ucity_unadj_mpge']:.3f} City)."
     )
 
+# ---- tornado: which input moves the range most (before the what-ifs that change them) -----------------------
+
+in_miles = usable is not None
+st.subheader(f"Tornado: ±{100 * TORNADO_FRACTION:.0f} % of each input → Δ range")
+st.caption(
+    "Each input at 0.9× and 1.1× its current value, the others held; Δ of the combined label range"
+    + (" in miles." if in_miles else " in percent (no usable energy given).")
+    + " Mass here moves inertia only (A has its own bar); ME and RF cannot pass 100 % (clipped)."
+)
+figs = page_figures.label(vehicle, cycle, params, usable_kwh=usable)
+components.chart(*figs["tornado"], "tornado")
+components.rest_of_page()
+
 # ---- what-ifs -----------------------------------------------------------------------------------------------------
 
 st.subheader("Design what-ifs")
@@ -153,19 +166,9 @@ if result is not None:
         st.info(f"The {extra:.0f} W heating or cooling load is a what-if on the model, not a measurement.")
     table = label_view.whatif_table(result)
     components.table(table, "whatif", decimals=3, no_data=("baseline", "what-if", "Δ"), static=True)
-    figs = page_figures.label(vehicle, cycle, params, usable_kwh=usable, whatif=result)
-    components.chart(*figs["whatif_label"], "whatif_label")
-    components.rest_of_page()
+    whatif_figs = page_figures.label(vehicle, cycle, params, usable_kwh=usable, whatif=result)
+    components.chart(*whatif_figs["whatif_label"], "whatif_label")
 
-in_miles = usable is not None
-st.subheader(f"Tornado: ±{100 * TORNADO_FRACTION:.0f} % of each input → Δ range")
-st.caption(
-    "Each input at 0.9× and 1.1× its current value, the others held; Δ of the combined label range"
-    + (" in miles." if in_miles else " in percent (no usable energy given).")
-    + " Mass here moves inertia only (A has its own bar); ME and RF cannot pass 100 % (clipped)."
-)
-figs = page_figures.label(vehicle, cycle, params, usable_kwh=usable)
-components.chart(*figs["tornado"], "tornado")
 
 st.subheader("Range per 100 W of accessory load")
 curve = accessory_curve(vehicle, params, usable_kwh=usable)
