@@ -8,6 +8,8 @@ visitor waits for on a running server. In each round every page of every tree, a
 new browser context (a fresh session, an empty browser cache), in an order that rotates each round; the clock
 runs from the navigation to the first Plotly chart in the main column (Tune: its panel's first draw). Each figure
 is printed with its ratio to the floor's median from the same rounds, and the server's CPU time next to wall.
+"<page>, whole page" runs on to the end of the page's runs (a session's first page draws its rest after its first
+chart: ui.components.rest_of_page) with every chart in the main column drawn.
 
 From Home, per tree: Home in a fresh session, left idle, then Vehicle & cycle or Compare from the sidebar menu (a
 new visitor's usual first step; click → that page's first chart). Exports, per tree: the SVG download of the Plots
@@ -80,8 +82,16 @@ def _cpu_s(pid: int) -> float:
     return sum(int(fields[i]) for i in (11, 12, 13, 14)) / os.sysconf("SC_CLK_TCK")
 
 
-def first_chart(browser, server, path: str) -> tuple[float, float]:
-    """(wall, server CPU) [s] from navigation to the page's first chart, in a fresh browser context."""
+#: Every Plotly chart in the main column has drawn (Tune: its panel's charts are in its frame, not counted).
+ALL_CHARTS = """() => {
+  const plots = Array.from(document.querySelectorAll('[data-testid="stMain"] [data-testid="stPlotlyChart"] .js-plotly-plot'));
+  return plots.every((p) => p.querySelector('svg.main-svg'));
+}"""
+
+
+def first_chart(browser, server, path: str) -> tuple[float, float, float]:
+    """(wall, server CPU, whole page) [s] from navigation to the page's first chart, in a fresh browser context;
+    the third: to the end of its runs (a first page's rest included) with every chart drawn."""
     context = browser.new_context(viewport=VIEWPORT)
     try:
         page = context.new_page()
@@ -90,8 +100,8 @@ def first_chart(browser, server, path: str) -> tuple[float, float]:
         page.wait_for_function(FIRST_CHART, timeout=120_000, polling="raf")
         wall = time.monotonic() - t0
         cpu = _cpu_s(server.process.pid) - cpu0
-        page.wait_for_function(IDLE, timeout=120_000)
-        return wall, cpu
+        page.wait_for_function(f"() => ({IDLE})() && ({ALL_CHARTS})()", timeout=120_000, polling="raf")
+        return wall, cpu, time.monotonic() - t0
     finally:
         context.close()
 
@@ -193,9 +203,11 @@ def measure(trees: dict[str, Path], rounds: int, exports: bool = True) -> dict:
             shift = r % len(jobs)
             for name, label in jobs[shift:] + jobs[:shift]:
                 if name == "floor":
-                    out["floor"].append(first_chart(browser, floor, ""))
+                    out["floor"].append(first_chart(browser, floor, "")[:2])
                 else:
-                    out[name][label].append(first_chart(browser, servers[name], PAGES[label]))
+                    wall, cpu, whole = first_chart(browser, servers[name], PAGES[label])
+                    out[name][label].append((wall, cpu))
+                    out[name].setdefault(f"{label}, whole page", []).append((whole, None))
             print(f"round {r + 1} of {rounds} done", flush=True)
         if exports:
             for r in range(rounds):
@@ -234,11 +246,16 @@ def table(result: dict) -> str:
     floor = statistics.median(w for w, _c in result["floor"])
     floor_cpu = statistics.median(c for _w, c in result["floor"])
     trees = [k for k in result if k != "floor"]
-    head = f"{'case':<24}" + "".join(f"{t + ' wall':>14}{'× floor':>9}{'CPU':>8}" for t in trees)
+    head = f"{'case':<30}" + "".join(f"{t + ' wall':>14}{'× floor':>9}{'CPU':>8}" for t in trees)
     lines = [f"floor (one-chart app): median {floor:.2f} s wall, {floor_cpu:.2f} s server CPU", head]
-    cases = list(PAGES) + [f"Home → {label}" for label in FROM_HOME] + ["svg", "uncertainty", "zip"]
+    cases = (
+        list(PAGES)
+        + [f"{label}, whole page" for label in PAGES]
+        + [f"Home → {label}" for label in FROM_HOME]
+        + ["svg", "uncertainty", "zip"]
+    )
     for case in cases:
-        row = f"{case:<24}"
+        row = f"{case:<30}"
         for t in trees:
             samples = result[t].get(case)
             if isinstance(samples, str) or not samples:
@@ -257,7 +274,7 @@ def table(result: dict) -> str:
             sa, sb = result[a].get(case), result[b].get(case)
             if isinstance(sa, list) and isinstance(sb, list) and sa and sb:
                 ratio = statistics.median(w for w, _ in sa) / statistics.median(w for w, _ in sb)
-                lines.append(f"  {case:<24} {ratio:.2f}")
+                lines.append(f"  {case:<30} {ratio:.2f}")
     return "\n".join(lines)
 
 
