@@ -61,7 +61,7 @@ FIRST_CHART = """() => {
 #: The run is over, and so is a first page's second run (the rest of it, drawn after its first chart).
 IDLE = """() => {
   const app = document.querySelector('[data-testid="stApp"]');
-  if (document.querySelector('[data-willans-rest-pending]')) return false;
+  if (document.querySelector('.st-key-willans_rest_pending')) return false;
   return app && app.getAttribute('data-test-script-state') !== 'running';
 }"""
 FLOOR_APP = textwrap.dedent(

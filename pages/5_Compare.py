@@ -32,7 +32,8 @@ if unknown:  # a custom vehicle that is no longer current, or an id a link named
         + ". (A custom vehicle can be compared while it is the current one.)"
     )
     wanted = [v for v in wanted if v in NAMES]
-    page_inputs.set_compare_list(wanted)
+    if not state.first_run():  # a first run's rest (ui.components.rest_of_page) shows this warning again
+        page_inputs.set_compare_list(wanted)
 state.set_widget("w_compare_vehicles", wanted)
 
 chosen = st.multiselect(

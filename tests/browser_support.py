@@ -334,7 +334,7 @@ IDLE_JS = """() => {
     if (document.querySelector('[data-stale="true"]')) return false;
     if (document.querySelector('[data-testid="stSkeleton"]')) return false;
     // A session's first page draws the rest of itself after its first chart (ui.components.rest_of_page).
-    if (document.querySelector('[data-willans-rest-pending]')) return false;
+    if (document.querySelector('.st-key-willans_rest_pending')) return false;
     // Data frames on screen have drawn their grid (one inside a collapsed expander or a hidden tab never draws).
     const frames = Array.from(document.querySelectorAll('[data-testid="stDataFrame"]')).filter(
         f => f.offsetParent !== null && !f.closest('details:not([open])') && f.getBoundingClientRect().height > 0);

@@ -83,7 +83,7 @@ def test_a_new_visitors_first_page_draws_its_first_chart_then_all_the_rest(serve
         # Plots: the power trace, cumulative energy, the Sankey, the efficiency curve and one sensitivity sweep.
         assert wait_for_charts(page, minimum=5) == 5
         assert page.evaluate("() => document.documentElement.dataset.willansRest") == "chart"
-        assert page.locator("[data-willans-rest-pending]").count() == 0
+        assert page.locator(".st-key-willans_rest_pending").count() == 0
         assert page.get_by_text("Sensitivity (each input swept, the others held)").count() == 1
         assert not exceptions(page)
     finally:

@@ -48,8 +48,16 @@ def _headings(at: AppTest) -> list[str]:
     return [h.value for h in at.subheader] + [h.value for h in at.header]
 
 
+GATE = "Drawing the rest of the page…"
+
+
+def _gated(at: AppTest) -> bool:
+    return any(c.value == GATE for c in at.caption)
+
+
 def _element_count(at: AppTest) -> int:
-    return sum(1 for _ in at.main)
+    """Elements in the main column, the stand-in for the rest (a container, its caption, the component) not counted."""
+    return sum(1 for _ in at.main) - (3 if _gated(at) else 0)
 
 
 @pytest.mark.parametrize("page", list(PAGES), ids=lambda p: Path(p).stem)
@@ -58,12 +66,14 @@ def test_a_browsers_first_run_stops_after_the_first_chart_and_the_next_draws_the
     first_charts = len(at.get("plotly_chart"))
     first_elements = _element_count(at)
     assert first_charts == 1, f"{page}: the first run draws the first chart and no other ({first_charts})"
+    assert _gated(at), f"{page}: a stand-in says the rest is coming"
     heading = PAGES[page]
     if heading is not None:
         assert heading not in _headings(at), f"{page}: {heading!r} waits for the first chart"
     at.run()  # what the browser's request for the rest does
     assert not at.exception, [e.message for e in at.exception]
     assert _element_count(at) > first_elements, f"{page}: the second run draws the rest"
+    assert not _gated(at), page
     if heading is not None:
         assert heading in _headings(at), page
 
@@ -88,18 +98,51 @@ def test_the_first_run_of_a_session_is_its_only_stopped_one():
 
 
 def test_a_static_table_shows_every_cell_literally(monkeypatch):
-    """Markup in a cell (a pipe would split the row, an asterisk make italics) is shown as typed; NaN is empty.
-    (A backslash before punctuation is Markdown's escape: "1\\.25" shows as 1.25.)"""
+    """Markup in a cell (a pipe would split the row, an asterisk make italics) is shown as typed; NaN is empty,
+    floats have ``decimals`` places and number columns are aligned right. (A backslash before punctuation is
+    Markdown's escape: "1\\.25" shows as 1.25.)"""
     drawn = []
     monkeypatch.setattr(components.st, "markdown", lambda body, **_kw: drawn.append(body))
     components.static_table(
-        pd.DataFrame({"quantity": ["a|b", "*x*", "range"], "value [kWh]": [1.25, 12.5, float("nan")]})
+        pd.DataFrame({"quantity": ["a|b", "*x*", "range"], "value [kWh]": [1.25, 12.5, float("nan")]}), 2
     )
     [table] = drawn
     lines = table.split("\n")
     assert lines[0] == "| quantity | value \\[kWh\\] |"
-    assert lines[1] == "| --- | --- |"
+    assert lines[1] == "| --- | ---: |"
     assert lines[2] == "| a\\|b | 1\\.25 |"
-    assert lines[3] == "| \\*x\\* | 12\\.5 |"
+    assert lines[3] == "| \\*x\\* | 12\\.50 |"
     assert lines[4] == "| range |  |"
     assert len(lines) == 5
+
+
+def _warnings(at: AppTest) -> list[str]:
+    return [w.value for w in at.warning]
+
+
+def test_a_links_notice_stays_on_the_page_when_its_rest_is_drawn():
+    """A bad link's notice is shown on the session's first run; the run that draws the rest of the page shows it
+    again (it would vanish a second after it appeared), and it is forgotten after that, as before."""
+    at = AppTest.from_file(str(ROOT / "pages/3_Plots.py"), default_timeout=TIMEOUT)
+    at.context = dict(BROWSER)
+    at.query_params["vehicle"] = "no-such-car"
+    at.run()
+    assert not at.exception
+    first = [w for w in _warnings(at) if "no-such-car" in w]
+    assert first, _warnings(at)
+    at.run()  # the rest
+    assert [w for w in _warnings(at) if "no-such-car" in w] == first
+    at.run()  # the user's next step
+    assert not [w for w in _warnings(at) if "no-such-car" in w]
+
+
+def test_compares_left_out_warning_stays_when_its_rest_is_drawn():
+    at = AppTest.from_file(str(ROOT / "pages/5_Compare.py"), default_timeout=TIMEOUT)
+    at.context = dict(BROWSER)
+    at.query_params["compare"] = "bmw-i3-2017,no-such-car"
+    at.run()
+    assert not at.exception
+    assert any("Left out of the comparison" in w and "no-such-car" in w for w in _warnings(at)), _warnings(at)
+    at.run()  # the rest
+    assert not at.exception
+    assert any("Left out of the comparison" in w and "no-such-car" in w for w in _warnings(at)), _warnings(at)

@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import streamlit as st
 from streamlit.errors import StreamlitPageNotFoundError
 from streamlit.runtime.scriptrunner import get_script_run_ctx
@@ -280,9 +281,12 @@ def check_assets() -> None:
     catalogue_ids()
 
 
-#: The browser side of ``rest_of_page``: it asks for the rest of the page (a trigger, so one rerun) one frame after
-#: the first chart in the main column has drawn, and marks the document with why (``data-willans-rest``: "chart",
-#: or "timeout" after REST_TIMEOUT_MS, for a chart that never draws: the rest of the page still comes).
+#: The browser side of ``rest_of_page``: it asks for the rest of the page (a trigger, so one rerun) once the first
+#: chart in the main column has drawn and the run that drew it is over, one frame later, so the chart is painted
+#: first, and marks the document with why (``data-willans-rest``: "chart", or "timeout" after REST_TIMEOUT_MS, for
+#: a chart that never draws: the rest of the page still comes). A hidden tab (opened in the background) draws no
+#: frames: there it looks every 50 ms (the browser may slow that to once a second) and asks without one. If another
+#: run comes first (the user changed an input), that run draws the whole page and this is taken off it.
 REST_TIMEOUT_MS = 60_000
 _REST_JS = """
 export default function (component) {
@@ -296,9 +300,17 @@ export default function (component) {
   };
   const main = '[data-testid="stMain"]';
   const drawn = () => !!document.querySelector(main + ' [data-testid="stPlotlyChart"] .js-plotly-plot svg.main-svg');
+  const idle = () => {
+    const app = document.querySelector('[data-testid="stApp"]');
+    return !!app && app.getAttribute("data-test-script-state") === "notRunning";
+  };
   const look = () => {
     if (done) return;
-    if (drawn()) requestAnimationFrame(() => ask("chart"));  // one frame: the chart is painted first
+    const hidden = document.visibilityState !== "visible";
+    if (drawn() && idle()) {
+      if (hidden) ask("chart");
+      else requestAnimationFrame(() => ask("chart"));
+    } else if (hidden) setTimeout(look, 50);
     else requestAnimationFrame(look);
   };
   look();
@@ -306,9 +318,10 @@ export default function (component) {
   return () => { done = true; clearTimeout(timer); };
 }
 """.replace("TIMEOUT", str(REST_TIMEOUT_MS))
-#: What stands in for the rest of the page meanwhile. ``data-willans-rest-pending`` tells a test that more is
-#: coming (tests/browser_support.IDLE_JS).
-_REST_HTML = '<p data-willans-rest-pending style="color: rgba(49, 51, 63, 0.6)">Drawing the rest of the page…</p>'
+#: The container that stands in for the rest of the page meanwhile. Its class (``st-key-`` and the key) is on the
+#: page as soon as the run's output is, before the component's own code loads: tests/browser_support.IDLE_JS and
+#: benchmarks/page_cases.py wait while it is there.
+REST_KEY = "willans_rest_pending"
 _rest_gate = None
 
 
@@ -321,10 +334,10 @@ def rest_of_page() -> None:
 
     A new visitor's browser has none of Streamlit's chart and table code yet, and loads and runs it on one
     thread: Plotly's (4.7 MB), then each further kind of element (tables, inputs, more charts) on the page.
-    Everything sent with the first chart delays it (docs/BENCHMARKS.md: Plots' first chart 1.44 -> 1.20x a
+    Everything sent with the first chart delays it (docs/BENCHMARKS.md: Plots' first chart 1.44 -> 1.08x a
     one-chart app). So the first run of a session stops here; the browser asks for the rest once the chart
-    is drawn, and that rerun draws the whole page. Every later run (and a session without a browser, such as
-    a unit test's) draws the whole page at once.
+    is drawn, and that rerun draws the whole page, with this run's notices again. Every later run (and a
+    session without a browser, such as a unit test's) draws the whole page at once.
     """
     global _rest_gate
     if not state.first_run():
@@ -332,8 +345,11 @@ def rest_of_page() -> None:
     if _rest_gate is None:
         import streamlit.components.v2 as components_v2
 
-        _rest_gate = components_v2.component("willans_rest", html=_REST_HTML, js=_REST_JS, isolate_styles=False)
-    _rest_gate(key="willans_rest", on_drawn_change=_drawn)
+        _rest_gate = components_v2.component("willans_rest", html="", js=_REST_JS, isolate_styles=False)
+    with st.container(key=REST_KEY):
+        st.caption("Drawing the rest of the page…")
+        _rest_gate(key="willans_rest", on_drawn_change=_drawn)
+    state.show_notices_again()
     st.stop()
 
 
@@ -520,7 +536,7 @@ def table(
     if static:
         if on_select or short or widths:
             raise TypeError("a static table has no selection, short headers or widths")
-        static_table(shown)
+        static_table(shown, decimals)
         csv_button(st, df, file_stem(name), key=f"tablecsv_{key or name}", label="CSV")
         return None
     extra = {"on_select": on_select, "selection_mode": "single-row", "key": f"table_{key or name}"} if on_select else {}
@@ -537,21 +553,25 @@ def table(
     return event if on_select else None
 
 
-def _shown(value):
-    """A cell's value as the static table shows it: NaN and None empty."""
-    return "" if value is None or (isinstance(value, float) and math.isnan(value)) else value
+def _shown(value, decimals: int):
+    """A cell as the static table shows it: a float to ``decimals`` places, NaN and None empty."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return ""
+    return f"{value:.{decimals}f}" if isinstance(value, float) else value
 
 
-def static_table(df) -> None:
-    """``df`` as a Markdown table: every header and cell shown literally (``text.plain``), no index."""
+def static_table(df, decimals: int = 3) -> None:
+    """``df`` as a Markdown table: every header and cell shown literally (``text.plain``), floats to ``decimals``
+    places and number columns aligned right, no index."""
     st.markdown(
         "| "
         + " | ".join(text.plain(column) for column in df.columns)
         + " |\n|"
-        + " --- |" * len(df.columns)
+        + "".join(" ---: |" if pd.api.types.is_numeric_dtype(df[column]) else " --- |" for column in df.columns)
         + "\n"
         + "\n".join(
-            "| " + " | ".join(text.plain(_shown(value)) for value in row) + " |" for row in df.itertuples(index=False)
+            "| " + " | ".join(text.plain(_shown(value, decimals)) for value in row) + " |"
+            for row in df.itertuples(index=False)
         )
     )
 

@@ -47,6 +47,7 @@ CUSTOM = "wl_custom_vehicle"  # dict of the custom-vehicle inputs in use (always
 CUSTOM_ERROR = "wl_custom_error"  # why the last submitted custom inputs were not used (None when they were)
 UPLOAD = "wl_uploaded_cycle"  # (file name, bytes) of the user's cycle
 NOTICES = "wl_notices"  # messages to show once (URL fallbacks)
+NOTICES_SHOWN = "wl_notices_shown"  # the ones this run shows
 INITIALISED = "wl_initialised"
 FIT_MESSAGE = "wl_fit_message"
 LOCK_CARRY = "wl_lock_carry"  # (previous vehicle's name, locks) kept when the vehicle changed, until answered
@@ -290,7 +291,14 @@ def pop_notices() -> list[str]:
     """Messages to show once (and then forget)."""
     notices = st.session_state.get(NOTICES, [])
     st.session_state[NOTICES] = []
+    st.session_state[NOTICES_SHOWN] = list(notices)
     return notices
+
+
+def show_notices_again() -> None:
+    """Show this run's notices on the next run too: the run that draws the rest of a session's first page
+    (``ui.components.rest_of_page``) would otherwise take them off the page a second after they appeared."""
+    st.session_state[NOTICES] = st.session_state.get(NOTICES_SHOWN, []) + st.session_state.get(NOTICES, [])
 
 
 # ---- current selections -------------------------------------------------------------------------------------------
