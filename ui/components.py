@@ -528,7 +528,6 @@ def table(
     ``static``: a plain table of text (``static_table``) for a few rows above a page's first chart, which
     needs none of the interactive grid's code (1.2 MB that a new visitor's browser loads and runs first).
     """
-    height = 35 * (len(df) + 1) + 3 if len(df) <= 25 else 600
     shown = df.round(decimals)
     for column in no_data:
         if column in shown.columns:
@@ -539,6 +538,7 @@ def table(
         static_table(shown, decimals)
         csv_button(st, df, file_stem(name), key=f"tablecsv_{key or name}", label="CSV")
         return None
+    height = 35 * (len(df) + 1) + 3 if len(df) <= 25 else 600
     extra = {"on_select": on_select, "selection_mode": "single-row", "key": f"table_{key or name}"} if on_select else {}
     short, widths = short or {}, widths or {}
     if short or widths:
