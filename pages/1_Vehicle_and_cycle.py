@@ -77,6 +77,83 @@ def _on_cycle():
     state.set_cycle(state.widget("w_cycle"))
 
 
+def _custom_vehicle_form() -> None:
+    """The custom vehicle's form, its refused values marked, and why the last submit was not used."""
+    custom = state.custom_inputs()
+    # Stable keys, filled from the stored inputs only when missing: a correction after an invalid submit
+    # is never lost (a widget's value= changing between runs would give it a new identity).
+    for field_name, value in custom.items():
+        state.default_widget(f"w_custom_{field_name}", value)
+    errors = state.widget(CUSTOM_FIELD_ERRORS) or {}
+    with st.form("custom_vehicle"):
+        st.text_input("name", max_chars=80, key="w_custom_name")
+
+        def box(where, field_name: str, label: str, **kwargs) -> None:
+            # Any number is taken; a refused one keeps its entry and says why below the box.
+            where.number_input(label, key=f"w_custom_{field_name}", **kwargs)
+            field_checks.show(where, label, errors.get(field_name))
+
+        c1, c2, c3 = st.columns(3)
+        box(c1, "a_lbf", CUSTOM_LABELS["a_lbf"], format="%.3f", help=labels.help_text("a_lbf"))
+        box(
+            c2,
+            "b_lbf_per_mph",
+            CUSTOM_LABELS["b_lbf_per_mph"],
+            format="%.5f",
+            help=labels.help_text("b_lbf_per_mph"),
+        )
+        box(
+            c3,
+            "c_lbf_per_mph2",
+            CUSTOM_LABELS["c_lbf_per_mph2"],
+            format="%.6f",
+            help=labels.help_text("c_lbf_per_mph2"),
+        )
+        box(st, "test_mass_kg", CUSTOM_LABELS["test_mass_kg"], help=labels.help_text("test_mass_kg"))
+        st.radio(
+            "EPA energy given as",
+            ["MPGe", "Wh/mi"],
+            format_func={"MPGe": "MPGe", "Wh/mi": "DC Wh/mi"}.get,
+            horizontal=True,
+            key="w_custom_energy_unit",
+        )
+        unit = "MPGe" if state.widget("w_custom_energy_unit") == "MPGe" else "DC Wh/mi"
+        c4, c5 = st.columns(2)
+        box(c4, "city", f"City (UDDS) [{unit}]")
+        box(c5, "highway", f"Highway (HWFET) [{unit}]")
+        st.radio(
+            "charging efficiency from",
+            ["efficiency", "energies"],
+            format_func={"efficiency": "a value", "energies": "usable and AC recharge energy"}.get,
+            horizontal=True,
+            key="w_custom_charge_mode",
+        )
+        c6, c7, c8 = st.columns(3)
+        box(
+            c6,
+            "charge_efficiency",
+            CUSTOM_LABELS["charge_efficiency"],
+            format="%.3f",
+            help=labels.help_text("charge_efficiency"),
+        )
+        box(c7, "usable_kwh", CUSTOM_LABELS["usable_kwh"])
+        box(c8, "recharge_ac_kwh", CUSTOM_LABELS["recharge_ac_kwh"])
+        st.form_submit_button("Use this vehicle", type="primary", on_click=_submit_custom)
+    custom_error = state.custom_error()
+    if errors:
+        st.error(
+            f"Custom vehicle not used: {len(errors)} value(s) out of range, marked above. "
+            f"Still using {text.plain(state.current_vehicle().name)}; correct them and press 'Use this vehicle' "
+            "again."
+        )
+    elif custom_error is not None:
+        st.error(
+            f"Custom vehicle not used: {text.plain(custom_error)}. "
+            f"Still using {text.plain(state.current_vehicle().name)}; "
+            "correct the value above and press 'Use this vehicle' again."
+        )
+
+
 left, right = st.columns(2)
 with left:
     st.subheader("Vehicle")
@@ -121,80 +198,11 @@ with left:
             on_change=lambda: state.set_charge_efficiency(state.widget("w_charge_eff")),
         )
     custom_error = state.custom_error()
-    with st.expander("Custom vehicle", expanded=state.vehicle_id() == state.CUSTOM_ID or custom_error is not None):
-        custom = state.custom_inputs()
-        # Stable keys, filled from the stored inputs only when missing: a correction after an invalid submit
-        # is never lost (a widget's value= changing between runs would give it a new identity).
-        for field_name, value in custom.items():
-            state.default_widget(f"w_custom_{field_name}", value)
-        errors = state.widget(CUSTOM_FIELD_ERRORS) or {}
-        with st.form("custom_vehicle"):
-            st.text_input("name", max_chars=80, key="w_custom_name")
+    expanded = state.vehicle_id() == state.CUSTOM_ID or custom_error is not None
+    with st.expander("Custom vehicle", expanded=expanded):
+        if not components.hidden_until_rest(expanded):
+            _custom_vehicle_form()
 
-            def box(where, field_name: str, label: str, **kwargs) -> None:
-                # Any number is taken; a refused one keeps its entry and says why below the box.
-                where.number_input(label, key=f"w_custom_{field_name}", **kwargs)
-                field_checks.show(where, label, errors.get(field_name))
-
-            c1, c2, c3 = st.columns(3)
-            box(c1, "a_lbf", CUSTOM_LABELS["a_lbf"], format="%.3f", help=labels.help_text("a_lbf"))
-            box(
-                c2,
-                "b_lbf_per_mph",
-                CUSTOM_LABELS["b_lbf_per_mph"],
-                format="%.5f",
-                help=labels.help_text("b_lbf_per_mph"),
-            )
-            box(
-                c3,
-                "c_lbf_per_mph2",
-                CUSTOM_LABELS["c_lbf_per_mph2"],
-                format="%.6f",
-                help=labels.help_text("c_lbf_per_mph2"),
-            )
-            box(st, "test_mass_kg", CUSTOM_LABELS["test_mass_kg"], help=labels.help_text("test_mass_kg"))
-            st.radio(
-                "EPA energy given as",
-                ["MPGe", "Wh/mi"],
-                format_func={"MPGe": "MPGe", "Wh/mi": "DC Wh/mi"}.get,
-                horizontal=True,
-                key="w_custom_energy_unit",
-            )
-            unit = "MPGe" if state.widget("w_custom_energy_unit") == "MPGe" else "DC Wh/mi"
-            c4, c5 = st.columns(2)
-            box(c4, "city", f"City (UDDS) [{unit}]")
-            box(c5, "highway", f"Highway (HWFET) [{unit}]")
-            st.radio(
-                "charging efficiency from",
-                ["efficiency", "energies"],
-                format_func={"efficiency": "a value", "energies": "usable and AC recharge energy"}.get,
-                horizontal=True,
-                key="w_custom_charge_mode",
-            )
-            c6, c7, c8 = st.columns(3)
-            box(
-                c6,
-                "charge_efficiency",
-                CUSTOM_LABELS["charge_efficiency"],
-                format="%.3f",
-                help=labels.help_text("charge_efficiency"),
-            )
-            box(c7, "usable_kwh", CUSTOM_LABELS["usable_kwh"])
-            box(c8, "recharge_ac_kwh", CUSTOM_LABELS["recharge_ac_kwh"])
-            st.form_submit_button("Use this vehicle", type="primary", on_click=_submit_custom)
-        custom_error = state.custom_error()
-        if errors:
-            st.error(
-                f"Custom vehicle not used: {len(errors)} value(s) out of range, marked above. "
-                f"Still using {text.plain(state.current_vehicle().name)}; correct them and press 'Use this vehicle' "
-                "again."
-            )
-        elif custom_error is not None:
-            st.error(
-                f"Custom vehicle not used: {text.plain(custom_error)}. "
-                f"Still using {text.plain(state.current_vehicle().name)}; "
-                "correct the value above and press 'Use this vehicle' again."
-            )
 
 with right:
     st.subheader("Drive cycle")

@@ -97,6 +97,37 @@ def test_the_first_run_of_a_session_is_its_only_stopped_one():
     assert PAGES["pages/3_Plots.py"] in _headings(at)
 
 
+CUSTOM_FORM_BOX = "A [lbf]"  # the custom-vehicle form's first number box (pages/1_Vehicle_and_cycle.py)
+
+
+def _number_labels(at: AppTest) -> list[str]:
+    return [box.label for box in at.number_input]
+
+
+def test_a_collapsed_custom_vehicle_form_waits_for_the_rest_and_an_open_one_does_not():
+    """Vehicle & cycle's first run leaves the collapsed custom-vehicle form out (ui.components.hidden_until_rest):
+    its expander is there, empty; the rest fills it. A link to a custom vehicle opens the expander, and then the
+    first run draws the form with the link's values."""
+    at = _run("pages/1_Vehicle_and_cycle.py", BROWSER)
+    assert [e.label for e in at.expander] == ["Custom vehicle"]
+    assert CUSTOM_FORM_BOX not in _number_labels(at)
+    at.run()
+    assert not at.exception, [e.message for e in at.exception]
+    assert CUSTOM_FORM_BOX in _number_labels(at)
+
+    from ui import state
+
+    inputs = dict(state.CUSTOM_DEFAULTS, name="Link car", a_lbf=31.5)
+    at = AppTest.from_file(str(ROOT / "pages/1_Vehicle_and_cycle.py"), default_timeout=TIMEOUT)
+    at.context = dict(BROWSER)
+    at.query_params["vehicle"] = state.CUSTOM_ID
+    at.query_params["custom"] = state.custom_link_value(inputs)
+    at.run()
+    assert not at.exception, [e.message for e in at.exception]
+    assert _gated(at), "still a first run: the page stops after its chart"
+    assert at.number_input(key="w_custom_a_lbf").value == 31.5
+
+
 def test_a_static_table_shows_every_cell_literally(monkeypatch):
     """Markup in a cell (a pipe would split the row, an asterisk make italics) is shown as typed; NaN is empty,
     floats have ``decimals`` places and number columns are aligned right. (A backslash before punctuation is

@@ -353,6 +353,17 @@ def rest_of_page() -> None:
     st.stop()
 
 
+def hidden_until_rest(expanded: bool) -> bool:
+    """Whether a collapsed expander's content above a page's first chart waits for the rest of the page.
+
+    On a session's first run (``rest_of_page``) content nobody can see yet is left out: a collapsed expander
+    is drawn empty, and the rerun that draws the rest fills it. Vehicle & cycle's custom-vehicle form is nine
+    inputs and two choices of code and drawing that its first chart waited for. A new session holds no entries
+    in it to lose. Later runs, and an expanded one, draw it as always.
+    """
+    return not expanded and state.first_run()
+
+
 def sidebar(vehicle, cycle, params, *, live_selection: bool = False):
     """The menu and the current selection; returns the slot of the parameter lines (filled unless ``live_selection``)."""
     with st.sidebar:
