@@ -45,37 +45,40 @@ st.markdown(
     "output grows, from below, without reaching it; with no offset it equals $ME$ at every output. The thesis's "
     "first example: slope 2.5 and offset 1 kW, so $ME = 1/2.5 = 40\\,\\%$."
 )
+# The primer's sliders sit under its chart, which they redraw. On a session's first run the chart comes first and
+# they come with the rest of the page (ui.components.rest_of_page), so the chart reads their values from the session.
+PRIMER_DEFAULTS = {"learn_slope": 2.5, "learn_offset": 1.0, "learn_pmax": 20.0}
+for slider_key, default in PRIMER_DEFAULTS.items():
+    state.default_widget(slider_key, default)
+slope, offset_kw, p_max_kw = (float(state.widget(slider_key)) for slider_key in PRIMER_DEFAULTS)
+figs = page_figures.learn(vehicle, cycle, params, slope=slope, offset_kw=offset_kw, p_max_kw=p_max_kw)
+components.chart(*figs["learn_willans_line"], "learn_willans_line")
+components.rest_of_page()
 c1, c2, c3 = st.columns(3)
-slope = c1.slider(
+c1.slider(
     "slope [kW in per kW out]",
     min_value=1.0,
     max_value=4.0,
-    value=2.5,
     step=0.05,
     key="learn_slope",
     help="What one more kilowatt of output costs in input power; 1 would be a perfect machine.",
 )
-offset_kw = c2.slider(
+c2.slider(
     "offset [kW]",
     min_value=0.0,
     max_value=5.0,
-    value=1.0,
     step=0.1,
     key="learn_offset",
     help="The input power paid at any output, even at zero (the line's intercept).",
 )
-p_max_kw = c3.slider(
+c3.slider(
     "largest output shown [kW]",
     min_value=5.0,
     max_value=100.0,
-    value=20.0,
     step=5.0,
     key="learn_pmax",
     help="The right end of the charts; a larger output brings the efficiency closer to ME.",
 )
-figs = page_figures.learn(vehicle, cycle, params, slope=slope, offset_kw=offset_kw, p_max_kw=p_max_kw)
-components.chart(*figs["learn_willans_line"], "learn_willans_line")
-components.rest_of_page()
 eff_end = float(willans_efficiency(p_max_kw, slope, offset_kw))
 if offset_kw > 0:
     st.caption(
