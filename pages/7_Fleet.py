@@ -43,30 +43,41 @@ with components.running(f"Fitting every vehicle of the Test Car List at charging
     df, platforms = fleet_data(charge)  # seconds the first time per charging efficiency, then kept
     done(f"{len(df)} vehicles fitted at charging efficiency {charge:.3f}")
 facets = catalogue_facets()
-c1, c2, c3, c4 = st.columns([2, 3, 2, 3])
-years = c1.slider(
-    "model years (any listed year)",
-    min(facets["years"]),
-    max(facets["years"]),
-    (min(facets["years"]), max(facets["years"])),
-    key="w_fleet_years",
-)
-makes = c2.multiselect("makes (none = all)", facets["makes"], key="w_fleet_makes")
-drives = c3.multiselect("drive (none = all)", facets["drives"], key="w_fleet_drives")
-classes = c4.multiselect(
-    "fit class (none = all)", list(FIT_CLASSES), format_func=FIT_CLASSES.get, key="w_fleet_classes"
-)
-color_by = st.radio(
-    "colour by",
-    ["fit_class_text", "make", "model_year", "drive"],
-    format_func={"fit_class_text": "fit class", "make": "make", "model_year": "year", "drive": "drive"}.get,
-    key="w_fleet_color",
-    horizontal=True,
-)
-st.caption(
-    f"Charging efficiency {charge:.3f} for every catalogue vehicle (change it on the Vehicle & cycle page); "
-    f"the η window is searched over {ETA_SEARCH_RANGE[0]:.2f}–{ETA_SEARCH_RANGE[1]:.2f}."
-)
+#: The filters' first values (the slider: every year).
+FILTER_DEFAULTS = {
+    "w_fleet_years": (min(facets["years"]), max(facets["years"])),
+    "w_fleet_makes": [],
+    "w_fleet_drives": [],
+    "w_fleet_classes": [],
+    "w_fleet_color": "fit_class_text",
+}
+# The filters and counts sit under the first chart, which they filter. On a session's first run the chart comes
+# first and they come with the rest of the page (ui.components.rest_of_page), so the chart reads them from the session.
+for filter_key, default in FILTER_DEFAULTS.items():
+    state.default_widget(filter_key, default)
+years, makes, drives, classes, color_by = (state.widget(filter_key) for filter_key in FILTER_DEFAULTS)
+years = tuple(years)
+
+
+def filters() -> None:
+    """The filters (their values are read above, from the session) and what the fits assume."""
+    c1, c2, c3, c4 = st.columns([2, 3, 2, 3])
+    c1.slider("model years (any listed year)", min(facets["years"]), max(facets["years"]), key="w_fleet_years")
+    c2.multiselect("makes (none = all)", facets["makes"], key="w_fleet_makes")
+    c3.multiselect("drive (none = all)", facets["drives"], key="w_fleet_drives")
+    c4.multiselect("fit class (none = all)", list(FIT_CLASSES), format_func=FIT_CLASSES.get, key="w_fleet_classes")
+    st.radio(
+        "colour by",
+        ["fit_class_text", "make", "model_year", "drive"],
+        format_func={"fit_class_text": "fit class", "make": "make", "model_year": "year", "drive": "drive"}.get,
+        key="w_fleet_color",
+        horizontal=True,
+    )
+    st.caption(
+        f"Charging efficiency {charge:.3f} for every catalogue vehicle (change it on the Vehicle & cycle page); "
+        f"the η window is searched over {ETA_SEARCH_RANGE[0]:.2f}–{ETA_SEARCH_RANGE[1]:.2f}."
+    )
+
 
 in_years = df.model_years.map(lambda ys: any(years[0] <= y <= years[1] for y in ys))
 shown = df[in_years]
@@ -77,39 +88,47 @@ if drives:
 if classes:
     shown = shown[shown.fit_class.isin(classes)]
 
-# Widths by what each shows: "314 of 314" and "beyond the model at any η" did not fit an equal column at 1366 px.
-metrics = st.columns([1.7] + [1.6 if len(words) > 20 else 1.1 for words in FIT_CLASSES.values()])
-metrics[0].metric("vehicles shown", f"{len(shown)} of {len(df)}")
-for column, (key, words) in zip(metrics[1:], FIT_CLASSES.items(), strict=True):
-    column.metric(words, int((shown.fit_class == key).sum()))
 
-# Drawn only while open (a rerun on each toggle): its table would load the grid's code ahead of the first chart.
-why = st.expander("Why a fit fails: η_chrg, platforms and the City/Highway ratio", key="w_fleet_why", on_change="rerun")
-if why.open:
-    with why:
-        st.markdown(
-            "The Test Car List gives AC energy; the model needs the battery's DC energy, **η_chrg × AC** (Eq. 3.22). "
-            "No source gives η_chrg per vehicle, so every catalogue vehicle uses the same guess "
-            f"({charge:.2f}). For each vehicle the page finds the **η window**: the lowest and highest η_chrg in "
-            f"{ETA_SEARCH_RANGE[0]:.2f}–{ETA_SEARCH_RANGE[1]:.2f} at which a fit inside the plausible ranges hits "
-            "both EPA values exactly, and the bound that closes each end.\n\n"
-            "- **fits at the default η**: the guess is inside the window.\n"
-            "- **needs a lower / higher η**: the window lies below / above the guess. This is a wrong guess for that "
-            "car, not a fault of the model. Such cars cluster by **platform** (table below): VW MEB, Toyota e-TNGA, "
-            "Volvo/Polestar, Audi e-tron and Hyundai E-GMP fit only at lower η, Mercedes EQS/EQE only at higher η. "
-            "Cars sharing a motor, inverter and charger share their losses, so a platform needing another η is what "
-            "one would expect.\n"
-            "- **beyond the model at any η**: η scales City and Highway alike, so it cannot change a car's "
-            "**City/Highway MPGe ratio**. With plausible parameters the model reaches only a band of ratios for each "
-            "car's road load (columns *model ratio min/max*, typically about 0.9 to 1.3); a car outside its band, or "
-            "one needing η outside the range searched, is beyond what this model represents.\n"
-            "- **suspect data**: no plausible fit, and the row is more than 5 % from its own model's fueleconomy.gov "
-            "label (flag `fe_far_from_label`): the data are more likely wrong than the model."
-        )
-        components.table(platforms, "fleet_platforms", key="fleet_platforms")
+def counts_and_why() -> None:
+    """How many vehicles are shown, by fit class, and why a fit fails (drawn only while open)."""
+    # Widths by what each shows: "314 of 314" and "beyond the model at any η" did not fit an equal column at 1366 px.
+    metrics = st.columns([1.7] + [1.6 if len(words) > 20 else 1.1 for words in FIT_CLASSES.values()])
+    metrics[0].metric("vehicles shown", f"{len(shown)} of {len(df)}")
+    for column, (key, words) in zip(metrics[1:], FIT_CLASSES.items(), strict=True):
+        column.metric(words, int((shown.fit_class == key).sum()))
+
+    # Drawn only while open (a rerun on each toggle): its table loads the grid's code, which nothing above it needs.
+    why = st.expander(
+        "Why a fit fails: η_chrg, platforms and the City/Highway ratio", key="w_fleet_why", on_change="rerun"
+    )
+    if why.open:
+        with why:
+            st.markdown(
+                "The Test Car List gives AC energy; the model needs the battery's DC energy, **η_chrg × AC** (Eq. 3.22). "
+                "No source gives η_chrg per vehicle, so every catalogue vehicle uses the same guess "
+                f"({charge:.2f}). For each vehicle the page finds the **η window**: the lowest and highest η_chrg in "
+                f"{ETA_SEARCH_RANGE[0]:.2f}–{ETA_SEARCH_RANGE[1]:.2f} at which a fit inside the plausible ranges hits "
+                "both EPA values exactly, and the bound that closes each end.\n\n"
+                "- **fits at the default η**: the guess is inside the window.\n"
+                "- **needs a lower / higher η**: the window lies below / above the guess. This is a wrong guess for that "
+                "car, not a fault of the model. Such cars cluster by **platform** (table below): VW MEB, Toyota e-TNGA, "
+                "Volvo/Polestar, Audi e-tron and Hyundai E-GMP fit only at lower η, Mercedes EQS/EQE only at higher η. "
+                "Cars sharing a motor, inverter and charger share their losses, so a platform needing another η is what "
+                "one would expect.\n"
+                "- **beyond the model at any η**: η scales City and Highway alike, so it cannot change a car's "
+                "**City/Highway MPGe ratio**. With plausible parameters the model reaches only a band of ratios for each "
+                "car's road load (columns *model ratio min/max*, typically about 0.9 to 1.3); a car outside its band, or "
+                "one needing η outside the range searched, is beyond what this model represents.\n"
+                "- **suspect data**: no plausible fit, and the row is more than 5 % from its own model's fueleconomy.gov "
+                "label (flag `fe_far_from_label`): the data are more likely wrong than the model."
+            )
+            components.table(platforms, "fleet_platforms", key="fleet_platforms")
+
 
 if shown.empty:
     st.info("No vehicle matches these filters; widen the years or clear the makes, drives and classes.")
+    filters()
+    counts_and_why()
     st.stop()
 
 
@@ -144,6 +163,8 @@ def _open_point(event) -> None:
 figs = page_figures.fleet(shown, color_by, key=(charge, years, tuple(makes), tuple(drives), tuple(classes)))
 _open_point(components.chart(*figs["fleet_netlines"], "fleet_netlines", on_select="rerun"))
 components.rest_of_page()
+filters()
+counts_and_why()
 _open_point(components.chart(*figs["fleet_fits"], "fleet_fits", on_select="rerun"))
 
 columns = [
