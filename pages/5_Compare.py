@@ -36,18 +36,33 @@ if unknown:  # a custom vehicle that is no longer current, or an id a link named
         page_inputs.set_compare_list(wanted)
 state.set_widget("w_compare_vehicles", wanted)
 
-chosen = st.multiselect(
-    "vehicles to compare",
-    options=list(NAMES),
-    format_func=NAMES.get,
-    key="w_compare_vehicles",
-    on_change=lambda: page_inputs.set_compare_list(state.widget("w_compare_vehicles")),
-    placeholder="type part of a make, model or year",
-    help="Thesis vehicles use their thesis presets (Table 4.6); EPA catalogue vehicles the charging efficiency set "
-    "on the Vehicle & cycle page.",
-)
+
+def pickers() -> None:
+    """The list of vehicles (in the session and the URL, ui/page_inputs) and the per-tonne switch."""
+    st.multiselect(
+        "vehicles to compare",
+        options=list(NAMES),
+        format_func=NAMES.get,
+        key="w_compare_vehicles",
+        on_change=lambda: page_inputs.set_compare_list(state.widget("w_compare_vehicles")),
+        placeholder="type part of a make, model or year",
+        help="Thesis vehicles use their thesis presets (Table 4.6); EPA catalogue vehicles the charging efficiency "
+        "set on the Vehicle & cycle page.",
+    )
+    st.toggle(
+        "normalise by test mass (per tonne)",
+        key="w_compare_norm",
+        help="Divide each power by the vehicle's EPA test mass in tonnes, so heavy and light cars share one scale.",
+    )
+
+
+# The pickers sit under the chart they fill. On a session's first run the chart comes first and they come with the
+# rest of the page (ui.components.rest_of_page), so the chart reads them from the session.
+state.default_widget("w_compare_norm", False)
+chosen, per_tonne = wanted, bool(state.widget("w_compare_norm"))
 if not chosen:
     st.info("Pick at least one vehicle to compare.")
+    pickers()
     st.stop()
 
 
@@ -55,13 +70,9 @@ vehicles = [v for v in (state.compared_vehicle(vid, current) for vid in chosen) 
 with st.spinner("Fitting the chosen vehicles…"):
     df = services.compare_rows(vehicles)
 
-per_tonne = st.toggle(
-    "normalise by test mass (per tonne)",
-    key="w_compare_norm",
-    help="Divide each power by the vehicle's EPA test mass in tonnes, so heavy and light cars share one scale.",
-)
 components.chart(*page_figures.compare(vehicles, per_tonne=per_tonne)["compare_netlines"], "compare_netlines")
 components.rest_of_page()
+pickers()
 columns = [
     "vehicle",
     "source",
