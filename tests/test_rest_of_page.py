@@ -97,6 +97,39 @@ def test_the_first_run_of_a_session_is_its_only_stopped_one():
     assert PAGES["pages/3_Plots.py"] in _headings(at)
 
 
+#: Controls that sit under the chart they drive: a session's first run leaves them to the rest of the page.
+CONTROLS_UNDER_CHART = [
+    ("pages/0_Learn.py", "slider", "learn_slope"),
+    ("pages/7_Fleet.py", "slider", "w_fleet_years"),
+    ("pages/7_Fleet.py", "multiselect", "w_fleet_makes"),
+    ("pages/5_Compare.py", "multiselect", "w_compare_vehicles"),
+    ("pages/5_Compare.py", "toggle", "w_compare_norm"),
+]
+
+
+@pytest.mark.parametrize(("page", "kind", "key"), CONTROLS_UNDER_CHART, ids=lambda v: Path(str(v)).stem)
+def test_a_charts_controls_come_with_the_rest_of_the_page(page, kind, key):
+    at = _run(page, BROWSER)
+    assert key not in [w.key for w in at.get(kind)], f"{page}: {key} waits for the first chart"
+    at.run()
+    assert not at.exception, [e.message for e in at.exception]
+    assert key in [w.key for w in at.get(kind)], f"{page}: the rest draws {key}"
+
+
+def test_the_first_chart_follows_a_control_set_before_it_is_drawn():
+    """Learn's primer chart reads its sliders from the session: a value set there (as a moved slider leaves it)
+    shows in the chart's subtitle on a first run, before the slider itself is drawn."""
+    at = AppTest.from_file(str(ROOT / "pages/0_Learn.py"), default_timeout=TIMEOUT)
+    at.context = dict(BROWSER)
+    at.session_state["learn_slope"] = 3.0
+    at.run()
+    assert not at.exception, [e.message for e in at.exception]
+    [chart] = at.get("plotly_chart")
+    assert "slope 3, offset 1 kW" in chart.proto.spec
+    at.run()
+    assert at.slider(key="learn_slope").value == 3.0
+
+
 CUSTOM_FORM_BOX = "A [lbf]"  # the custom-vehicle form's first number box (pages/1_Vehicle_and_cycle.py)
 
 
