@@ -88,3 +88,26 @@ def test_a_new_visitors_first_page_draws_its_first_chart_then_all_the_rest(serve
         assert not exceptions(page)
     finally:
         context.close()
+
+
+def test_the_idle_time_imports_wait_while_the_page_in_view_is_still_drawing(server, browser, paths):
+    """Home loads Streamlit's chart and table code once it is idle (ui.components.PRELOAD_SCRIPT), but not while a
+    first page's rest is still to come: a stand-in for it (put on the page here before Home's own code runs)
+    holds the imports, and none of the table code is fetched, until it is gone. Without that wait the table code
+    (1.2 MB) was fetched while Fleet's first chart was still being drawn."""
+    context = new_context(browser, viewport=LAPTOP)
+    try:
+        page = context.new_page()
+        page.add_init_script(
+            "document.addEventListener('DOMContentLoaded', () => { const d = document.createElement('div');"
+            " d.className = 'st-key-willans_rest_pending'; d.id = 'stand-in'; document.body.appendChild(d); });"
+        )
+        page.goto(page_url(server, paths["home"]), wait_until="domcontentloaded")
+        page.wait_for_function("() => window.__willansPlotlyPreload === 'waiting for the page'", timeout=WAIT_MS)
+        fetched = page.evaluate("() => performance.getEntriesByType('resource').map((e) => e.name)")
+        assert not [name for name in fetched if "/DataFrame." in name], "the table code waits"
+        page.evaluate("() => document.getElementById('stand-in').remove()")
+        page.wait_for_function("() => window.__willansPlotlyPreload === 'done'", timeout=WAIT_MS)
+        assert not exceptions(page)
+    finally:
+        context.close()

@@ -109,6 +109,13 @@ def _streamlit_chunk(element: str) -> str | None:
     return ok[0]
 
 
+#: The container that stands in for the rest of a first page (``rest_of_page``) until it comes. Its class
+#: (``st-key-`` and the key) is on the page as soon as the run's output is, before the component's own code loads:
+#: tests/browser_support.IDLE_JS and benchmarks/page_cases.py wait while it is there, and so do the idle-time
+#: imports below.
+REST_KEY = "willans_rest_pending"
+
+
 _PRELOAD_TEMPLATE = """<script>
 (() => {
   const main = document.querySelector('script[src*="static/js/index."]');
@@ -126,9 +133,16 @@ _PRELOAD_TEMPLATE = """<script>
       return false;  // the panel cannot be read: wait (the chunk loads on the next page)
     }
   };
+  // A first page's rest still to come (ui.components.rest_of_page), or an element still waiting for its code (a
+  // skeleton): the page in view is not drawn yet, and these imports would hold up its first chart.
+  const drawing = () => !!document.querySelector('.st-key-REST_KEY, [data-testid="stMain"] [data-testid="stSkeleton"]');
   const idle = () => {
     const app = document.querySelector('[data-testid="stApp"]');
     if (app && app.getAttribute("data-test-script-state") === "running") return false;
+    if (drawing()) {
+      window.__willansPlotlyPreload = "waiting for the page";
+      return false;
+    }
     return !onTune() || panelDrawn();
   };
   const load = () => {
@@ -155,7 +169,9 @@ _TABLE_CHUNK = _streamlit_chunk("DataFrame")
 PRELOAD_SCRIPT = (
     ""
     if _PLOTLY_CHUNK is None
-    else _PRELOAD_TEMPLATE.replace("CHUNKS", json.dumps([c for c in (_PLOTLY_CHUNK, _TABLE_CHUNK) if c is not None]))
+    else _PRELOAD_TEMPLATE.replace(
+        "CHUNKS", json.dumps([c for c in (_PLOTLY_CHUNK, _TABLE_CHUNK) if c is not None])
+    ).replace("REST_KEY", REST_KEY)
 )
 
 
@@ -318,10 +334,6 @@ export default function (component) {
   return () => { done = true; clearTimeout(timer); };
 }
 """.replace("TIMEOUT", str(REST_TIMEOUT_MS))
-#: The container that stands in for the rest of the page meanwhile. Its class (``st-key-`` and the key) is on the
-#: page as soon as the run's output is, before the component's own code loads: tests/browser_support.IDLE_JS and
-#: benchmarks/page_cases.py wait while it is there.
-REST_KEY = "willans_rest_pending"
 _rest_gate = None
 
 
