@@ -38,6 +38,9 @@ CUSTOM_LABELS = {
     "usable_kwh": "usable battery [kWh]",
     "recharge_ac_kwh": "AC recharge [kWh]",
 }
+#: The boxes' number formats (others Streamlit's own) and the ones with a glossary help text.
+CUSTOM_FORMATS = {"a_lbf": "%.3f", "b_lbf_per_mph": "%.5f", "c_lbf_per_mph2": "%.6f", "charge_efficiency": "%.3f"}
+CUSTOM_HELP = {"a_lbf", "b_lbf_per_mph", "c_lbf_per_mph2", "test_mass_kg", "charge_efficiency"}
 CUSTOM_RANGES = {
     "a_lbf": (-50.0, 500.0, "lbf", False),
     "b_lbf_per_mph": (-5.0, 10.0, "lbf/mph", False),
@@ -88,56 +91,40 @@ def _custom_vehicle_form() -> None:
     with st.form("custom_vehicle"):
         st.text_input("name", max_chars=80, key="w_custom_name")
 
-        def box(where, field_name: str, label: str, **kwargs) -> None:
+        def box(where, field_name: str, label: str | None = None) -> None:
             # Any number is taken; a refused one keeps its entry and says why below the box.
-            where.number_input(label, key=f"w_custom_{field_name}", **kwargs)
+            label = label or CUSTOM_LABELS[field_name]
+            helped = field_name in CUSTOM_HELP
+            where.number_input(
+                label,
+                key=f"w_custom_{field_name}",
+                format=CUSTOM_FORMATS.get(field_name),
+                help=labels.help_text(field_name) if helped else None,
+            )
             field_checks.show(where, label, errors.get(field_name))
 
+        def choice(label: str, names: dict[str, str], field_name: str) -> None:
+            st.radio(label, list(names), format_func=names.get, horizontal=True, key=f"w_custom_{field_name}")
+
         c1, c2, c3 = st.columns(3)
-        box(c1, "a_lbf", CUSTOM_LABELS["a_lbf"], format="%.3f", help=labels.help_text("a_lbf"))
-        box(
-            c2,
-            "b_lbf_per_mph",
-            CUSTOM_LABELS["b_lbf_per_mph"],
-            format="%.5f",
-            help=labels.help_text("b_lbf_per_mph"),
-        )
-        box(
-            c3,
-            "c_lbf_per_mph2",
-            CUSTOM_LABELS["c_lbf_per_mph2"],
-            format="%.6f",
-            help=labels.help_text("c_lbf_per_mph2"),
-        )
-        box(st, "test_mass_kg", CUSTOM_LABELS["test_mass_kg"], help=labels.help_text("test_mass_kg"))
-        st.radio(
-            "EPA energy given as",
-            ["MPGe", "Wh/mi"],
-            format_func={"MPGe": "MPGe", "Wh/mi": "DC Wh/mi"}.get,
-            horizontal=True,
-            key="w_custom_energy_unit",
-        )
+        box(c1, "a_lbf")
+        box(c2, "b_lbf_per_mph")
+        box(c3, "c_lbf_per_mph2")
+        box(st, "test_mass_kg")
+        choice("EPA energy given as", {"MPGe": "MPGe", "Wh/mi": "DC Wh/mi"}, "energy_unit")
         unit = "MPGe" if state.widget("w_custom_energy_unit") == "MPGe" else "DC Wh/mi"
         c4, c5 = st.columns(2)
         box(c4, "city", f"City (UDDS) [{unit}]")
         box(c5, "highway", f"Highway (HWFET) [{unit}]")
-        st.radio(
+        choice(
             "charging efficiency from",
-            ["efficiency", "energies"],
-            format_func={"efficiency": "a value", "energies": "usable and AC recharge energy"}.get,
-            horizontal=True,
-            key="w_custom_charge_mode",
+            {"efficiency": "a value", "energies": "usable and AC recharge energy"},
+            "charge_mode",
         )
         c6, c7, c8 = st.columns(3)
-        box(
-            c6,
-            "charge_efficiency",
-            CUSTOM_LABELS["charge_efficiency"],
-            format="%.3f",
-            help=labels.help_text("charge_efficiency"),
-        )
-        box(c7, "usable_kwh", CUSTOM_LABELS["usable_kwh"])
-        box(c8, "recharge_ac_kwh", CUSTOM_LABELS["recharge_ac_kwh"])
+        box(c6, "charge_efficiency")
+        box(c7, "usable_kwh")
+        box(c8, "recharge_ac_kwh")
         st.form_submit_button("Use this vehicle", type="primary", on_click=_submit_custom)
     custom_error = state.custom_error()
     if errors:
