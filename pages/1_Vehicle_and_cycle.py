@@ -187,7 +187,9 @@ with left:
     custom_error = state.custom_error()
     expanded = state.vehicle_id() == state.CUSTOM_ID or custom_error is not None
     with st.expander("Custom vehicle", expanded=expanded):
-        if not components.hidden_until_rest(expanded):
+        if components.hidden_until_rest(expanded):
+            st.caption("The form comes with the rest of the page…")  # opened before the first chart has drawn
+        else:
             _custom_vehicle_form()
 
 

@@ -103,9 +103,12 @@ def test_the_idle_time_imports_wait_while_the_page_in_view_is_still_drawing(serv
             " d.className = 'st-key-willans_rest_pending'; d.id = 'stand-in'; document.body.appendChild(d); });"
         )
         page.goto(page_url(server, paths["home"]), wait_until="domcontentloaded")
-        page.wait_for_function("() => window.__willansPlotlyPreload === 'waiting for the page'", timeout=WAIT_MS)
+        # The status names what held the imports at their last look: every element of Home drawn, only the stand-in.
+        page.wait_for_function(
+            "() => window.__willansPlotlyPreload === 'waiting for the rest of the page'", timeout=WAIT_MS
+        )
         fetched = page.evaluate("() => performance.getEntriesByType('resource').map((e) => e.name)")
-        assert not [name for name in fetched if "/DataFrame." in name], "the table code waits"
+        assert not [name for name in fetched if "/DataFrame." in name or "/PlotlyChart." in name], "the imports wait"
         page.evaluate("() => document.getElementById('stand-in').remove()")
         page.wait_for_function("() => window.__willansPlotlyPreload === 'done'", timeout=WAIT_MS)
         assert not exceptions(page)

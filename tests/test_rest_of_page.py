@@ -130,6 +130,38 @@ def test_the_first_chart_follows_a_control_set_before_it_is_drawn():
     assert at.slider(key="learn_slope").value == 3.0
 
 
+def test_fleet_with_no_vehicle_left_shows_its_filters_to_widen():
+    """The filters sit under the first chart; with none to draw, they come under the notice, and widening them
+    brings the chart back. (Coda made EVs for 2012 only, Test Car List.)"""
+    at = AppTest.from_file(str(ROOT / "pages/7_Fleet.py"), default_timeout=TIMEOUT)
+    at.context = dict(BROWSER)
+    at.session_state["w_fleet_years"] = (2024, 2024)
+    at.session_state["w_fleet_makes"] = ["Coda"]
+    at.run()
+    assert not at.exception, [e.message for e in at.exception]
+    assert any("No vehicle matches these filters" in i.value for i in at.info)
+    assert not at.get("plotly_chart")
+    assert [w.key for w in at.slider] == ["w_fleet_years"]
+    at.multiselect(key="w_fleet_makes").set_value([]).run()
+    assert not at.exception, [e.message for e in at.exception]
+    assert len(at.get("plotly_chart")) == 2
+
+
+def test_compare_with_no_vehicle_shows_its_list_to_pick_from():
+    """A link naming only unknown vehicles leaves the list empty: the page says so and draws the list, and a pick
+    brings the chart."""
+    at = AppTest.from_file(str(ROOT / "pages/5_Compare.py"), default_timeout=TIMEOUT)
+    at.context = dict(BROWSER)
+    at.query_params["compare"] = "no-such-car"
+    at.run()
+    assert not at.exception, [e.message for e in at.exception]
+    assert any("Pick at least one vehicle" in i.value for i in at.info)
+    assert not at.get("plotly_chart")
+    at.multiselect(key="w_compare_vehicles").set_value(["bmw-i3-2017"]).run()
+    assert not at.exception, [e.message for e in at.exception]
+    assert len(at.get("plotly_chart")) == 1
+
+
 CUSTOM_FORM_BOX = "A [lbf]"  # the custom-vehicle form's first number box (pages/1_Vehicle_and_cycle.py)
 
 

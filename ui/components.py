@@ -133,14 +133,18 @@ _PRELOAD_TEMPLATE = """<script>
       return false;  // the panel cannot be read: wait (the chunk loads on the next page)
     }
   };
-  // A first page's rest still to come (ui.components.rest_of_page), or an element still waiting for its code (a
-  // skeleton): the page in view is not drawn yet, and these imports would hold up its first chart.
-  const drawing = () => !!document.querySelector('.st-key-REST_KEY, [data-testid="stMain"] [data-testid="stSkeleton"]');
+  // An element still waiting for its code (a skeleton), or a first page's rest still to come
+  // (ui.components.rest_of_page): the page in view is not drawn yet, and these imports would hold up its charts.
+  const drawing = () => {
+    if (document.querySelector('[data-testid="stMain"] [data-testid="stSkeleton"]')) return "its elements";
+    return document.querySelector(".st-key-REST_KEY") ? "the rest of the page" : null;
+  };
   const idle = () => {
     const app = document.querySelector('[data-testid="stApp"]');
     if (app && app.getAttribute("data-test-script-state") === "running") return false;
-    if (drawing()) {
-      window.__willansPlotlyPreload = "waiting for the page";
+    const waiting = drawing();
+    if (waiting) {
+      window.__willansPlotlyPreload = "waiting for " + waiting;
       return false;
     }
     return !onTune() || panelDrawn();
