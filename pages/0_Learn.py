@@ -48,9 +48,7 @@ st.markdown(
 # The primer's sliders sit under its chart, which they redraw. On a session's first run the chart comes first and
 # they come with the rest of the page (ui.components.rest_of_page), so the chart reads their values from the session.
 PRIMER_DEFAULTS = {"learn_slope": 2.5, "learn_offset": 1.0, "learn_pmax": 20.0}
-for slider_key, default in PRIMER_DEFAULTS.items():
-    state.default_widget(slider_key, default)
-slope, offset_kw, p_max_kw = (float(state.widget(slider_key)) for slider_key in PRIMER_DEFAULTS)
+slope, offset_kw, p_max_kw = (float(value) for value in state.widget_values(PRIMER_DEFAULTS))
 figs = page_figures.learn(vehicle, cycle, params, slope=slope, offset_kw=offset_kw, p_max_kw=p_max_kw)
 components.chart(*figs["learn_willans_line"], "learn_willans_line")
 components.rest_of_page()

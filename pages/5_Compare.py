@@ -58,15 +58,14 @@ def pickers() -> None:
 
 # The pickers sit under the chart they fill. On a session's first run the chart comes first and they come with the
 # rest of the page (ui.components.rest_of_page), so the chart reads them from the session.
-state.default_widget("w_compare_norm", False)
-chosen, per_tonne = wanted, bool(state.widget("w_compare_norm"))
-if not chosen:
+[per_tonne] = state.widget_values({"w_compare_norm": False})
+if not wanted:
     st.info("Pick at least one vehicle to compare.")
     pickers()
     st.stop()
 
 
-vehicles = [v for v in (state.compared_vehicle(vid, current) for vid in chosen) if v is not None]
+vehicles = [v for v in (state.compared_vehicle(vid, current) for vid in wanted) if v is not None]
 with st.spinner("Fitting the chosen vehicles…"):
     df = services.compare_rows(vehicles)
 

@@ -53,9 +53,7 @@ FILTER_DEFAULTS = {
 }
 # The filters and counts sit under the first chart, which they filter. On a session's first run the chart comes
 # first and they come with the rest of the page (ui.components.rest_of_page), so the chart reads them from the session.
-for filter_key, default in FILTER_DEFAULTS.items():
-    state.default_widget(filter_key, default)
-years, makes, drives, classes, color_by = (state.widget(filter_key) for filter_key in FILTER_DEFAULTS)
+years, makes, drives, classes, color_by = state.widget_values(FILTER_DEFAULTS)
 years = tuple(years)
 
 

@@ -605,6 +605,14 @@ def default_widget(key: str, value) -> None:
     st.session_state.setdefault(key, value)
 
 
+def widget_values(defaults: dict) -> list:
+    """Give each widget of ``defaults`` (key -> first value) its first value, keep what the user set, and return
+    the current values in order: for a page that reads its controls before it draws them, under a chart."""
+    for key, value in defaults.items():
+        default_widget(key, value)
+    return [st.session_state[key] for key in defaults]
+
+
 def has_widget(key: str) -> bool:
     return key in st.session_state
 
